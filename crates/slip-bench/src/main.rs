@@ -1,0 +1,38 @@
+//! `slip-bench`: the command-line front end of the `climb` workspace.
+//!
+//! Subcommands:
+//! - `status`: what the bench can run today, crate by crate;
+//! - `model`: inspect a URDF model and dump reference quantities as JSON;
+//! - `plan`: solve one climbing step with the centroidal planner.
+#![warn(missing_docs)]
+
+use clap::{Parser, Subcommand};
+
+mod cmd;
+
+/// Benchmark and scenario runner for legged climbing robots with magnetic feet.
+#[derive(Debug, Parser)]
+#[command(name = "slip-bench", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Print what the bench can run today.
+    Status,
+    /// Inspect a URDF model: summary, or random-state reference data as JSON.
+    Model(cmd::model::ModelArgs),
+    /// Solve one climbing step (section 3 of the paper) from a JSON step description.
+    Plan(cmd::plan::PlanArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Status => cmd::status::run(),
+        Command::Model(args) => cmd::model::run(&args),
+        Command::Plan(args) => cmd::plan::run(&args),
+    }
+}
