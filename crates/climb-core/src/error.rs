@@ -43,6 +43,9 @@ pub enum CoreError {
         /// Which condition fails (non-positive mass, indefinite, triangle inequality...).
         reason: String,
     },
+    /// A spatial inertia violates a physical-validity condition.
+    #[error("non-physical inertia: {0}")]
+    NonPhysicalInertia(crate::spatial::InertiaViolation),
     /// A matrix that must be invertible is (numerically) singular.
     #[error("singular matrix in {what}")]
     Singular {
