@@ -1,0 +1,619 @@
+//! Dense Goldfarb-Idnani dual active-set QP solver.
+
+use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
+use crate::CoreError;
+use nalgebra::{DMatrix, DVector};
+
+/// Settings of [`DenseQpSolver`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DenseQpSettings {
+    /// Maximum number of active-set changes (additions plus drops) per solve.
+    /// Default `1000`.
+    pub max_iterations: usize,
+    /// Feasibility tolerance: constraint `i` counts as violated when its residual is below
+    /// `-tolerance * (1 + |b_i|)`. Default `1e-10`.
+    pub tolerance: f64,
+    /// Prefer the previous solve's active set when choosing constraints (see the module doc).
+    /// Default `true`.
+    pub warm_start: bool,
+}
+
+impl Default for DenseQpSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 1000,
+            tolerance: 1e-10,
+            warm_start: true,
+        }
+    }
+}
+
+/// A normal is considered linearly dependent on the active ones when the part of `J^T n` outside
+/// the active span is below this fraction of `||J^T n||`.
+const DEPENDENCE_TOL: f64 = 1e-10;
+
+/// Goldfarb-Idnani dual active-set solver for small dense strictly convex QPs.
+///
+/// Reference: D. Goldfarb and A. Idnani, "A numerically stable dual method for solving
+/// strictly convex quadratic programs", Math. Programming 27 (1983) 1-33. This is the algorithm
+/// of QuadProg++, which the paper's authors use for the CoM planning QP (section 3.2) and the
+/// whole-body controller (eq. 4). The implementation here is our own.
+///
+/// # Method
+/// With `H = L L^T` (Cholesky) the solver keeps `J = L^{-T} Q` and an upper-triangular `R`
+/// such that `J^T N = [R; 0]`, where `N` holds the normals of the `q` active constraints. It
+/// starts from the unconstrained minimum `x = -H^{-1} g` (dual feasible), adds every equality
+/// with a full step, then repeatedly picks the most violated inequality `p` (rows of `A_in`
+/// and finite bounds, normal `n_p`) and moves along
+/// - the primal direction `z = J_2 J_2^T n_p` (`J_2`: the last `n - q` columns of `J`) and
+/// - the dual direction `r = R^{-1} J_1^T n_p`,
+///
+/// taking the smaller of the full step `t_2 = -s_p / (z^T n_p)` (which makes `p` active) and
+/// the partial step `t_1 = min_{r_k > 0} u_k / r_k` (which drops the active inequality that
+/// would lose dual feasibility). Adding and dropping constraints update `J` and `R` with Givens
+/// rotations (`O(n^2)` each), never re-factorising. When no step is possible (`z = 0` and no
+/// `r_k > 0`) the constraints are infeasible and `p` is the culprit.
+///
+/// # Cost and allocation
+/// [`DenseQpSolver::new`] sizes every buffer. A solve with the same dimensions does not touch
+/// the heap. `H` is factorised only when it differs (bitwise) from the previous solve's `H`;
+/// a diagonal `H` (the planner's `H = I`) skips the Cholesky altogether.
+///
+/// # Warm start
+/// With [`DenseQpSettings::warm_start`], the constraints active at the previous solution are
+/// preferred when choosing the next violated constraint. Any choice of a violated constraint
+/// keeps the method correct (Goldfarb & Idnani, section 3); preferring the previous active set
+/// makes a re-solve of a slightly changed problem add its active constraints first and
+/// typically avoids drops.
+///
+/// `H` must be positive definite.
+///
+/// # Errors (from [`QpSolver::solve`])
+/// Validation errors of [`QpProblem::validate`], and [`CoreError::Singular`] (`"qp.h"`) when
+/// `H` is not numerically positive definite.
+#[derive(Debug, Clone)]
+pub struct DenseQpSolver {
+    settings: DenseQpSettings,
+    n: usize,
+    n_eq: usize,
+    n_in: usize,
+    /// Copy of the last factorised `H` and its inverse Cholesky factor `J0 = L^{-T}`.
+    h_cache: DMatrix<f64>,
+    j0: DMatrix<f64>,
+    h_cached: bool,
+    /// Scratch for the Cholesky factor `L`.
+    l: DMatrix<f64>,
+    /// `J = L^{-T} Q`, `n x n`, column-major.
+    j: DMatrix<f64>,
+    /// Upper-triangular `R`, `n x n` (only the leading `q x q` block is meaningful).
+    r: DMatrix<f64>,
+    d: DVector<f64>,
+    z: DVector<f64>,
+    rr: DVector<f64>,
+    np: DVector<f64>,
+    /// Multipliers of the active constraints.
+    u: DVector<f64>,
+    /// Active constraint ids (see `decode`).
+    active: Vec<usize>,
+    /// Previous solution's active set (warm start).
+    previous: Vec<usize>,
+    /// Residuals of `A_in x - b_in`.
+    s: DVector<f64>,
+}
+
+impl DenseQpSolver {
+    /// A solver preallocated for `n` variables, `n_eq` equalities and `n_in` inequalities, with
+    /// default settings.
+    #[must_use]
+    pub fn new(n: usize, n_eq: usize, n_in: usize) -> Self {
+        Self::with_settings(n, n_eq, n_in, DenseQpSettings::default())
+    }
+
+    /// Like [`DenseQpSolver::new`] with explicit settings.
+    #[must_use]
+    pub fn with_settings(n: usize, n_eq: usize, n_in: usize, settings: DenseQpSettings) -> Self {
+        Self {
+            settings,
+            n,
+            n_eq,
+            n_in,
+            h_cache: DMatrix::zeros(n, n),
+            j0: DMatrix::zeros(n, n),
+            h_cached: false,
+            l: DMatrix::zeros(n, n),
+            j: DMatrix::zeros(n, n),
+            r: DMatrix::zeros(n, n),
+            d: DVector::zeros(n),
+            z: DVector::zeros(n),
+            rr: DVector::zeros(n),
+            np: DVector::zeros(n),
+            u: DVector::zeros(n),
+            active: Vec::with_capacity(n),
+            previous: Vec::with_capacity(n),
+            s: DVector::zeros(n_in),
+        }
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &DenseQpSettings {
+        &self.settings
+    }
+
+    /// Mutable settings (take effect at the next solve).
+    pub fn settings_mut(&mut self) -> &mut DenseQpSettings {
+        &mut self.settings
+    }
+
+    /// Forgets the warm-start active set and the cached factorisation of `H`.
+    pub fn reset(&mut self) {
+        self.previous.clear();
+        self.h_cached = false;
+    }
+
+    /// The active constraints of the last solve with their Lagrange multipliers `u_k`, such
+    /// that at a solution `H x + g = sum_k u_k n_k` with `n_k` the row of `A_eq` / `A_in`,
+    /// `e_i` for `Lower(i)` and `-e_i` for `Upper(i)`; `u_k >= 0` for every inequality and
+    /// bound. Inactive constraints have zero multipliers.
+    pub fn active_set(&self) -> impl Iterator<Item = (QpConstraint, f64)> + '_ {
+        self.active
+            .iter()
+            .enumerate()
+            .map(|(k, &id)| (self.decode(id), self.u[k]))
+    }
+
+    fn decode(&self, id: usize) -> QpConstraint {
+        let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
+        if id < ne {
+            QpConstraint::Eq(id)
+        } else if id < ne + ni {
+            QpConstraint::Ineq(id - ne)
+        } else if id < ne + ni + n {
+            QpConstraint::Lower(id - ne - ni)
+        } else {
+            QpConstraint::Upper(id - ne - ni - n)
+        }
+    }
+
+    /// Resizes the buffers (allocates) when the problem's dimensions differ from the current
+    /// ones.
+    fn ensure_dims(&mut self, n: usize, n_eq: usize, n_in: usize) {
+        if n != self.n || n_eq != self.n_eq || n_in != self.n_in {
+            *self = Self::with_settings(n, n_eq, n_in, self.settings);
+        }
+    }
+
+    /// Computes `J0 = L^{-T}` for `H = L L^T` (or reuses it when `H` is unchanged).
+    fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), CoreError> {
+        let n = self.n;
+        if self.h_cached && self.h_cache.as_slice() == h.as_slice() {
+            return Ok(());
+        }
+        self.h_cached = false;
+        let hs = h.as_slice();
+        let mut diagonal = true;
+        'outer: for c in 0..n {
+            for r in 0..n {
+                if r != c && hs[c * n + r] != 0.0 {
+                    diagonal = false;
+                    break 'outer;
+                }
+            }
+        }
+        let singular = CoreError::Singular {
+            what: "qp.h (not positive definite)",
+        };
+        let j0 = self.j0.as_mut_slice();
+        j0.fill(0.0);
+        if diagonal {
+            for i in 0..n {
+                let hii = hs[i * n + i];
+                if !(hii > 0.0) {
+                    return Err(singular);
+                }
+                j0[i * n + i] = 1.0 / hii.sqrt();
+            }
+        } else {
+            let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
+            let l = self.l.as_mut_slice();
+            l.fill(0.0);
+            // Cholesky H = L L^T, column by column (lower triangle of H is read).
+            for c in 0..n {
+                let mut diag = hs[c * n + c];
+                for k in 0..c {
+                    diag -= l[k * n + c] * l[k * n + c];
+                }
+                if !(diag > 1e-14 * scale) {
+                    return Err(singular);
+                }
+                let lcc = diag.sqrt();
+                l[c * n + c] = lcc;
+                for r in (c + 1)..n {
+                    let mut v = hs[c * n + r];
+                    for k in 0..c {
+                        v -= l[k * n + r] * l[k * n + c];
+                    }
+                    l[c * n + r] = v / lcc;
+                }
+            }
+            // J0 = L^{-T}: column c of L^{-1} (forward substitution) is row c of J0.
+            for c in 0..n {
+                for r in c..n {
+                    let mut v = if r == c { 1.0 } else { 0.0 };
+                    for k in c..r {
+                        // y_k = (L^{-1})_{k c} = J0_{c k}
+                        v -= l[k * n + r] * j0[k * n + c];
+                    }
+                    j0[r * n + c] = v / l[r * n + r];
+                }
+            }
+        }
+        self.h_cache.copy_from(h);
+        self.h_cached = true;
+        Ok(())
+    }
+
+    /// Loads the normal of constraint `id` into `np` and returns its right-hand side.
+    fn load_normal(&mut self, p: &QpProblem, id: usize) -> f64 {
+        let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
+        let np = self.np.as_mut_slice();
+        if id < ne {
+            for k in 0..n {
+                np[k] = p.a_eq[(id, k)];
+            }
+            p.b_eq[id]
+        } else if id < ne + ni {
+            let i = id - ne;
+            for k in 0..n {
+                np[k] = p.a_in[(i, k)];
+            }
+            p.b_in[i]
+        } else if id < ne + ni + n {
+            let i = id - ne - ni;
+            np.fill(0.0);
+            np[i] = 1.0;
+            p.lb[i]
+        } else {
+            let i = id - ne - ni - n;
+            np.fill(0.0);
+            np[i] = -1.0;
+            -p.ub[i]
+        }
+    }
+
+    /// `d = J^T n_p`, `z = J_2 d_2`, `r = R^{-1} d_1`; returns `(||d_2||^2, ||d||^2)`.
+    fn directions(&mut self, q: usize) -> (f64, f64) {
+        let n = self.n;
+        let j = self.j.as_slice();
+        let np = self.np.as_slice();
+        let d = self.d.as_mut_slice();
+        let mut dd = 0.0;
+        let mut dd2 = 0.0;
+        for c in 0..n {
+            let col = &j[c * n..(c + 1) * n];
+            let mut v = 0.0;
+            for k in 0..n {
+                v += col[k] * np[k];
+            }
+            d[c] = v;
+            dd += v * v;
+            if c >= q {
+                dd2 += v * v;
+            }
+        }
+        let z = self.z.as_mut_slice();
+        z.fill(0.0);
+        for c in q..n {
+            let col = &j[c * n..(c + 1) * n];
+            let dc = d[c];
+            for k in 0..n {
+                z[k] += col[k] * dc;
+            }
+        }
+        let r = self.r.as_slice();
+        let rr = self.rr.as_mut_slice();
+        for i in (0..q).rev() {
+            let mut v = d[i];
+            for k in (i + 1)..q {
+                v -= r[k * n + i] * rr[k];
+            }
+            rr[i] = v / r[i * n + i];
+        }
+        (dd2, dd)
+    }
+
+    /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`.
+    fn add_constraint(&mut self, q: usize) {
+        let n = self.n;
+        let d = self.d.as_mut_slice();
+        let j = self.j.as_mut_slice();
+        for i in (q..n.saturating_sub(1)).rev() {
+            let (a, b) = (d[i], d[i + 1]);
+            if b == 0.0 {
+                continue;
+            }
+            let (c, s, h) = givens(a, b);
+            d[i] = h;
+            d[i + 1] = 0.0;
+            rotate_columns(j, n, i, c, s);
+        }
+        let r = self.r.as_mut_slice();
+        r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+    }
+
+    /// Removes active constraint at position `l` (of `q`), restoring `R` to triangular form.
+    fn drop_constraint(&mut self, l: usize, q: usize) {
+        let n = self.n;
+        let r = self.r.as_mut_slice();
+        for k in l..q - 1 {
+            r.copy_within((k + 1) * n..(k + 1) * n + k + 2, k * n);
+        }
+        let j = self.j.as_mut_slice();
+        for jj in l..q - 1 {
+            let (a, b) = (r[jj * n + jj], r[jj * n + jj + 1]);
+            if b == 0.0 {
+                continue;
+            }
+            let (c, s, h) = givens(a, b);
+            r[jj * n + jj] = h;
+            r[jj * n + jj + 1] = 0.0;
+            for k in (jj + 1)..q - 1 {
+                let (x, y) = (r[k * n + jj], r[k * n + jj + 1]);
+                r[k * n + jj] = c * x + s * y;
+                r[k * n + jj + 1] = -s * x + c * y;
+            }
+            rotate_columns(j, n, jj, c, s);
+        }
+        self.active.remove(l);
+        let u = self.u.as_mut_slice();
+        u.copy_within(l + 1..q, l);
+    }
+
+    /// Residual of inequality-type constraint `id` (ineq row or bound) at `x`, using `self.s`
+    /// for rows; returns `(residual, threshold)`.
+    #[inline]
+    fn ineq_residual(&self, p: &QpProblem, x: &[f64], id: usize) -> (f64, f64) {
+        let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
+        let tol = self.settings.tolerance;
+        if id < ne + ni {
+            let i = id - ne;
+            (self.s[i], tol * (1.0 + p.b_in[i].abs()))
+        } else if id < ne + ni + n {
+            let i = id - ne - ni;
+            (x[i] - p.lb[i], tol * (1.0 + p.lb[i].abs()))
+        } else {
+            let i = id - ne - ni - n;
+            (p.ub[i] - x[i], tol * (1.0 + p.ub[i].abs()))
+        }
+    }
+
+    /// Recomputes `s = A_in x - b_in` and returns the most violated inactive inequality or bound.
+    fn most_violated(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
+        let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
+        let s = self.s.as_mut_slice();
+        let a = p.a_in.as_slice();
+        s.copy_from_slice(p.b_in.as_slice());
+        for v in s.iter_mut() {
+            *v = -*v;
+        }
+        for c in 0..n {
+            let col = &a[c * ni..(c + 1) * ni];
+            let xc = x[c];
+            for (v, &aij) in s.iter_mut().zip(col) {
+                *v += aij * xc;
+            }
+        }
+        let mut best: Option<(usize, f64)> = None;
+        if self.settings.warm_start {
+            for &id in &self.previous {
+                if id < ne || self.active.contains(&id) {
+                    continue;
+                }
+                let (res, thr) = self.ineq_residual(p, x, id);
+                if res < -thr && best.is_none_or(|(_, b)| res < b) {
+                    best = Some((id, res));
+                }
+            }
+            if best.is_some() {
+                return best;
+            }
+        }
+        let tol = self.settings.tolerance;
+        let b = p.b_in.as_slice();
+        let mut best_v = 0.0;
+        let mut best_id = usize::MAX;
+        for (i, &v) in self.s.iter().enumerate() {
+            if v < best_v && v < -tol * (1.0 + b[i].abs()) && !self.active.contains(&(ne + i)) {
+                best_v = v;
+                best_id = ne + i;
+            }
+        }
+        for i in 0..n {
+            let lo = x[i] - p.lb[i];
+            if lo < best_v
+                && lo < -tol * (1.0 + p.lb[i].abs())
+                && !self.active.contains(&(ne + ni + i))
+            {
+                best_v = lo;
+                best_id = ne + ni + i;
+            }
+            let up = p.ub[i] - x[i];
+            if up < best_v
+                && up < -tol * (1.0 + p.ub[i].abs())
+                && !self.active.contains(&(ne + ni + n + i))
+            {
+                best_v = up;
+                best_id = ne + ni + n + i;
+            }
+        }
+        (best_id != usize::MAX).then_some((best_id, best_v))
+    }
+
+    fn finish(&mut self, p: &QpProblem, x: &DVector<f64>, status: QpStatus, it: usize) -> QpOutput {
+        if status == QpStatus::Solved {
+            self.previous.clear();
+            self.previous.extend_from_slice(&self.active);
+        }
+        QpOutput {
+            status,
+            objective: p.objective(x),
+            iterations: it,
+        }
+    }
+}
+
+/// Givens rotation `(c, s)` with `c a + s b = h`, `-s a + c b = 0`.
+#[inline]
+fn givens(a: f64, b: f64) -> (f64, f64, f64) {
+    let mut h = (a * a + b * b).sqrt();
+    if !h.is_finite() || h == 0.0 {
+        h = a.hypot(b);
+    }
+    (a / h, b / h, h)
+}
+
+/// Applies the rotation to columns `i` and `i + 1` of the column-major `n x n` matrix `m`.
+#[inline]
+fn rotate_columns(m: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
+    let (left, right) = m.split_at_mut((i + 1) * n);
+    let ci = &mut left[i * n..];
+    let ci1 = &mut right[..n];
+    for (a, b) in ci.iter_mut().zip(ci1.iter_mut()) {
+        let (x, y) = (*a, *b);
+        *a = c * x + s * y;
+        *b = -s * x + c * y;
+    }
+}
+
+impl QpSolver for DenseQpSolver {
+    fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<QpOutput, CoreError> {
+        p.validate()?;
+        let (n, ne) = (p.n(), p.n_eq());
+        self.ensure_dims(n, ne, p.n_in());
+        if x.len() != n {
+            *x = DVector::zeros(n);
+        }
+        self.factor(&p.h)?;
+        self.j.copy_from(&self.j0);
+        self.active.clear();
+        let tol = self.settings.tolerance;
+        let max_it = self.settings.max_iterations;
+
+        // Unconstrained minimum x = -J0 J0^T g.
+        {
+            let j0 = self.j0.as_slice();
+            let g = p.g.as_slice();
+            let d = self.d.as_mut_slice();
+            for c in 0..n {
+                d[c] = (0..n).map(|k| j0[c * n + k] * g[k]).sum();
+            }
+            let xs = x.as_mut_slice();
+            xs.fill(0.0);
+            for c in 0..n {
+                for k in 0..n {
+                    xs[k] -= j0[c * n + k] * d[c];
+                }
+            }
+        }
+
+        let mut it = 0usize;
+        let mut q = 0usize;
+        // Equalities: full steps, never dropped.
+        for i in 0..ne {
+            let b = self.load_normal(p, i);
+            let (dd2, dd) = self.directions(q);
+            let s = self.np.dot(x) - b;
+            if dd2 <= (DEPENDENCE_TOL * DEPENDENCE_TOL) * dd {
+                if s.abs() <= tol * (1.0 + b.abs()) {
+                    continue; // redundant with the equalities already active
+                }
+                let status = QpStatus::Infeasible {
+                    constraint: QpConstraint::Eq(i),
+                    violation: s.abs(),
+                };
+                return Ok(self.finish(p, x, status, it));
+            }
+            let t = -s / dd2;
+            x.axpy(t, &self.z, 1.0);
+            for k in 0..q {
+                self.u[k] -= t * self.rr[k];
+            }
+            self.add_constraint(q);
+            self.u[q] = t;
+            self.active.push(i);
+            q += 1;
+            it += 1;
+        }
+        let q_eq = q;
+
+        loop {
+            let Some((pid, mut sp)) = self.most_violated(p, x.as_slice()) else {
+                return Ok(self.finish(p, x, QpStatus::Solved, it));
+            };
+            let b = self.load_normal(p, pid);
+            let _ = b;
+            let mut u_new = 0.0;
+            loop {
+                it += 1;
+                if it > max_it {
+                    return Ok(self.finish(p, x, QpStatus::MaxIterations, it));
+                }
+                let (dd2, dd) = self.directions(q);
+                // Partial (dual) step: the active inequality that would lose dual feasibility.
+                let mut t1 = f64::INFINITY;
+                let mut l = usize::MAX;
+                for k in q_eq..q {
+                    let rk = self.rr[k];
+                    if rk > 0.0 {
+                        let v = self.u[k] / rk;
+                        if v < t1 {
+                            t1 = v;
+                            l = k;
+                        }
+                    }
+                }
+                let full = dd2 > (DEPENDENCE_TOL * DEPENDENCE_TOL) * dd && dd2 > 0.0;
+                if !full {
+                    if l == usize::MAX {
+                        let status = QpStatus::Infeasible {
+                            constraint: self.decode(pid),
+                            violation: -sp,
+                        };
+                        return Ok(self.finish(p, x, status, it));
+                    }
+                    // Dual step only: x does not move.
+                    for k in 0..q {
+                        self.u[k] -= t1 * self.rr[k];
+                    }
+                    u_new += t1;
+                    self.drop_constraint(l, q);
+                    q -= 1;
+                    continue;
+                }
+                let t2 = -sp / dd2;
+                let t = t1.min(t2);
+                if !t.is_finite() {
+                    return Ok(self.finish(p, x, QpStatus::NumericalError, it));
+                }
+                x.axpy(t, &self.z, 1.0);
+                for k in 0..q {
+                    self.u[k] -= t * self.rr[k];
+                }
+                u_new += t;
+                if t2 <= t1 {
+                    self.add_constraint(q);
+                    self.u[q] = u_new;
+                    self.active.push(pid);
+                    q += 1;
+                    break;
+                }
+                sp += t * dd2;
+                self.drop_constraint(l, q);
+                q -= 1;
+            }
+            if !x.iter().all(|v| v.is_finite()) {
+                return Ok(self.finish(p, x, QpStatus::NumericalError, it));
+            }
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! The QP problem type shared by every solver.
+
+use super::QpConstraint;
+use crate::CoreError;
+use nalgebra::{DMatrix, DVector};
+
+/// A convex quadratic program
+///
+/// ```text
+/// minimise    1/2 x^T H x + g^T x
+/// subject to  A_eq x  = b_eq        (n_eq rows)
+///             A_in x >= b_in        (n_in rows)
+///             lb <= x <= ub         (elementwise; -inf / +inf when absent)
+/// ```
+///
+/// with `n` variables. Matrices are dense and column-major (nalgebra). `H` must be symmetric;
+/// the dense solver needs it positive definite, clarabel positive semi-definite.
+///
+/// Fields are public so that a caller can fill a problem in place once and re-solve it with
+/// new data (the planner's and the controller's pattern); call [`QpProblem::validate`] (every
+/// solver does) to check it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QpProblem {
+    /// Hessian `H`, `n x n`, symmetric.
+    pub h: DMatrix<f64>,
+    /// Linear cost `g`, length `n`.
+    pub g: DVector<f64>,
+    /// Equality matrix `A_eq`, `n_eq x n`.
+    pub a_eq: DMatrix<f64>,
+    /// Equality right-hand side `b_eq`, length `n_eq`.
+    pub b_eq: DVector<f64>,
+    /// Inequality matrix `A_in`, `n_in x n` (constraint `A_in x >= b_in`).
+    pub a_in: DMatrix<f64>,
+    /// Inequality right-hand side `b_in`, length `n_in`.
+    pub b_in: DVector<f64>,
+    /// Lower bounds, length `n`; `-inf` where absent.
+    pub lb: DVector<f64>,
+    /// Upper bounds, length `n`; `+inf` where absent.
+    pub ub: DVector<f64>,
+}
+
+impl QpProblem {
+    /// A problem with `n` variables, `n_eq` equality and `n_in` inequality rows: `H = I`,
+    /// everything else zero, no bounds (`lb = -inf`, `ub = +inf`).
+    #[must_use]
+    pub fn new(n: usize, n_eq: usize, n_in: usize) -> Self {
+        Self {
+            h: DMatrix::identity(n, n),
+            g: DVector::zeros(n),
+            a_eq: DMatrix::zeros(n_eq, n),
+            b_eq: DVector::zeros(n_eq),
+            a_in: DMatrix::zeros(n_in, n),
+            b_in: DVector::zeros(n_in),
+            lb: DVector::from_element(n, f64::NEG_INFINITY),
+            ub: DVector::from_element(n, f64::INFINITY),
+        }
+    }
+
+    /// Number of variables `n` (the size of `g`).
+    #[must_use]
+    pub fn n(&self) -> usize {
+        self.g.len()
+    }
+
+    /// Number of equality rows.
+    #[must_use]
+    pub fn n_eq(&self) -> usize {
+        self.b_eq.len()
+    }
+
+    /// Number of inequality rows.
+    #[must_use]
+    pub fn n_in(&self) -> usize {
+        self.b_in.len()
+    }
+
+    /// Checks dimensions, finiteness (infinities are allowed only as absent bounds:
+    /// `lb = -inf`, `ub = +inf`) and symmetry of `H` (relative tolerance `1e-9`).
+    ///
+    /// Allocation-free; cost `O(n^2 + (n_eq + n_in) n)`.
+    ///
+    /// # Errors
+    /// - [`CoreError::DimensionMismatch`] naming the mis-sized field (`"qp.h"`, `"qp.a_in"`...),
+    ///   with the expected and actual size of the first mismatching dimension;
+    /// - [`CoreError::NonFinite`] naming the field and the column-major flat index of the first
+    ///   NaN/inf entry (for bounds: NaN, `lb = +inf` or `ub = -inf`);
+    /// - [`CoreError::InvalidParameter`] (`name = "qp.h"`) when `H` is not symmetric.
+    pub fn validate(&self) -> Result<(), CoreError> {
+        let n = self.n();
+        let dims: [(&'static str, usize, usize); 9] = [
+            ("qp.h.rows", n, self.h.nrows()),
+            ("qp.h.cols", n, self.h.ncols()),
+            ("qp.a_eq.rows", self.n_eq(), self.a_eq.nrows()),
+            ("qp.a_eq.cols", n, self.a_eq.ncols()),
+            ("qp.a_in.rows", self.n_in(), self.a_in.nrows()),
+            ("qp.a_in.cols", n, self.a_in.ncols()),
+            ("qp.lb", n, self.lb.len()),
+            ("qp.ub", n, self.ub.len()),
+            ("qp.g", n, self.g.len()),
+        ];
+        for (what, expected, got) in dims {
+            if expected != got {
+                return Err(CoreError::DimensionMismatch {
+                    what,
+                    expected,
+                    got,
+                });
+            }
+        }
+        check_finite("qp.h", self.h.as_slice())?;
+        check_finite("qp.g", self.g.as_slice())?;
+        check_finite("qp.a_eq", self.a_eq.as_slice())?;
+        check_finite("qp.b_eq", self.b_eq.as_slice())?;
+        check_finite("qp.a_in", self.a_in.as_slice())?;
+        check_finite("qp.b_in", self.b_in.as_slice())?;
+        for (i, &l) in self.lb.iter().enumerate() {
+            if l.is_nan() || l == f64::INFINITY {
+                return Err(CoreError::NonFinite {
+                    what: "qp.lb",
+                    index: i,
+                });
+            }
+        }
+        for (i, &u) in self.ub.iter().enumerate() {
+            if u.is_nan() || u == f64::NEG_INFINITY {
+                return Err(CoreError::NonFinite {
+                    what: "qp.ub",
+                    index: i,
+                });
+            }
+        }
+        for j in 0..n {
+            for i in (j + 1)..n {
+                let a = self.h[(i, j)];
+                let b = self.h[(j, i)];
+                let asym = (a - b).abs();
+                if asym > 1e-9 * (1.0 + a.abs().max(b.abs())) {
+                    return Err(CoreError::InvalidParameter {
+                        name: "qp.h",
+                        value: asym,
+                        reason: "H must be symmetric (|H_ij - H_ji| is shown)",
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The objective `1/2 x^T H x + g^T x`.
+    ///
+    /// # Panics
+    /// If `x.len() != self.n()` (a caller bug).
+    #[must_use]
+    pub fn objective(&self, x: &DVector<f64>) -> f64 {
+        assert_eq!(
+            x.len(),
+            self.n(),
+            "QpProblem::objective: x has the wrong length"
+        );
+        let mut f = 0.0;
+        let n = self.n();
+        for j in 0..n {
+            let mut hx = 0.0;
+            for i in 0..n {
+                hx += self.h[(i, j)] * x[i];
+            }
+            f += x[j] * (0.5 * hx + self.g[j]);
+        }
+        f
+    }
+
+    /// Signed residual of one constraint at `x`, positive or zero when it holds:
+    /// `A_in[i] x - b_in[i]`, `x[i] - lb[i]`, `ub[i] - x[i]`, and `-|A_eq[i] x - b_eq[i]|` for
+    /// an equality (never positive). `+inf` for an absent bound.
+    ///
+    /// # Panics
+    /// If the index is out of range or `x.len() != self.n()` (caller bugs).
+    #[must_use]
+    pub fn residual(&self, constraint: QpConstraint, x: &DVector<f64>) -> f64 {
+        assert_eq!(
+            x.len(),
+            self.n(),
+            "QpProblem::residual: x has the wrong length"
+        );
+        match constraint {
+            QpConstraint::Eq(i) => -(self.a_eq.row(i).dot(&x.transpose()) - self.b_eq[i]).abs(),
+            QpConstraint::Ineq(i) => self.a_in.row(i).dot(&x.transpose()) - self.b_in[i],
+            QpConstraint::Lower(i) => x[i] - self.lb[i],
+            QpConstraint::Upper(i) => self.ub[i] - x[i],
+        }
+    }
+
+    /// The most violated constraint at `x` and its violation (`>= 0`; `0` and `None` when every
+    /// constraint holds exactly or with slack).
+    ///
+    /// # Panics
+    /// If `x.len() != self.n()` (a caller bug).
+    #[must_use]
+    pub fn max_violation(&self, x: &DVector<f64>) -> (Option<QpConstraint>, f64) {
+        let mut worst = (None, 0.0);
+        let all = (0..self.n_eq())
+            .map(QpConstraint::Eq)
+            .chain((0..self.n_in()).map(QpConstraint::Ineq))
+            .chain((0..self.n()).map(QpConstraint::Lower))
+            .chain((0..self.n()).map(QpConstraint::Upper));
+        for c in all {
+            let v = -self.residual(c, x);
+            if v > worst.1 {
+                worst = (Some(c), v);
+            }
+        }
+        worst
+    }
+}
+
+/// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
+fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
+    // Fast path: the sum of finite numbers is finite unless it overflows; only then (or when
+    // there really is a NaN/inf) is the slower search run.
+    let sum: f64 = data.iter().sum();
+    if sum.is_finite() {
+        return Ok(());
+    }
+    match data.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(CoreError::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}
