@@ -4,5 +4,17 @@
 //! `magneto-model`, exact Coulomb friction cones, switchable magnetic adhesion, panels, slopes
 //! and non-coplanar structures, and the sensors a controller may read.
 //!
-//! Work in progress: see issue "climb-sim".
+//! See `docs/simulator.md` for the model, the solver and its measured error.
 #![warn(missing_docs)]
+
+pub mod error;
+pub mod magnet;
+pub mod panel;
+pub mod scene;
+pub mod solver;
+
+pub use error::SimError;
+pub use magnet::MagnetLaw;
+pub use panel::Panel;
+pub use scene::{Scene, SceneSpec};
+pub use solver::{ContactSolver, SolveStatus, SolverSettings};

@@ -1,0 +1,530 @@
+//! The contact solver: exact Coulomb friction (second-order cone, maximal dissipation) and
+//! unilateral constraints on a Delassus matrix, by blocked Gauss-Seidel with an exact local solve.
+//!
+//! # Problem
+//! Given the Delassus matrix `W = J M~^-1 J^T` (m x m, symmetric positive semi-definite) and the
+//! free constraint velocity `b` (m/s, including the stabilisation bias), find impulses `lambda`
+//! (N s) and constraint velocities `u = W lambda + b` such that every block satisfies its law:
+//!
+//! - **contact** block `i` (3 rows, components `(t1, t2, n)` in the contact frame `C`, friction
+//!   coefficient `mu_i`), Coulomb's law with the exact cone
+//!   `K_i = { ||lambda_t|| <= mu_i lambda_n }`:
+//!   * take-off: `lambda_i = 0`, `u_n >= 0`;
+//!   * stick: `lambda_i` in `K_i`, `u_i = 0`;
+//!   * slide: `||lambda_t|| = mu_i lambda_n > 0`, `u_n = 0`, `lambda_t = -mu_i lambda_n u_t/||u_t||`
+//!     (maximal dissipation).
+//!
+//!   Equivalently (De Saxce), `K_i* ∋ u_i + mu_i ||u_t|| e_n ⟂ lambda_i ∈ K_i`.
+//! - **unilateral** block (1 row: a joint position limit): `0 <= lambda ⟂ u >= 0`.
+//!
+//! # Method
+//! Blocked (non-linear) Gauss-Seidel: sweep the blocks, solving each block's law *exactly* with
+//! the others frozen, until the largest velocity change `||W_ii d lambda_i||_inf` of a sweep falls
+//! below [`SolverSettings::tolerance`]. The local contact problem (3x3 SPD `W_ii = A`, velocity
+//! `r` of the other impulses) is solved in closed form up to one scalar root:
+//! 1. `r_n >= 0`: take-off, `lambda = 0`;
+//! 2. `lambda = -A^-1 r` if it lies in the cone: stick (`u_i = 0` to rounding);
+//! 3. otherwise slide: with `lambda = lambda_n (mu d, 1)`, `d = (cos th, sin th)`, the condition
+//!    `u_n = 0` gives `lambda_n(th) = -r_n / (A_nn + mu A_nt d)` and the remaining condition is that
+//!    the tangential velocity `u_t(th)` is anti-parallel to `d`: the scalar root
+//!    `d x u_t(th) = 0` with `d . u_t <= 0`, bracketed on 24 angles starting from the warm-start
+//!    direction and refined by the Illinois method to `1e-14` rad.
+//!
+//! The solution is exact when the iteration has converged; [`ContactSolver::coulomb_residual`]
+//! measures the distance to the exact law (the natural-map residual in m/s), and the tests
+//! compare the result with clarabel solving the equivalent SOCP fixed point (Acary et al. 2011:
+//! the Coulomb solution minimises `1/2 l^T W l + (b + s)^T l` over the cones with
+//! `s_i = mu_i ||u_t,i|| e_n`).
+//!
+//! Gauss-Seidel is chosen over an interior-point method because it warm-starts perfectly (a
+//! standing robot re-converges in a few sweeps), never allocates, and its local solve is exact,
+//! so a sticking contact has exactly zero velocity (no regularisation, no soft contact).
+
+use nalgebra::{Matrix3, Vector3};
+
+/// Settings of [`ContactSolver::solve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverSettings {
+    /// Maximum Gauss-Seidel sweeps (default 500).
+    pub max_iterations: usize,
+    /// Convergence threshold on the largest per-block velocity change of a sweep, m/s
+    /// (default `1e-10`).
+    pub tolerance: f64,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 500,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// Outcome of a solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SolveStatus {
+    /// No constraint rows.
+    Empty,
+    /// Converged after `iterations` sweeps.
+    Converged {
+        /// Sweeps performed.
+        iterations: usize,
+    },
+    /// Stopped at the sweep cap; `change` is the last sweep's largest velocity change, m/s.
+    MaxIterations {
+        /// Sweeps performed.
+        iterations: usize,
+        /// Largest velocity change of the last sweep, m/s.
+        change: f64,
+    },
+}
+
+/// Kind of a block of rows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BlockKind {
+    /// A frictional contact: 3 rows `(t1, t2, n)` with friction coefficient `mu >= 0`.
+    Contact {
+        /// Friction coefficient.
+        mu: f64,
+    },
+    /// A unilateral constraint: 1 row, `0 <= lambda ⟂ u >= 0`.
+    Unilateral,
+}
+
+impl BlockKind {
+    /// Number of rows of the block.
+    #[must_use]
+    pub fn rows(&self) -> usize {
+        match self {
+            Self::Contact { .. } => 3,
+            Self::Unilateral => 1,
+        }
+    }
+}
+
+/// A block of rows `start .. start + kind.rows()`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Block {
+    /// First row.
+    pub start: usize,
+    /// Kind of block.
+    pub kind: BlockKind,
+}
+
+/// Preallocated workspace and solver for one constraint problem per step.
+///
+/// Use: [`clear`](Self::clear), [`push`](Self::push) the blocks, fill
+/// [`w_mut`](Self::w_mut) (row-major `m x m`), [`b_mut`](Self::b_mut) and optionally a warm
+/// start in [`lambda_mut`](Self::lambda_mut), then [`solve`](Self::solve). Nothing allocates
+/// after [`ContactSolver::with_capacity`].
+#[derive(Debug, Clone)]
+pub struct ContactSolver {
+    capacity: usize,
+    m: usize,
+    blocks: Vec<Block>,
+    w: Vec<f64>,
+    b: Vec<f64>,
+    lambda: Vec<f64>,
+    u: Vec<f64>,
+    inv: Vec<Matrix3<f64>>,
+}
+
+impl ContactSolver {
+    /// A solver for at most `capacity` rows.
+    #[must_use]
+    pub fn with_capacity(capacity: usize) -> Self {
+        Self {
+            capacity,
+            m: 0,
+            blocks: Vec::with_capacity(capacity),
+            w: vec![0.0; capacity * capacity],
+            b: vec![0.0; capacity],
+            lambda: vec![0.0; capacity],
+            u: vec![0.0; capacity],
+            inv: vec![Matrix3::zeros(); capacity],
+        }
+    }
+
+    /// Removes all blocks.
+    pub fn clear(&mut self) {
+        self.m = 0;
+        self.blocks.clear();
+    }
+
+    /// Appends a block and returns its first row, or `None` if the capacity would be exceeded.
+    /// Its warm start is zero.
+    pub fn push(&mut self, kind: BlockKind) -> Option<usize> {
+        let start = self.m;
+        if start + kind.rows() > self.capacity {
+            return None;
+        }
+        self.blocks.push(Block { start, kind });
+        self.m += kind.rows();
+        for k in start..self.m {
+            self.lambda[k] = 0.0;
+        }
+        Some(start)
+    }
+
+    /// Number of rows `m`.
+    #[must_use]
+    pub fn rows(&self) -> usize {
+        self.m
+    }
+
+    /// The blocks in row order.
+    #[must_use]
+    pub fn blocks(&self) -> &[Block] {
+        &self.blocks
+    }
+
+    /// Delassus matrix `W`, row-major `m x m` (1/kg, m/(N s) for contact rows).
+    pub fn w_mut(&mut self) -> &mut [f64] {
+        let m = self.m;
+        &mut self.w[..m * m]
+    }
+
+    /// Delassus matrix `W`, row-major `m x m`.
+    #[must_use]
+    pub fn w(&self) -> &[f64] {
+        &self.w[..self.m * self.m]
+    }
+
+    /// Free constraint velocity `b` (m/s or rad/s), length `m`.
+    pub fn b_mut(&mut self) -> &mut [f64] {
+        &mut self.b[..self.m]
+    }
+
+    /// Free constraint velocity `b`.
+    #[must_use]
+    pub fn b(&self) -> &[f64] {
+        &self.b[..self.m]
+    }
+
+    /// Impulses `lambda` (N s or N m s): the warm start before, the solution after a solve.
+    pub fn lambda_mut(&mut self) -> &mut [f64] {
+        &mut self.lambda[..self.m]
+    }
+
+    /// Impulses `lambda` (N s or N m s) of the last solve.
+    #[must_use]
+    pub fn lambda(&self) -> &[f64] {
+        &self.lambda[..self.m]
+    }
+
+    /// Constraint velocities `u = W lambda + b` of the last solve, m/s.
+    #[must_use]
+    pub fn velocity(&self) -> &[f64] {
+        &self.u[..self.m]
+    }
+
+    fn block3(&self, s: usize) -> Matrix3<f64> {
+        let m = self.m;
+        let w = &self.w;
+        Matrix3::new(
+            w[s * m + s],
+            w[s * m + s + 1],
+            w[s * m + s + 2],
+            w[(s + 1) * m + s],
+            w[(s + 1) * m + s + 1],
+            w[(s + 1) * m + s + 2],
+            w[(s + 2) * m + s],
+            w[(s + 2) * m + s + 1],
+            w[(s + 2) * m + s + 2],
+        )
+    }
+
+    #[inline]
+    fn row_dot(&self, row: usize) -> f64 {
+        let m = self.m;
+        let wr = &self.w[row * m..row * m + m];
+        let l = &self.lambda[..m];
+        let mut acc = self.b[row];
+        for (a, b) in wr.iter().zip(l) {
+            acc += a * b;
+        }
+        acc
+    }
+
+    /// Solves the problem (see the module documentation), starting from the current `lambda`.
+    pub fn solve(&mut self, settings: &SolverSettings) -> SolveStatus {
+        let m = self.m;
+        if m == 0 {
+            return SolveStatus::Empty;
+        }
+        // Local inverses.
+        for bi in 0..self.blocks.len() {
+            let Block { start, kind } = self.blocks[bi];
+            if let BlockKind::Contact { .. } = kind {
+                let a = self.block3(start);
+                let scale = a.trace().abs().max(1e-300);
+                let inv = a.try_inverse().unwrap_or_else(|| {
+                    (a + Matrix3::identity() * (1e-12 * scale))
+                        .pseudo_inverse(0.0)
+                        .unwrap_or_else(|_| Matrix3::zeros())
+                });
+                self.inv[bi] = inv;
+            }
+        }
+        let mut status = SolveStatus::MaxIterations {
+            iterations: settings.max_iterations,
+            change: f64::INFINITY,
+        };
+        for it in 1..=settings.max_iterations {
+            let mut change: f64 = 0.0;
+            for bi in 0..self.blocks.len() {
+                let Block { start: s, kind } = self.blocks[bi];
+                match kind {
+                    BlockKind::Contact { mu } => {
+                        let a = self.block3(s);
+                        let li =
+                            Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
+                        let ui =
+                            Vector3::new(self.row_dot(s), self.row_dot(s + 1), self.row_dot(s + 2));
+                        let r = ui - a * li;
+                        let ln = solve_local(&a, &self.inv[bi], &r, mu, &li);
+                        let dv = a * (ln - li);
+                        change = change.max(dv.amax());
+                        self.lambda[s] = ln.x;
+                        self.lambda[s + 1] = ln.y;
+                        self.lambda[s + 2] = ln.z;
+                    }
+                    BlockKind::Unilateral => {
+                        let a = self.w[s * m + s];
+                        let li = self.lambda[s];
+                        let r = self.row_dot(s) - a * li;
+                        let ln = if a > 0.0 { (-r / a).max(0.0) } else { 0.0 };
+                        change = change.max((a * (ln - li)).abs());
+                        self.lambda[s] = ln;
+                    }
+                }
+            }
+            if !change.is_finite() {
+                status = SolveStatus::MaxIterations {
+                    iterations: it,
+                    change,
+                };
+                break;
+            }
+            if change <= settings.tolerance {
+                status = SolveStatus::Converged { iterations: it };
+                break;
+            }
+            status = SolveStatus::MaxIterations {
+                iterations: it,
+                change,
+            };
+        }
+        for k in 0..m {
+            self.u[k] = self.row_dot(k);
+        }
+        status
+    }
+
+    /// Distance of the current `(lambda, u)` to the exact law, m/s: the largest natural-map
+    /// residual `||A_i (lambda_i - P_K(lambda_i - A_i^-1-scaled (u_i + mu ||u_t|| e_n)))||` over the
+    /// blocks, with the scaling `rho_i = 3 / tr(A_i)`. Zero exactly at a solution.
+    #[must_use]
+    pub fn coulomb_residual(&self) -> f64 {
+        let mut worst: f64 = 0.0;
+        for blk in &self.blocks {
+            let s = blk.start;
+            match blk.kind {
+                BlockKind::Contact { mu } => {
+                    let a = self.block3(s);
+                    let rho = 3.0 / a.trace().max(1e-300);
+                    let l = Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
+                    let u = Vector3::new(self.u[s], self.u[s + 1], self.u[s + 2]);
+                    let ut = (u.x * u.x + u.y * u.y).sqrt();
+                    let us = Vector3::new(u.x, u.y, u.z + mu * ut);
+                    let p = project_cone(&(l - us * rho), mu);
+                    worst = worst.max((l - p).norm() / rho);
+                }
+                BlockKind::Unilateral => {
+                    let a = self.w[s * self.m + s].max(1e-300);
+                    let rho = 1.0 / a;
+                    let l = self.lambda[s];
+                    let p = (l - rho * self.u[s]).max(0.0);
+                    worst = worst.max((l - p).abs() / rho);
+                }
+            }
+        }
+        worst
+    }
+}
+
+/// Euclidean projection on the cone `{ ||x_t|| <= mu x_n }`, components `(t1, t2, n)`.
+#[must_use]
+pub fn project_cone(x: &Vector3<f64>, mu: f64) -> Vector3<f64> {
+    let t = (x.x * x.x + x.y * x.y).sqrt();
+    if t <= mu * x.z {
+        return *x;
+    }
+    if mu * t <= -x.z {
+        return Vector3::zeros();
+    }
+    let n = (mu * t + x.z) / (mu * mu + 1.0);
+    if t > 0.0 {
+        let k = mu * n / t;
+        Vector3::new(x.x * k, x.y * k, n)
+    } else {
+        Vector3::new(0.0, 0.0, n.max(0.0))
+    }
+}
+
+/// Exact solution of one contact's Coulomb law (see the module documentation): `a` is the
+/// 3x3 SPD block `W_ii`, `inv` its inverse, `r` the velocity due to everything but this contact,
+/// `warm` the previous impulse (sets the search start of the sliding direction).
+#[must_use]
+pub fn solve_local(
+    a: &Matrix3<f64>,
+    inv: &Matrix3<f64>,
+    r: &Vector3<f64>,
+    mu: f64,
+    warm: &Vector3<f64>,
+) -> Vector3<f64> {
+    if r.z >= 0.0 {
+        return Vector3::zeros();
+    }
+    if mu == 0.0 {
+        let ln = if a[(2, 2)] > 0.0 {
+            -r.z / a[(2, 2)]
+        } else {
+            0.0
+        };
+        return Vector3::new(0.0, 0.0, ln);
+    }
+    let stick = -(inv * r);
+    if stick.z > 0.0 && (stick.x * stick.x + stick.y * stick.y).sqrt() <= mu * stick.z {
+        return stick;
+    }
+    // Sliding: scalar root in the direction angle.
+    let eval = |th: f64| -> (f64, f64, f64, bool) {
+        let (s, c) = th.sin_cos();
+        let den = a[(2, 2)] + mu * (a[(2, 0)] * c + a[(2, 1)] * s);
+        if den <= 0.0 {
+            return (0.0, 0.0, 0.0, false);
+        }
+        let ln = -r.z / den;
+        let ut0 = ln * (mu * (a[(0, 0)] * c + a[(0, 1)] * s) + a[(0, 2)]) + r.x;
+        let ut1 = ln * (mu * (a[(1, 0)] * c + a[(1, 1)] * s) + a[(1, 2)]) + r.y;
+        let g = c * ut1 - s * ut0;
+        let dot = c * ut0 + s * ut1;
+        (g, dot, ln, true)
+    };
+    let th0 = if warm.x * warm.x + warm.y * warm.y > 0.0 {
+        warm.y.atan2(warm.x)
+    } else {
+        // Direction opposing the stick candidate's tangential velocity ~ the stick impulse.
+        stick.y.atan2(stick.x)
+    };
+    const N: usize = 24;
+    let h = std::f64::consts::TAU / N as f64;
+    // Visit intervals in order of distance from th0: [th0, th0+h], [th0-h, th0], ...
+    for k in 0..N {
+        let j = (k / 2) as f64;
+        let (lo, hi) = if k % 2 == 0 {
+            (th0 + j * h, th0 + (j + 1.0) * h)
+        } else {
+            (th0 - (j + 1.0) * h, th0 - j * h)
+        };
+        let (glo, _, _, vlo) = eval(lo);
+        let (ghi, _, _, vhi) = eval(hi);
+        if !(vlo && vhi) || glo * ghi > 0.0 {
+            continue;
+        }
+        // Illinois refinement.
+        let (mut x0, mut g0, mut x1, mut g1) = (lo, glo, hi, ghi);
+        let mut side = 0i8;
+        let mut root = 0.5 * (lo + hi);
+        for _ in 0..100 {
+            let x = if g1 != g0 {
+                (x0 * g1 - x1 * g0) / (g1 - g0)
+            } else {
+                0.5 * (x0 + x1)
+            };
+            let (gx, _, _, vx) = eval(x);
+            root = x;
+            if !vx || gx == 0.0 || (x1 - x0).abs() < 1e-14 {
+                break;
+            }
+            if gx * g1 < 0.0 {
+                x0 = x1;
+                g0 = g1;
+                x1 = x;
+                g1 = gx;
+                side = 0;
+            } else {
+                x1 = x;
+                g1 = gx;
+                if side == 1 {
+                    g0 *= 0.5;
+                }
+                side = 1;
+            }
+            if (x1 - x0).abs() < 1e-14 {
+                root = x1;
+                break;
+            }
+        }
+        let (_, dot, ln, v) = eval(root);
+        if v && dot <= 0.0 && ln >= 0.0 {
+            let (s, c) = root.sin_cos();
+            return Vector3::new(mu * ln * c, mu * ln * s, ln);
+        }
+    }
+    // No sliding root (numerically degenerate block): fall back to the cone projection of the
+    // stick impulse, which is the exact answer for an isotropic block.
+    project_cone(&stick, mu)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn projection_is_idempotent_and_in_cone() {
+        let mu = 0.6;
+        for x in [
+            Vector3::new(1.0, 0.5, 2.0),
+            Vector3::new(1.0, 0.5, 0.2),
+            Vector3::new(1.0, 0.5, -3.0),
+            Vector3::new(0.0, 0.0, -1.0),
+        ] {
+            let p = project_cone(&x, mu);
+            assert!((p.x * p.x + p.y * p.y).sqrt() <= mu * p.z + 1e-12);
+            assert_relative_eq!(project_cone(&p, mu), p, epsilon = 1e-12);
+            // Moreau: x - p is orthogonal to p.
+            assert!((x - p).dot(&p).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn isotropic_sliding_matches_closed_form() {
+        // A = diag(a, a, c): slide against r_t with ln = -r_n / c.
+        let a = Matrix3::from_diagonal(&Vector3::new(2.0, 2.0, 3.0));
+        let inv = a.try_inverse().unwrap();
+        let r = Vector3::new(3.0, -4.0, -1.5);
+        let mu = 0.5;
+        let l = solve_local(&a, &inv, &r, mu, &Vector3::zeros());
+        let ln = 0.5;
+        assert_relative_eq!(l.z, ln, epsilon = 1e-12);
+        assert_relative_eq!(l.x, -mu * ln * 0.6, epsilon = 1e-12);
+        assert_relative_eq!(l.y, mu * ln * 0.8, epsilon = 1e-12);
+        let u = a * l + r;
+        assert!(u.z.abs() < 1e-12);
+        // u_t anti-parallel to lambda_t.
+        assert!((u.x * l.y - u.y * l.x).abs() < 1e-12 && u.x * l.x + u.y * l.y < 0.0);
+    }
+
+    #[test]
+    fn sticking_has_zero_velocity() {
+        let a = Matrix3::new(2.0, 0.3, 0.1, 0.3, 1.5, 0.2, 0.1, 0.2, 3.0);
+        let inv = a.try_inverse().unwrap();
+        let r = Vector3::new(0.1, -0.1, -2.0);
+        let l = solve_local(&a, &inv, &r, 0.8, &Vector3::zeros());
+        assert!((a * l + r).norm() < 1e-14);
+    }
+}
