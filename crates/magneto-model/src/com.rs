@@ -1,0 +1,113 @@
+//! Centre of mass and its Jacobian.
+
+use crate::data::Data;
+use crate::error::ModelError;
+use crate::kinematics::{placements_pass, update_frame_placements, velocity_pass};
+use crate::model::{Model, check_vec};
+use nalgebra::{DVector, Vector3};
+
+/// Backward pass accumulating, in `data.oYcrb[i]`, the subtree mass (kg) and the subtree
+/// mass-weighted world CoM position `sum m_k p_WCk` (stored in `com`, kg m).
+fn subtree_mass_moments(model: &Model, data: &mut Data) {
+    for i in 0..model.njoints() {
+        let y = &model.inertias[i];
+        let o = &mut data.oYcrb[i];
+        o.mass = y.mass;
+        o.com = data.oMi[i].act_point(&y.com) * y.mass;
+    }
+    for i in (1..model.njoints()).rev() {
+        let p = model.parents[i];
+        let (m, c) = (data.oYcrb[i].mass, data.oYcrb[i].com);
+        data.oYcrb[p].mass += m;
+        data.oYcrb[p].com += c;
+    }
+}
+
+/// Centre of mass `p_WG` (m), written to `data.com` and returned; runs the position
+/// kinematics: `p_WG = sum_i m_i p_WCi / sum_i m_i`.
+///
+/// # Errors
+/// As [`crate::forward_kinematics`].
+pub fn center_of_mass(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) -> Result<Vector3<f64>, ModelError> {
+    model.check_q(q)?;
+    placements_pass(model, data, q);
+    update_frame_placements(model, data);
+    let mut mc = Vector3::zeros();
+    for i in 0..model.njoints() {
+        let y = &model.inertias[i];
+        mc += data.oMi[i].act_point(&y.com) * y.mass;
+    }
+    data.com = mc / data.mass;
+    Ok(data.com)
+}
+
+/// Centre of mass and its velocity (world axes, m and m/s) into `data.com` and `data.vcom`;
+/// runs the velocity kinematics.
+///
+/// # Errors
+/// As [`crate::forward_kinematics_velocity`].
+pub fn center_of_mass_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+) -> Result<(), ModelError> {
+    model.check_q(q)?;
+    check_vec("v", v, model.nv)?;
+    placements_pass(model, data, q);
+    velocity_pass(model, data, v);
+    update_frame_placements(model, data);
+    let mut mc = Vector3::zeros();
+    let mut mv = Vector3::zeros();
+    for i in 0..model.njoints() {
+        let y = &model.inertias[i];
+        let x = &data.oMi[i];
+        let vi = &data.v[i];
+        mc += x.act_point(&y.com) * y.mass;
+        mv += x.rotation * (vi.linear + vi.angular.cross(&y.com)) * y.mass;
+    }
+    data.com = mc / data.mass;
+    data.vcom = mv / data.mass;
+    Ok(())
+}
+
+/// Jacobian of the centre of mass (3 x nv, world axes) into `data.Jcom`, with `data.com`;
+/// runs the position kinematics. Column of dof `k` of joint `j` with world twist `(v0, w)`:
+/// `(m_sub v0 + w x sum_sub m p) / m_total` over the subtree of `j`.
+///
+/// # Errors
+/// As [`crate::forward_kinematics`].
+pub fn jacobian_center_of_mass(
+    model: &Model,
+    data: &mut Data,
+    q: &DVector<f64>,
+) -> Result<(), ModelError> {
+    model.check_q(q)?;
+    placements_pass(model, data, q);
+    update_frame_placements(model, data);
+    subtree_mass_moments(model, data);
+    let inv_m = 1.0 / data.mass;
+    data.com = data.oYcrb[0].com * inv_m;
+    // Free-flyer: linear columns R, angular columns w x (p_WG - p_WB) (m_sub = m_total).
+    let x0 = data.oMi[0];
+    let r = data.com - x0.translation;
+    for k in 0..3 {
+        let e = x0.rotation.column(k).into_owned();
+        data.Jcom.set_column(k, &e);
+        data.Jcom.set_column(3 + k, &e.cross(&r));
+    }
+    for j in 1..model.njoints() {
+        let x = &data.oMi[j];
+        let s = &model.subspaces[j];
+        let w = x.rotation * s.angular;
+        let v0 = x.rotation * s.linear + x.translation.cross(&w);
+        let y = &data.oYcrb[j];
+        let col = (v0 * y.mass + w.cross(&y.com)) * inv_m;
+        data.Jcom.set_column(model.joints[j].idx_v, &col);
+    }
+    Ok(())
+}

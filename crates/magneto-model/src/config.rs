@@ -1,0 +1,166 @@
+//! Configuration-space operations on the manifold `R^3 x S^3 x R^(nv-6)`.
+//!
+//! The free-flyer part moves on SE(3) with the body twist: `integrate` is
+//! `X_WB' = X_WB exp6(v_B)` (Pinocchio's convention), `difference` its inverse
+//! `v_B = log6(X_WB0^-1 X_WB1)`. Joint coordinates are Euclidean.
+
+use crate::error::ModelError;
+use crate::kinematics::base_transform;
+use crate::model::{JointKind, Model, check_vec};
+use climb_core::spatial::{Motion, Se3, exp6, log6, quat_to_xyzw};
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+use rand::Rng;
+
+fn write_base(x: &Se3, out: &mut DVector<f64>) {
+    let q = UnitQuaternion::from_matrix(&x.rotation);
+    let xyzw = quat_to_xyzw(&q);
+    for k in 0..3 {
+        out[k] = x.translation[k];
+    }
+    for k in 0..4 {
+        out[3 + k] = xyzw[k];
+    }
+}
+
+/// `q_out = q (+) v`: the configuration reached from `q` moving with velocity `v` for one
+/// second (scale `v` by `dt` for a time step). The quaternion of `q` need not be normalised;
+/// the output quaternion is unit, in the same hemisphere as the input one.
+///
+/// # Errors
+/// Size and finiteness of `q`, `v`, `q_out` ([`ModelError::DimensionMismatch`],
+/// [`ModelError::NonFinite`], [`ModelError::ZeroQuaternion`]).
+pub fn integrate(
+    model: &Model,
+    q: &DVector<f64>,
+    v: &DVector<f64>,
+    q_out: &mut DVector<f64>,
+) -> Result<(), ModelError> {
+    model.check_q(q)?;
+    check_vec("v", v, model.nv)?;
+    if q_out.len() != model.nq {
+        return Err(ModelError::DimensionMismatch {
+            what: "q_out",
+            expected: model.nq,
+            got: q_out.len(),
+        });
+    }
+    let x0 = base_transform(q);
+    let nu = Motion::new(
+        Vector3::new(v[0], v[1], v[2]),
+        Vector3::new(v[3], v[4], v[5]),
+    );
+    let x1 = x0 * exp6(&nu);
+    write_base(&x1, q_out);
+    // Keep the quaternion in the hemisphere of the input (as Pinocchio does).
+    let dot: f64 = (3..7).map(|k| q[k] * q_out[k]).sum();
+    if dot < 0.0 {
+        for k in 3..7 {
+            q_out[k] = -q_out[k];
+        }
+    }
+    for i in 0..model.nv - 6 {
+        q_out[7 + i] = q[7 + i] + v[6 + i];
+    }
+    Ok(())
+}
+
+/// `v_out = q1 (-) q0`: the velocity with `integrate(q0, v_out) = q1`.
+///
+/// # Errors
+/// Size and finiteness of `q0`, `q1`, `v_out`.
+pub fn difference(
+    model: &Model,
+    q0: &DVector<f64>,
+    q1: &DVector<f64>,
+    v_out: &mut DVector<f64>,
+) -> Result<(), ModelError> {
+    model.check_q(q0)?;
+    model.check_q(q1)?;
+    if v_out.len() != model.nv {
+        return Err(ModelError::DimensionMismatch {
+            what: "v_out",
+            expected: model.nv,
+            got: v_out.len(),
+        });
+    }
+    let x0 = base_transform(q0);
+    let x1 = base_transform(q1);
+    let nu = log6(&x0.inverse_compose(&x1));
+    for k in 0..3 {
+        v_out[k] = nu.linear[k];
+        v_out[3 + k] = nu.angular[k];
+    }
+    for i in 0..model.nv - 6 {
+        v_out[6 + i] = q1[7 + i] - q0[7 + i];
+    }
+    Ok(())
+}
+
+/// The neutral configuration: base at the origin with identity orientation, joints at 0.
+#[must_use]
+pub fn neutral(model: &Model) -> DVector<f64> {
+    let mut q = DVector::zeros(model.nq);
+    q[6] = 1.0;
+    q
+}
+
+/// A random configuration: base position uniform in `[-1, 1]^3` m, orientation uniform on
+/// SO(3), each joint uniform within its limits (`[-pi, pi]` for continuous or unlimited
+/// revolute joints, `[-1, 1]` m for unlimited prismatic joints).
+#[must_use]
+pub fn random<R: Rng + ?Sized>(model: &Model, rng: &mut R) -> DVector<f64> {
+    let mut q = DVector::zeros(model.nq);
+    for k in 0..3 {
+        q[k] = rng.random_range(-1.0..=1.0);
+    }
+    // Uniform unit quaternion (Shoemake).
+    let (u1, u2, u3): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+    let tau = std::f64::consts::TAU;
+    let (a, b) = ((1.0 - u1).sqrt(), u1.sqrt());
+    let xyzw = [
+        a * (tau * u2).sin(),
+        a * (tau * u2).cos(),
+        b * (tau * u3).sin(),
+        b * (tau * u3).cos(),
+    ];
+    for k in 0..4 {
+        q[3 + k] = xyzw[k];
+    }
+    for j in &model.joints[1..] {
+        let (lo, hi) = (
+            model.lower_position_limit[j.idx_q],
+            model.upper_position_limit[j.idx_q],
+        );
+        let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+            (lo, hi)
+        } else {
+            match j.kind {
+                JointKind::Prismatic { .. } => (-1.0, 1.0),
+                _ => (-std::f64::consts::PI, std::f64::consts::PI),
+            }
+        };
+        q[j.idx_q] = if hi > lo {
+            rng.random_range(lo..=hi)
+        } else {
+            lo
+        };
+    }
+    q
+}
+
+/// Checks that `q` is a valid configuration (size, finite, non-zero quaternion).
+///
+/// # Errors
+/// [`ModelError::DimensionMismatch`], [`ModelError::NonFinite`] naming the index,
+/// [`ModelError::ZeroQuaternion`].
+pub fn check_configuration(model: &Model, q: &DVector<f64>) -> Result<(), ModelError> {
+    model.check_q(q)
+}
+
+/// Checks that `v` is a valid velocity (size, finite).
+///
+/// # Errors
+/// [`ModelError::DimensionMismatch`], [`ModelError::NonFinite`] naming the index.
+pub fn check_velocity(model: &Model, v: &DVector<f64>) -> Result<(), ModelError> {
+    check_vec("v", v, model.nv)
+}

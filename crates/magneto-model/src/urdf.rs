@@ -1,0 +1,558 @@
+//! URDF loading (urdf-rs) into a [`Model`] with a free-flyer root.
+//!
+//! # What is read, what is ignored
+//! Links (inertial only), joints (`revolute`, `continuous`, `prismatic`, `fixed`; origin,
+//! axis, limits, dynamics). Visual and collision geometry (including `package://` meshes),
+//! materials, `<transmission>`, `<gazebo>` and any other tags are ignored and never need to
+//! exist on disk. `mimic` is ignored (the joint is loaded as an independent joint).
+//! `floating`, `planar` and `spherical` joints are rejected with
+//! [`ModelError::UnsupportedJoint`].
+//!
+//! # Tree
+//! The free-flyer joint `root_joint` is attached at the root link (or at
+//! [`UrdfOptions::root_link`]). Joints are numbered depth-first with children visited in
+//! lexicographic joint-name order (Pinocchio's order). A fixed joint merges its child link
+//! into the parent body exactly: the inertia is transformed and added
+//! ([`climb_core::spatial::Inertia`]'s `+`), and the child becomes a frame of the parent body.
+//!
+//! # Negligible bodies
+//! A link whose mass is below [`UrdfOptions::negligible_mass`] (default `1e-3` kg) and whose
+//! inertia is not physically valid (the reference Magneto URDF's `*_foot_link` bodies have
+//! 1e-6 kg and a rank-one 1e-9 inertia; its virtual base links 1e-8 kg) is accepted exactly
+//! as written, recorded as a [`LoadWarning::NegligibleBody`] in [`Model::warnings`]; with
+//! [`UrdfOptions::strict`] it is rejected. A link with no `<inertial>` (mass 0, zero inertia)
+//! is a massless frame and always accepted. Any other non-physical inertia (negative mass,
+//! zero mass with non-zero inertia, an indefinite or triangle-inequality-violating inertia of
+//! a non-negligible body) is an error.
+//!
+//! # Virtual base joints
+//! The reference Magneto URDFs model the floating base as six virtual joints (PX, PY, PZ, RZ,
+//! RY, RX) through 1e-8 kg links above `base_link`. Adding a free-flyer on top would make the
+//! base twelve-dof and the mass matrix singular, so by default such a file is reported with
+//! [`ModelError::VirtualBaseJoints`] naming the joints and the base link. Load it with
+//! `UrdfOptions { root_link: Some("base_link".into()), .. }` to drop the virtual chain (each
+//! dropped joint is listed in a [`LoadWarning::DroppedAncestors`]), or use
+//! `assets/magneto.urdf`, which has the same physical data without them.
+
+use crate::error::ModelError;
+use crate::model::{Frame, JointKind, JointModel, LoadWarning, Model};
+use climb_core::spatial::{Inertia, InertiaViolation, Motion, Se3};
+use nalgebra::{DVector, Matrix3, Vector3};
+use std::collections::HashMap;
+
+/// Options of the URDF loader.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfOptions {
+    /// Links lighter than this (kg) may carry a non-physical inertia (accepted with a warning).
+    /// Default `1e-3`.
+    pub negligible_mass: f64,
+    /// Reject non-physical inertias of negligible bodies too. Default `false`.
+    pub strict: bool,
+    /// Attach the free-flyer at this link instead of the URDF root, dropping its ancestors.
+    /// Default `None`.
+    pub root_link: Option<String>,
+    /// Gravity in the world frame (m/s^2). Default `(0, 0, -9.81)`.
+    pub gravity: Vector3<f64>,
+}
+
+impl Default for UrdfOptions {
+    fn default() -> Self {
+        Self {
+            negligible_mass: 1e-3,
+            strict: false,
+            root_link: None,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
+        }
+    }
+}
+
+impl Model {
+    /// Loads a URDF file with default [`UrdfOptions`].
+    ///
+    /// # Errors
+    /// [`ModelError::Io`] if the file cannot be read, then as [`Model::from_urdf_str`].
+    pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
+        Self::from_urdf_file_with(path, &UrdfOptions::default())
+    }
+
+    /// Loads a URDF file with the given options.
+    ///
+    /// # Errors
+    /// As [`Model::from_urdf_file`].
+    pub fn from_urdf_file_with(
+        path: impl AsRef<std::path::Path>,
+        options: &UrdfOptions,
+    ) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_urdf_str_with(&text, options)
+    }
+
+    /// Parses a URDF document with default [`UrdfOptions`].
+    ///
+    /// # Errors
+    /// [`ModelError::Parse`] (malformed XML), [`ModelError::UnknownLink`],
+    /// [`ModelError::DuplicateName`], [`ModelError::KinematicLoop`], [`ModelError::RootCount`],
+    /// [`ModelError::NonPhysicalInertia`], [`ModelError::UnsupportedJoint`],
+    /// [`ModelError::InvalidJoint`], [`ModelError::VirtualBaseJoints`].
+    pub fn from_urdf_str(text: &str) -> Result<Model, ModelError> {
+        Self::from_urdf_str_with(text, &UrdfOptions::default())
+    }
+
+    /// Parses a URDF document with the given options.
+    ///
+    /// # Errors
+    /// As [`Model::from_urdf_str`], plus [`ModelError::UnknownFrame`] for an unknown
+    /// [`UrdfOptions::root_link`].
+    pub fn from_urdf_str_with(text: &str, options: &UrdfOptions) -> Result<Model, ModelError> {
+        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse {
+            message: e.to_string(),
+        })?;
+        build(&robot, options)
+    }
+}
+
+fn pose(p: &urdf_rs::Pose) -> Se3 {
+    Se3::from_rpy_xyz(p.rpy.0, p.xyz.0)
+}
+
+fn pose_finite(p: &urdf_rs::Pose) -> bool {
+    p.rpy.0.iter().chain(p.xyz.0.iter()).all(|x| x.is_finite())
+}
+
+/// The link's inertia in the link frame (URDF `ixx..izz` are the inertia-matrix entries about
+/// the CoM in the inertial-origin axes).
+fn link_inertia(l: &urdf_rs::Link) -> Inertia {
+    let i = &l.inertial;
+    let t = &i.inertia;
+    let rot = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
+    let x = pose(&i.origin);
+    Inertia::new(
+        i.mass.value,
+        x.translation,
+        x.rotation * rot * x.rotation.transpose(),
+    )
+}
+
+fn validate_inertia(
+    l: &urdf_rs::Link,
+    inertia: &Inertia,
+    options: &UrdfOptions,
+    warnings: &mut Vec<LoadWarning>,
+) -> Result<(), ModelError> {
+    let err = |violation| ModelError::NonPhysicalInertia {
+        link: l.name.clone(),
+        violation,
+    };
+    let violation = match inertia.check() {
+        None => return Ok(()),
+        Some(v) => v,
+    };
+    let m = inertia.mass;
+    if matches!(violation, InertiaViolation::NonFinite) || m < 0.0 {
+        return Err(err(violation));
+    }
+    if m == 0.0 {
+        // Massless frame: fine only with a zero inertia and CoM.
+        if inertia.rotational.amax() == 0.0 {
+            return Ok(());
+        }
+        return Err(err(violation));
+    }
+    if m < options.negligible_mass && !options.strict {
+        warnings.push(LoadWarning::NegligibleBody {
+            link: l.name.clone(),
+            mass: m,
+            violation,
+        });
+        return Ok(());
+    }
+    Err(err(violation))
+}
+
+struct Builder<'a> {
+    robot: &'a urdf_rs::Robot,
+    options: &'a UrdfOptions,
+    links: HashMap<&'a str, usize>,
+    children: Vec<Vec<usize>>,
+    joints: Vec<JointModel>,
+    parents: Vec<usize>,
+    placements: Vec<Se3>,
+    subspaces: Vec<Motion>,
+    inertias: Vec<Inertia>,
+    frames: Vec<Frame>,
+    limits: Vec<(f64, f64, f64, f64, f64, f64)>,
+    warnings: Vec<LoadWarning>,
+    visited: Vec<bool>,
+}
+
+fn build(robot: &urdf_rs::Robot, options: &UrdfOptions) -> Result<Model, ModelError> {
+    let mut links: HashMap<&str, usize> = HashMap::new();
+    for (k, l) in robot.links.iter().enumerate() {
+        if links.insert(l.name.as_str(), k).is_some() {
+            return Err(ModelError::DuplicateName {
+                kind: "link",
+                name: l.name.clone(),
+            });
+        }
+    }
+    let mut joint_names: HashMap<&str, usize> = HashMap::new();
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (k, j) in robot.joints.iter().enumerate() {
+        if joint_names.insert(j.name.as_str(), k).is_some() {
+            return Err(ModelError::DuplicateName {
+                kind: "joint",
+                name: j.name.clone(),
+            });
+        }
+        let p = *links
+            .get(j.parent.link.as_str())
+            .ok_or_else(|| ModelError::UnknownLink {
+                joint: j.name.clone(),
+                role: "parent",
+                link: j.parent.link.clone(),
+            })?;
+        let c = *links
+            .get(j.child.link.as_str())
+            .ok_or_else(|| ModelError::UnknownLink {
+                joint: j.name.clone(),
+                role: "child",
+                link: j.child.link.clone(),
+            })?;
+        if let Some(other) = parent_joint[c] {
+            return Err(ModelError::KinematicLoop {
+                link: j.child.link.clone(),
+                detail: format!(
+                    "child of both `{}` and `{}`",
+                    robot.joints[other].name, j.name
+                ),
+            });
+        }
+        if p == c {
+            return Err(ModelError::KinematicLoop {
+                link: j.child.link.clone(),
+                detail: format!("joint `{}` connects the link to itself", j.name),
+            });
+        }
+        parent_joint[c] = Some(k);
+        children[p].push(k);
+    }
+    for ch in &mut children {
+        ch.sort_by(|a, b| robot.joints[*a].name.cmp(&robot.joints[*b].name));
+    }
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&l| parent_joint[l].is_none())
+        .collect();
+    let mut warnings = Vec::new();
+    let root = match &options.root_link {
+        Some(name) => {
+            let r = *links
+                .get(name.as_str())
+                .ok_or_else(|| ModelError::UnknownFrame { name: name.clone() })?;
+            // Check the whole document is still a tree before dropping the ancestors.
+            if roots.len() != 1 {
+                return root_count_error(robot, &roots, &children);
+            }
+            r
+        }
+        None => {
+            if roots.len() != 1 {
+                return root_count_error(robot, &roots, &children);
+            }
+            roots[0]
+        }
+    };
+    // Every link must be reachable from the document root (unreachable ones sit on a cycle).
+    {
+        let mut seen = vec![false; robot.links.len()];
+        let mut stack = vec![roots[0]];
+        while let Some(l) = stack.pop() {
+            seen[l] = true;
+            for &j in &children[l] {
+                stack.push(links[robot.joints[j].child.link.as_str()]);
+            }
+        }
+        if let Some(l) = seen.iter().position(|s| !s) {
+            return Err(ModelError::KinematicLoop {
+                link: robot.links[l].name.clone(),
+                detail: "the link lies on a cycle of joints".into(),
+            });
+        }
+    }
+    if options.root_link.is_none() {
+        detect_virtual_base(robot, options, root, &links, &children)?;
+    } else if root != roots[0] {
+        let mut dropped = Vec::new();
+        let mut inside = vec![false; robot.links.len()];
+        let mut stack = vec![root];
+        while let Some(l) = stack.pop() {
+            inside[l] = true;
+            for &j in &children[l] {
+                stack.push(links[robot.joints[j].child.link.as_str()]);
+            }
+        }
+        for j in &robot.joints {
+            if !inside[links[j.child.link.as_str()]] {
+                dropped.push(j.name.clone());
+            }
+        }
+        warnings.push(LoadWarning::DroppedAncestors { joints: dropped });
+    }
+
+    let mut b = Builder {
+        robot,
+        options,
+        links,
+        children,
+        joints: Vec::new(),
+        parents: Vec::new(),
+        placements: Vec::new(),
+        subspaces: Vec::new(),
+        inertias: Vec::new(),
+        frames: Vec::new(),
+        limits: Vec::new(),
+        warnings,
+        visited: vec![false; robot.links.len()],
+    };
+    b.joints.push(JointModel {
+        name: "root_joint".into(),
+        kind: JointKind::FreeFlyer,
+        link: robot.links[root].name.clone(),
+        idx_q: 0,
+        idx_v: 0,
+        nq: 7,
+        nv: 6,
+    });
+    b.parents.push(0);
+    b.placements.push(Se3::identity());
+    b.subspaces.push(Motion::zero());
+    b.inertias.push(Inertia::zero());
+    b.visit(root, 0, Se3::identity())?;
+    b.finish()
+}
+
+fn root_count_error(
+    robot: &urdf_rs::Robot,
+    roots: &[usize],
+    children: &[Vec<usize>],
+) -> Result<Model, ModelError> {
+    if roots.is_empty() {
+        // Every link has a parent: the joints form a cycle.
+        let l = children.iter().position(|c| !c.is_empty()).unwrap_or(0);
+        return Err(ModelError::KinematicLoop {
+            link: robot
+                .links
+                .get(l)
+                .map(|l| l.name.clone())
+                .unwrap_or_default(),
+            detail: "every link has a parent joint, so the joints form a cycle".into(),
+        });
+    }
+    Err(ModelError::RootCount {
+        roots: roots.iter().map(|&l| robot.links[l].name.clone()).collect(),
+    })
+}
+
+fn detect_virtual_base(
+    robot: &urdf_rs::Robot,
+    options: &UrdfOptions,
+    root: usize,
+    links: &HashMap<&str, usize>,
+    children: &[Vec<usize>],
+) -> Result<(), ModelError> {
+    let mut link = root;
+    let mut moving = Vec::new();
+    let mut negligible_child = false;
+    while robot.links[link].inertial.mass.value < options.negligible_mass
+        && children[link].len() == 1
+    {
+        let j = &robot.joints[children[link][0]];
+        let child = links[j.child.link.as_str()];
+        if j.joint_type != urdf_rs::JointType::Fixed {
+            moving.push(j.name.clone());
+            if robot.links[child].inertial.mass.value < options.negligible_mass {
+                negligible_child = true;
+            }
+        }
+        link = child;
+    }
+    if negligible_child {
+        return Err(ModelError::VirtualBaseJoints {
+            base_link: robot.links[link].name.clone(),
+            joints: moving,
+        });
+    }
+    Ok(())
+}
+
+impl Builder<'_> {
+    /// Visits `link`, rigidly attached to joint `body` at `X_JL`.
+    fn visit(&mut self, link: usize, body: usize, x_jl: Se3) -> Result<(), ModelError> {
+        self.visited[link] = true;
+        let l = &self.robot.links[link];
+        let inertia = link_inertia(l);
+        validate_inertia(l, &inertia, self.options, &mut self.warnings)?;
+        self.inertias[body] = self.inertias[body] + inertia.transformed(&x_jl);
+        self.frames.push(Frame {
+            name: l.name.clone(),
+            parent: body,
+            placement: x_jl,
+        });
+        let children = self.children[link].clone();
+        for jk in children {
+            let j = &self.robot.joints[jk];
+            let child = self.links[j.child.link.as_str()];
+            if !pose_finite(&j.origin) {
+                return Err(ModelError::InvalidJoint {
+                    joint: j.name.clone(),
+                    what: "origin",
+                });
+            }
+            let x_jc = x_jl * pose(&j.origin);
+            use urdf_rs::JointType as T;
+            let kind = match j.joint_type {
+                T::Fixed => {
+                    self.visit(child, body, x_jc)?;
+                    continue;
+                }
+                T::Revolute | T::Continuous | T::Prismatic => {
+                    let a = Vector3::from(j.axis.xyz.0);
+                    let n = a.norm();
+                    if !(n.is_finite() && n > 1e-12) {
+                        return Err(ModelError::InvalidJoint {
+                            joint: j.name.clone(),
+                            what: "axis",
+                        });
+                    }
+                    let axis = a / n;
+                    match j.joint_type {
+                        T::Prismatic => JointKind::Prismatic { axis },
+                        _ => JointKind::Revolute {
+                            axis,
+                            continuous: j.joint_type == T::Continuous,
+                        },
+                    }
+                }
+                ref other => {
+                    return Err(ModelError::UnsupportedJoint {
+                        joint: j.name.clone(),
+                        kind: format!("{other:?}").to_lowercase(),
+                    });
+                }
+            };
+            let id = self.joints.len();
+            let (lo, hi) = match kind {
+                JointKind::Revolute {
+                    continuous: true, ..
+                } => (f64::NEG_INFINITY, f64::INFINITY),
+                _ => {
+                    let lim = &j.limit;
+                    if lim.lower == 0.0 && lim.upper == 0.0 && lim.velocity == 0.0 {
+                        (f64::NEG_INFINITY, f64::INFINITY)
+                    } else if lim.lower.is_nan() || lim.upper.is_nan() || lim.lower > lim.upper {
+                        return Err(ModelError::InvalidJoint {
+                            joint: j.name.clone(),
+                            what: "limit",
+                        });
+                    } else {
+                        (lim.lower, lim.upper)
+                    }
+                }
+            };
+            let (vel, eff) = if j.limit.velocity == 0.0 && j.limit.effort == 0.0 {
+                (f64::INFINITY, f64::INFINITY)
+            } else {
+                (j.limit.velocity, j.limit.effort)
+            };
+            let (damp, fric) = j
+                .dynamics
+                .as_ref()
+                .map_or((0.0, 0.0), |d| (d.damping, d.friction));
+            self.joints.push(JointModel {
+                name: j.name.clone(),
+                kind,
+                link: j.child.link.clone(),
+                idx_q: 7 + (id - 1),
+                idx_v: 6 + (id - 1),
+                nq: 1,
+                nv: 1,
+            });
+            self.parents.push(body);
+            self.placements.push(x_jc);
+            self.subspaces.push(match kind {
+                JointKind::Prismatic { axis } => Motion::new(axis, Vector3::zeros()),
+                JointKind::Revolute { axis, .. } => Motion::new(Vector3::zeros(), axis),
+                JointKind::FreeFlyer => Motion::zero(),
+            });
+            self.inertias.push(Inertia::zero());
+            self.limits.push((lo, hi, vel, eff, damp, fric));
+            self.visit(child, id, Se3::identity())?;
+        }
+        Ok(())
+    }
+
+    fn finish(self) -> Result<Model, ModelError> {
+        let nj = self.joints.len();
+        let nv = 6 + (nj - 1);
+        let nq = nv + 1;
+        let mut lower = DVector::from_element(nq, f64::NEG_INFINITY);
+        let mut upper = DVector::from_element(nq, f64::INFINITY);
+        let mut vel = DVector::from_element(nv, f64::INFINITY);
+        let mut eff = DVector::from_element(nv, f64::INFINITY);
+        let mut damping = DVector::zeros(nv);
+        let mut friction = DVector::zeros(nv);
+        for (k, &(lo, hi, v, e, d, f)) in self.limits.iter().enumerate() {
+            lower[7 + k] = lo;
+            upper[7 + k] = hi;
+            vel[6 + k] = v;
+            eff[6 + k] = e;
+            damping[6 + k] = d;
+            friction[6 + k] = f;
+        }
+        let mut subtree_end: Vec<usize> = (1..=nj).collect();
+        for i in (1..nj).rev() {
+            let p = self.parents[i];
+            subtree_end[p] = subtree_end[p].max(subtree_end[i]);
+        }
+        let joint_ids = self
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(k, j)| (j.name.clone(), k))
+            .collect();
+        let frame_ids = self
+            .frames
+            .iter()
+            .enumerate()
+            .map(|(k, f)| (f.name.clone(), k))
+            .collect();
+        Ok(Model {
+            name: self.robot.name.clone(),
+            nq,
+            nv,
+            joints: self.joints,
+            parents: self.parents,
+            joint_placements: self.placements,
+            subspaces: self.subspaces,
+            inertias: self.inertias,
+            subtree_end,
+            frames: self.frames,
+            gravity: self.options.gravity,
+            lower_position_limit: lower,
+            upper_position_limit: upper,
+            velocity_limit: vel,
+            effort_limit: eff,
+            damping,
+            friction,
+            warnings: self.warnings,
+            joint_ids,
+            frame_ids,
+        })
+    }
+}

@@ -1,0 +1,274 @@
+//! Loading the workspace URDFs, the reference files, and the bad-input cases.
+
+use magneto_model::{LoadWarning, Model, ModelError, RobotSpec, UrdfOptions};
+
+fn asset(p: &str) -> String {
+    format!("{}/../../assets/{p}", env!("CARGO_MANIFEST_DIR"))
+}
+
+const REFERENCE: &str = "/work/shared/reference/magneto-reference.urdf";
+const HEXA_REFERENCE: &str = "/work/shared/reference/magneto-hexa-reference.urdf";
+
+fn reference_text() -> Option<String> {
+    std::fs::read_to_string(REFERENCE).ok()
+}
+
+#[test]
+fn magneto_matches_reference_mass_and_joints() {
+    let m = Model::from_urdf_file(asset("magneto.urdf")).unwrap();
+    assert_eq!(m.nv, 30);
+    assert_eq!(m.nq, 31);
+    assert_eq!(m.njoints(), 25);
+    // The reference URDF sums to 6.179 kg (PAPER-NOTES section 1); our file keeps all bodies.
+    assert!(
+        (m.total_mass() - 6.17893).abs() < 1e-3,
+        "{}",
+        m.total_mass()
+    );
+    let spec = RobotSpec::magneto(&m).unwrap();
+    let feet: Vec<&str> = spec.feet.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(feet, ["AL", "AR", "BL", "BR"]);
+    assert_eq!(spec.actuated.len(), 12);
+    assert_eq!(spec.passive.len(), 12);
+    for &j in &spec.passive {
+        assert!(m.joints[j].name.contains("_foot_joint_"));
+        assert_eq!(m.damping[m.joints[j].idx_v], 0.2);
+    }
+    // Negligible foot links accepted with a warning each.
+    let neg = m
+        .warnings
+        .iter()
+        .filter(|w| matches!(w, LoadWarning::NegligibleBody { .. }))
+        .count();
+    assert_eq!(neg, 4);
+    // Every link is a frame.
+    for name in [
+        "base_link",
+        "AL_foot_link",
+        "BR_tibia_link",
+        "AR_foot_link_3",
+    ] {
+        m.frame_id(name).unwrap();
+    }
+    // Depth-first, lexicographic: AL leg first.
+    assert_eq!(m.joints[1].name, "AL_coxa_joint");
+    assert_eq!(m.joints[7].name, "AR_coxa_joint");
+    // Against the reference file itself (if present on this machine).
+    if let Some(text) = reference_text() {
+        let opts = UrdfOptions {
+            root_link: Some("base_link".into()),
+            ..UrdfOptions::default()
+        };
+        let r = Model::from_urdf_str_with(&text, &opts).unwrap();
+        assert_eq!(r.nv, m.nv);
+        assert_eq!(r.joint_names(), m.joint_names());
+        assert!((r.total_mass() - m.total_mass()).abs() < 1e-12);
+        // The reference's own joints: 6 virtual + 24 moving + 4 fixed.
+        let raw = urdf_rs::read_from_string(&text).unwrap();
+        let moving = raw
+            .joints
+            .iter()
+            .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+            .count();
+        assert_eq!(moving - 6, m.nv - 6);
+        let mass: f64 = raw.links.iter().map(|l| l.inertial.mass.value).sum();
+        assert!((mass - 6.0 * 1e-8 - m.total_mass()).abs() < 1e-9);
+    }
+}
+
+#[test]
+fn reference_with_virtual_joints_is_reported() {
+    let Some(text) = reference_text() else { return };
+    match Model::from_urdf_str(&text) {
+        Err(ModelError::VirtualBaseJoints { base_link, joints }) => {
+            assert_eq!(base_link, "base_link");
+            assert_eq!(joints.len(), 6);
+            assert_eq!(joints[5], "_base_joint");
+        }
+        other => panic!("expected VirtualBaseJoints, got {other:?}"),
+    }
+}
+
+#[test]
+fn hexapod_loads() {
+    let m = Model::from_urdf_file(asset("magneto-hexa.urdf")).unwrap();
+    assert_eq!(m.nv, 6 + 36);
+    let spec = RobotSpec::magneto(&m).unwrap();
+    let feet: Vec<&str> = spec.feet.iter().map(|f| f.name.as_str()).collect();
+    assert_eq!(feet, ["AL", "AR", "BL", "BR", "CL", "CR"]);
+    assert_eq!(spec.actuated.len(), 18);
+    if let Ok(text) = std::fs::read_to_string(HEXA_REFERENCE) {
+        let opts = UrdfOptions {
+            root_link: Some("base_link".into()),
+            ..UrdfOptions::default()
+        };
+        let r = Model::from_urdf_str_with(&text, &opts).unwrap();
+        assert_eq!(r.joint_names(), m.joint_names());
+        assert!((r.total_mass() - m.total_mass()).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn test_robots_load() {
+    let p = Model::from_urdf_file(asset("test/pendulum.urdf")).unwrap();
+    assert_eq!(p.nv, 7);
+    assert_eq!(p.frames.len(), 3);
+    assert_eq!(p.damping[6], 0.05);
+    assert_eq!(p.effort_limit[6], 10.0);
+    assert_eq!(p.lower_position_limit[7], -3.0);
+    let b = Model::from_urdf_file(asset("test/branched_prismatic.urdf")).unwrap();
+    assert_eq!(
+        b.joint_names(),
+        [
+            "a_hip",
+            "a_knee_slide",
+            "a_ankle",
+            "b_slide",
+            "b_wheel",
+            "c_pan"
+        ]
+    );
+    assert!(b.upper_position_limit[b.joints[5].idx_q].is_infinite());
+    // Fixed links merged exactly: total mass preserved.
+    let mass = 3.0 + 0.8 + 0.4 + 1.2 + 0.6 + 0.3 + 0.1 + 0.2 + 0.25;
+    assert!((b.total_mass() - mass).abs() < 1e-12);
+    assert_eq!(b.frames[b.frame_id("a_sole").unwrap()].parent, 3);
+    assert_eq!(b.frames[b.frame_id("c_mast_link").unwrap()].parent, 0);
+}
+
+fn robot(body: &str) -> String {
+    format!(r#"<robot name="t">{body}</robot>"#)
+}
+
+const LINK_A: &str = r#"<link name="a"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
+const LINK_B: &str = r#"<link name="b"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>"#;
+
+fn joint(name: &str, kind: &str, parent: &str, child: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+    )
+}
+
+#[test]
+fn bad_inputs_are_typed_errors() {
+    // Missing file.
+    assert!(matches!(
+        Model::from_urdf_file("/nonexistent/robot.urdf"),
+        Err(ModelError::Io { path, .. }) if path.contains("nonexistent")
+    ));
+    // Malformed XML.
+    assert!(matches!(
+        Model::from_urdf_str("<robot name='x'><link name='a'></robot"),
+        Err(ModelError::Parse { .. })
+    ));
+    // Unknown parent link.
+    let t = robot(&format!(
+        "{LINK_A}{LINK_B}{}",
+        joint("j", "revolute", "ghost", "b")
+    ));
+    assert!(matches!(
+        Model::from_urdf_str(&t),
+        Err(ModelError::UnknownLink { joint, role: "parent", link }) if joint == "j" && link == "ghost"
+    ));
+    // Kinematic loop: b is the child of two joints.
+    let t = robot(&format!(
+        "{LINK_A}{LINK_B}{}{}",
+        joint("j1", "revolute", "a", "b"),
+        joint("j2", "revolute", "a", "b")
+    ));
+    assert!(
+        matches!(Model::from_urdf_str(&t), Err(ModelError::KinematicLoop { link, .. }) if link == "b")
+    );
+    // Kinematic loop: a cycle a -> b -> a.
+    let t = robot(&format!(
+        "{LINK_A}{LINK_B}{}{}",
+        joint("j1", "revolute", "a", "b"),
+        joint("j2", "revolute", "b", "a")
+    ));
+    assert!(matches!(
+        Model::from_urdf_str(&t),
+        Err(ModelError::KinematicLoop { .. })
+    ));
+    // Unsupported joint type.
+    let t = robot(&format!(
+        "{LINK_A}{LINK_B}{}",
+        joint("ball", "spherical", "a", "b")
+    ));
+    assert!(matches!(
+        Model::from_urdf_str(&t),
+        Err(ModelError::UnsupportedJoint { joint, kind }) if joint == "ball" && kind == "spherical"
+    ));
+    // Non-physical inertias.
+    let cases = [
+        (
+            r#"<mass value="-1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>"#,
+            "non-positive mass",
+        ),
+        (
+            r#"<mass value="0"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/>"#,
+            "non-positive mass",
+        ),
+        (
+            r#"<mass value="1"/><inertia ixx="1" iyy="-1" izz="1" ixy="0" ixz="0" iyz="0"/>"#,
+            "not positive definite",
+        ),
+        (
+            r#"<mass value="1"/><inertia ixx="1" iyy="1" izz="3" ixy="0" ixz="0" iyz="0"/>"#,
+            "triangle inequality",
+        ),
+    ];
+    for (inertial, what) in cases {
+        let t = robot(&format!(
+            r#"{LINK_A}<link name="bad"><inertial>{inertial}</inertial></link>{}"#,
+            joint("j", "revolute", "a", "bad")
+        ));
+        match Model::from_urdf_str(&t) {
+            Err(e @ ModelError::NonPhysicalInertia { .. }) => {
+                let msg = e.to_string();
+                assert!(msg.contains("`bad`") && msg.contains(what), "{msg}");
+            }
+            other => panic!("expected NonPhysicalInertia ({what}), got {other:?}"),
+        }
+    }
+    // Negligible body: accepted with a warning, rejected in strict mode.
+    let t = robot(&format!(
+        r#"{LINK_A}<link name="tiny"><inertial><mass value="1e-6"/><inertia ixx="1e-9" iyy="1e-9" izz="1e-9" ixy="1e-9" ixz="1e-9" iyz="1e-9"/></inertial></link>{}"#,
+        joint("j", "fixed", "a", "tiny")
+    ));
+    let m = Model::from_urdf_str(&t).unwrap();
+    assert!(
+        matches!(&m.warnings[..], [LoadWarning::NegligibleBody { link, .. }] if link == "tiny")
+    );
+    let strict = UrdfOptions {
+        strict: true,
+        ..UrdfOptions::default()
+    };
+    assert!(matches!(
+        Model::from_urdf_str_with(&t, &strict),
+        Err(ModelError::NonPhysicalInertia { link, .. }) if link == "tiny"
+    ));
+    // Unknown foot frame.
+    let m = Model::from_urdf_file(asset("magneto.urdf")).unwrap();
+    assert!(matches!(
+        RobotSpec::with_feet_frames(&m, &["AL_foot_link", "XX_foot_link"]),
+        Err(ModelError::UnknownFrame { name }) if name == "XX_foot_link"
+    ));
+    assert!(matches!(
+        m.joint_id("nope"),
+        Err(ModelError::UnknownJoint { .. })
+    ));
+    // Several roots.
+    let t = robot(&format!("{LINK_A}{LINK_B}"));
+    assert!(matches!(
+        Model::from_urdf_str(&t),
+        Err(ModelError::RootCount { .. })
+    ));
+    // Zero axis.
+    let t = robot(&format!(
+        r#"{LINK_A}{LINK_B}<joint name="z" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>"#
+    ));
+    assert!(matches!(
+        Model::from_urdf_str(&t),
+        Err(ModelError::InvalidJoint { what: "axis", .. })
+    ));
+}
