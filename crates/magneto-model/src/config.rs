@@ -64,7 +64,8 @@ pub fn integrate(
     Ok(())
 }
 
-/// `v_out = q1 (-) q0`: the velocity with `integrate(q0, v_out) = q1`.
+/// `v_out = q1 (-) q0`: the velocity with `integrate(q0, v_out) = q1` (continuous joints:
+/// the shortest signed angle, in `(-pi, pi]`; `integrate` does not wrap angles).
 ///
 /// # Errors
 /// Size and finiteness of `q0`, `q1`, `v_out`.
@@ -90,8 +91,22 @@ pub fn difference(
         v_out[k] = nu.linear[k];
         v_out[3 + k] = nu.angular[k];
     }
-    for i in 0..model.nv - 6 {
-        v_out[6 + i] = q1[7 + i] - q0[7 + i];
+    for j in &model.joints[1..] {
+        let d = q1[j.idx_q] - q0[j.idx_q];
+        v_out[j.idx_v] = match j.kind {
+            // On the circle: the shortest signed angle, in (-pi, pi].
+            JointKind::Revolute {
+                continuous: true, ..
+            } => {
+                let w = d.rem_euclid(std::f64::consts::TAU);
+                if w > std::f64::consts::PI {
+                    w - std::f64::consts::TAU
+                } else {
+                    w
+                }
+            }
+            _ => d,
+        };
     }
     Ok(())
 }

@@ -1,0 +1,192 @@
+#!/usr/bin/env python3
+"""Golden fixtures for `magneto-model` from Pinocchio (PyPI `pin`, see tools/requirements.txt).
+
+Loads our URDFs in Pinocchio with a free-flyer root and writes, for a few seeded random
+states, every quantity the Rust crate computes, as JSON under
+crates/magneto-model/tests/fixtures/. The Rust test `tests/pinocchio_fixtures.rs` reads them
+and compares to 1e-9 relative. Run from the repository root:
+
+    pip install -r tools/requirements.txt
+    python3 tools/pinocchio_fixtures.py
+
+Conventions at the boundary (docs/conventions.md): q = [p_WB, quat_WB (x, y, z, w), joints],
+v = [v_B, w_B in B, joint rates], spatial vectors [linear; angular]: all as in Pinocchio,
+except that Pinocchio stores a `continuous` joint as (cos, sin) (JointModelRUBY, nq = 2);
+the fixtures use our one-angle layout and convert. External forces are per joint body in the
+joint frame (Pinocchio's `fext` without the universe entry).
+"""
+
+import json
+import os
+import sys
+
+import numpy as np
+import pinocchio as pin
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+OUT = os.path.join(ROOT, "crates", "magneto-model", "tests", "fixtures")
+
+ROBOTS = [
+    # (fixture name, urdf path relative to the root, frames for Jacobians, samples)
+    ("magneto", "assets/magneto.urdf", ["AL_foot_link", "AR_foot_link", "BL_foot_link", "BR_foot_link", "base_link"], 6),
+    ("magneto_hexa", "assets/magneto-hexa.urdf", ["AL_foot_link", "CR_foot_link"], 3),
+    ("pendulum", "assets/test/pendulum.urdf", ["rod", "tip"], 4),
+    ("branched_prismatic", "assets/test/branched_prismatic.urdf", ["a_sole", "b_disc", "c_head", "c_mast_link"], 6),
+]
+
+RF = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
+
+
+def to_pin_q(model, q):
+    """Our q (one angle per continuous joint) -> Pinocchio q."""
+    out = np.zeros(model.nq)
+    out[:7] = q[:7]
+    k = 7
+    for j in range(2, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == 2:
+            out[jm.idx_q] = np.cos(q[k])
+            out[jm.idx_q + 1] = np.sin(q[k])
+        else:
+            out[jm.idx_q] = q[k]
+        k += 1
+    return out
+
+
+def from_pin_q(model, qp):
+    out = [*qp[:7]]
+    for j in range(2, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == 2:
+            out.append(float(np.arctan2(qp[jm.idx_q + 1], qp[jm.idx_q])))
+        else:
+            out.append(float(qp[jm.idx_q]))
+    return np.array(out)
+
+
+def random_q(model, rng):
+    """Our layout: base in [-1, 1]^3, uniform quaternion, joints uniform in limits."""
+    nv = model.nv
+    q = np.zeros(nv + 1)
+    q[:3] = rng.uniform(-1, 1, 3)
+    quat = rng.normal(size=4)
+    q[3:7] = quat / np.linalg.norm(quat)
+    k = 7
+    for j in range(2, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == 2:
+            q[k] = rng.uniform(-np.pi, np.pi)
+        else:
+            lo, hi = model.lowerPositionLimit[jm.idx_q], model.upperPositionLimit[jm.idx_q]
+            if not (np.isfinite(lo) and np.isfinite(hi)) or hi - lo > 1e6:
+                lo, hi = -np.pi, np.pi
+            q[k] = rng.uniform(lo, hi)
+        k += 1
+    return q
+
+
+def se3_json(m):
+    return {"rotation": m.rotation.tolist(), "translation": m.translation.tolist()}
+
+
+def full(M):
+    return np.triu(M) + np.triu(M, 1).T
+
+
+def sample(model, data, frames, rng):
+    nv = model.nv
+    q = random_q(model, rng)
+    qp = to_pin_q(model, q)
+    v = rng.normal(size=nv)
+    a = rng.normal(size=nv)
+    tau = rng.normal(size=nv) * 2.0
+    fext_list = [rng.normal(size=6) for _ in range(model.njoints - 1)]
+    fext = pin.StdVec_Force()
+    fext.append(pin.Force.Zero())
+    for f in fext_list:
+        fext.append(pin.Force(f[:3], f[3:]))
+
+    s = {"q": q.tolist(), "v": v.tolist(), "a": a.tolist(), "tau": tau.tolist(),
+         "fext": [f.tolist() for f in fext_list]}
+    s["M"] = full(pin.crba(model, data, qp)).tolist()
+    s["nle"] = pin.nonLinearEffects(model, data, qp, v).tolist()
+    s["g"] = pin.computeGeneralizedGravity(model, data, qp).tolist()
+    s["rnea"] = pin.rnea(model, data, qp, v, a).tolist()
+    s["rnea_fext"] = pin.rnea(model, data, qp, v, a, fext).tolist()
+    s["aba"] = pin.aba(model, data, qp, v, tau).tolist()
+    s["aba_fext"] = pin.aba(model, data, qp, v, tau, fext).tolist()
+    s["com"] = pin.centerOfMass(model, data, qp).tolist()
+    s["Jcom"] = pin.jacobianCenterOfMass(model, data, qp).tolist()
+    pin.ccrba(model, data, qp, v)
+    s["Ag"] = np.array(data.Ag).tolist()
+    s["hg"] = np.array(data.hg.vector).tolist()
+    pin.computeCentroidalMapTimeVariation(model, data, qp, v)
+    s["dhg_bias"] = (np.array(data.dAg) @ v).tolist()
+
+    pin.forwardKinematics(model, data, qp, v, np.zeros(nv))
+    pin.updateFramePlacements(model, data)
+    s["placements"] = {}
+    for f in model.frames:
+        if f.type == pin.FrameType.BODY:
+            s["placements"][f.name] = se3_json(data.oMf[model.getFrameId(f.name)])
+    s["jacobians"] = {}
+    s["jdot_v"] = {}
+    s["frame_velocity"] = {}
+    pin.computeJointJacobians(model, data, qp)
+    pin.computeJointJacobiansTimeVariation(model, data, qp, v)
+    pin.forwardKinematics(model, data, qp, v, np.zeros(nv))
+    pin.updateFramePlacements(model, data)
+    for name in frames:
+        fid = model.getFrameId(name)
+        s["jacobians"][name] = {}
+        s["jdot_v"][name] = {}
+        s["frame_velocity"][name] = {}
+        for key, rf in RF.items():
+            J = pin.getFrameJacobian(model, data, fid, rf)
+            s["jacobians"][name][key] = J.tolist()
+            if key == "world":
+                acc = pin.getFrameAcceleration(model, data, fid, rf).vector
+            else:
+                acc = pin.getFrameClassicalAcceleration(model, data, fid, rf).vector \
+                    if key == "local_world_aligned" else pin.getFrameAcceleration(model, data, fid, rf).vector
+            # Cross-check with Pinocchio's own dJ/dt v.
+            dJ = pin.getFrameJacobianTimeVariation(model, data, fid, rf)
+            if key != "local_world_aligned":
+                assert np.allclose(dJ @ v, acc, atol=1e-9), (name, key)
+            s["jdot_v"][name][key] = np.array(acc).tolist()
+            s["frame_velocity"][name][key] = (J @ v).tolist()
+    dt = 0.3
+    q_int = pin.integrate(model, qp, v * dt)
+    s["integrate_dt"] = dt
+    s["integrate"] = from_pin_q(model, q_int).tolist()
+    q2 = random_q(model, rng)
+    s["q2"] = q2.tolist()
+    s["difference"] = pin.difference(model, qp, to_pin_q(model, q2)).tolist()
+    return s
+
+
+def main():
+    os.makedirs(OUT, exist_ok=True)
+    for name, path, frames, n in ROBOTS:
+        model = pin.buildModelFromUrdf(os.path.join(ROOT, path), pin.JointModelFreeFlyer())
+        data = model.createData()
+        rng = np.random.default_rng(20260101 + len(name))
+        fixture = {
+            "generator": "tools/pinocchio_fixtures.py",
+            "pinocchio_version": pin.__version__,
+            "urdf": path,
+            "nq": model.nq - sum(1 for j in model.joints[2:] if j.nq == 2),
+            "nv": model.nv,
+            "joint_names": list(model.names[2:]),
+            "total_mass": float(sum(i.mass for i in model.inertias)),
+            "gravity": model.gravity.linear.tolist(),
+            "samples": [sample(model, data, frames, rng) for _ in range(n)],
+        }
+        out = os.path.join(OUT, f"{name}.json")
+        with open(out, "w") as fh:
+            json.dump(fixture, fh)
+        print(f"wrote {out}: nv = {model.nv}, {n} samples", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()
