@@ -1,0 +1,1130 @@
+//! The simulator: time stepping on the configuration manifold with exact Coulomb contacts,
+//! magnets, joint damping, torque limits and joint position limits.
+//!
+//! # Step (semi-implicit Euler / Moreau-Jean velocity-level time stepping)
+//! With `M~ = M(q) + dt D` (`D` the URDF joint damping, applied implicitly),
+//!
+//! ```text
+//! v_free = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, v) - D v)
+//! v+     = v_free + M~^-1 J^T lambda          (lambda from the contact solver)
+//! q+     = integrate(q, dt v+)                (exponential map on the free-flyer)
+//! ```
+//!
+//! where `h = C(q, v) v + g(q)` (RNEA), and `J` stacks the contact-point Jacobians (3 rows per
+//! touching rim point, in the panel's contact frame `C`) and the 1-row joint-limit Jacobians.
+//! The Delassus matrix `W = J M~^-1 J^T` is built with the tree-sparse `L^T L` factorisation
+//! ([`crate::ltl`]) and solved exactly by [`crate::solver`].
+//!
+//! # Stabilisation
+//! Constraints are imposed on the end-of-step velocity with a position bias: for a rim point
+//! (or joint limit) at signed gap `phi`, the normal velocity must satisfy
+//! `u_n >= -phi / dt` if `phi >= 0` (speculative contact: an approaching point may close the gap
+//! exactly, never cross it) and `u_n >= -beta phi / dt` if `phi < 0` (penetration from
+//! rotation/linearisation is removed at rate `beta` per step, default 0.2). Nothing is soft: no
+//! compliance, no regularisation.
+//!
+//! # Split step (MuJoCo style)
+//! [`Simulator::step1`] computes kinematics, dynamics terms, contacts and the sensors;
+//! the controller reads [`Simulator::sensors`]; [`Simulator::step2`] applies the command and
+//! integrates. [`Simulator::step_with`] does all three with a [`Controller`].
+
+use climb_core::spatial::{Force, Motion, Se3, exp3, skew};
+use magneto_model::{
+    Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
+    frame_jacobian, integrate, nonlinear_effects,
+};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Matrix6xX, UnitQuaternion, Vector2, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use crate::controller::{Command, Controller, JointPdHold};
+use crate::error::SimError;
+use crate::ltl::{NO_PARENT, TreeCholesky};
+use crate::magnet::{MagnetLaw, validate_contact_params};
+use crate::panel::nearest_panel;
+use crate::scene::Scene;
+use crate::sensor::{FootSensor, SensorNoise, Sensors};
+use crate::solver::{BlockKind, ContactSolver, SolveStatus, SolverSettings};
+
+/// Simulator settings. Every field documents its default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimSettings {
+    /// Time step, s (default 0.001: 1 kHz).
+    pub dt: f64,
+    /// Magnet law (default [`MagnetLaw::default`]).
+    pub magnet: MagnetLaw,
+    /// Contact solver settings (default [`SolverSettings::default`]).
+    pub solver: SolverSettings,
+    /// Pad radius, m (default 0.025): rim points sit on this circle in the foot frame's xy
+    /// plane.
+    pub pad_radius: f64,
+    /// Rim points per pad (default 4; at least 3 for a pad to resist tipping).
+    pub rim_points: usize,
+    /// A rim point closer than this to a panel (m) is a contact candidate (default 0.002).
+    pub contact_margin: f64,
+    /// How deep behind a panel a point still counts as touching it, m (default 0.02).
+    pub contact_depth: f64,
+    /// Penetration correction rate per step `beta` (default 0.2).
+    pub baumgarte: f64,
+    /// Torque limit of the actuated joints, N m (default 5, PAPER-NOTES §1).
+    pub torque_limit: f64,
+    /// Passive joint spring towards 0, N m/rad (default 0; the authors used 5 on the gimbals).
+    pub passive_stiffness: f64,
+    /// Enforce joint position limits as constraints (default `true`).
+    pub joint_limits: bool,
+    /// A joint closer than this to a limit (rad or m) gets a limit row (default 0.02).
+    pub limit_margin: f64,
+    /// Distance of the pad centre below which a foot reports contact, m (default 0.005).
+    pub contact_flag_distance: f64,
+    /// A step whose velocity exceeds this (any component) reports divergence (default 1e3).
+    pub max_velocity: f64,
+    /// Sensor noise (default none).
+    pub noise: SensorNoise,
+    /// Seed of the noise generator (default 0).
+    pub seed: u64,
+}
+
+impl Default for SimSettings {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            magnet: MagnetLaw::default(),
+            solver: SolverSettings::default(),
+            pad_radius: 0.025,
+            rim_points: 4,
+            contact_margin: 0.002,
+            contact_depth: 0.02,
+            baumgarte: 0.2,
+            torque_limit: 5.0,
+            passive_stiffness: 0.0,
+            joint_limits: true,
+            limit_margin: 0.02,
+            contact_flag_distance: 0.005,
+            max_velocity: 1e3,
+            noise: SensorNoise::default(),
+            seed: 0,
+        }
+    }
+}
+
+/// Run-time contact parameters of one foot.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootParams {
+    /// Friction coefficient (>= 0).
+    pub mu: f64,
+    /// Magnet pull at contact, N (>= 0).
+    pub f_m: f64,
+    /// Magnet switch.
+    pub magnet_on: bool,
+}
+
+/// One touching rim point of the current step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ActivePoint {
+    foot: usize,
+    rim: usize,
+    panel: usize,
+    row: usize,
+    r_WFP: Vector3<f64>,
+    R_WC: Matrix3<f64>,
+}
+
+/// The simulator: a constant part (robot model, spec, scene, settings) and the state with
+/// every preallocated buffer. Nothing allocates in [`step1`](Self::step1) and
+/// [`step2`](Self::step2).
+#[derive(Debug, Clone)]
+pub struct Simulator {
+    model: Model,
+    spec: RobotSpec,
+    scene: Scene,
+    settings: SimSettings,
+    act_q: Vec<usize>,
+    act_v: Vec<usize>,
+    passive_q: Vec<usize>,
+    passive_v: Vec<usize>,
+    /// 1-dof joints with finite limits: (idx_q, idx_v, lower, upper).
+    limited: Vec<(usize, usize, f64, f64)>,
+    rim_F: Vec<Vector3<f64>>,
+    // State.
+    q: DVector<f64>,
+    v: DVector<f64>,
+    time: f64,
+    steps: u64,
+    feet: Vec<FootParams>,
+    // Workspaces.
+    data: Data,
+    chol: TreeCholesky,
+    jac_foot: Vec<Matrix6xX<f64>>,
+    x_WF: Vec<Se3>,
+    magnet_panel: Vec<Option<(usize, f64)>>,
+    magnet_pull: Vec<f64>,
+    m_tilde: DMatrix<f64>,
+    h: DVector<f64>,
+    tau: DVector<f64>,
+    v_free: DVector<f64>,
+    tmp: DVector<f64>,
+    q_next: DVector<f64>,
+    jrows: Matrix3xX<f64>,
+    y: DMatrix<f64>,
+    solver: ContactSolver,
+    points: Vec<ActivePoint>,
+    limit_rows: Vec<(usize, f64)>,
+    warm_points: Vec<Option<(usize, Vector3<f64>)>>,
+    warm_points_next: Vec<Option<(usize, Vector3<f64>)>>,
+    warm_limits: Vec<[f64; 2]>,
+    point_force_W: Vec<Vector3<f64>>,
+    stepped1: bool,
+    last_status: SolveStatus,
+    command: Command,
+    sensors: Sensors,
+    rng: ChaCha8Rng,
+}
+
+fn model_err(e: magneto_model::ModelError) -> SimError {
+    SimError::Model {
+        reason: e.to_string(),
+    }
+}
+
+impl Simulator {
+    /// Builds a simulator for `model` (free-flyer root) with `spec`'s feet in `scene`. The
+    /// scene's gravity replaces the model's; its per-foot parameters and initial state are
+    /// applied (joints not listed start at 0, the base at the origin if there is no initial
+    /// state).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidParameter`] for bad settings, [`SimError::UnknownFoot`] for a foot
+    /// named in the scene that the spec does not have, [`SimError::Model`] for an unknown joint
+    /// in the initial state or a model failure.
+    pub fn new(
+        mut model: Model,
+        spec: RobotSpec,
+        scene: Scene,
+        settings: SimSettings,
+    ) -> Result<Self, SimError> {
+        validate_settings(&settings)?;
+        model.gravity = scene.gravity;
+        let nv = model.nv;
+        let nq = model.nq;
+        let act_q = spec
+            .actuated
+            .iter()
+            .map(|&j| model.joints[j].idx_q)
+            .collect();
+        let act_v = spec.actuated_v_indices(&model);
+        let passive_q = spec
+            .passive
+            .iter()
+            .map(|&j| model.joints[j].idx_q)
+            .collect();
+        let passive_v = spec.passive_v_indices(&model);
+        let mut limited = Vec::new();
+        for j in &model.joints[1..] {
+            let finite = matches!(
+                j.kind,
+                JointKind::Revolute {
+                    continuous: false,
+                    ..
+                } | JointKind::Prismatic { .. }
+            );
+            let (lo, hi) = (
+                model.lower_position_limit[j.idx_q],
+                model.upper_position_limit[j.idx_q],
+            );
+            if finite && lo.is_finite() && hi.is_finite() && lo < hi {
+                limited.push((j.idx_q, j.idx_v, lo, hi));
+            }
+        }
+        // DOF parent table for the tree factorisation.
+        let mut dof_parent = vec![NO_PARENT; nv];
+        for (ji, j) in model.joints.iter().enumerate() {
+            for k in 0..j.nv {
+                let d = j.idx_v + k;
+                dof_parent[d] = if k > 0 {
+                    d - 1
+                } else if ji == 0 {
+                    NO_PARENT
+                } else {
+                    let p = &model.joints[model.parents[ji]];
+                    p.idx_v + p.nv - 1
+                };
+            }
+        }
+        let nf = spec.feet.len();
+        let np = settings.rim_points;
+        let rim_F = (0..np)
+            .map(|k| {
+                let a = std::f64::consts::TAU * k as f64 / np as f64;
+                Vector3::new(
+                    settings.pad_radius * a.cos(),
+                    settings.pad_radius * a.sin(),
+                    0.0,
+                )
+            })
+            .collect();
+        let cap = 3 * nf * np + limited.len();
+        let mut feet = Vec::with_capacity(nf);
+        let default_foot = scene.spec.default_foot;
+        for foot in &spec.feet {
+            let p = scene
+                .spec
+                .feet
+                .get(&foot.name)
+                .copied()
+                .or(default_foot)
+                .map_or(
+                    FootParams {
+                        mu: 0.7,
+                        f_m: 0.0,
+                        magnet_on: false,
+                    },
+                    |s| FootParams {
+                        mu: s.mu,
+                        f_m: s.f_m,
+                        magnet_on: s.magnet_on,
+                    },
+                );
+            feet.push(p);
+        }
+        for name in scene.spec.feet.keys() {
+            if spec.foot(name).is_none() {
+                return Err(SimError::UnknownFoot { name: name.clone() });
+            }
+        }
+        let n_act = spec.actuated.len();
+        let data = Data::new(&model);
+        let sensors = Sensors {
+            time: 0.0,
+            step: 0,
+            q: DVector::zeros(nq),
+            v: DVector::zeros(nv),
+            base_pose: Se3::identity(),
+            base_twist: Motion::zero(),
+            feet: vec![
+                FootSensor {
+                    wrench_F: Force::zero(),
+                    contact_wrench_C: Force::zero(),
+                    magnet_pull: 0.0,
+                    in_contact: false,
+                    active_points: 0,
+                    gap: f64::INFINITY,
+                    panel: None,
+                    slip_velocity_C: Vector2::zeros(),
+                };
+                nf
+            ],
+        };
+        let mut q = magneto_model::neutral(&model);
+        if let Some(init) = &scene.spec.initial {
+            let [rz, ry, rx] = init.base_zyx;
+            let r = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), rz)
+                * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), ry)
+                * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), rx);
+            let quat = UnitQuaternion::from_rotation_matrix(&r);
+            for k in 0..3 {
+                q[k] = init.base_position[k];
+            }
+            q[3] = quat.i;
+            q[4] = quat.j;
+            q[5] = quat.k;
+            q[6] = quat.w;
+            for (name, &val) in &init.joints {
+                let j = model.joint_id(name).map_err(model_err)?;
+                q[model.joints[j].idx_q] = val;
+            }
+        }
+        let mut sim = Self {
+            act_q,
+            act_v,
+            passive_q,
+            passive_v,
+            limited,
+            rim_F,
+            q,
+            v: DVector::zeros(nv),
+            time: 0.0,
+            steps: 0,
+            feet,
+            data,
+            chol: TreeCholesky::new(&dof_parent),
+            jac_foot: vec![Matrix6xX::zeros(nv); nf],
+            x_WF: vec![Se3::identity(); nf],
+            magnet_panel: vec![None; nf],
+            magnet_pull: vec![0.0; nf],
+            m_tilde: DMatrix::zeros(nv, nv),
+            h: DVector::zeros(nv),
+            tau: DVector::zeros(nv),
+            v_free: DVector::zeros(nv),
+            tmp: DVector::zeros(nv),
+            q_next: DVector::zeros(nq),
+            jrows: Matrix3xX::zeros(nv),
+            y: DMatrix::zeros(nv, cap.max(1)),
+            solver: ContactSolver::with_capacity(cap),
+            points: Vec::with_capacity(nf * np),
+            limit_rows: Vec::with_capacity(cap),
+            warm_points: vec![None; nf * np],
+            warm_points_next: vec![None; nf * np],
+            warm_limits: vec![[0.0; 2]; model.nv],
+            point_force_W: vec![Vector3::zeros(); nf * np],
+            stepped1: false,
+            last_status: SolveStatus::Empty,
+            command: Command {
+                tau: DVector::zeros(n_act),
+                magnet_on: vec![false; nf],
+            },
+            sensors,
+            rng: ChaCha8Rng::seed_from_u64(settings.seed),
+            model,
+            spec,
+            scene,
+            settings,
+        };
+        for (k, f) in sim.feet.iter().enumerate() {
+            sim.command.magnet_on[k] = f.magnet_on;
+        }
+        if sim.scene.spec.initial.as_ref().is_some_and(|i| i.seat_feet) {
+            sim.seat_feet()?;
+        }
+        Ok(sim)
+    }
+
+    /// Translates the base along the normal of the panel under the first foot so that the
+    /// lowest rim point of all feet touches its panel (gap 0).
+    ///
+    /// # Errors
+    /// [`SimError::Model`] if kinematics fail, [`SimError::Geometry`] if no foot is above a
+    /// panel.
+    pub fn seat_feet(&mut self) -> Result<(), SimError> {
+        magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
+            .map_err(model_err)?;
+        let mut best: Option<(f64, Vector3<f64>)> = None;
+        for foot in &self.spec.feet {
+            let x = self.data.oMf[foot.frame];
+            for r in &self.rim_F {
+                let p = x.act_point(r);
+                if let Some(hit) = nearest_panel(&self.scene.panels, &p, 0.5, 0.5) {
+                    if best.is_none_or(|(d, _)| hit.distance < d) {
+                        best = Some((hit.distance, hit.normal));
+                    }
+                }
+            }
+        }
+        let Some((d, n)) = best else {
+            return Err(SimError::Geometry {
+                item: format!("scene {:?}", self.scene.name),
+                reason: "no foot is above a panel".into(),
+            });
+        };
+        for k in 0..3 {
+            self.q[k] -= d * n[k];
+        }
+        Ok(())
+    }
+
+    /// The robot model (gravity set from the scene).
+    #[must_use]
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The robot spec.
+    #[must_use]
+    pub fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    /// The scene.
+    #[must_use]
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &SimSettings {
+        &self.settings
+    }
+
+    /// True configuration `q` (`nq`).
+    #[must_use]
+    pub fn q(&self) -> &DVector<f64> {
+        &self.q
+    }
+
+    /// True velocity `v` (`nv`).
+    #[must_use]
+    pub fn v(&self) -> &DVector<f64> {
+        &self.v
+    }
+
+    /// Simulation time, s.
+    #[must_use]
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Completed steps.
+    #[must_use]
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Status of the last contact solve.
+    #[must_use]
+    pub fn last_solve(&self) -> SolveStatus {
+        self.last_status
+    }
+
+    /// Sensor readings of the last [`step1`](Self::step1).
+    #[must_use]
+    pub fn sensors(&self) -> &Sensors {
+        &self.sensors
+    }
+
+    /// Residual of the last contact solve against the exact law, m/s
+    /// ([`ContactSolver::coulomb_residual`]).
+    #[must_use]
+    pub fn contact_residual(&self) -> f64 {
+        self.solver.coulomb_residual()
+    }
+
+    /// Sets the state.
+    ///
+    /// # Errors
+    /// [`SimError::DimensionMismatch`], [`SimError::NonFinite`], or [`SimError::Model`] for a
+    /// zero quaternion.
+    pub fn set_state(&mut self, q: &DVector<f64>, v: &DVector<f64>) -> Result<(), SimError> {
+        check_vec("q", q, self.model.nq)?;
+        check_vec("v", v, self.model.nv)?;
+        magneto_model::check_configuration(&self.model, q).map_err(model_err)?;
+        self.q.copy_from(q);
+        let n: f64 = (3..7).map(|k| q[k] * q[k]).sum::<f64>().sqrt();
+        for k in 3..7 {
+            self.q[k] /= n;
+        }
+        self.v.copy_from(v);
+        self.warm_points.iter_mut().for_each(|w| *w = None);
+        self.stepped1 = false;
+        Ok(())
+    }
+
+    /// Contact parameters of foot `foot`.
+    ///
+    /// # Errors
+    /// [`SimError::FootIndex`].
+    pub fn foot_params(&self, foot: usize) -> Result<FootParams, SimError> {
+        self.feet.get(foot).copied().ok_or(SimError::FootIndex {
+            index: foot,
+            count: self.feet.len(),
+        })
+    }
+
+    /// Index of the foot named `name`.
+    ///
+    /// # Errors
+    /// [`SimError::UnknownFoot`].
+    pub fn foot_index(&self, name: &str) -> Result<usize, SimError> {
+        self.spec.foot(name).ok_or_else(|| SimError::UnknownFoot {
+            name: name.to_string(),
+        })
+    }
+
+    /// Changes a foot's friction coefficient and magnet strength at run time.
+    ///
+    /// # Errors
+    /// [`SimError::FootIndex`], [`SimError::InvalidParameter`] for `mu < 0` or `f_m < 0`.
+    pub fn set_foot_params(&mut self, foot: usize, mu: f64, f_m: f64) -> Result<(), SimError> {
+        validate_contact_params(mu, f_m)?;
+        let count = self.feet.len();
+        let f = self
+            .feet
+            .get_mut(foot)
+            .ok_or(SimError::FootIndex { index: foot, count })?;
+        f.mu = mu;
+        f.f_m = f_m;
+        Ok(())
+    }
+
+    /// As [`set_foot_params`](Self::set_foot_params), by foot name.
+    ///
+    /// # Errors
+    /// [`SimError::UnknownFoot`], [`SimError::InvalidParameter`].
+    pub fn set_foot_params_by_name(
+        &mut self,
+        name: &str,
+        mu: f64,
+        f_m: f64,
+    ) -> Result<(), SimError> {
+        let k = self.foot_index(name)?;
+        self.set_foot_params(k, mu, f_m)
+    }
+
+    /// Switches a foot's magnet.
+    ///
+    /// # Errors
+    /// [`SimError::FootIndex`].
+    pub fn set_magnet(&mut self, foot: usize, on: bool) -> Result<(), SimError> {
+        let count = self.feet.len();
+        let f = self
+            .feet
+            .get_mut(foot)
+            .ok_or(SimError::FootIndex { index: foot, count })?;
+        f.magnet_on = on;
+        self.command.magnet_on[foot] = on;
+        Ok(())
+    }
+
+    /// The command that [`step2`](Self::step2) applies when called through
+    /// [`step_with`](Self::step_with) (last command by default).
+    #[must_use]
+    pub fn command(&self) -> &Command {
+        &self.command
+    }
+
+    /// Stage 1: kinematics, dynamics terms, magnets, contact detection and sensors at the
+    /// current state. Does not allocate.
+    ///
+    /// # Errors
+    /// [`SimError::Diverged`] if the state is not finite, [`SimError::Model`] on a model error.
+    pub fn step1(&mut self) -> Result<(), SimError> {
+        let step = self.steps;
+        if self.q.iter().chain(self.v.iter()).any(|x| !x.is_finite()) {
+            return Err(SimError::Diverged {
+                step,
+                reason: "non-finite state",
+            });
+        }
+        let model = &self.model;
+        crba(model, &mut self.data, &self.q).map_err(model_err)?;
+        self.m_tilde.copy_from(&self.data.M);
+        nonlinear_effects(model, &mut self.data, &self.q, &self.v).map_err(model_err)?;
+        self.h.copy_from(&self.data.nle);
+        compute_joint_jacobians(model, &mut self.data, &self.q).map_err(model_err)?;
+        let panels = &self.scene.panels;
+        for (k, foot) in self.spec.feet.iter().enumerate() {
+            frame_jacobian(
+                model,
+                &self.data,
+                foot.frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut self.jac_foot[k],
+            )
+            .map_err(model_err)?;
+            let x = self.data.oMf[foot.frame];
+            self.x_WF[k] = x;
+            let hit = nearest_panel(
+                panels,
+                &x.translation,
+                self.settings.contact_depth,
+                self.settings.magnet.range.min(1e6),
+            );
+            self.magnet_panel[k] = hit.map(|h| (h.panel, h.distance));
+            let p = self.feet[k];
+            self.magnet_pull[k] = hit.map_or(0.0, |h| {
+                self.settings.magnet.pull(p.f_m, p.magnet_on, h.distance)
+            });
+        }
+        // Contact candidates.
+        self.points.clear();
+        let np = self.settings.rim_points;
+        for k in 0..self.spec.feet.len() {
+            let x = self.x_WF[k];
+            for r in 0..np {
+                let p = x.act_point(&self.rim_F[r]);
+                if let Some(hit) = nearest_panel(
+                    panels,
+                    &p,
+                    self.settings.contact_depth,
+                    self.settings.contact_margin,
+                ) {
+                    self.points.push(ActivePoint {
+                        foot: k,
+                        rim: r,
+                        panel: hit.panel,
+                        row: 0,
+                        r_WFP: p - x.translation,
+                        R_WC: panels[hit.panel].R_WP,
+                    });
+                }
+            }
+        }
+        self.fill_sensors();
+        self.stepped1 = true;
+        Ok(())
+    }
+
+    fn fill_sensors(&mut self) {
+        let noise = self.settings.noise;
+        let nq = self.model.nq;
+        let nv = self.model.nv;
+        let rng = &mut self.rng;
+        let mut gauss = |s: f64| -> f64 {
+            if s > 0.0 {
+                let z: f64 = StandardNormal.sample(rng);
+                s * z
+            } else {
+                0.0
+            }
+        };
+        let s = &mut self.sensors;
+        s.time = self.time;
+        s.step = self.steps;
+        // Base.
+        let quat = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            self.q[6], self.q[3], self.q[4], self.q[5],
+        ));
+        let mut r = quat.to_rotation_matrix().into_inner();
+        let mut p = Vector3::new(self.q[0], self.q[1], self.q[2]);
+        if noise.base_orientation > 0.0 || noise.base_position > 0.0 {
+            let w = Vector3::new(
+                gauss(noise.base_orientation),
+                gauss(noise.base_orientation),
+                gauss(noise.base_orientation),
+            );
+            r *= exp3(&w);
+            for k in 0..3 {
+                p[k] += gauss(noise.base_position);
+            }
+        }
+        s.base_pose = Se3::new(r, p);
+        let qn = UnitQuaternion::from_matrix(&r);
+        for k in 0..3 {
+            s.q[k] = p[k];
+        }
+        s.q[3] = qn.i;
+        s.q[4] = qn.j;
+        s.q[5] = qn.k;
+        s.q[6] = qn.w;
+        for k in 7..nq {
+            s.q[k] = self.q[k] + gauss(noise.joint_position);
+        }
+        for k in 0..6 {
+            s.v[k] = self.v[k] + gauss(noise.base_twist);
+        }
+        for k in 6..nv {
+            s.v[k] = self.v[k] + gauss(noise.joint_velocity);
+        }
+        s.base_twist = Motion::new(
+            Vector3::new(s.v[0], s.v[1], s.v[2]),
+            Vector3::new(s.v[3], s.v[4], s.v[5]),
+        );
+        // Feet.
+        let np = self.settings.rim_points;
+        for k in 0..self.spec.feet.len() {
+            let x = self.x_WF[k];
+            let (panel, gap) =
+                self.magnet_panel[k].map_or((None, f64::INFINITY), |(p, d)| (Some(p), d));
+            let R_WC = panel.map_or(Matrix3::identity(), |p| self.scene.panels[p].R_WP);
+            let mut f_W = Vector3::zeros();
+            let mut t_W = Vector3::zeros();
+            let mut active = 0;
+            for rr in 0..np {
+                let fp = self.point_force_W[k * np + rr];
+                if fp != Vector3::zeros() {
+                    active += 1;
+                }
+                f_W += fp;
+                t_W += (x.rotation * self.rim_F[rr]).cross(&fp);
+            }
+            // Magnet pull on the pad (applied during the last step).
+            let n = R_WC.column(2).into_owned();
+            let pull = self.magnet_pull[k];
+            let fm_W = -n * pull;
+            let fs = &mut s.feet[k];
+            fs.contact_wrench_C = Force::new(R_WC.transpose() * f_W, R_WC.transpose() * t_W);
+            let f_F = x.rotation.transpose() * (f_W + fm_W);
+            let t_F = x.rotation.transpose() * t_W;
+            fs.wrench_F = Force::new(
+                f_F + Vector3::new(gauss(noise.force), gauss(noise.force), gauss(noise.force)),
+                t_F + Vector3::new(
+                    gauss(noise.torque),
+                    gauss(noise.torque),
+                    gauss(noise.torque),
+                ),
+            );
+            fs.magnet_pull = pull;
+            fs.active_points = active;
+            fs.gap = gap;
+            fs.panel = panel;
+            fs.in_contact = active > 0 && gap < self.settings.contact_flag_distance;
+            // True slip velocity of the pad centre (LocalWorldAligned linear rows).
+            let j = &self.jac_foot[k];
+            let mut vel = Vector3::zeros();
+            for c in 0..nv {
+                let vc = self.v[c];
+                if vc != 0.0 {
+                    vel += j.fixed_view::<3, 1>(0, c) * vc;
+                }
+            }
+            let v_C = R_WC.transpose() * vel;
+            fs.slip_velocity_C = Vector2::new(v_C.x, v_C.y);
+        }
+    }
+
+    /// Stage 2 with explicit actuated torques `tau` (spec actuated order, N m; clamped to the
+    /// torque limit): forces, implicit damping, contact solve, integration. Does not allocate.
+    ///
+    /// # Errors
+    /// [`SimError::StepOrder`] without a preceding [`step1`](Self::step1),
+    /// [`SimError::DimensionMismatch`] / [`SimError::NonFinite`] for a bad `tau`,
+    /// [`SimError::Diverged`] (with the step index) if the new state is not finite or exceeds
+    /// [`SimSettings::max_velocity`], [`SimError::Model`] on a model error.
+    pub fn step2(&mut self, tau: &DVector<f64>) -> Result<(), SimError> {
+        if !self.stepped1 {
+            return Err(SimError::StepOrder);
+        }
+        check_vec("tau", tau, self.act_v.len())?;
+        self.stepped1 = false;
+        let step = self.steps;
+        let dt = self.settings.dt;
+        let nv = self.model.nv;
+        let lim = self.settings.torque_limit;
+        // Generalised forces.
+        self.tau.fill(0.0);
+        for (k, &iv) in self.act_v.iter().enumerate() {
+            self.tau[iv] = tau[k].clamp(-lim, lim);
+        }
+        let ks = self.settings.passive_stiffness;
+        if ks != 0.0 {
+            for (&iq, &iv) in self.passive_q.iter().zip(&self.passive_v) {
+                self.tau[iv] -= ks * self.q[iq];
+            }
+        }
+        for k in 0..self.spec.feet.len() {
+            let pull = self.magnet_pull[k];
+            if pull == 0.0 {
+                continue;
+            }
+            let Some((panel, _)) = self.magnet_panel[k] else {
+                continue;
+            };
+            let f = -self.scene.panels[panel].normal() * pull;
+            let j = &self.jac_foot[k];
+            for c in 0..nv {
+                self.tau[c] += j[(0, c)] * f.x + j[(1, c)] * f.y + j[(2, c)] * f.z;
+            }
+        }
+        // M~ = M + dt D; rhs = dt (tau - h - D v).
+        for c in 0..nv {
+            let d = self.model.damping[c];
+            self.m_tilde[(c, c)] += dt * d;
+            self.tmp[c] = dt * (self.tau[c] - self.h[c] - d * self.v[c]);
+        }
+        if !self.chol.factor(&self.m_tilde) {
+            return Err(SimError::Diverged {
+                step,
+                reason: "mass matrix not positive definite",
+            });
+        }
+        self.chol.solve(&mut self.tmp);
+        for c in 0..nv {
+            self.v_free[c] = self.v[c] + self.tmp[c];
+        }
+        self.build_constraints();
+        self.last_status = self.solver.solve(&self.settings.solver);
+        // v+ = v_free + L^-1 (Y lambda).
+        let m = self.solver.rows();
+        self.tmp.fill(0.0);
+        {
+            let lam = self.solver.lambda();
+            for r in 0..m {
+                let l = lam[r];
+                if l != 0.0 {
+                    for c in 0..nv {
+                        self.tmp[c] += self.y[(c, r)] * l;
+                    }
+                }
+            }
+        }
+        self.chol.solve_l(self.tmp.as_mut_slice());
+        for c in 0..nv {
+            self.v[c] = self.v_free[c] + self.tmp[c];
+        }
+        // Contact forces for the sensors and the warm start.
+        let np = self.settings.rim_points;
+        self.point_force_W
+            .iter_mut()
+            .for_each(|f| *f = Vector3::zeros());
+        self.warm_points_next.iter_mut().for_each(|w| *w = None);
+        {
+            let lam = self.solver.lambda();
+            for p in &self.points {
+                let l = Vector3::new(lam[p.row], lam[p.row + 1], lam[p.row + 2]);
+                let slot = p.foot * np + p.rim;
+                self.point_force_W[slot] = p.R_WC * l / dt;
+                self.warm_points_next[slot] = Some((p.panel, l));
+            }
+            for w in self.warm_limits.iter_mut() {
+                *w = [0.0; 2];
+            }
+            for (k, &(iv, sign)) in self.limit_rows.iter().enumerate() {
+                let row = 3 * self.points.len() + k;
+                self.warm_limits[iv][usize::from(sign < 0.0)] = lam[row];
+            }
+        }
+        std::mem::swap(&mut self.warm_points, &mut self.warm_points_next);
+        // Integrate on the manifold.
+        for c in 0..nv {
+            self.tmp[c] = self.v[c] * dt;
+        }
+        integrate(&self.model, &self.q, &self.tmp, &mut self.q_next).map_err(|_| {
+            SimError::Diverged {
+                step,
+                reason: "integration failed (non-finite velocity)",
+            }
+        })?;
+        std::mem::swap(&mut self.q, &mut self.q_next);
+        let vmax = self.settings.max_velocity;
+        if self.v.iter().any(|x| !x.is_finite() || x.abs() > vmax)
+            || self.q.iter().any(|x| !x.is_finite())
+        {
+            return Err(SimError::Diverged {
+                step,
+                reason: "velocity non-finite or above max_velocity",
+            });
+        }
+        self.time += dt;
+        self.steps += 1;
+        Ok(())
+    }
+
+    fn build_constraints(&mut self) {
+        let dt = self.settings.dt;
+        let beta = self.settings.baumgarte;
+        let nv = self.model.nv;
+        let np = self.settings.rim_points;
+        self.solver.clear();
+        self.limit_rows.clear();
+        for p in self.points.iter_mut() {
+            let mu = self.feet[p.foot].mu;
+            p.row = self.solver.push(BlockKind::Contact { mu }).unwrap_or(0);
+        }
+        if self.settings.joint_limits {
+            let margin = self.settings.limit_margin;
+            for &(iq, iv, lo, hi) in &self.limited {
+                let qv = self.q[iq];
+                let pred = qv + dt * self.v_free[iv];
+                if qv - lo < margin || pred < lo {
+                    if self.solver.push(BlockKind::Unilateral).is_some() {
+                        self.limit_rows.push((iv, 1.0));
+                    }
+                } else if hi - qv < margin || pred > hi {
+                    if self.solver.push(BlockKind::Unilateral).is_some() {
+                        self.limit_rows.push((iv, -1.0));
+                    }
+                }
+            }
+        }
+        let m = self.solver.rows();
+        if m == 0 {
+            return;
+        }
+        // Y columns: L^-T J^T, and b = J v_free + bias.
+        for (pi, p) in self.points.iter().enumerate() {
+            let jf = &self.jac_foot[p.foot];
+            // Point Jacobian in C: R_CW (J_lin - [r]x J_ang).
+            let rx = skew(&p.r_WFP);
+            let rct = p.R_WC.transpose();
+            for c in 0..nv {
+                let lin = jf.fixed_view::<3, 1>(0, c);
+                let ang = jf.fixed_view::<3, 1>(3, c);
+                let col = rct * (lin - rx * ang);
+                self.jrows.set_column(c, &col);
+            }
+            let panel = &self.scene.panels[p.panel];
+            let x = self.x_WF[p.foot];
+            let phi = panel.signed_distance(&(x.translation + p.r_WFP));
+            let bias = if phi >= 0.0 {
+                phi / dt
+            } else {
+                beta * phi / dt
+            };
+            let b = self.solver.b_mut();
+            for a in 0..3 {
+                let mut acc = 0.0;
+                for c in 0..nv {
+                    acc += self.jrows[(a, c)] * self.v_free[c];
+                }
+                b[p.row + a] = acc + if a == 2 { bias } else { 0.0 };
+            }
+            for a in 0..3 {
+                let col = p.row + a;
+                for c in 0..nv {
+                    self.y[(c, col)] = self.jrows[(a, c)];
+                }
+                let mut ycol = self.y.column_mut(col);
+                self.chol.solve_lt(ycol.as_mut_slice());
+            }
+            // Warm start.
+            if let Some((panel_prev, l)) = self.warm_points[p.foot * np + p.rim] {
+                if panel_prev == p.panel {
+                    let lam = self.solver.lambda_mut();
+                    lam[p.row] = l.x;
+                    lam[p.row + 1] = l.y;
+                    lam[p.row + 2] = l.z;
+                }
+            }
+            let _ = pi;
+        }
+        let base = 3 * self.points.len();
+        for (k, &(iv, sign)) in self.limit_rows.iter().enumerate() {
+            let row = base + k;
+            let (iq, lo, hi) = self
+                .limited
+                .iter()
+                .find(|l| l.1 == iv)
+                .map_or((0, 0.0, 0.0), |l| (l.0, l.2, l.3));
+            let gap = if sign > 0.0 {
+                self.q[iq] - lo
+            } else {
+                hi - self.q[iq]
+            };
+            let bias = if gap >= 0.0 {
+                gap / dt
+            } else {
+                beta * gap / dt
+            };
+            self.solver.b_mut()[row] = sign * self.v_free[iv] + bias;
+            let mut ycol = self.y.column_mut(row);
+            ycol.fill(0.0);
+            ycol[iv] = sign;
+            self.chol.solve_lt(ycol.as_mut_slice());
+            self.solver.lambda_mut()[row] = self.warm_limits[iv][usize::from(sign < 0.0)];
+        }
+        // W = Y^T Y.
+        let w = self.solver.w_mut();
+        for i in 0..m {
+            let yi = self.y.column(i);
+            for j in i..m {
+                let yj = self.y.column(j);
+                let d = yi.dot(&yj);
+                w[i * m + j] = d;
+                w[j * m + i] = d;
+            }
+        }
+    }
+
+    /// One full step: [`step1`](Self::step1), the controller, [`step2`](Self::step2) with its
+    /// command (magnet switches applied before integration).
+    ///
+    /// # Errors
+    /// As `step1`, the controller, and `step2`.
+    pub fn step_with(&mut self, controller: &mut dyn Controller) -> Result<(), SimError> {
+        self.step1()?;
+        controller.control(&self.sensors, &mut self.command)?;
+        let mut changed = false;
+        for k in 0..self.feet.len() {
+            if self.feet[k].magnet_on != self.command.magnet_on[k] {
+                self.feet[k].magnet_on = self.command.magnet_on[k];
+                changed = true;
+            }
+        }
+        if changed {
+            // Recompute the pulls with the new switches.
+            for k in 0..self.feet.len() {
+                let p = self.feet[k];
+                self.magnet_pull[k] = self.magnet_panel[k].map_or(0.0, |(_, d)| {
+                    self.settings.magnet.pull(p.f_m, p.magnet_on, d)
+                });
+            }
+        }
+        let tau = std::mem::replace(&mut self.command.tau, DVector::zeros(0));
+        let r = self.step2(&tau);
+        self.command.tau = tau;
+        r
+    }
+
+    /// Kinetic energy `1/2 v^T M(q) v` of the current state, J (runs CRBA).
+    ///
+    /// # Errors
+    /// [`SimError::Model`] on a model error.
+    pub fn kinetic_energy(&mut self) -> Result<f64, SimError> {
+        crba(&self.model, &mut self.data, &self.q).map_err(model_err)?;
+        let nv = self.model.nv;
+        let mut e = 0.0;
+        for i in 0..nv {
+            for j in 0..nv {
+                e += self.v[i] * self.data.M[(i, j)] * self.v[j];
+            }
+        }
+        Ok(0.5 * e)
+    }
+
+    /// A joint PD hold of the actuated joints at the current configuration (gains in N m/rad
+    /// and N m s/rad).
+    #[must_use]
+    pub fn pd_hold_here(&self, kp: f64, kd: f64) -> JointPdHold {
+        JointPdHold {
+            q_indices: self.act_q.clone(),
+            v_indices: self.act_v.clone(),
+            q_des: DVector::from_iterator(self.act_q.len(), self.act_q.iter().map(|&i| self.q[i])),
+            kp,
+            kd,
+        }
+    }
+
+    /// Position `p_WF` (m) and rotation `R_WF` of foot `foot`'s frame at the last `step1`.
+    ///
+    /// # Panics
+    /// If `foot` is out of range.
+    #[must_use]
+    pub fn foot_pose(&self, foot: usize) -> Se3 {
+        self.x_WF[foot]
+    }
+}
+
+fn check_vec(what: &'static str, x: &DVector<f64>, n: usize) -> Result<(), SimError> {
+    if x.len() != n {
+        return Err(SimError::DimensionMismatch {
+            what,
+            expected: n,
+            got: x.len(),
+        });
+    }
+    if let Some(index) = x.iter().position(|e| !e.is_finite()) {
+        return Err(SimError::NonFinite { what, index });
+    }
+    Ok(())
+}
+
+fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
+    let pos = |name: &'static str, v: f64| {
+        if v > 0.0 && v.is_finite() {
+            Ok(())
+        } else {
+            Err(SimError::InvalidParameter {
+                name,
+                value: v,
+                reason: "must be finite and > 0",
+            })
+        }
+    };
+    pos("dt", s.dt)?;
+    pos("pad_radius", s.pad_radius)?;
+    pos("contact_margin", s.contact_margin)?;
+    pos("contact_depth", s.contact_depth)?;
+    pos("max_velocity", s.max_velocity)?;
+    if !(s.torque_limit >= 0.0) {
+        return Err(SimError::InvalidParameter {
+            name: "torque_limit",
+            value: s.torque_limit,
+            reason: "must be >= 0",
+        });
+    }
+    if !(0.0..=1.0).contains(&s.baumgarte) {
+        return Err(SimError::InvalidParameter {
+            name: "baumgarte",
+            value: s.baumgarte,
+            reason: "must be in [0, 1]",
+        });
+    }
+    if s.rim_points < 1 {
+        return Err(SimError::InvalidParameter {
+            name: "rim_points",
+            value: s.rim_points as f64,
+            reason: "must be >= 1",
+        });
+    }
+    s.magnet.validate()
+}
