@@ -16,7 +16,7 @@ pub const SLOPE_ANGLE: f64 = 1.0;
 
 /// Offset along the slope normal of the slope plane from the plane through `(0, 0, 0.05)`, m:
 /// chosen so that the authors' initial base pose has its pads on the surface.
-pub const SLOPE_PLANE_SHIFT: f64 = -0.19;
+pub const SLOPE_PLANE_SHIFT: f64 = -0.0748;
 
 /// One panel as written in a scenario file. All vectors in `W`, SI units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,86 @@
+//! Magneto standing on the paper's 1 rad slope (PAPER-NOTES §5 initial state).
+
+mod common;
+
+use climb_sim::{Scene, SimSettings, Simulator};
+use common::magneto_model;
+use nalgebra::Vector3;
+
+fn slope_sim(seat: bool) -> Simulator {
+    let (model, spec) = magneto_model();
+    let mut spec_scene = Scene::slope();
+    if let Some(i) = spec_scene.initial.as_mut() {
+        i.seat_feet = seat;
+    }
+    let scene = Scene::try_from_spec(spec_scene).unwrap();
+    Simulator::new(model, spec, scene, SimSettings::default()).unwrap()
+}
+
+#[test]
+fn slope_plane_passes_under_the_initial_pads() {
+    let mut sim = slope_sim(false);
+    sim.step1().unwrap();
+    let panel = sim.scene().panels[0].clone();
+    let n = panel.normal();
+    for k in 0..4 {
+        let x = sim.foot_pose(k);
+        let d = panel.signed_distance(&x.translation);
+        let tilt = (x.rotation * Vector3::z()).dot(&n).acos();
+        println!("foot {k}: gap {d:.5} m, pad tilt {tilt:.4} rad");
+        assert!(d.abs() < 1e-3 && panel.contains_projection(&x.translation, 0.0));
+    }
+}
+
+fn feet_positions(sim: &Simulator) -> Vec<Vector3<f64>> {
+    (0..4).map(|k| sim.foot_pose(k).translation).collect()
+}
+
+#[test]
+fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() {
+    let mut sim = slope_sim(true);
+    let mut pd = sim.pd_hold_here(20.0, 3.0);
+    // Settle: the passive gimbals seat the tilted pads (0.5 s).
+    for _ in 0..500 {
+        sim.step_with(&mut pd).unwrap();
+    }
+    sim.step1().unwrap();
+    let feet0 = feet_positions(&sim);
+    let base0 = common::base_p(&sim);
+    let mut max_slip: f64 = 0.0;
+    for _ in 0..5000 {
+        sim.step_with(&mut pd).unwrap();
+        for f in &sim.sensors().feet {
+            max_slip = max_slip.max(f.slip_velocity_C.norm());
+            assert!(f.in_contact);
+        }
+    }
+    sim.step1().unwrap();
+    let feet1 = feet_positions(&sim);
+    let drift_feet = feet0
+        .iter()
+        .zip(&feet1)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    let drift_base = (common::base_p(&sim) - base0).norm();
+    println!(
+        "5 s: feet drift {drift_feet:.3e} m, base drift {drift_base:.3e} m, max slip speed {max_slip:.3e} m/s, residual {:.2e}",
+        sim.contact_residual()
+    );
+    assert!(drift_feet < 1e-3 && drift_base < 1e-3);
+    // Net reactions: sum of F/T normal components balances gravity's normal part (plus pulls).
+    // Switch all magnets off: it slides or falls.
+    for k in 0..4 {
+        sim.set_magnet(k, false).unwrap();
+    }
+    let mut pd_off = pd.clone();
+    let mut cmd_off =
+        |s: &mut Simulator| -> Result<(), climb_sim::SimError> { s.step_with(&mut pd_off) };
+    for _ in 0..1000 {
+        if cmd_off(&mut sim).is_err() {
+            break;
+        }
+    }
+    let moved = (common::base_p(&sim) - base0).norm();
+    println!("magnets off, 1 s: base moved {moved:.3} m");
+    assert!(moved > 0.05);
+}
