@@ -1,7 +1,61 @@
 //! # centroidal-planner
 //!
 //! The one-step CoM trajectory optimisation of Lee, Bandyopadhyay and Sentis (2022), section 3,
-//! and its online re-planning after a slip (section 4.2).
+//! and its online re-planning after a slip (section 4.2), for climbing robots with magnetic
+//! feet, any number of feet and non-coplanar contacts.
 //!
-//! Work in progress: see issue "centroidal-planner".
+//! ## The problem
+//! Given the contact set of a step (foot positions `p_i`, contact orientations `R_i`, friction
+//! coefficients `mu_i`, magnet forces `f_m,i`), the swing foot and its displacement, the initial
+//! and goal CoM `p_a`, `p_b` and the durations `T1, T2, T3`, the CoM follows three cubic
+//! Hermite pieces (Table 1): pre-swing `p_a -> p_1`, swing with constant acceleration
+//! `alpha d`, post-swing with constant acceleration `beta d` to `p_b` at rest, with
+//! `alpha = gamma* beta` (eq. 11). Contact forces are the weighted inverse of appendix 8.2
+//! applied to the centroidal dynamics (eqs. 7, 9); requiring them inside the friction pyramid
+//! (eq. 6) over the whole swing and post-swing phases is, by Proposition 1, a finite set of
+//! linear inequalities `D_x x + d_x >= 0` (eq. 14) in `x = beta d`, and the plan is
+//!
+//! ```text
+//! min |x|^2  s.t.  D_x x + d_x >= 0          (QP 15)
+//! ```
+//!
+//! solved here by a specialised allocation-free Goldfarb-Idnani solver.
+//!
+//! ## Entry points
+//! - [`Planner::plan`]: section 3; [`Planner::replan_pre_swing`], [`Planner::replan_swing`]:
+//!   section 4.2 (Table 2, eqs. 22-24, re-derived).
+//! - [`ClimbPlan`]: `alpha, beta, d`, knots, CoM and contact forces at any time, exact
+//!   friction margins per foot and phase (pre-swing verified too).
+//! - [`baseline`]: a direct-transcription planner (Ponton et al. 2018 style) with clarabel,
+//!   the comparison of the paper's Table 3.
+//! - [`StepProblem::from_json`]: the JSON step format of `docs/step-input.md`.
+//!
+//! Frames and units follow `docs/conventions.md`: positions in `W` (m), contact forces in each
+//! foot's contact frame `C` (z out of the surface, into the robot), magnet pull `(0, 0, -f_m)`
+//! in `C`. The decisions on the paper's ambiguities are in `docs/planner.md`.
 #![warn(missing_docs)]
+
+pub mod baseline;
+mod clarabel_qp;
+pub mod error;
+mod hermite;
+mod output;
+mod phase;
+mod plan;
+mod planner;
+mod poly;
+mod problem;
+mod qp3;
+
+pub use error::PlannerError;
+pub use hermite::HermitePiece;
+pub use output::PlanOutput;
+pub use phase::{Phase, friction_pyramid};
+pub use plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus};
+pub use planner::{
+    Constraints, Planner, PlannerSettings, PreSwingCheck, QpBackend, RowTag, SwingBounds,
+    SwingMomentArm, gamma_star,
+};
+pub use problem::{
+    DEFAULT_GRAVITY, FootContact, FootInput, PhaseDurations, StepInput, StepProblem,
+};

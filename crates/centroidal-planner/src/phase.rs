@@ -1,0 +1,204 @@
+//! Contact set of one phase: the centroidal matrices of eqs. 7 and 9 and the weighted inverse
+//! of appendix 8.2.
+
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
+
+use crate::problem::StepProblem;
+
+/// The three phases of Table 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Phase {
+    /// (1) pre-swing: full support, all feet at their initial positions, duration `T1`.
+    PreSwing,
+    /// (2) swing: every foot but the swing foot, duration `T2`.
+    Swing,
+    /// (3) post-swing: all feet, the swing foot at its landing position, duration `T3`.
+    PostSwing,
+}
+
+impl Phase {
+    /// All phases in time order.
+    pub const ALL: [Phase; 3] = [Phase::PreSwing, Phase::Swing, Phase::PostSwing];
+
+    /// Index 0, 1, 2 in time order.
+    #[must_use]
+    pub fn index(self) -> usize {
+        match self {
+            Phase::PreSwing => 0,
+            Phase::Swing => 1,
+            Phase::PostSwing => 2,
+        }
+    }
+
+    /// Snake-case name (`"pre_swing"`, `"swing"`, `"post_swing"`), as in the JSON output.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Phase::PreSwing => "pre_swing",
+            Phase::Swing => "swing",
+            Phase::PostSwing => "post_swing",
+        }
+    }
+}
+
+impl std::fmt::Display for Phase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Phase::PreSwing => "pre-swing",
+            Phase::Swing => "swing",
+            Phase::PostSwing => "post-swing",
+        })
+    }
+}
+
+/// The friction pyramid of eq. 6: rows `f_z`, `+-f_x + mu~ f_z`, `+-f_y + mu~ f_z`,
+/// `mu~ = mu / sqrt(2)` (inscribed in the exact cone). Each row is `u` with `u . f >= 0`.
+#[must_use]
+pub fn friction_pyramid(mu: f64) -> [[f64; 3]; 5] {
+    let m = mu * std::f64::consts::FRAC_1_SQRT_2;
+    [
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, m],
+        [-1.0, 0.0, m],
+        [0.0, 1.0, m],
+        [0.0, -1.0, m],
+    ]
+}
+
+/// Contact set, weighted inverse and constant term of one phase (allocation-free after the
+/// first use with a given number of feet).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PhaseSet {
+    /// Whether the phase is part of the current plan.
+    pub active: bool,
+    /// Foot indices (into the problem) in contact in this phase.
+    pub feet: Vec<usize>,
+    /// Contact positions in `W`, m.
+    pub p: Vec<Vector3<f64>>,
+    /// Contact orientations `R_WC`.
+    pub r_wc: Vec<Matrix3<f64>>,
+    /// Friction coefficients.
+    pub mu: Vec<f64>,
+    /// Magnet forces (magnitudes), N.
+    pub f_m: Vec<f64>,
+    /// `K_i`: the 3x6 block of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` of foot i (appendix 8.2);
+    /// columns 0..3 act on the moment, 3..6 on the force.
+    pub k: Vec<Matrix3x6<f64>>,
+    /// Moment reference point `r` in `W`, m (`p_b` in eqs. 7 and 9, `p_a` in eq. 22).
+    pub r: Vector3<f64>,
+    /// `c = [L_dot - sum (p_i - r) x R_i f_m,i ; -m g - sum R_i f_m,i]` (eqs. 7, 9).
+    pub c: Vector6<f64>,
+    /// `K_i c`, the force of foot i for zero CoM acceleration and zero offset from `r`.
+    pub kc: Vec<Vector3<f64>>,
+}
+
+impl PhaseSet {
+    /// Fills the contact set of `phase` with moment reference `r`. Returns `false` when
+    /// `A W^-1 A^T` is (numerically) singular.
+    pub fn compute(&mut self, problem: &StepProblem, phase: Phase, r: Vector3<f64>) -> bool {
+        self.active = true;
+        self.feet.clear();
+        self.p.clear();
+        self.r_wc.clear();
+        self.mu.clear();
+        self.f_m.clear();
+        let target = problem.swing_target();
+        for (i, f) in problem.feet.iter().enumerate() {
+            let p = match phase {
+                Phase::PreSwing => f.p_WC,
+                Phase::Swing if i == problem.swing_foot => continue,
+                Phase::Swing => f.p_WC,
+                Phase::PostSwing if i == problem.swing_foot => target,
+                Phase::PostSwing => f.p_WC,
+            };
+            self.feet.push(i);
+            self.p.push(p);
+            self.r_wc.push(f.R_WC);
+            self.mu.push(f.mu);
+            self.f_m.push(f.f_m);
+        }
+        self.r = r;
+        let n = self.feet.len();
+        // M = A W^-1 A^T, A_i = [[p_i - r]x R_i ; R_i]; c accumulates the magnet wrench.
+        let mut m6 = Matrix6::<f64>::zeros();
+        let mut mag_moment = Vector3::zeros();
+        let mut mag_force = Vector3::zeros();
+        self.k.resize(n, Matrix3x6::zeros());
+        self.kc.resize(n, Vector3::zeros());
+        for j in 0..n {
+            let a = self.a_block(j);
+            let mu2 = self.mu[j] * self.mu[j];
+            let mut aw = a;
+            for row in 0..6 {
+                aw[(row, 0)] *= mu2;
+                aw[(row, 1)] *= mu2;
+            }
+            m6 += aw * a.transpose();
+            // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
+            let fm_w = self.r_wc[j].column(2) * (-self.f_m[j]);
+            mag_moment += (self.p[j] - r).cross(&fm_w);
+            mag_force += fm_w;
+        }
+        let Some(chol) = m6.cholesky() else {
+            return false;
+        };
+        // condition guard: smallest pivot relative to largest
+        let l = chol.l_dirty();
+        let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
+        for i in 0..6 {
+            lmin = lmin.min(l[(i, i)].abs());
+            lmax = lmax.max(l[(i, i)].abs());
+        }
+        if lmin.is_nan() || lmin <= 1e-7 * lmax {
+            return false;
+        }
+        let m = problem.mass;
+        let l_dot = problem.angular_momentum_rate;
+        let mut c = Vector6::zeros();
+        c.fixed_rows_mut::<3>(0).copy_from(&(l_dot - mag_moment));
+        c.fixed_rows_mut::<3>(3)
+            .copy_from(&(-problem.gravity * m - mag_force));
+        self.c = c;
+        for j in 0..n {
+            let a = self.a_block(j);
+            let y = chol.solve(&a); // M^-1 A_i, 6x3
+            let mu2 = self.mu[j] * self.mu[j];
+            let mut kj = y.transpose();
+            for col in 0..6 {
+                kj[(0, col)] *= mu2;
+                kj[(1, col)] *= mu2;
+            }
+            self.k[j] = kj;
+            self.kc[j] = kj * c;
+        }
+        true
+    }
+
+    /// `A_i = [[p_i - r]x R_i ; R_i]` (6x3), the columns of `A_s` / `A_f` of eqs. 7, 9 for
+    /// foot `j` of this phase.
+    pub fn a_block(&self, j: usize) -> Matrix6x3<f64> {
+        let mut a = Matrix6x3::zeros();
+        let rot = self.r_wc[j];
+        a.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&((self.p[j] - self.r).cross_matrix() * rot));
+        a.fixed_view_mut::<3, 3>(3, 0).copy_from(&rot);
+        a
+    }
+
+    /// Contact force of foot `j` (in its contact frame, N) for the CoM state `(p, a)`:
+    /// `f_j = K_j ([m (p - r) x (a - g) ; m a] + c)`.
+    pub fn force(
+        &self,
+        j: usize,
+        mass: f64,
+        gravity: &Vector3<f64>,
+        p: &Vector3<f64>,
+        a: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let mut w = Vector6::zeros();
+        w.fixed_rows_mut::<3>(0)
+            .copy_from(&((p - self.r).cross(&(a - gravity)) * mass));
+        w.fixed_rows_mut::<3>(3).copy_from(&(a * mass));
+        self.k[j] * w + self.kc[j]
+    }
+}

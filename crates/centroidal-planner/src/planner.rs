@@ -1,0 +1,915 @@
+//! The planner: assembly of `D_x, d_x` (eq. 14 / eq. 24) and the QP (15 / 24), with the
+//! workspace that makes a plan allocation-free.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::error::PlannerError;
+use crate::hermite::HermitePiece;
+use crate::phase::{Phase, PhaseSet, friction_pyramid};
+use crate::plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus, piece_margins};
+use crate::problem::StepProblem;
+use crate::qp3::{self, Qp3Status};
+
+/// `gamma* = alpha / beta` of eq. 11: the negative root of
+/// `1/2 T2^2 g^2 + T3 (T2 + T3) g - 1/2 T3^2 = 0`, which minimises the largest distance between
+/// the swing-phase CoM and `p_b` (section 3.4.1).
+///
+/// ```
+/// # use centroidal_planner::gamma_star;
+/// assert!((gamma_star(0.30, 0.10) + 1.0).abs() < 1e-12); // the paper's benchmark timing
+/// ```
+#[must_use]
+pub fn gamma_star(t2: f64, t3: f64) -> f64 {
+    -(t3 * (t2 + t3) + t3 * ((t2 + t3) * (t2 + t3) + t2 * t2).sqrt()) / (t2 * t2)
+}
+
+/// `f_s(t) = gamma (T2 - t)^2 + T3 (T3 + 2 T2 - k t)` as `(a, b, c)` of `a t^2 + b t + c`,
+/// with `k = 2` (correct, `2 g_gamma(t)`) or `k = 1` (the paper's eq. 7 / section 3.4.3).
+fn swing_quadratic(gamma: f64, t2: f64, t3: f64, k: f64) -> (f64, f64, f64) {
+    (
+        gamma,
+        -2.0 * gamma * t2 - k * t3,
+        gamma * t2 * t2 + t3 * t3 + 2.0 * t2 * t3,
+    )
+}
+
+/// Exact bounds of `a t^2 + b t + c` on `[0, T]`. Private copy of what
+/// `climb_core::quadratic` provides (not available when this was written).
+fn quadratic_bounds(a: f64, b: f64, c: f64, t_end: f64) -> (f64, f64) {
+    let f = |t: f64| (a * t + b) * t + c;
+    let (mut lo, mut hi) = (f(0.0).min(f(t_end)), f(0.0).max(f(t_end)));
+    if a != 0.0 {
+        let tv = -b / (2.0 * a);
+        if tv > 0.0 && tv < t_end {
+            lo = lo.min(f(tv));
+            hi = hi.max(f(tv));
+        }
+    }
+    (lo, hi)
+}
+
+/// How the swing-phase LMI 12 is reduced to finitely many rows (PAPER-NOTES 2.6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SwingBounds {
+    /// The paper's eq. 14: the rows at the exact minimum and maximum of `f_s` on `[0, T2]`
+    /// (Proposition 1). 70 rows for four feet, `10 (2 n - 1)` for `n` feet.
+    #[default]
+    Exact,
+    /// The authors' implementation: rows at `t = 0`, `t = T2` and the vertex of `f_s` when it
+    /// is inside `(0, T2)` (same feasible set, one redundant block). 85 rows for four feet.
+    ThreeSamples,
+}
+
+/// The moment-arm factor of the swing phase (eq. 7's `B_sb`, section 3.4.3's `f_s`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SwingMomentArm {
+    /// `f_s(t) = gamma (T2 - t)^2 + T3 (T3 + 2 T2 - 2 t) = 2 g_gamma(t)`, derived from Table 1:
+    /// the true CoM offset `p_s(t) - p_b = g_gamma(t) beta d`.
+    #[default]
+    Corrected,
+    /// The printed `T3 (T3 + 2 T2 - t)` (paper and authors' code): its range contains the true
+    /// one, so it is conservative, not unsafe. Only to reproduce the authors' numbers.
+    PaperTypo,
+}
+
+/// What to do with the pre-swing phase, which the paper assumes safe (section 3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PreSwingCheck {
+    /// Compute its exact margins and report them; the status ignores them.
+    #[default]
+    Report,
+    /// As `Report`, and a negative margin makes the plan [`PlanStatus::Infeasible`].
+    Enforce,
+    /// Do not compute it (margins `None`), as in the paper.
+    Skip,
+}
+
+/// Which solver solves the 3-variable QP.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QpBackend {
+    /// The specialised allocation-free Goldfarb-Idnani solver (the hot path).
+    #[default]
+    Dense,
+    /// clarabel's interior-point method on the same QP (allocates; for cross-checks).
+    Clarabel,
+}
+
+/// Planner settings. Every default is the paper's method; the authors' implementation
+/// choices (PAPER-NOTES 2) are options.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlannerSettings {
+    /// Swing-bound rows. Default [`SwingBounds::Exact`] (paper, 70 rows).
+    pub swing_bounds: SwingBounds,
+    /// Swing moment arm. Default [`SwingMomentArm::Corrected`].
+    pub swing_moment_arm: SwingMomentArm,
+    /// Optional clamp `alpha <= alpha_max` (m/s^2) followed by `beta = alpha / gamma`, as in the
+    /// authors' code (1.2 nominal, 0.5 swing re-plan). Not in the paper; default `None`.
+    /// Margins and status are those of the clamped trajectory.
+    pub alpha_max: Option<f64>,
+    /// Pre-swing verification. Default [`PreSwingCheck::Report`].
+    pub pre_swing: PreSwingCheck,
+    /// QP solver. Default [`QpBackend::Dense`].
+    pub backend: QpBackend,
+    /// Swing re-planning: number of sub-intervals of the Bernstein enclosure of each phase
+    /// (>= 1, default 2; more is less conservative and adds rows).
+    pub replan_subdivisions: usize,
+    /// Relative feasibility tolerance of the QP rows (default 1e-10): a row is satisfied when
+    /// `D_x x + d_x >= -tol (1 + |d_x|)`.
+    pub qp_tolerance: f64,
+    /// A friction margin below `-margin_tolerance` N counts as a violation (default 1e-6 N).
+    pub margin_tolerance: f64,
+}
+
+impl Default for PlannerSettings {
+    fn default() -> Self {
+        Self {
+            swing_bounds: SwingBounds::Exact,
+            swing_moment_arm: SwingMomentArm::Corrected,
+            alpha_max: None,
+            pre_swing: PreSwingCheck::Report,
+            backend: QpBackend::Dense,
+            replan_subdivisions: 2,
+            qp_tolerance: 1e-10,
+            margin_tolerance: 1e-6,
+        }
+    }
+}
+
+impl PlannerSettings {
+    /// The authors' implementation (PAPER-NOTES 2.6-2.8): three swing samples, the printed
+    /// moment arm, `alpha <= 1.2 m/s^2`.
+    #[must_use]
+    pub fn authors() -> Self {
+        Self {
+            swing_bounds: SwingBounds::ThreeSamples,
+            swing_moment_arm: SwingMomentArm::PaperTypo,
+            alpha_max: Some(1.2),
+            ..Self::default()
+        }
+    }
+
+    /// Checks the settings.
+    pub fn validate(&self) -> Result<(), PlannerError> {
+        if let Some(a) = self.alpha_max {
+            if !(a.is_finite() && a > 0.0) {
+                return Err(PlannerError::InvalidParameter {
+                    name: "settings.alpha_max".into(),
+                    value: a,
+                    reason: "must be finite and > 0 m/s^2",
+                });
+            }
+        }
+        if !(1..=16).contains(&self.replan_subdivisions) {
+            return Err(PlannerError::InvalidParameter {
+                name: "settings.replan_subdivisions".into(),
+                value: self.replan_subdivisions as f64,
+                reason: "must be in 1..=16",
+            });
+        }
+        for (name, v) in [
+            ("settings.qp_tolerance", self.qp_tolerance),
+            ("settings.margin_tolerance", self.margin_tolerance),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(PlannerError::InvalidParameter {
+                    name: name.into(),
+                    value: v,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one row of `D_x` constrains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RowTag {
+    /// Phase of the row.
+    pub phase: Phase,
+    /// Foot (index into the problem).
+    pub foot: usize,
+    /// Which sample / bound / Bernstein coefficient of the phase (0-based).
+    pub sample: u8,
+    /// Pyramid row 0..5 of eq. 6 (`f_z`, `+f_x`, `-f_x`, `+f_y`, `-f_y`).
+    pub cone_row: u8,
+}
+
+/// The assembled constraint `D_x x + d_x >= 0` of the last plan (eq. 14 or eq. 24).
+#[derive(Debug, Clone, Copy)]
+pub struct Constraints<'a> {
+    /// Rows of `D_x` (N per m/s^2).
+    pub d_x_rows: &'a [[f64; 3]],
+    /// `d_x`, N.
+    pub d_x: &'a [f64],
+    /// What each row constrains.
+    pub tags: &'a [RowTag],
+}
+
+/// The one-step CoM planner of section 3 with the re-planning of section 4.2.
+///
+/// Holds the settings and a workspace sized on first use (Pinocchio's Model/Data split in
+/// one object): planning again with the same number of feet does not allocate.
+///
+/// ```
+/// # use centroidal_planner::*;
+/// # use nalgebra::{Matrix3, Vector3};
+/// // four feet on a vertical wall (normal +x), CoM 0.1 m off the wall
+/// let foot = |name: &str, y: f64, z: f64| FootContact {
+///     name: name.into(),
+///     p_WC: Vector3::new(0.0, y, z),
+///     // contact z = +x (out of the wall), contact x = +z
+///     R_WC: Matrix3::new(0.0, 0.0, 1.0, 0.0, -1.0, 0.0, 1.0, 0.0, 0.0),
+///     mu: 0.5,
+///     f_m: 70.0,
+/// };
+/// let feet = vec![foot("AL", 0.2, -0.2), foot("AR", -0.2, -0.2),
+///                 foot("BL", 0.2, 0.2), foot("BR", -0.2, 0.2)];
+/// let problem = StepProblem::new(6.0, feet, 1, Vector3::new(0.0, 0.0, 0.1),
+///     Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.1, 0.0, 0.025),
+///     PhaseDurations::new(0.25, 0.30, 0.10));
+/// let mut planner = Planner::new(PlannerSettings::default())?;
+/// assert!(planner.plan(&problem)?.is_solved());
+/// let plan = planner.climb_plan();
+/// let (p_end, v_end, _) = plan.com(plan.end_time());
+/// assert!((p_end - problem.com_goal).norm() < 1e-12 && v_end.norm() < 1e-12);
+/// # Ok::<(), PlannerError>(())
+/// ```
+#[derive(Debug, Clone, Default)]
+pub struct Planner {
+    settings: PlannerSettings,
+    rows: Vec<[f64; 3]>,
+    offs: Vec<f64>,
+    tags: Vec<RowTag>,
+    plan: ClimbPlan,
+}
+
+impl Planner {
+    /// A planner with validated settings.
+    pub fn new(settings: PlannerSettings) -> Result<Self, PlannerError> {
+        settings.validate()?;
+        Ok(Self {
+            settings,
+            ..Self::default()
+        })
+    }
+
+    /// A planner whose workspace is already sized for `n_feet` feet (no allocation on the
+    /// first plan either).
+    pub fn with_capacity(settings: PlannerSettings, n_feet: usize) -> Result<Self, PlannerError> {
+        let mut p = Self::new(settings)?;
+        let rows = 5 * (2 * n_feet) * 4 * (settings.replan_subdivisions + 1);
+        p.rows.reserve(rows);
+        p.offs.reserve(rows);
+        p.tags.reserve(rows);
+        p.plan.margins.reserve(n_feet);
+        for set in &mut p.plan.phases {
+            set.feet.reserve(n_feet);
+            set.p.reserve(n_feet);
+            set.r_wc.reserve(n_feet);
+            set.mu.reserve(n_feet);
+            set.f_m.reserve(n_feet);
+            set.k.reserve(n_feet);
+            set.kc.reserve(n_feet);
+        }
+        Ok(p)
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &PlannerSettings {
+        &self.settings
+    }
+
+    /// The last plan.
+    #[must_use]
+    pub fn climb_plan(&self) -> &ClimbPlan {
+        &self.plan
+    }
+
+    /// The constraint `D_x x + d_x >= 0` assembled by the last plan.
+    #[must_use]
+    pub fn constraints(&self) -> Constraints<'_> {
+        Constraints {
+            d_x_rows: &self.rows,
+            d_x: &self.offs,
+            tags: &self.tags,
+        }
+    }
+
+    /// Plans a step (section 3): builds `D_x, d_x` (eq. 14), solves QP 15 for `x = beta d`,
+    /// builds the trajectory of Table 1 from `p_a` (and `com_initial_velocity`) at `t = 0`, and
+    /// computes the friction margins of every foot and phase. Returns the status; the plan is
+    /// [`Planner::climb_plan`].
+    pub fn plan(&mut self, problem: &StepProblem) -> Result<PlanStatus, PlannerError> {
+        self.plan_from(
+            problem,
+            0.0,
+            problem.com_initial,
+            problem.com_initial_velocity,
+            PlanKind::Nominal,
+        )
+    }
+
+    /// Re-plans after a slip in the pre-swing phase (section 4.2): the same QP with the
+    /// problem's updated `mu`, `f_m`, and a pre-swing piece from the current CoM state
+    /// `(p_now, v_now)` (`W`, m and m/s) at `t_now` s after the start of the step to `(p_1, v_1)`
+    /// at `T1`.
+    pub fn replan_pre_swing(
+        &mut self,
+        problem: &StepProblem,
+        t_now: f64,
+        p_now: Vector3<f64>,
+        v_now: Vector3<f64>,
+    ) -> Result<PlanStatus, PlannerError> {
+        let t1 = problem.durations.t1;
+        if !(t_now.is_finite() && (0.0..t1).contains(&t_now)) {
+            return Err(PlannerError::ReplanTime {
+                phase: Phase::PreSwing,
+                t_now,
+                duration: t1,
+            });
+        }
+        check_state(&p_now, &v_now)?;
+        self.plan_from(
+            problem,
+            t_now,
+            p_now,
+            v_now,
+            PlanKind::PreSwingReplan { t_now },
+        )
+    }
+
+    fn plan_from(
+        &mut self,
+        problem: &StepProblem,
+        t_now: f64,
+        p_now: Vector3<f64>,
+        v_now: Vector3<f64>,
+        kind: PlanKind,
+    ) -> Result<PlanStatus, PlannerError> {
+        problem.validate()?;
+        let s = self.settings;
+        let dur = problem.durations;
+        let (t1, t2, t3) = (dur.t1, dur.t2, dur.t3);
+        let m = problem.mass;
+        let g = problem.gravity;
+        let gmat = g.cross_matrix();
+        let p_b = problem.com_goal;
+        let gamma = gamma_star(t2, t3);
+        let n = problem.feet.len();
+
+        let plan = &mut self.plan;
+        plan.kind = kind;
+        plan.mass = m;
+        plan.gravity = g;
+        plan.durations = dur;
+        plan.gamma = gamma;
+        plan.margins.clear();
+        plan.margins.resize(n, [None; 3]);
+        plan.phases[0].active = false;
+        if !plan.phases[1].compute(problem, Phase::Swing, p_b) {
+            return Err(PlannerError::DegenerateContacts {
+                phase: Phase::Swing,
+            });
+        }
+        if !plan.phases[2].compute(problem, Phase::PostSwing, p_b) {
+            return Err(PlannerError::DegenerateContacts {
+                phase: Phase::PostSwing,
+            });
+        }
+
+        // f_s samples (Proposition 1) and the true range for the margins
+        let k_arm = match s.swing_moment_arm {
+            SwingMomentArm::Corrected => 2.0,
+            SwingMomentArm::PaperTypo => 1.0,
+        };
+        let (qa, qb, qc) = swing_quadratic(gamma, t2, t3, k_arm);
+        let mut fs = [0.0; 3];
+        let n_fs = match s.swing_bounds {
+            SwingBounds::Exact => {
+                let (lo, hi) = quadratic_bounds(qa, qb, qc, t2);
+                fs[0] = lo;
+                fs[1] = hi;
+                2
+            }
+            SwingBounds::ThreeSamples => {
+                let f = |t: f64| (qa * t + qb) * t + qc;
+                fs[0] = f(0.0);
+                fs[1] = f(t2);
+                let tv = -qb / (2.0 * qa);
+                if tv > 0.0 && tv < t2 {
+                    fs[2] = f(tv);
+                    3
+                } else {
+                    2
+                }
+            }
+        };
+        let (ta, tb, tc) = swing_quadratic(gamma, t2, t3, 2.0);
+        let fs_true = quadratic_bounds(ta, tb, tc, t2);
+        let ff = [0.0, t3 * t3];
+
+        self.rows.clear();
+        self.offs.clear();
+        self.tags.clear();
+        // eq. 14, in the paper's block order: swing samples, then post-swing samples
+        for (phase, samples, kappa) in [
+            (Phase::Swing, &fs[..n_fs], gamma),
+            (Phase::PostSwing, &ff[..], 1.0),
+        ] {
+            let set = &plan.phases[phase.index()];
+            for (si, &f) in samples.iter().enumerate() {
+                for (j, &foot) in set.feet.iter().enumerate() {
+                    let kg = set.k[j].fixed_view::<3, 3>(0, 0) * gmat;
+                    let k2 = set.k[j].fixed_view::<3, 3>(0, 3);
+                    let b = kg * (0.5 * m * f) + k2 * (m * kappa);
+                    for (ci, u) in friction_pyramid(set.mu[j]).iter().enumerate() {
+                        let uv = Vector3::from(*u);
+                        let row = b.tr_mul(&uv);
+                        self.rows.push([row[0], row[1], row[2]]);
+                        self.offs.push(uv.dot(&set.kc[j]));
+                        self.tags.push(RowTag {
+                            phase,
+                            foot,
+                            sample: si as u8,
+                            cone_row: ci as u8,
+                        });
+                    }
+                }
+            }
+        }
+
+        let (mut x, qp_status, iters) = solve_qp(&s, &self.rows, &self.offs);
+        let plan = &mut self.plan;
+        plan.qp_iterations = iters;
+        // alpha, beta, d (section 3.4.4): beta <= 0 < alpha since gamma < 0
+        let xn = x.norm();
+        let (mut alpha, mut beta, d) = if xn > 0.0 {
+            (-gamma * xn, -xn, -x / xn)
+        } else {
+            (0.0, 0.0, Vector3::zeros())
+        };
+        plan.alpha_clamped = false;
+        if let Some(amax) = s.alpha_max {
+            if alpha > amax {
+                alpha = amax;
+                beta = amax / gamma;
+                x = d * beta;
+                plan.alpha_clamped = true;
+            }
+        }
+        plan.alpha = alpha;
+        plan.beta = beta;
+        plan.d = d;
+        plan.x = x;
+
+        // knots of Table 1 with x = beta d, alpha d = gamma x
+        let p1 = p_b + x * (0.5 * t3 * t3 + t2 * t3 + 0.5 * gamma * t2 * t2);
+        let v1 = -x * (t3 + gamma * t2);
+        let p2 = p_b + x * (0.5 * t3 * t3);
+        let v2 = -x * t3;
+        let z = Vector3::zeros();
+        plan.knots = Knots {
+            start: Knot {
+                t: t_now,
+                p: p_now,
+                v: v_now,
+            },
+            swing_start: Knot {
+                t: t1,
+                p: p1,
+                v: v1,
+            },
+            post_swing_start: Knot {
+                t: t1 + t2,
+                p: p2,
+                v: v2,
+            },
+            end: Knot {
+                t: t1 + t2 + t3,
+                p: p_b,
+                v: z,
+            },
+        };
+        plan.pieces = [
+            hermite(t_now, t1 - t_now, p_now, v_now, p1, v1),
+            hermite(t1, t2, p1, v1, p2, v2),
+            hermite(t1 + t2, t3, p2, v2, p_b, z),
+        ];
+
+        // exact swing / post-swing margins along the true trajectory (Proposition 1 with the
+        // true f ranges, evaluated at the final x)
+        for (phase, (lo, hi), kappa) in [
+            (Phase::Swing, fs_true, gamma),
+            (Phase::PostSwing, (ff[0], ff[1]), 1.0),
+        ] {
+            let set = &plan.phases[phase.index()];
+            for (j, &foot) in set.feet.iter().enumerate() {
+                let y1 = set.k[j].fixed_view::<3, 3>(0, 0) * (gmat * x) * (0.5 * m);
+                let y0 = set.k[j].fixed_view::<3, 3>(0, 3) * x * (m * kappa) + set.kc[j];
+                let mut best = f64::INFINITY;
+                for u in friction_pyramid(set.mu[j]) {
+                    let uv = Vector3::from(u);
+                    let (lin, con) = (uv.dot(&y1), uv.dot(&y0));
+                    best = best.min(con + (lo * lin).min(hi * lin));
+                }
+                plan.margins[foot][phase.index()] = Some(best);
+            }
+        }
+
+        if s.pre_swing != PreSwingCheck::Skip {
+            if !plan.phases[0].compute(problem, Phase::PreSwing, p_b) {
+                return Err(PlannerError::DegenerateContacts {
+                    phase: Phase::PreSwing,
+                });
+            }
+            let (set, piece) = (&plan.phases[0], &plan.pieces[0]);
+            piece_margins(set, piece, m, &g, Phase::PreSwing, &mut plan.margins);
+        }
+
+        let check_pre = s.pre_swing == PreSwingCheck::Enforce;
+        plan.status = final_status(
+            plan,
+            qp_status,
+            &self.rows,
+            &self.offs,
+            &self.tags,
+            s.margin_tolerance,
+            check_pre,
+        );
+        Ok(plan.status)
+    }
+
+    /// Re-plans after a slip in the swing phase (section 4.2.1, Table 2, eqs. 22-24).
+    ///
+    /// `t_now` is the time since the start of the swing phase (s), `(p_now, v_now)` the current
+    /// CoM state (`W`). The remaining swing (`T2' = T2 - t_now`) is a constant acceleration
+    /// `x = alpha d` from `(p_now, v_now)` (Table 2 with its `v_i = 0` generalised to the
+    /// current velocity, so that the trajectory is continuous); the post-swing piece is the
+    /// Hermite from `(p_1, v_1)` to `(p_b, 0)` over `T3`. Eq. 22 (moments about `p_now`) gains
+    /// the term `tau [v_now]x x`; eq. 23 is re-derived with moments about `p_b` (the paper's
+    /// moment reference `p_1` depends on `x` and it drops the `(p_1 - p_b) x v_1` term, see
+    /// `docs/planner.md`). Both phases have several time functions, so Proposition 1 is
+    /// replaced by its generalisation: every pyramid row is a polynomial in time (degree 2 in
+    /// swing, 3 in post-swing) whose Bernstein coefficients on
+    /// [`PlannerSettings::replan_subdivisions`] sub-intervals are constrained to be `>= 0`
+    /// (sufficient; exact at the interval ends). QP 24 then gives `x`.
+    pub fn replan_swing(
+        &mut self,
+        problem: &StepProblem,
+        t_now: f64,
+        p_now: Vector3<f64>,
+        v_now: Vector3<f64>,
+    ) -> Result<PlanStatus, PlannerError> {
+        problem.validate()?;
+        let dur = problem.durations;
+        let (t1, t2, t3) = (dur.t1, dur.t2, dur.t3);
+        if !(t_now.is_finite() && (0.0..t2).contains(&t_now)) {
+            return Err(PlannerError::ReplanTime {
+                phase: Phase::Swing,
+                t_now,
+                duration: t2,
+            });
+        }
+        check_state(&p_now, &v_now)?;
+        let s = self.settings;
+        let m = problem.mass;
+        let g = problem.gravity;
+        let gm = g.cross_matrix();
+        let p_b = problem.com_goal;
+        let n = problem.feet.len();
+        let t2p = t2 - t_now;
+
+        let plan = &mut self.plan;
+        plan.kind = PlanKind::SwingReplan { t_now };
+        plan.mass = m;
+        plan.gravity = g;
+        plan.durations = dur;
+        plan.gamma = 0.0;
+        plan.margins.clear();
+        plan.margins.resize(n, [None; 3]);
+        plan.phases[0].active = false;
+        if !plan.phases[1].compute(problem, Phase::Swing, p_now) {
+            return Err(PlannerError::DegenerateContacts {
+                phase: Phase::Swing,
+            });
+        }
+        if !plan.phases[2].compute(problem, Phase::PostSwing, p_b) {
+            return Err(PlannerError::DegenerateContacts {
+                phase: Phase::PostSwing,
+            });
+        }
+        self.rows.clear();
+        self.offs.clear();
+        self.tags.clear();
+        let z3 = Matrix3::zeros();
+        let zv = Vector3::zeros();
+        // eq. 22 generalised: moment about p_now of m (v tau + x tau^2 / 2) x (x - g)
+        let mx = [z3, v_now.cross_matrix() * m, gm * (0.5 * m), z3];
+        let m0 = [zv, gm * v_now * m, zv, zv];
+        let fx = [Matrix3::identity() * m, z3, z3, z3];
+        let f0 = [zv; 4];
+        let sub = s.replan_subdivisions;
+        push_poly_rows(
+            &mut self.rows,
+            &mut self.offs,
+            &mut self.tags,
+            &plan.phases[1],
+            Phase::Swing,
+            2,
+            (&mx, &m0, &fx, &f0),
+            t2p,
+            sub,
+        );
+        // eq. 23 re-derived, s = t / T3 in [0, 1], moments about p_b
+        let e = p_now + v_now * t2p - p_b;
+        let q = e.cross_matrix() * t2p - v_now.cross_matrix() * (0.5 * t2p * t2p);
+        let ev = e.cross(&v_now);
+        let phi = [-4.0 / t3, 12.0 / t3, -12.0 / t3, 4.0 / t3];
+        let h00 = [1.0, 0.0, -3.0, 2.0];
+        let h10 = [0.0, 1.0, -2.0, 1.0];
+        let h00dd = [-6.0, 12.0, 0.0, 0.0];
+        let h10dd = [-4.0, 6.0, 0.0, 0.0];
+        let mut mx = [z3; 4];
+        let mut m0 = [zv; 4];
+        let mut fx = [z3; 4];
+        let mut f0 = [zv; 4];
+        for k in 0..4 {
+            mx[k] = q * (m * phi[k]) + gm * (m * (0.5 * t2p * t2p * h00[k] + t3 * t2p * h10[k]));
+            m0[k] = ev * (m * phi[k]) + gm * (e * h00[k] + v_now * (t3 * h10[k])) * m;
+            fx[k] = Matrix3::identity()
+                * (m * (0.5 * t2p * t2p * h00dd[k] / (t3 * t3) + t2p * h10dd[k] / t3));
+            f0[k] = (e * (h00dd[k] / (t3 * t3)) + v_now * (h10dd[k] / t3)) * m;
+        }
+        push_poly_rows(
+            &mut self.rows,
+            &mut self.offs,
+            &mut self.tags,
+            &plan.phases[2],
+            Phase::PostSwing,
+            3,
+            (&mx, &m0, &fx, &f0),
+            1.0,
+            sub,
+        );
+
+        let (mut x, qp_status, iters) = solve_qp(&s, &self.rows, &self.offs);
+        let plan = &mut self.plan;
+        plan.qp_iterations = iters;
+        let xn = x.norm();
+        let (mut alpha, d) = if xn > 0.0 {
+            (xn, x / xn)
+        } else {
+            (0.0, Vector3::zeros())
+        };
+        plan.alpha_clamped = false;
+        if let Some(amax) = s.alpha_max {
+            if alpha > amax {
+                alpha = amax;
+                x = d * amax;
+                plan.alpha_clamped = true;
+            }
+        }
+        plan.alpha = alpha;
+        plan.beta = 0.0;
+        plan.d = d;
+        plan.x = x;
+        // Table 2 knots, with the current velocity
+        let p1 = p_now + v_now * t2p + x * (0.5 * t2p * t2p);
+        let v1 = v_now + x * t2p;
+        let start = Knot {
+            t: t1 + t_now,
+            p: p_now,
+            v: v_now,
+        };
+        plan.knots = Knots {
+            start,
+            swing_start: start,
+            post_swing_start: Knot {
+                t: t1 + t2,
+                p: p1,
+                v: v1,
+            },
+            end: Knot {
+                t: t1 + t2 + t3,
+                p: p_b,
+                v: Vector3::zeros(),
+            },
+        };
+        plan.pieces = [
+            hermite(t1 + t_now, t2p, p_now, v_now, p_now, v_now),
+            hermite(t1 + t_now, t2p, p_now, v_now, p1, v1),
+            hermite(t1 + t2, t3, p1, v1, p_b, Vector3::zeros()),
+        ];
+        for phase in [Phase::Swing, Phase::PostSwing] {
+            let i = phase.index();
+            let (set, piece) = (&plan.phases[i], &plan.pieces[i]);
+            piece_margins(set, piece, m, &g, phase, &mut plan.margins);
+        }
+        plan.status = final_status(
+            plan,
+            qp_status,
+            &self.rows,
+            &self.offs,
+            &self.tags,
+            s.margin_tolerance,
+            false,
+        );
+        Ok(plan.status)
+    }
+}
+
+fn check_state(p: &Vector3<f64>, v: &Vector3<f64>) -> Result<(), PlannerError> {
+    if !p.iter().all(|x| x.is_finite()) {
+        return Err(PlannerError::NonFinite {
+            what: "p_now".into(),
+        });
+    }
+    if !v.iter().all(|x| x.is_finite()) {
+        return Err(PlannerError::NonFinite {
+            what: "v_now".into(),
+        });
+    }
+    Ok(())
+}
+
+fn hermite(
+    t0: f64,
+    duration: f64,
+    p_i: Vector3<f64>,
+    v_i: Vector3<f64>,
+    p_g: Vector3<f64>,
+    v_g: Vector3<f64>,
+) -> HermitePiece {
+    HermitePiece {
+        t0,
+        duration,
+        p_i,
+        p_g,
+        v_i,
+        v_g,
+    }
+}
+
+/// Solves QP 15 / 24 with the configured backend; returns `x`, the status, iterations.
+fn solve_qp(
+    s: &PlannerSettings,
+    rows: &[[f64; 3]],
+    offs: &[f64],
+) -> (Vector3<f64>, Qp3Status, usize) {
+    let mut x = [0.0; 3];
+    let status = qp3::solve(rows, offs, s.qp_tolerance, &mut x);
+    let iters = match status {
+        Qp3Status::Solved { iterations } => iterations,
+        _ => 0,
+    };
+    if s.backend == QpBackend::Clarabel {
+        if let Some((xc, it)) = crate::clarabel_qp::solve(rows, offs) {
+            return (Vector3::from(xc), Qp3Status::Solved { iterations: it }, it);
+        }
+    }
+    (Vector3::from(x), status, iters)
+}
+
+/// Status of a plan: the QP's infeasibility, else the worst checked margin below tolerance.
+fn final_status(
+    plan: &ClimbPlan,
+    qp: Qp3Status,
+    rows: &[[f64; 3]],
+    offs: &[f64],
+    tags: &[RowTag],
+    tol: f64,
+    check_pre: bool,
+) -> PlanStatus {
+    if let Qp3Status::Infeasible { row, violation } = qp {
+        let tag = tags[row];
+        return PlanStatus::Infeasible(Infeasibility {
+            foot: tag.foot,
+            phase: tag.phase,
+            violation,
+        });
+    }
+    let mut worst: Option<Infeasibility> = None;
+    for (foot, m) in plan.margins.iter().enumerate() {
+        for phase in Phase::ALL {
+            if phase == Phase::PreSwing && !check_pre {
+                continue;
+            }
+            if let Some(v) = m[phase.index()] {
+                if v < -tol && worst.is_none_or(|w| v < w.violation) {
+                    worst = Some(Infeasibility {
+                        foot,
+                        phase,
+                        violation: v,
+                    });
+                }
+            }
+        }
+    }
+    match (worst, qp) {
+        (Some(w), _) => PlanStatus::Infeasible(w),
+        (None, Qp3Status::MaxIterations) => {
+            // not expected; report the most violated row at the returned x
+            let x = plan.x;
+            let mut best = (0, f64::INFINITY);
+            for (i, (r, o)) in rows.iter().zip(offs).enumerate() {
+                let v = r[0] * x[0] + r[1] * x[1] + r[2] * x[2] + o;
+                if v < best.1 {
+                    best = (i, v);
+                }
+            }
+            let tag = tags.get(best.0).copied();
+            match tag {
+                Some(tag) => PlanStatus::Infeasible(Infeasibility {
+                    foot: tag.foot,
+                    phase: tag.phase,
+                    violation: best.1.min(0.0),
+                }),
+                None => PlanStatus::Solved,
+            }
+        }
+        (None, _) => PlanStatus::Solved,
+    }
+}
+
+const BINOM: [[f64; 4]; 4] = [
+    [1.0, 0.0, 0.0, 0.0],
+    [1.0, 1.0, 0.0, 0.0],
+    [1.0, 2.0, 1.0, 0.0],
+    [1.0, 3.0, 3.0, 1.0],
+];
+
+/// Rows `b_i(x) >= 0` for the Bernstein coefficients of every pyramid row of every foot of
+/// `set`, where the foot force is `K_j ([M(s) ; F(s)] + c)` with
+/// `M(s) = sum_k s^k (mx_k x + m0_k)`, `F(s) = sum_k s^k (fx_k x + f0_k)`, `s in [0, len]`.
+#[allow(clippy::type_complexity)]
+fn push_poly_rows(
+    rows: &mut Vec<[f64; 3]>,
+    offs: &mut Vec<f64>,
+    tags: &mut Vec<RowTag>,
+    set: &PhaseSet,
+    phase: Phase,
+    deg: usize,
+    (mx, m0, fx, f0): (
+        &[Matrix3<f64>; 4],
+        &[Vector3<f64>; 4],
+        &[Matrix3<f64>; 4],
+        &[Vector3<f64>; 4],
+    ),
+    len: f64,
+    subdivisions: usize,
+) {
+    for (j, &foot) in set.feet.iter().enumerate() {
+        let k1 = set.k[j].fixed_view::<3, 3>(0, 0).into_owned();
+        let k2 = set.k[j].fixed_view::<3, 3>(0, 3).into_owned();
+        for (ci, u) in friction_pyramid(set.mu[j]).iter().enumerate() {
+            let uv = Vector3::from(*u);
+            let ku1 = k1.tr_mul(&uv);
+            let ku2 = k2.tr_mul(&uv);
+            // polynomial coefficients: value_k = gk[k] . x + hk[k]
+            let mut gk = [Vector3::zeros(); 4];
+            let mut hk = [0.0; 4];
+            for k in 0..=deg {
+                gk[k] = mx[k].tr_mul(&ku1) + fx[k].tr_mul(&ku2);
+                hk[k] = m0[k].dot(&ku1) + f0[k].dot(&ku2);
+            }
+            hk[0] += uv.dot(&set.kc[j]);
+            let h = len / subdivisions as f64;
+            let mut sample = 0u8;
+            for sub in 0..subdivisions {
+                let s0 = h * sub as f64;
+                // Taylor shift to s0 and scale by h: a_i = h^i sum_{k>=i} C(k,i) c_k s0^(k-i)
+                let mut ag = [Vector3::zeros(); 4];
+                let mut ah = [0.0; 4];
+                for i in 0..=deg {
+                    let hi = h.powi(i as i32);
+                    for k in i..=deg {
+                        let w = BINOM[k][i] * s0.powi((k - i) as i32) * hi;
+                        ag[i] += gk[k] * w;
+                        ah[i] += hk[k] * w;
+                    }
+                }
+                let first = if sub == 0 { 0 } else { 1 };
+                for bi in first..=deg {
+                    let mut bg = Vector3::zeros();
+                    let mut bh = 0.0;
+                    for i in 0..=bi {
+                        let w = BINOM[bi][i] / BINOM[deg][i];
+                        bg += ag[i] * w;
+                        bh += ah[i] * w;
+                    }
+                    rows.push([bg[0], bg[1], bg[2]]);
+                    offs.push(bh);
+                    tags.push(RowTag {
+                        phase,
+                        foot,
+                        sample,
+                        cone_row: ci as u8,
+                    });
+                    sample = sample.saturating_add(1);
+                }
+            }
+        }
+    }
+}
