@@ -320,8 +320,9 @@ impl KalmanEstimator {
         let e = mt - mz * t0 - t1;
         let g0 = stats.s_zt - stats.s_zz * t0 + mz * n * e;
         let g1 = n * e;
-        let d0 = (p_new.xx * g0 + p_new.xy * g1) / r;
-        let d1 = (p_new.xy * g0 + p_new.yy * g1) / r;
+        let inv_r = 1.0 / r;
+        let d0 = (p_new.xx * g0 + p_new.xy * g1) * inv_r;
+        let d1 = (p_new.xy * g0 + p_new.yy * g1) * inv_r;
         let theta_new = Vector2::new(t0 + d0, t1 + d1);
         let ok = det_pm.is_finite()
             && det_pm > 0.0

@@ -43,32 +43,32 @@ pub struct WindowStats {
 }
 
 impl WindowStats {
-    /// Statistics of a slice of samples (two passes; no allocation).
+    /// Statistics of a slice of samples, in one pass with the first sample as shift
+    /// (`sum (x - K)`, `sum (x - K)^2`, ... with `K` = first sample: exact for a constant
+    /// normal force and free of the cancellation of raw sums; no allocation).
     #[must_use]
     pub fn from_samples(samples: &[ForceSample]) -> Self {
-        let n = samples.len();
-        if n == 0 {
+        let Some(first) = samples.first() else {
             return Self::default();
+        };
+        let n = samples.len();
+        let (kz, kt) = (first.f_z, first.f_t);
+        let (mut a, mut b, mut c, mut d) = (0.0, 0.0, 0.0, 0.0);
+        for s in samples {
+            let dz = s.f_z - kz;
+            let dt = s.f_t - kt;
+            a += dz;
+            b += dt;
+            c += dz * dz;
+            d += dz * dt;
         }
         let inv_n = 1.0 / n as f64;
-        let (mut sz, mut st) = (0.0, 0.0);
-        for s in samples {
-            sz += s.f_z;
-            st += s.f_t;
-        }
-        let (mz, mt) = (sz * inv_n, st * inv_n);
-        let (mut s_zz, mut s_zt) = (0.0, 0.0);
-        for s in samples {
-            let dz = s.f_z - mz;
-            s_zz += dz * dz;
-            s_zt += dz * (s.f_t - mt);
-        }
         Self {
             n,
-            mean_f_z: mz,
-            mean_f_t: mt,
-            s_zz,
-            s_zt,
+            mean_f_z: kz + a * inv_n,
+            mean_f_t: kt + b * inv_n,
+            s_zz: (c - a * a * inv_n).max(0.0),
+            s_zt: d - a * b * inv_n,
         }
     }
 
