@@ -3,7 +3,8 @@
 //! infeasible problems as infeasible.
 
 use climb_core::qp::{
-    ClarabelQpSolver, DenseQpSolver, QpConstraint, QpProblem, QpSolver, QpStatus,
+    ClarabelQpSettings, ClarabelQpSolver, DenseQpSolver, QpConstraint, QpProblem, QpSolver,
+    QpStatus,
 };
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
@@ -131,7 +132,13 @@ proptest! {
         prop_assert_eq!(od.status, QpStatus::Solved);
         check_kkt(&p, &xd, &dense)?;
 
-        let mut cl = ClarabelQpSolver::new();
+        // An interior-point solution approaches a degenerate vertex slowly: an objective gap
+        // `eps` leaves `x` off by about `sqrt(eps / lambda_min(H))`. A tight tolerance makes
+        // clarabel's answer accurate enough for a 1e-6 comparison.
+        let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
+            tolerance: 1e-11,
+            ..ClarabelQpSettings::default()
+        });
         let mut xc = DVector::zeros(p.n());
         let oc = cl.solve(&p, &mut xc).unwrap();
         prop_assert_eq!(oc.status, QpStatus::Solved);

@@ -13,8 +13,9 @@ use nalgebra::{DMatrix, DVector};
 pub struct ClarabelQpSettings {
     /// Maximum interior-point iterations. Default `200` (clarabel's default).
     pub max_iterations: u32,
-    /// Absolute and relative duality-gap and feasibility tolerances. Default `1e-9`
-    /// (clarabel's default is `1e-8`).
+    /// Absolute and relative duality-gap and feasibility tolerances. Default `1e-10`
+    /// (clarabel's default is `1e-8`; tighter so that solutions match the dense solver to
+    /// `1e-6` on degenerate problems).
     pub tolerance: f64,
     /// Print clarabel's log. Default `false`.
     pub verbose: bool,
@@ -24,7 +25,7 @@ impl Default for ClarabelQpSettings {
     fn default() -> Self {
         Self {
             max_iterations: 200,
-            tolerance: 1e-9,
+            tolerance: 1e-10,
             verbose: false,
         }
     }

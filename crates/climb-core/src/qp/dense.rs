@@ -98,7 +98,7 @@ pub struct DenseQpSolver {
     /// Previous solution's active set (warm start).
     previous: Vec<usize>,
     /// Residuals of `A_in x - b_in`.
-    s: DVector<f64>,
+    s: Vec<f64>,
 }
 
 impl DenseQpSolver {
@@ -130,7 +130,7 @@ impl DenseQpSolver {
             u: DVector::zeros(n),
             active: Vec::with_capacity(n),
             previous: Vec::with_capacity(n),
-            s: DVector::zeros(n_in),
+            s: vec![0.0; n_in],
         }
     }
 
@@ -284,42 +284,23 @@ impl DenseQpSolver {
     /// `d = J^T n_p`, `z = J_2 d_2`, `r = R^{-1} d_1`; returns `(||d_2||^2, ||d||^2)`.
     fn directions(&mut self, q: usize) -> (f64, f64) {
         let n = self.n;
-        let j = self.j.as_slice();
-        let np = self.np.as_slice();
-        let d = self.d.as_mut_slice();
-        let mut dd = 0.0;
-        let mut dd2 = 0.0;
-        for c in 0..n {
-            let col = &j[c * n..(c + 1) * n];
-            let mut v = 0.0;
-            for k in 0..n {
-                v += col[k] * np[k];
-            }
-            d[c] = v;
-            dd += v * v;
-            if c >= q {
-                dd2 += v * v;
-            }
+        let args = (
+            self.j.as_slice(),
+            self.np.as_slice(),
+            self.r.as_slice(),
+            self.d.as_mut_slice(),
+            self.z.as_mut_slice(),
+            self.rr.as_mut_slice(),
+        );
+        let (j, np, r, d, z, rr) = args;
+        match n {
+            1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr),
+            2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr),
+            3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr),
+            4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr),
+            6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr),
+            _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr),
         }
-        let z = self.z.as_mut_slice();
-        z.fill(0.0);
-        for c in q..n {
-            let col = &j[c * n..(c + 1) * n];
-            let dc = d[c];
-            for k in 0..n {
-                z[k] += col[k] * dc;
-            }
-        }
-        let r = self.r.as_slice();
-        let rr = self.rr.as_mut_slice();
-        for i in (0..q).rev() {
-            let mut v = d[i];
-            for k in (i + 1)..q {
-                v -= r[k * n + i] * rr[k];
-            }
-            rr[i] = v / r[i * n + i];
-        }
-        (dd2, dd)
     }
 
     /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`.
@@ -390,19 +371,17 @@ impl DenseQpSolver {
     /// Recomputes `s = A_in x - b_in` and returns the most violated inactive inequality or bound.
     fn most_violated(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
+        let (a, b) = (p.a_in.as_slice(), p.b_in.as_slice());
         let s = self.s.as_mut_slice();
-        let a = p.a_in.as_slice();
-        s.copy_from_slice(p.b_in.as_slice());
-        for v in s.iter_mut() {
-            *v = -*v;
-        }
-        for c in 0..n {
-            let col = &a[c * ni..(c + 1) * ni];
-            let xc = x[c];
-            for (v, &aij) in s.iter_mut().zip(col) {
-                *v += aij * xc;
-            }
-        }
+        let tol = self.settings.tolerance;
+        let (scan_i, scan_v) = match n {
+            1 => scan_kernel::<1>(n, a, b, tol, x, s),
+            2 => scan_kernel::<2>(n, a, b, tol, x, s),
+            3 => scan_kernel::<3>(n, a, b, tol, x, s),
+            4 => scan_kernel::<4>(n, a, b, tol, x, s),
+            6 => scan_kernel::<6>(n, a, b, tol, x, s),
+            _ => scan_kernel::<0>(n, a, b, tol, x, s),
+        };
         let mut best: Option<(usize, f64)> = None;
         if self.settings.warm_start {
             for &id in &self.previous {
@@ -418,14 +397,21 @@ impl DenseQpSolver {
                 return best;
             }
         }
-        let tol = self.settings.tolerance;
-        let b = p.b_in.as_slice();
         let mut best_v = 0.0;
         let mut best_id = usize::MAX;
-        for (i, &v) in self.s.iter().enumerate() {
-            if v < best_v && v < -tol * (1.0 + b[i].abs()) && !self.active.contains(&(ne + i)) {
-                best_v = v;
-                best_id = ne + i;
+        if scan_i != usize::MAX {
+            if !self.active.contains(&(ne + scan_i)) {
+                best_v = scan_v;
+                best_id = ne + scan_i;
+            } else {
+                // Rare: rounding made an active row look violated; search the others.
+                for (i, (&v, &bi)) in self.s.iter().zip(p.b_in.as_slice()).enumerate() {
+                    if v < best_v && v < -tol * (1.0 + bi.abs()) && !self.active.contains(&(ne + i))
+                    {
+                        best_v = v;
+                        best_id = ne + i;
+                    }
+                }
             }
         }
         for i in 0..n {
@@ -462,6 +448,140 @@ impl DenseQpSolver {
     }
 }
 
+/// `s = A_in x - b_in` for a column-major `A_in` with `n` columns, returning the row with the
+/// most negative `s_i` among those with `s_i < -tol (1 + |b_i|)` (`usize::MAX` if none).
+///
+/// `N > 0` fixes `n = N` at compile time (unrolled inner loops); `N = 0` uses the run-time `n`.
+#[inline(always)]
+fn scan_kernel<const N: usize>(
+    n: usize,
+    a: &[f64],
+    b: &[f64],
+    tol: f64,
+    x: &[f64],
+    s: &mut [f64],
+) -> (usize, f64) {
+    let n = if N == 0 { n } else { N };
+    let m = b.len();
+    let (a, x, s) = (&a[..n * m], &x[..n], &mut s[..m]);
+    let mut best = (usize::MAX, 0.0);
+    if N == 0 {
+        for (si, &bi) in s.iter_mut().zip(b) {
+            *si = -bi;
+        }
+        for c in 0..n {
+            let col = &a[c * m..(c + 1) * m];
+            let xc = x[c];
+            for (si, &aic) in s.iter_mut().zip(col) {
+                *si += aic * xc;
+            }
+        }
+        for (i, (&v, &bi)) in s.iter().zip(b).enumerate() {
+            if v < best.1 && v < -tol * (1.0 + bi.abs()) {
+                best = (i, v);
+            }
+        }
+    } else {
+        // Fused passes over blocks of four rows, everything in registers (N is a constant, so
+        // the column loop unrolls and the block vectorises); the violation test runs once per
+        // block unless the block holds a candidate.
+        let cols: [&[f64]; N] = std::array::from_fn(|c| &a[c * m..][..m]);
+        let xs: [f64; N] = std::array::from_fn(|c| x[c]);
+        let b = &b[..m];
+        let blocks = m / 4;
+        for blk in 0..blocks {
+            let i0 = 4 * blk;
+            let bb = &b[i0..i0 + 4];
+            let mut v = [-bb[0], -bb[1], -bb[2], -bb[3]];
+            for c in 0..N {
+                let col = &cols[c][i0..i0 + 4];
+                for k in 0..4 {
+                    v[k] += col[k] * xs[c];
+                }
+            }
+            s[i0..i0 + 4].copy_from_slice(&v);
+            // Plain comparisons (not f64::min, whose NaN rules cost extra instructions); the
+            // inputs are validated finite.
+            let lo01 = if v[0] < v[1] { v[0] } else { v[1] };
+            let lo23 = if v[2] < v[3] { v[2] } else { v[3] };
+            let lo = if lo01 < lo23 { lo01 } else { lo23 };
+            if lo < best.1 {
+                for k in 0..4 {
+                    if v[k] < best.1 && v[k] < -tol * (1.0 + bb[k].abs()) {
+                        best = (i0 + k, v[k]);
+                    }
+                }
+            }
+        }
+        for i in 4 * blocks..m {
+            let mut v = -b[i];
+            for c in 0..N {
+                v += cols[c][i] * xs[c];
+            }
+            s[i] = v;
+            if v < best.1 && v < -tol * (1.0 + b[i].abs()) {
+                best = (i, v);
+            }
+        }
+    }
+    best
+}
+
+/// The body of [`DenseQpSolver::directions`] (`N` as in [`scan_kernel`]).
+#[inline(always)]
+fn directions_kernel<const N: usize>(
+    n: usize,
+    q: usize,
+    j: &[f64],
+    np: &[f64],
+    r: &[f64],
+    d: &mut [f64],
+    z: &mut [f64],
+    rr: &mut [f64],
+) -> (f64, f64) {
+    let n = if N == 0 { n } else { N };
+    let (j, np, r, d, z, rr) = (
+        &j[..n * n],
+        &np[..n],
+        &r[..n * n],
+        &mut d[..n],
+        &mut z[..n],
+        &mut rr[..n],
+    );
+    let mut dd = 0.0;
+    let mut dd2 = 0.0;
+    for c in 0..n {
+        let col = &j[c * n..(c + 1) * n];
+        let mut v = 0.0;
+        for k in 0..n {
+            v += col[k] * np[k];
+        }
+        d[c] = v;
+        dd += v * v;
+        if c >= q {
+            dd2 += v * v;
+        }
+    }
+    for k in 0..n {
+        z[k] = 0.0;
+    }
+    for c in q..n {
+        let col = &j[c * n..(c + 1) * n];
+        let dc = d[c];
+        for k in 0..n {
+            z[k] += col[k] * dc;
+        }
+    }
+    for i in (0..q).rev() {
+        let mut v = d[i];
+        for k in (i + 1)..q {
+            v -= r[k * n + i] * rr[k];
+        }
+        rr[i] = v / r[i * n + i];
+    }
+    (dd2, dd)
+}
+
 /// Givens rotation `(c, s)` with `c a + s b = h`, `-s a + c b = 0`.
 #[inline]
 fn givens(a: f64, b: f64) -> (f64, f64, f64) {
@@ -494,7 +614,7 @@ impl QpSolver for DenseQpSolver {
             *x = DVector::zeros(n);
         }
         self.factor(&p.h)?;
-        self.j.copy_from(&self.j0);
+        self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
         self.active.clear();
         let tol = self.settings.tolerance;
         let max_it = self.settings.max_iterations;
@@ -611,7 +731,7 @@ impl QpSolver for DenseQpSolver {
                 self.drop_constraint(l, q);
                 q -= 1;
             }
-            if !x.iter().all(|v| v.is_finite()) {
+            if !x.as_slice().iter().all(|v| v.is_finite()) {
                 return Ok(self.finish(p, x, QpStatus::NumericalError, it));
             }
         }

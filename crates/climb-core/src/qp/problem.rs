@@ -113,7 +113,7 @@ impl QpProblem {
         check_finite("qp.b_eq", self.b_eq.as_slice())?;
         check_finite("qp.a_in", self.a_in.as_slice())?;
         check_finite("qp.b_in", self.b_in.as_slice())?;
-        for (i, &l) in self.lb.iter().enumerate() {
+        for (i, &l) in self.lb.as_slice().iter().enumerate() {
             if l.is_nan() || l == f64::INFINITY {
                 return Err(CoreError::NonFinite {
                     what: "qp.lb",
@@ -121,7 +121,7 @@ impl QpProblem {
                 });
             }
         }
-        for (i, &u) in self.ub.iter().enumerate() {
+        for (i, &u) in self.ub.as_slice().iter().enumerate() {
             if u.is_nan() || u == f64::NEG_INFINITY {
                 return Err(CoreError::NonFinite {
                     what: "qp.ub",
@@ -215,10 +215,17 @@ impl QpProblem {
 
 /// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
 fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
-    // Fast path: the sum of finite numbers is finite unless it overflows; only then (or when
-    // there really is a NaN/inf) is the slower search run.
-    let sum: f64 = data.iter().sum();
-    if sum.is_finite() {
+    // Fast path: `v * 0` is 0 for finite `v` and NaN for NaN/inf, so the (vectorisable,
+    // four-lane) sum of `v * 0` is 0 exactly when every entry is finite.
+    let mut acc = [0.0_f64; 4];
+    let mut chunks = data.chunks_exact(4);
+    for c in &mut chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
+    if (acc[0] + acc[1] + acc[2] + acc[3] + tail) == 0.0 {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
