@@ -171,8 +171,9 @@ pub enum KalmanStatus {
         /// Whether `theta` had to be projected onto the physical bounds.
         clamped: bool,
     },
-    /// The normal force is (nearly) constant over the window: `mu` and `f_m` are not separately
-    /// observable. State kept unchanged.
+    /// The normal force is (nearly) constant over the window (standard deviation below
+    /// `min_f_z_std`), or the window has a single sample: `mu` and `f_m` are not separately
+    /// observable. State kept unchanged (no prediction step either).
     Unobservable {
         /// Standard deviation of `f_z` over the window, N.
         std_f_z: f64,

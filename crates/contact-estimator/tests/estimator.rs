@@ -390,3 +390,51 @@ fn early_updates_and_ungated_option() {
     let e = est.foot(f).unwrap().kalman().parameters(&s.bounds);
     assert!((e.mu - TRUTH.mu).abs() < 0.01, "{e:?}");
 }
+
+mod arbitrary_input {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(128))]
+
+        /// Any finite input sequence: every output is finite and physical, or the input is
+        /// rejected with an error; nothing ever NaN.
+        #[test]
+        fn pipeline_never_nan(
+            steps in prop::collection::vec(
+                (prop::array::uniform3(-1.0..1.0f64), prop::array::uniform3(-2e5..2e5f64), 0u8..4),
+                1..300,
+            ),
+            min_samples in 2usize..16,
+        ) {
+            let s = EstimatorSettings { min_samples: Some(min_samples), ..Default::default() };
+            let mut est = ContactEstimator::try_new(s, &["a", "b"]).unwrap();
+            let b = s.bounds;
+            for (i, (v, f, m)) in steps.into_iter().enumerate() {
+                let mode = match m {
+                    0 => ContactMode::Swing,
+                    3 => ContactMode::Stance { magnet_on: false },
+                    _ => ContactMode::STANCE,
+                };
+                // Scale the velocity so that slips are frequent.
+                let input = FootInput { v_C: Vector3::from(v) * 0.05, f_C: Vector3::from(f), mode };
+                match est.update(FootId(i % 2), &input) {
+                    Ok(out) => {
+                        prop_assert!(out.slip.speed.is_finite() && out.slip.alpha_s >= 1.0);
+                        for p in [out.estimate, out.assumed] {
+                            prop_assert!(p.mu >= b.mu_min && p.mu <= b.mu_max, "{p:?}");
+                            prop_assert!(p.f_m >= 0.0 && p.f_m <= b.f_m_max, "{p:?}");
+                        }
+                        if let Some(Ok(ls)) = out.least_squares {
+                            prop_assert!(ls.theta.0.iter().all(|x| x.is_finite()));
+                        }
+                        let c = est.foot(FootId(i % 2)).unwrap().kalman().covariance();
+                        prop_assert!(c.iter().all(|x| x.is_finite()) && c[(0, 0)] > 0.0 && c[(1, 1)] > 0.0);
+                    }
+                    Err(e) => prop_assert!(matches!(e, EstimatorError::OutOfRange { .. }), "{e:?}"),
+                }
+            }
+        }
+    }
+}
