@@ -74,6 +74,6 @@ pub use least_squares::{LeastSquaresEstimate, least_squares};
 pub use params::{ContactParameters, ParameterBounds, Theta};
 pub use slip::{
     ContactMode, SlipDetector, SlipEndReason, SlipEvent, SlipOutput, SlipSettings, SpeedMeasure,
-    slippage_rate,
+    VelocityFilter, slippage_rate,
 };
 pub use window::{ForceSample, ForceWindow, WindowStats};

@@ -5,7 +5,8 @@
 //! The input is the linear velocity of the foot's pad centre relative to the world, expressed
 //! in the contact frame `C` (m/s): `v_C = R_WC^T (J_c(q) v)_linear` for a
 //! `LocalWorldAligned` Jacobian. It is low-pass filtered component-wise
-//! ([`climb_core::filter::LowPass`], default first-order zero-order hold at 30 Hz, 1 kHz), and the
+//! (default [`climb_core::filter::LowPass`], first-order zero-order hold at 30 Hz, 1 kHz; option
+//! [`VelocityFilter::SecondOrder`], the authors' 30 Hz, `zeta = 0.9` filter), and the
 //! *speed* is the norm of the filtered velocity: the full 3-D norm by default (section 5.1's
 //! `||v_contact foot||`), or the tangential norm `||(v_x, v_y)||` ([`SpeedMeasure`]).
 //!
@@ -37,7 +38,8 @@
 //!   slip episode must start from a fresh onset. The switch tick itself is never a candidate.
 //! - **Non-finite velocity**: the update returns an error and changes nothing.
 
-use climb_core::filter::{LowPass, LowPassSettings};
+use climb_core::CoreError;
+use climb_core::filter::{LowPass, LowPassSettings, SecondOrderLowPass, SecondOrderSettings};
 use nalgebra::Vector3;
 
 use crate::EstimatorError;
@@ -59,6 +61,77 @@ impl ContactMode {
     pub const STANCE: Self = Self::Stance { magnet_on: true };
 }
 
+/// Which low-pass filter smooths the foot velocity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum VelocityFilter {
+    /// First-order filter (the choice). Default: 30 Hz, `dt = 1e-3` s, zero-order hold.
+    FirstOrder(LowPassSettings),
+    /// Second-order Tustin filter (the authors' implementation: 30 Hz, `zeta = 0.9`).
+    SecondOrder(SecondOrderSettings),
+}
+
+impl Default for VelocityFilter {
+    fn default() -> Self {
+        Self::FirstOrder(LowPassSettings::new(30.0, 1e-3))
+    }
+}
+
+impl VelocityFilter {
+    /// Sample period `dt`, s.
+    #[must_use]
+    pub fn dt(&self) -> f64 {
+        match self {
+            Self::FirstOrder(s) => s.dt,
+            Self::SecondOrder(s) => s.dt,
+        }
+    }
+
+    /// Checks the filter parameters.
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`].
+    pub fn validate(&self) -> Result<(), CoreError> {
+        match self {
+            Self::FirstOrder(s) => s.validate(),
+            Self::SecondOrder(s) => s.validate(),
+        }
+    }
+}
+
+#[derive(Debug, Clone, PartialEq)]
+enum FilterState {
+    First(LowPass<Vector3<f64>>),
+    Second(SecondOrderLowPass<Vector3<f64>>),
+}
+
+impl FilterState {
+    fn new(f: VelocityFilter) -> Result<Self, CoreError> {
+        Ok(match f {
+            VelocityFilter::FirstOrder(s) => Self::First(LowPass::try_new(s)?),
+            VelocityFilter::SecondOrder(s) => Self::Second(SecondOrderLowPass::try_new(s)?),
+        })
+    }
+    #[inline]
+    fn update(&mut self, v: Vector3<f64>) -> Result<Vector3<f64>, CoreError> {
+        match self {
+            Self::First(f) => f.update(v),
+            Self::Second(f) => f.update(v),
+        }
+    }
+    fn output(&self) -> Option<Vector3<f64>> {
+        match self {
+            Self::First(f) => f.output(),
+            Self::Second(f) => f.output(),
+        }
+    }
+    fn reset(&mut self) {
+        match self {
+            Self::First(f) => f.reset(),
+            Self::Second(f) => f.reset(),
+        }
+    }
+}
+
 /// Which norm of the filtered velocity is compared with the threshold.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum SpeedMeasure {
@@ -72,8 +145,8 @@ pub enum SpeedMeasure {
 /// Settings of the slip detector. Validated by [`SlipSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipSettings {
-    /// Velocity low-pass filter. Default 30 Hz, `dt = 1e-3` s, zero-order hold.
-    pub filter: LowPassSettings,
+    /// Velocity low-pass filter. Default first order, 30 Hz, `dt = 1e-3` s, zero-order hold.
+    pub filter: VelocityFilter,
     /// Slip threshold `v_threshold` on the filtered speed, m/s, `> 0`. Default `0.005`.
     pub speed_threshold: f64,
     /// Norm used for the speed. Default [`SpeedMeasure::Full`].
@@ -92,7 +165,7 @@ pub struct SlipSettings {
 impl Default for SlipSettings {
     fn default() -> Self {
         Self {
-            filter: LowPassSettings::new(30.0, 1e-3),
+            filter: VelocityFilter::default(),
             speed_threshold: 0.005,
             speed_measure: SpeedMeasure::Full,
             max_normal_speed: None,
@@ -197,7 +270,7 @@ pub struct SlipOutput {
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlipDetector {
     settings: SlipSettings,
-    filter: LowPass<Vector3<f64>>,
+    filter: FilterState,
     mode: ContactMode,
     slipping: bool,
     above: u32,
@@ -214,7 +287,7 @@ impl SlipDetector {
         settings.validate()?;
         Ok(Self {
             settings,
-            filter: LowPass::try_new(settings.filter)?,
+            filter: FilterState::new(settings.filter)?,
             mode: ContactMode::Swing,
             slipping: false,
             above: 0,

@@ -1,10 +1,10 @@
 //! Slip detector: threshold crossing of a velocity ramp at the tick predicted from the
 //! filter's lag, slippage rate, debounce and reset rules.
 
-use climb_core::filter::{Discretisation, LowPassSettings};
+use climb_core::filter::{Discretisation, LowPassSettings, SecondOrderSettings};
 use contact_estimator::{
     ContactMode, EstimatorError, SlipDetector, SlipEndReason, SlipEvent, SlipSettings,
-    SpeedMeasure, slippage_rate,
+    SpeedMeasure, VelocityFilter, slippage_rate,
 };
 use nalgebra::Vector3;
 use proptest::prelude::*;
@@ -22,7 +22,7 @@ fn analytic_crossing(a: f64, dt: f64, thr: f64, s: &LowPassSettings) -> usize {
 }
 
 fn run_ramp(det: &mut SlipDetector, a: f64, dir: Vector3<f64>, n: usize) -> Option<usize> {
-    let dt = det.settings().filter.dt;
+    let dt = det.settings().filter.dt();
     let mut onset = None;
     for k in 0..n {
         let out = det.update(&(dir * (a * k as f64 * dt)), STANCE).unwrap();
@@ -37,15 +37,17 @@ fn run_ramp(det: &mut SlipDetector, a: f64, dir: Vector3<f64>, n: usize) -> Opti
 #[test]
 fn ramp_crosses_threshold_at_the_tick_predicted_by_the_lag() {
     let settings = SlipSettings::default();
+    let lp = LowPassSettings::new(30.0, 1e-3);
+    assert_eq!(settings.filter, VelocityFilter::FirstOrder(lp));
     for &a in &[0.05, 0.2, 1.0, 3.0] {
         let mut det = SlipDetector::try_new(settings).unwrap();
         let k = run_ramp(&mut det, a, Vector3::x(), 2000).unwrap();
-        let expected = analytic_crossing(a, 1e-3, settings.speed_threshold, &settings.filter);
+        let expected = analytic_crossing(a, 1e-3, settings.speed_threshold, &lp);
         assert_eq!(k, expected, "ramp {a} m/s^2");
         // The unfiltered ramp crosses at thr / (a dt); the filter delays it by about its lag
         // L = dt (1 - alpha) / alpha (exactly, asymptotically, for slow ramps).
         let unfiltered = settings.speed_threshold / (a * 1e-3);
-        let lag_ticks = settings.filter.ramp_lag() / 1e-3;
+        let lag_ticks = lp.ramp_lag() / 1e-3;
         if unfiltered > 5.0 * lag_ticks {
             assert!(
                 (k as f64 - (unfiltered + lag_ticks)).abs() <= 1.0,
@@ -59,7 +61,7 @@ fn ramp_crosses_threshold_at_the_tick_predicted_by_the_lag() {
     let dir = Vector3::new(0.6, -0.8, 0.0);
     let mut det = SlipDetector::try_new(settings).unwrap();
     let k1 = run_ramp(&mut det, 0.2, dir, 2000).unwrap();
-    assert_eq!(k1, analytic_crossing(0.2, 1e-3, 0.005, &settings.filter));
+    assert_eq!(k1, analytic_crossing(0.2, 1e-3, 0.005, &lp));
     let mut det3 = SlipDetector::try_new(SlipSettings {
         onset_ticks: 3,
         ..settings
@@ -71,8 +73,9 @@ fn ramp_crosses_threshold_at_the_tick_predicted_by_the_lag() {
 #[test]
 fn tustin_filter_option_crosses_later_by_its_lag() {
     let base = SlipSettings::default();
+    let tustin = LowPassSettings::new(30.0, 1e-3).with_discretisation(Discretisation::Tustin);
     let t = SlipSettings {
-        filter: base.filter.with_discretisation(Discretisation::Tustin),
+        filter: VelocityFilter::FirstOrder(tustin),
         ..base
     };
     let a = 0.05; // slow ramp: crossing ~ thr/(a dt) + L/dt
@@ -90,12 +93,34 @@ fn tustin_filter_option_crosses_later_by_its_lag() {
         2000,
     )
     .unwrap();
-    let predicted = 0.005 / (a * 1e-3) + t.filter.ramp_lag() / 1e-3;
+    let predicted = 0.005 / (a * 1e-3) + tustin.ramp_lag() / 1e-3;
     assert!(
         (k_t as f64 - predicted).abs() <= 1.0,
         "{k_t} vs {predicted}"
     );
     assert!(k_t >= k_zoh);
+}
+
+#[test]
+fn second_order_option_crosses_after_its_ramp_lag() {
+    // H(s) = w^2 / (s^2 + 2 zeta w s + w^2) lags a ramp by 2 zeta / w in steady state
+    // (Tustin preserves this lag up to O(dt^2)).
+    let so = SecondOrderSettings::default();
+    let s = SlipSettings {
+        filter: VelocityFilter::SecondOrder(so),
+        ..SlipSettings::default()
+    };
+    let a = 0.05;
+    let k = run_ramp(
+        &mut SlipDetector::try_new(s).unwrap(),
+        a,
+        Vector3::x(),
+        3000,
+    )
+    .unwrap();
+    let w = 2.0 * std::f64::consts::PI * so.cutoff_hz;
+    let predicted = 0.005 / (a * 1e-3) + 2.0 * so.zeta / w / 1e-3;
+    assert!((k as f64 - predicted).abs() <= 1.0, "{k} vs {predicted}");
 }
 
 #[test]
@@ -144,7 +169,7 @@ fn slip_stops_after_release_ticks() {
             end = Some(k);
         }
     }
-    let alpha = settings.filter.alpha();
+    let alpha = LowPassSettings::new(30.0, 1e-3).alpha();
     // y_k = 0.05 (1 - alpha)^(k+1) <= 0.005 first at k0; slip ends at k0 + release_ticks - 1.
     let k0 = (0..)
         .find(|&k| 0.05 * (1.0 - alpha).powi(k + 1) <= 0.005)
@@ -306,7 +331,18 @@ fn bad_input_and_settings() {
         );
     }
     let s = SlipSettings {
-        filter: LowPassSettings::new(-3.0, 1e-3),
+        filter: VelocityFilter::FirstOrder(LowPassSettings::new(-3.0, 1e-3)),
+        ..Default::default()
+    };
+    assert!(matches!(
+        SlipDetector::try_new(s),
+        Err(EstimatorError::Core(_))
+    ));
+    let s = SlipSettings {
+        filter: VelocityFilter::SecondOrder(SecondOrderSettings {
+            zeta: -1.0,
+            ..Default::default()
+        }),
         ..Default::default()
     };
     assert!(matches!(
