@@ -1,1 +1,288 @@
-//! Placeholder: see the crate documentation.
+//! Damped pseudo-inverse and null-space projector for task hierarchies (eqs. 2-3).
+//!
+//! For a task Jacobian `J` (`m x n`) with thin SVD `J = U S V^T`,
+//!
+//! ```text
+//! J^+_lambda = sum_i  s_i / (s_i^2 + lambda^2)  v_i u_i^T        (damped least squares)
+//! N          = I - sum_{s_i > rcond s_max}  v_i v_i^T             (null-space projector)
+//! ```
+//!
+//! With `lambda = 0` the first is the Moore-Penrose pseudo-inverse with singular values below
+//! `rcond s_max` treated as zero. `N` is always the exact orthogonal projector onto the
+//! numerical null space of `J` (symmetric, idempotent, `J N = 0`), i.e. `I - J^+ J` for the
+//! undamped `J^+`: damping is for the inverse, never for the projector, so lower-priority
+//! tasks cannot leak into higher ones.
+//!
+//! # Backend
+//! The SVD is faer's (`faer::linalg::svd::svd`) run on a [`PinvWorkspace`] that owns faer's
+//! scratch memory (`MemBuffer`) and the factors, so a call does not touch the heap. faer was
+//! chosen over nalgebra's SVD because nalgebra's `DMatrix::svd` allocates its factors and
+//! bidiagonalisation buffers on every call and is slower at controller sizes (`pinv_*`
+//! benches in `benches/pinv.rs` measure both on a 30x30 matrix; numbers in docs/core.md).
+
+use crate::CoreError;
+use crate::convert::as_faer;
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::svd::{ComputeSvdVectors, svd, svd_scratch};
+use faer::{Mat, Par};
+use nalgebra::DMatrix;
+
+/// Settings of the damped pseudo-inverse.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PinvSettings {
+    /// Damping `lambda >= 0` (units of `J`'s singular values). Default `0` (plain
+    /// pseudo-inverse).
+    pub damping: f64,
+    /// Relative threshold: singular values `<= rcond * s_max` count as zero (dropped from the
+    /// undamped inverse and from the row space in `N`). Default `1e-10`.
+    pub rcond: f64,
+}
+
+impl Default for PinvSettings {
+    fn default() -> Self {
+        Self {
+            damping: 0.0,
+            rcond: 1e-10,
+        }
+    }
+}
+
+/// Preallocated SVD factors and faer scratch for `m x n` Jacobians: the "Data" of
+/// [`damped_pinv_into`] and [`null_space_projector_into`].
+pub struct PinvWorkspace {
+    m: usize,
+    n: usize,
+    u: Mat<f64>,
+    v: Mat<f64>,
+    s: Mat<f64>,
+    buffer: MemBuffer,
+}
+
+impl std::fmt::Debug for PinvWorkspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PinvWorkspace")
+            .field("m", &self.m)
+            .field("n", &self.n)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PinvWorkspace {
+    /// A workspace for `m x n` matrices (allocates once).
+    #[must_use]
+    pub fn new(m: usize, n: usize) -> Self {
+        let k = m.min(n);
+        let req = svd_scratch::<f64>(
+            m,
+            n,
+            ComputeSvdVectors::Thin,
+            ComputeSvdVectors::Thin,
+            Par::Seq,
+            Default::default(),
+        );
+        Self {
+            m,
+            n,
+            u: Mat::zeros(m, k),
+            v: Mat::zeros(n, k),
+            s: Mat::zeros(k, 1),
+            buffer: MemBuffer::new(req),
+        }
+    }
+
+    /// Rows `m` and columns `n` this workspace is sized for.
+    #[must_use]
+    pub fn shape(&self) -> (usize, usize) {
+        (self.m, self.n)
+    }
+
+    /// The singular values of the last factorised matrix, non-increasing.
+    pub fn singular_values(&self) -> impl Iterator<Item = f64> + '_ {
+        (0..self.m.min(self.n)).map(|i| self.s[(i, 0)])
+    }
+
+    /// Thin SVD of `j` into the workspace.
+    fn factor(&mut self, j: &DMatrix<f64>) -> Result<(), CoreError> {
+        if (j.nrows(), j.ncols()) != (self.m, self.n) {
+            return Err(CoreError::DimensionMismatch {
+                what: "pinv: J rows x cols (rows shown)",
+                expected: self.m,
+                got: j.nrows(),
+            });
+        }
+        if let Some(index) = j.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "pinv.j",
+                index,
+            });
+        }
+        let stack = MemStack::new(&mut self.buffer);
+        let s = self.s.as_mut().col_mut(0).as_diagonal_mut();
+        svd(
+            as_faer(j),
+            s,
+            Some(self.u.as_mut()),
+            Some(self.v.as_mut()),
+            Par::Seq,
+            stack,
+            Default::default(),
+        )
+        .map_err(|_| CoreError::Singular {
+            what: "pinv: SVD did not converge",
+        })
+    }
+}
+
+fn check_settings(settings: &PinvSettings) -> Result<(), CoreError> {
+    if !(settings.damping.is_finite() && settings.damping >= 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "damping",
+            value: settings.damping,
+            reason: "must be finite and >= 0",
+        });
+    }
+    if !(settings.rcond.is_finite() && settings.rcond >= 0.0) {
+        return Err(CoreError::InvalidParameter {
+            name: "rcond",
+            value: settings.rcond,
+            reason: "must be finite and >= 0",
+        });
+    }
+    Ok(())
+}
+
+/// Damped pseudo-inverse `J^+_lambda` (`n x m`) of `j` (`m x n`) into `out`, allocation-free.
+///
+/// # Errors
+/// [`CoreError::DimensionMismatch`] if `j` does not match the workspace or `out` is not
+/// `n x m`; [`CoreError::NonFinite`] for NaN/inf in `j`; [`CoreError::InvalidParameter`] for
+/// bad settings; [`CoreError::Singular`] if the SVD fails to converge.
+pub fn damped_pinv_into(
+    ws: &mut PinvWorkspace,
+    j: &DMatrix<f64>,
+    settings: &PinvSettings,
+    out: &mut DMatrix<f64>,
+) -> Result<(), CoreError> {
+    check_settings(settings)?;
+    if (out.nrows(), out.ncols()) != (ws.n, ws.m) {
+        return Err(CoreError::DimensionMismatch {
+            what: "pinv: out must be n x m (rows shown)",
+            expected: ws.n,
+            got: out.nrows(),
+        });
+    }
+    ws.factor(j)?;
+    let k = ws.m.min(ws.n);
+    let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
+    let lam2 = settings.damping * settings.damping;
+    out.fill(0.0);
+    for i in 0..k {
+        let si = ws.s[(i, 0)];
+        let gain = if lam2 > 0.0 {
+            si / (si * si + lam2)
+        } else if si > settings.rcond * smax && si > 0.0 {
+            1.0 / si
+        } else {
+            0.0
+        };
+        if gain == 0.0 {
+            continue;
+        }
+        for c in 0..ws.m {
+            let uc = gain * ws.u[(c, i)];
+            for r in 0..ws.n {
+                out[(r, c)] += ws.v[(r, i)] * uc;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Null-space projector `N = I - V_r V_r^T` (`n x n`) of `j` into `out`, allocation-free
+/// (see the module documentation; `settings.damping` is ignored, `settings.rcond` sets the
+/// rank).
+///
+/// # Errors
+/// As [`damped_pinv_into`], with `out` required to be `n x n`.
+pub fn null_space_projector_into(
+    ws: &mut PinvWorkspace,
+    j: &DMatrix<f64>,
+    settings: &PinvSettings,
+    out: &mut DMatrix<f64>,
+) -> Result<(), CoreError> {
+    check_settings(settings)?;
+    if (out.nrows(), out.ncols()) != (ws.n, ws.n) {
+        return Err(CoreError::DimensionMismatch {
+            what: "null-space projector: out must be n x n (rows shown)",
+            expected: ws.n,
+            got: out.nrows(),
+        });
+    }
+    ws.factor(j)?;
+    projector_from_factors(ws, settings, out);
+    Ok(())
+}
+
+fn projector_from_factors(ws: &PinvWorkspace, settings: &PinvSettings, out: &mut DMatrix<f64>) {
+    let k = ws.m.min(ws.n);
+    let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
+    out.fill_with_identity();
+    for i in 0..k {
+        let si = ws.s[(i, 0)];
+        if !(si > settings.rcond * smax && si > 0.0) {
+            continue;
+        }
+        for c in 0..ws.n {
+            let vc = ws.v[(c, i)];
+            for r in 0..ws.n {
+                out[(r, c)] -= ws.v[(r, i)] * vc;
+            }
+        }
+    }
+}
+
+/// Both [`damped_pinv_into`] and [`null_space_projector_into`] from a single SVD.
+///
+/// # Errors
+/// As those two functions.
+pub fn damped_pinv_and_projector_into(
+    ws: &mut PinvWorkspace,
+    j: &DMatrix<f64>,
+    settings: &PinvSettings,
+    pinv_out: &mut DMatrix<f64>,
+    projector_out: &mut DMatrix<f64>,
+) -> Result<(), CoreError> {
+    if (projector_out.nrows(), projector_out.ncols()) != (ws.n, ws.n) {
+        return Err(CoreError::DimensionMismatch {
+            what: "null-space projector: out must be n x n (rows shown)",
+            expected: ws.n,
+            got: projector_out.nrows(),
+        });
+    }
+    damped_pinv_into(ws, j, settings, pinv_out)?;
+    projector_from_factors(ws, settings, projector_out);
+    Ok(())
+}
+
+/// Allocating convenience form of [`damped_pinv_into`].
+///
+/// # Errors
+/// As [`damped_pinv_into`].
+pub fn damped_pinv(j: &DMatrix<f64>, settings: &PinvSettings) -> Result<DMatrix<f64>, CoreError> {
+    let mut ws = PinvWorkspace::new(j.nrows(), j.ncols());
+    let mut out = DMatrix::zeros(j.ncols(), j.nrows());
+    damped_pinv_into(&mut ws, j, settings, &mut out)?;
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pinv_of_full_rank_square_is_inverse() {
+        let j = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 0.0, 3.0, 1.0, 1.0, 0.0, 4.0]);
+        let p = damped_pinv(&j, &PinvSettings::default()).unwrap();
+        assert!((&j * &p - DMatrix::identity(3, 3)).amax() < 1e-12);
+    }
+}

@@ -1,5 +1,8 @@
 //! Dense Goldfarb-Idnani dual active-set QP solver.
 
+// `!(x > 0.0)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
 use nalgebra::{DMatrix, DVector};
