@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, update_frame_placements};
+use crate::kinematics::placements_pass;
 use crate::model::{Model, check_vec};
 use crate::rnea::check_external_forces;
 use climb_core::spatial::{Force, Motion, Se3};
@@ -44,7 +44,7 @@ fn force_vec(f: &Force) -> Vector6<f64> {
 ///
 /// `fext` as in [`crate::rnea()`] (per joint body, in `J_i`). Viscous joint damping is not
 /// applied (subtract `damping .* v` from `tau` to include it). Fills `data.liMi`, `data.oMi`,
-/// `data.oMf`, `data.v`, `data.c`, `data.Ia`, `data.pa`, `data.U`, `data.Dinv`, `data.u`,
+/// `data.v`, `data.c`, `data.Ia`, `data.pa`, `data.U`, `data.Dinv`, `data.u`,
 /// `data.a_gf` (accelerations minus gravity) and `data.a`.
 ///
 /// # Errors
@@ -63,7 +63,6 @@ pub fn aba<'d>(
     check_vec("tau", tau, model.nv)?;
     check_external_forces(model, fext)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let nj = model.njoints();
     // Pass 1: velocities, bias accelerations, body inertias and bias forces.
     data.v[0] = Motion::new(

@@ -6,9 +6,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{
-    acceleration_pass, placements_pass, update_frame_placements, velocity_pass,
-};
+use crate::kinematics::{acceleration_pass, placements_pass, velocity_pass};
 use crate::model::{Model, check_vec};
 use climb_core::spatial::{Force, Motion};
 use nalgebra::{DVector, Vector3};
@@ -29,15 +27,15 @@ fn shift_to(f: &Force, c: &Vector3<f64>) -> Force {
 pub fn centroidal_map(model: &Model, data: &mut Data, q: &DVector<f64>) -> Result<(), ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     for i in 0..model.njoints() {
-        data.oYcrb[i] = model.inertias[i].transformed(&data.oMi[i]);
+        data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
     }
     for i in (1..model.njoints()).rev() {
         let p = model.parents[i];
-        data.oYcrb[p] = data.oYcrb[p] + data.oYcrb[i];
+        let yi = data.oYcrb[i];
+        data.oYcrb[p] += yi;
     }
-    let c = data.oYcrb[0].com;
+    let c = data.oYcrb[0].h / data.oYcrb[0].m;
     data.com = c;
     let x0 = data.oMi[0];
     for k in 0..6 {
@@ -73,7 +71,6 @@ pub fn centroidal_momentum(
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
-    update_frame_placements(model, data);
     let mut h = Force::zero();
     let mut mc = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -104,7 +101,6 @@ pub fn centroidal_map_bias(
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
     acceleration_pass(model, data, v, None);
-    update_frame_placements(model, data);
     let mut h = Force::zero();
     let mut dh = Force::zero();
     let mut mc = Vector3::zeros();

@@ -2,24 +2,24 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, update_frame_placements, velocity_pass};
+use crate::kinematics::{placements_pass, velocity_pass};
 use crate::model::{Model, check_vec};
 use nalgebra::{DVector, Vector3};
 
 /// Backward pass accumulating, in `data.oYcrb[i]`, the subtree mass (kg) and the subtree
-/// mass-weighted world CoM position `sum m_k p_WCk` (stored in `com`, kg m).
+/// mass-weighted world CoM position `sum m_k p_WCk` (stored in `h`, kg m).
 fn subtree_mass_moments(model: &Model, data: &mut Data) {
     for i in 0..model.njoints() {
-        let y = &model.inertias[i];
+        let y = &model.inertias_o[i];
         let o = &mut data.oYcrb[i];
-        o.mass = y.mass;
-        o.com = data.oMi[i].act_point(&y.com) * y.mass;
+        o.m = y.m;
+        o.h = data.oMi[i].rotation * y.h + data.oMi[i].translation * y.m;
     }
     for i in (1..model.njoints()).rev() {
         let p = model.parents[i];
-        let (m, c) = (data.oYcrb[i].mass, data.oYcrb[i].com);
-        data.oYcrb[p].mass += m;
-        data.oYcrb[p].com += c;
+        let (m, h) = (data.oYcrb[i].m, data.oYcrb[i].h);
+        data.oYcrb[p].m += m;
+        data.oYcrb[p].h += h;
     }
 }
 
@@ -35,7 +35,6 @@ pub fn center_of_mass(
 ) -> Result<Vector3<f64>, ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let mut mc = Vector3::zeros();
     for i in 0..model.njoints() {
         let y = &model.inertias[i];
@@ -60,7 +59,6 @@ pub fn center_of_mass_velocity(
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
-    update_frame_placements(model, data);
     let mut mc = Vector3::zeros();
     let mut mv = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -88,10 +86,9 @@ pub fn jacobian_center_of_mass(
 ) -> Result<(), ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     subtree_mass_moments(model, data);
     let inv_m = 1.0 / data.mass;
-    data.com = data.oYcrb[0].com * inv_m;
+    data.com = data.oYcrb[0].h * inv_m;
     // Free-flyer: linear columns R, angular columns w x (p_WG - p_WB) (m_sub = m_total).
     let x0 = data.oMi[0];
     let r = data.com - x0.translation;
@@ -106,7 +103,7 @@ pub fn jacobian_center_of_mass(
         let w = x.rotation * s.angular;
         let v0 = x.rotation * s.linear + x.translation.cross(&w);
         let y = &data.oYcrb[j];
-        let col = (v0 * y.mass + w.cross(&y.com)) * inv_m;
+        let col = (v0 * y.m + w.cross(&y.h)) * inv_m;
         data.Jcom.set_column(model.joints[j].idx_v, &col);
     }
     Ok(())

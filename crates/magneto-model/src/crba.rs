@@ -2,15 +2,16 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, update_frame_placements};
+use crate::kinematics::placements_pass;
 use crate::model::Model;
 use nalgebra::DVector;
 
 /// Mass matrix `M(q)` (nv x nv, full and symmetric) into `data.M` (CRBA, Featherstone RBDA
-/// table 6.2): composite inertias `Ycrb_i` (in `J_i`, `data.Ycrb`) accumulated leaf to root;
-/// the column of joint `i` is `F = Ycrb_i S_i` carried up the support chain, `M_ji = S_j^T F`.
-/// Only the entries of joints on one support chain are non-zero; the others are set to zero.
-/// Runs the position kinematics.
+/// table 6.2, in the world-frame form): composite inertias `Y_i` of each subtree, in `W`, are
+/// accumulated leaf to root; for joint `i` with world motion subspace `S_i`, `F_i = Y_i S_i`
+/// and `M_ji = S_j . F_i` for every `j` on the support chain of `i` (the free-flyer rows are
+/// the base-frame components of `F_i`). Entries between joints on different branches are
+/// zero. Runs the position kinematics (`data.liMi`, `data.oMi`).
 ///
 /// # Errors
 /// As [`crate::forward_kinematics`].
@@ -21,37 +22,39 @@ pub fn crba<'d>(
 ) -> Result<&'d nalgebra::DMatrix<f64>, ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let nj = model.njoints();
-    data.Ycrb.copy_from_slice(&model.inertias);
+    for i in 0..nj {
+        data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
+        if i > 0 {
+            data.oS[i] = data.oMi[i].act_motion(&model.subspaces[i]);
+        }
+    }
     data.M.fill(0.0);
+    let x0 = data.oMi[0];
     for i in (1..nj).rev() {
+        let p = model.parents[i];
+        let yi = data.oYcrb[i];
+        data.oYcrb[p] += yi;
         let vi = model.joints[i].idx_v;
-        let s = &model.subspaces[i];
-        let mut f = data.Ycrb[i].mul_motion(s);
-        data.M[(vi, vi)] = s.dot(&f);
-        let mut j = i;
-        loop {
-            f = data.liMi[j].act_force(&f);
-            j = model.parents[j];
-            if j == 0 {
-                break;
-            }
+        let f = yi.mul_motion(&data.oS[i]);
+        data.M[(vi, vi)] = data.oS[i].dot(&f);
+        let mut j = p;
+        while j != 0 {
             let vj = model.joints[j].idx_v;
-            let mji = model.subspaces[j].dot(&f);
+            let mji = data.oS[j].dot(&f);
             data.M[(vj, vi)] = mji;
             data.M[(vi, vj)] = mji;
+            j = model.parents[j];
         }
-        let fv = f.to_vector();
+        // Free-flyer rows: the force expressed in the base frame.
+        let fb = x0.inv_act_force(&f).to_vector();
         for r in 0..6 {
-            data.M[(r, vi)] = fv[r];
-            data.M[(vi, r)] = fv[r];
+            data.M[(r, vi)] = fb[r];
+            data.M[(vi, r)] = fb[r];
         }
-        let p = model.parents[i];
-        let yi = data.Ycrb[i].transformed(&data.liMi[i]);
-        data.Ycrb[p] = data.Ycrb[p] + yi;
     }
-    let m0 = data.Ycrb[0].matrix();
+    // Base block: the whole robot's inertia in the base frame.
+    let m0 = data.oYcrb[0].transformed(&x0.inverse()).matrix();
     data.M.fixed_view_mut::<6, 6>(0, 0).copy_from(&m0);
     Ok(&data.M)
 }

@@ -1,7 +1,8 @@
 //! Preallocated results and scratch buffers of the algorithms (Pinocchio's `Data`).
 
+use crate::composite::InertiaO;
 use crate::model::Model;
-use climb_core::spatial::{Force, Inertia, Motion, Se3};
+use climb_core::spatial::{Force, Motion, Se3};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Matrix6, Matrix6xX, Vector3, Vector6};
 
 /// Everything the algorithms compute, sized once for a [`Model`] by [`Data::new`]; no
@@ -58,10 +59,10 @@ pub struct Data {
     pub dhg_bias: Force,
     /// Total mass (kg), cached at construction.
     pub mass: f64,
-    /// Composite-rigid-body inertia of each subtree in its joint frame (CRBA scratch).
-    pub Ycrb: Vec<Inertia>,
-    /// Composite inertia of each subtree in `W` (centroidal / CoM scratch).
-    pub oYcrb: Vec<Inertia>,
+    /// Composite inertia of each subtree in `W` (CRBA / CoM / centroidal scratch).
+    pub(crate) oYcrb: Vec<InertiaO>,
+    /// World-frame motion subspace of each 1-dof joint (scratch).
+    pub(crate) oS: Vec<Motion>,
     /// Articulated-body inertia per joint, in `J_i` (ABA scratch).
     pub Ia: Vec<Matrix6<f64>>,
     /// Articulated bias force per joint, in `J_i` (ABA scratch).
@@ -103,8 +104,8 @@ impl Data {
             hg: Force::zero(),
             dhg_bias: Force::zero(),
             mass: model.total_mass(),
-            Ycrb: vec![Inertia::zero(); nj],
-            oYcrb: vec![Inertia::zero(); nj],
+            oYcrb: vec![InertiaO::zero(); nj],
+            oS: vec![Motion::zero(); nj],
             Ia: vec![Matrix6::zeros(); nj],
             pa: vec![Vector6::zeros(); nj],
             U: vec![Vector6::zeros(); nj],

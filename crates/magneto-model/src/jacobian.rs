@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, update_frame_placements};
+use crate::kinematics::{frame_pose, placements_pass, update_frame_placements};
 use crate::model::Model;
 use climb_core::spatial::{Motion, Se3};
 use nalgebra::{DVector, Matrix6xX, Vector3};
@@ -76,8 +76,8 @@ pub fn compute_joint_jacobians(
 /// the joints supporting the frame are non-zero). `J v` is the frame's spatial velocity as
 /// [`crate::frame_velocity`] defines it for `reference`.
 ///
-/// Uses the placements of the last kinematics call (`data.oMi`, `data.oMf`): call
-/// [`crate::forward_kinematics`] (or any algorithm that runs it) with the current `q` first.
+/// Uses the joint placements `data.oMi` of the last call that took `q` (any algorithm with a
+/// `q` argument computes them): call [`crate::forward_kinematics`] with the current `q` first.
 ///
 /// # Errors
 /// [`ModelError::UnknownFrame`] for a bad frame index, [`ModelError::DimensionMismatch`] if
@@ -102,7 +102,7 @@ pub fn frame_jacobian(
         });
     }
     jac.fill(0.0);
-    let x_wf = data.oMf[frame];
+    let x_wf = frame_pose(model, data, frame);
     let mut j = model.frames[frame].parent;
     while j != 0 {
         let m = express(&world_column(model, data, j, 0), &x_wf, reference);

@@ -3,25 +3,45 @@
 use crate::data::Data;
 use crate::error::ModelError;
 use crate::jacobian::ReferenceFrame;
-use crate::model::{JointKind, Model, check_vec};
+use crate::model::{AxisKind, JointKind, Model, check_vec};
 use climb_core::spatial::{Motion, Se3, skew};
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
 
-/// `X_{parent(i), i}(q_i)` for a 1-dof joint: the joint placement times the joint motion.
+/// `X_{parent(i), i}(q_i)` for a 1-dof joint: the joint placement times the joint motion
+/// (axis-aligned revolute joints rotate two columns of the placement rotation).
 #[inline]
 pub(crate) fn joint_transform(model: &Model, i: usize, qi: f64) -> Se3 {
     let x = &model.joint_placements[i];
-    match model.joints[i].kind {
-        JointKind::Revolute { axis, .. } => {
+    let r = &x.rotation;
+    let rot = |c0: Vector3<f64>, c1: Vector3<f64>, c2: Vector3<f64>| {
+        Se3::new(Matrix3::from_columns(&[c0, c1, c2]), x.translation)
+    };
+    match model.axis_kind[i] {
+        AxisKind::RevX => {
             let (s, c) = qi.sin_cos();
-            let k = skew(&axis);
-            let r = Matrix3::identity() + k * s + k * k * (1.0 - c);
-            Se3::new(x.rotation * r, x.translation)
+            let (a, b) = (r.column(1).into_owned(), r.column(2).into_owned());
+            rot(r.column(0).into_owned(), a * c + b * s, b * c - a * s)
         }
-        JointKind::Prismatic { axis } => {
-            Se3::new(x.rotation, x.translation + x.rotation * (axis * qi))
+        AxisKind::RevY => {
+            let (s, c) = qi.sin_cos();
+            let (a, b) = (r.column(0).into_owned(), r.column(2).into_owned());
+            rot(a * c - b * s, r.column(1).into_owned(), a * s + b * c)
         }
-        JointKind::FreeFlyer => *x,
+        AxisKind::RevZ => {
+            let (s, c) = qi.sin_cos();
+            let (a, b) = (r.column(0).into_owned(), r.column(1).into_owned());
+            rot(a * c + b * s, b * c - a * s, r.column(2).into_owned())
+        }
+        _ => match model.joints[i].kind {
+            JointKind::Revolute { axis, .. } => {
+                let (s, c) = qi.sin_cos();
+                let k = skew(&axis);
+                let rj = Matrix3::identity() + k * s + k * k * (1.0 - c);
+                Se3::new(r * rj, x.translation)
+            }
+            JointKind::Prismatic { axis } => Se3::new(*r, x.translation + r * (axis * qi)),
+            JointKind::FreeFlyer => *x,
+        },
     }
 }
 
@@ -69,7 +89,22 @@ pub fn forward_kinematics(
 /// Recomputes `data.oMf` from `data.oMi` (`X_WF = X_WJ X_JF`).
 pub fn update_frame_placements(model: &Model, data: &mut Data) {
     for (k, f) in model.frames.iter().enumerate() {
-        data.oMf[k] = data.oMi[f.parent] * f.placement;
+        data.oMf[k] = if model.frame_is_joint[k] {
+            data.oMi[f.parent]
+        } else {
+            data.oMi[f.parent] * f.placement
+        };
+    }
+}
+
+/// `X_WF` from the joint placements (does not read `data.oMf`).
+#[inline]
+pub(crate) fn frame_pose(model: &Model, data: &Data, frame: usize) -> Se3 {
+    let f = &model.frames[frame];
+    if model.frame_is_joint[frame] {
+        data.oMi[f.parent]
+    } else {
+        data.oMi[f.parent] * f.placement
     }
 }
 
@@ -161,8 +196,7 @@ pub fn frame_placement(data: &Data, frame: usize) -> &Se3 {
     &data.oMf[frame]
 }
 
-/// Spatial velocity of frame `frame` in `reference` (after [`forward_kinematics_velocity`];
-/// `data.oMf` must be current): `Local` gives `V_WF` in `F`, `World` in `W` at the world
+/// Spatial velocity of frame `frame` in `reference` (after [`forward_kinematics_velocity`]): `Local` gives `V_WF` in `F`, `World` in `W` at the world
 /// origin, `LocalWorldAligned` the velocity of `F`'s origin and the angular velocity, both in
 /// world axes.
 ///
@@ -177,7 +211,7 @@ pub fn frame_velocity(
 ) -> Motion {
     let f = &model.frames[frame];
     let v_f = f.placement.inv_act_motion(&data.v[f.parent]);
-    let x = &data.oMf[frame];
+    let x = &frame_pose(model, data, frame);
     match reference {
         ReferenceFrame::Local => v_f,
         ReferenceFrame::World => x.act_motion(&v_f),
@@ -204,7 +238,7 @@ pub fn frame_acceleration(
 ) -> Motion {
     let f = &model.frames[frame];
     let a_f = f.placement.inv_act_motion(&data.a[f.parent]);
-    let x = &data.oMf[frame];
+    let x = &frame_pose(model, data, frame);
     match reference {
         ReferenceFrame::Local => a_f,
         ReferenceFrame::World => x.act_motion(&a_f),

@@ -41,6 +41,7 @@
 pub mod aba;
 pub mod centroidal;
 pub mod com;
+mod composite;
 pub mod config;
 pub mod crba;
 pub mod data;

@@ -1,5 +1,6 @@
 //! The constant robot model: kinematic tree, joint data, body inertias and frames.
 
+use crate::composite::InertiaO;
 use crate::error::ModelError;
 use climb_core::spatial::{Inertia, InertiaViolation, Motion, Se3};
 use nalgebra::{DVector, Vector3};
@@ -134,6 +135,27 @@ pub struct Model {
     pub warnings: Vec<LoadWarning>,
     pub(crate) joint_ids: HashMap<String, usize>,
     pub(crate) frame_ids: HashMap<String, usize>,
+    /// Precomputed joint-axis specialisation per joint.
+    pub(crate) axis_kind: Vec<AxisKind>,
+    /// Whether each frame's placement `X_JF` is the identity (the frame is its joint's frame).
+    pub(crate) frame_is_joint: Vec<bool>,
+    /// Body inertias in origin form (see `composite.rs`).
+    pub(crate) inertias_o: Vec<InertiaO>,
+}
+
+/// Joint-axis specialisation used by the kinematics inner loop.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum AxisKind {
+    /// The free-flyer.
+    Free,
+    /// Revolute about `+x`, `+y`, `+z` of the joint frame.
+    RevX,
+    RevY,
+    RevZ,
+    /// Revolute about another axis.
+    Rev,
+    /// Prismatic (any axis).
+    Prism,
 }
 
 impl Model {

@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, update_frame_placements};
+use crate::kinematics::placements_pass;
 use crate::model::{Model, check_vec};
 use climb_core::spatial::{Force, Motion};
 use nalgebra::{DVector, Vector3};
@@ -99,7 +99,7 @@ fn rnea_passes(
 /// sum_i J_i^T fext_i`, written to `data.tau` (and returned by reference).
 ///
 /// `fext`: optional external force on each joint's body (`njoints` entries), expressed in
-/// that joint's frame `J_i`. Fills `data.liMi`, `data.oMi`, `data.oMf`, `data.v`,
+/// that joint's frame `J_i`. Fills `data.liMi`, `data.oMi`, `data.v`,
 /// `data.a_gf` (accelerations minus gravity) and `data.f` (joint forces, in `J_i`).
 ///
 /// # Errors
@@ -118,7 +118,6 @@ pub fn rnea<'d>(
     check_vec("a", a, model.nv)?;
     check_external_forces(model, fext)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let mut out = std::mem::replace(&mut data.tau, DVector::zeros(0));
     rnea_passes(model, data, Some(v), Some(a), true, fext, &mut out);
     data.tau = out;
@@ -138,7 +137,6 @@ pub fn nonlinear_effects<'d>(
     model.check_q(q)?;
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let mut out = std::mem::replace(&mut data.nle, DVector::zeros(0));
     rnea_passes(model, data, Some(v), None, true, None, &mut out);
     data.nle = out;
@@ -156,7 +154,6 @@ pub fn generalized_gravity<'d>(
 ) -> Result<&'d DVector<f64>, ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let mut out = std::mem::replace(&mut data.g, DVector::zeros(0));
     rnea_passes(model, data, None, None, true, None, &mut out);
     data.g = out;
@@ -178,7 +175,6 @@ pub fn rnea_no_gravity<'d>(
     check_vec("v", v, model.nv)?;
     check_vec("a", a, model.nv)?;
     placements_pass(model, data, q);
-    update_frame_placements(model, data);
     let mut out = std::mem::replace(&mut data.tau, DVector::zeros(0));
     rnea_passes(model, data, Some(v), Some(a), false, None, &mut out);
     data.tau = out;

@@ -34,8 +34,9 @@
 //! dropped joint is listed in a [`LoadWarning::DroppedAncestors`]), or use
 //! `assets/magneto.urdf`, which has the same physical data without them.
 
+use crate::composite::InertiaO;
 use crate::error::ModelError;
-use crate::model::{Frame, JointKind, JointModel, LoadWarning, Model};
+use crate::model::{AxisKind, Frame, JointKind, JointModel, LoadWarning, Model};
 use climb_core::spatial::{Inertia, InertiaViolation, Motion, Se3};
 use nalgebra::{DVector, Matrix3, Vector3};
 use std::collections::HashMap;
@@ -532,7 +533,35 @@ impl Builder<'_> {
             .enumerate()
             .map(|(k, f)| (f.name.clone(), k))
             .collect();
+        let axis_kind = self
+            .joints
+            .iter()
+            .map(|j| match j.kind {
+                JointKind::FreeFlyer => AxisKind::Free,
+                JointKind::Prismatic { .. } => AxisKind::Prism,
+                JointKind::Revolute { axis, .. } => {
+                    if axis == Vector3::x() {
+                        AxisKind::RevX
+                    } else if axis == Vector3::y() {
+                        AxisKind::RevY
+                    } else if axis == Vector3::z() {
+                        AxisKind::RevZ
+                    } else {
+                        AxisKind::Rev
+                    }
+                }
+            })
+            .collect();
+        let frame_is_joint = self
+            .frames
+            .iter()
+            .map(|f| f.placement == Se3::identity())
+            .collect();
+        let inertias_o = self.inertias.iter().map(InertiaO::from_inertia).collect();
         Ok(Model {
+            axis_kind,
+            frame_is_joint,
+            inertias_o,
             name: self.robot.name.clone(),
             nq,
             nv,
