@@ -28,8 +28,11 @@ use crate::acceptance::{AcceptanceGate, AcceptanceSettings, Decision};
 use crate::kalman::{KalmanEstimator, KalmanSettings, KalmanStatus};
 use crate::least_squares::{LeastSquaresEstimate, least_squares};
 use crate::params::{ContactParameters, ParameterBounds};
-use crate::slip::{ContactMode, SlipDetector, SlipEvent, SlipOutput, SlipSettings};
+use crate::slip::{
+    ContactMode, SlipDetector, SlipEvent, SlipOutput, SlipSettings, SpeedMeasure, VelocityFilter,
+};
 use crate::window::{ForceSample, ForceWindow};
+use climb_core::filter::SecondOrderSettings;
 
 /// Settings of the whole estimator (shared by every foot). Validated by
 /// [`EstimatorSettings::validate`].
@@ -78,6 +81,32 @@ impl Default for EstimatorSettings {
 }
 
 impl EstimatorSettings {
+    /// The configuration of the authors' implementation (`PAPER-NOTES.md` section 3), where it
+    /// differs from the paper: window of 10 samples, `r = 0.1`, `P_0 = Q`, the second-order
+    /// 30 Hz / `zeta = 0.9` velocity filter, tangential speed with the normal-velocity
+    /// condition `|v_z| < 0.001` m/s; acceptance policy on. Everything else as [`Default`].
+    #[must_use]
+    pub fn authors_implementation() -> Self {
+        let d = Self::default();
+        let kalman = KalmanSettings {
+            r: 0.1,
+            p0: d.kalman.q,
+            ..d.kalman
+        };
+        let slip = SlipSettings {
+            filter: VelocityFilter::SecondOrder(SecondOrderSettings::default()),
+            speed_measure: SpeedMeasure::Tangential,
+            max_normal_speed: Some(0.001),
+            ..d.slip
+        };
+        Self {
+            slip,
+            window_len: 10,
+            kalman,
+            ..d
+        }
+    }
+
     /// The effective `min_samples`.
     #[must_use]
     pub fn effective_min_samples(&self) -> usize {

@@ -371,6 +371,44 @@ fn settings_validation() {
 }
 
 #[test]
+fn authors_preset_converges_but_its_gate_accepts_early() {
+    let s = EstimatorSettings::authors_implementation();
+    assert_eq!(s.window_len, 10);
+    assert_eq!(s.kalman.p0, s.kalman.q);
+    let mut est = ContactEstimator::try_new(s, &["AR"]).unwrap();
+    let f = FootId(0);
+    let mut accepts = Vec::new();
+    for k in 0..2000 {
+        let out = est.update(f, &sliding(k, 0.02)).unwrap();
+        assert!(out.slip.slipping, "k {k}");
+        if let Some(Decision::Accepted { parameters, replan }) = out.decision {
+            accepts.push((k, parameters, replan));
+        }
+    }
+    let e = est.foot(f).unwrap().kalman().parameters(&s.bounds);
+    assert!(
+        (e.mu - TRUTH.mu).abs() < 0.01 && (e.f_m - TRUTH.f_m).abs() < 1.0,
+        "{e:?}"
+    );
+    // With P0 = Q the estimate moves slowly, so the consistency rule (10 updates with
+    // |dmu| < 0.01) is met long before convergence: the first accepted value is still far
+    // from the truth and the gate then writes a sequence of intermediate values.
+    let (k0, p0, _) = accepts[0];
+    assert!(k0 < 30, "first acceptance at {k0}");
+    assert!((p0.mu - TRUTH.mu).abs() > 0.05, "{p0:?}");
+    assert!(accepts.len() > 3);
+    // The authors' detector ignores motion along the normal.
+    let mut est = ContactEstimator::try_new(s, &["AR"]).unwrap();
+    for k in 0..50 {
+        let input = FootInput {
+            v_C: Vector3::new(0.0, 0.0, 0.05),
+            ..sliding(k, 0.0)
+        };
+        assert!(!est.update(f, &input).unwrap().slip.slipping);
+    }
+}
+
+#[test]
 fn early_updates_and_ungated_option() {
     let s = EstimatorSettings {
         min_samples: Some(3),
