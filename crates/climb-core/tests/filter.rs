@@ -311,3 +311,29 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn second_order_step_follows_the_continuous_response() {
+    // Tustin (trapezoidal) sampling centres the discrete step half a sample early: compare
+    // with the continuous underdamped step response at t = (k + 1/2) dt.
+    let s = SecondOrderSettings::default(); // 30 Hz, zeta 0.9, 1 kHz
+    let (b, a) = s.coefficients();
+    assert!(
+        (b.iter().sum::<f64>() / (1.0 + a[0] + a[1]) - 1.0).abs() < 1e-12,
+        "DC gain"
+    );
+    let mut f = SecondOrderLowPass::<f64>::try_new(s).unwrap();
+    f.update(0.0).unwrap();
+    let w = 2.0 * PI * s.cutoff_hz;
+    let z = s.zeta;
+    let wd = w * (1.0 - z * z).sqrt();
+    let mut max_err: f64 = 0.0;
+    for k in 0..300 {
+        let y = f.update(1.0).unwrap();
+        let t = (k as f64 + 0.5) * s.dt;
+        let yc =
+            1.0 - (-z * w * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
+        max_err = max_err.max((y - yc).abs());
+    }
+    assert!(max_err < 5e-3, "max error {max_err}");
+}
