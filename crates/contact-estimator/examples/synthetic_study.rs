@@ -27,4 +27,9 @@ fn main() {
             }
         ))
     );
+    println!("Default settings, normal force also measured with 0.5 N noise, 200 seeds:\n");
+    println!(
+        "{}",
+        study::table(&study::run_with(200, KalmanSettings::default(), 0.5))
+    );
 }

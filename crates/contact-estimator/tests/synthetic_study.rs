@@ -57,3 +57,15 @@ fn authors_tiny_initial_covariance_converges_slower() {
     // ...but it also gets there by about 100-300 samples.
     assert!(med(&tight, 300) < 0.05, "{}", med(&tight, 300));
 }
+
+#[test]
+fn noisy_normal_force_degrades_gracefully() {
+    // Sensor noise on f_z too (errors in variables): the estimate stays physical and close.
+    let report = study::run_with(100, KalmanSettings::default(), 0.5);
+    let (_, kf100, _) = report.iter().find(|e| e.0 == 100).unwrap();
+    let (mu, fm) = (quantile(&kf100.mu, 0.5), quantile(&kf100.f_m, 0.5));
+    assert!(mu < 0.10 && fm < 0.12, "median errors mu {mu}, f_m {fm}");
+    for (_, kf, _) in &report {
+        assert!(kf.mu.iter().chain(&kf.f_m).all(|e| e.is_finite()));
+    }
+}

@@ -43,6 +43,12 @@ fn rel(est: ContactParameters) -> (f64, f64) {
 
 /// Runs the study for `seeds` seeds (0..seeds) with the given Kalman settings.
 pub fn run(seeds: u64, kalman: KalmanSettings) -> Report {
+    run_with(seeds, kalman, 0.0)
+}
+
+/// As [`run`], with Gaussian noise of std `f_z_noise` (N) on the measured normal force as well
+/// (the truth uses the noise-free force; no extra draw when `f_z_noise == 0`).
+pub fn run_with(seeds: u64, kalman: KalmanSettings, f_z_noise: f64) -> Report {
     let bounds = ParameterBounds::default();
     let min_std = 0.1;
     let window_len = 15;
@@ -60,7 +66,12 @@ pub fn run(seeds: u64, kalman: KalmanSettings) -> Report {
             let t = k as f64 * 1e-3;
             let f_z = 10.0 + 10.0 * (2.0 * std::f64::consts::PI * 10.0 * t).sin();
             let f_t = TRUTH.mu * (f_z + TRUTH.f_m) + noise.sample(&mut rng);
-            window.push(ForceSample { f_t, f_z }).unwrap();
+            let f_z_meas = if f_z_noise > 0.0 {
+                f_z + f_z_noise * noise.sample(&mut rng) / 0.5
+            } else {
+                f_z
+            };
+            window.push(ForceSample { f_t, f_z: f_z_meas }).unwrap();
             if window.is_full() {
                 let _ = kf.update(&window.stats(), min_std, &bounds);
             }
