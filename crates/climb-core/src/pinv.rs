@@ -80,14 +80,24 @@ impl PinvWorkspace {
             Par::Seq,
             Default::default(),
         );
-        Self {
+        let mut ws = Self {
             m,
             n,
             u: Mat::zeros(m, k),
             v: Mat::zeros(n, k),
             s: Mat::zeros(k, 1),
             buffer: MemBuffer::new(req),
-        }
+        };
+        // Warm-up: faer's matrix products allocate a per-thread packing buffer (4 MiB) on
+        // their first use in a thread. One SVD here makes later calls on this thread
+        // allocation-free (tests/allocation.rs).
+        let dummy = DMatrix::from_fn(
+            m,
+            n,
+            |i, j| if i == j { 1.0 } else { 1e-3 * (i + j) as f64 },
+        );
+        let _ = ws.factor(&dummy);
+        ws
     }
 
     /// Rows `m` and columns `n` this workspace is sized for.
