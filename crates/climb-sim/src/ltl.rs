@@ -89,6 +89,12 @@ impl TreeCholesky {
         true
     }
 
+    /// Entry `L[i][j]` of the factor (meaningful for `j` an ancestor of `i` or `j == i`).
+    #[must_use]
+    pub fn entry(&self, i: usize, j: usize) -> f64 {
+        self.l[(i, j)]
+    }
+
     /// In place `x <- L^-T x` (touches only ancestors of the non-zeros of `x`).
     pub fn solve_lt(&self, x: &mut [f64]) {
         for i in (0..self.parent.len()).rev() {

@@ -28,12 +28,12 @@
 //! the controller reads [`Simulator::sensors`]; [`Simulator::step2`] applies the command and
 //! integrates. [`Simulator::step_with`] does all three with a [`Controller`].
 
-use climb_core::spatial::{Force, Motion, Se3, exp3, skew};
+use climb_core::spatial::{Force, Motion, Se3, quat_exp, skew};
 use magneto_model::{
     Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
     frame_jacobian, integrate, nonlinear_effects,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Matrix6xX, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -165,11 +165,25 @@ pub struct Simulator {
     v_free: DVector<f64>,
     tmp: DVector<f64>,
     q_next: DVector<f64>,
-    jrows: Matrix3xX<f64>,
-    y: DMatrix<f64>,
+    /// Packed `Y = L^-T J^T` rows: row `i` holds its values on `paths[row_path[i]]`
+    /// (`cap x path_max`, row-major).
+    yp: Vec<f64>,
+    path_max: usize,
     solver: ContactSolver,
     points: Vec<ActivePoint>,
-    limit_rows: Vec<(usize, f64)>,
+    /// Active joint-limit rows: (idx_q, idx_v, sign, limit).
+    limit_rows: Vec<(usize, usize, f64, f64)>,
+    /// Path (index in `paths`) of each constraint row.
+    row_path: Vec<usize>,
+    /// Root-to-leaf DOF chains, ascending: `paths[k]` for foot `k` supports the foot's body;
+    /// `paths[nf + d]` is the chain of DOF `d` (joint-limit rows). A row's Jacobian and its
+    /// `L^-T J^T` are non-zero only on its path.
+    paths: Vec<Vec<usize>>,
+    /// Length of the common prefix of paths `a` and `b` at `a * npaths + b`.
+    lcp: Vec<usize>,
+    /// `L` restricted to each path (row-major `len x len`, lower triangle), refreshed per step.
+    lpack: Vec<Vec<f64>>,
+    lpack_valid: Vec<bool>,
     warm_points: Vec<Option<(usize, Vector3<f64>)>>,
     warm_points_next: Vec<Option<(usize, Vector3<f64>)>>,
     warm_limits: Vec<[f64; 2]>,
@@ -294,6 +308,37 @@ impl Simulator {
         }
         let n_act = spec.actuated.len();
         let data = Data::new(&model);
+        // Root-to-leaf DOF chains (ascending) of each foot body and of each DOF.
+        let chain = |mut d: usize| {
+            let mut s = Vec::new();
+            while d != NO_PARENT {
+                s.push(d);
+                d = dof_parent[d];
+            }
+            s.reverse();
+            s
+        };
+        let mut paths = Vec::with_capacity(nf + nv);
+        for foot in &spec.feet {
+            let j = &model.joints[model.frames[foot.frame].parent];
+            paths.push(chain(j.idx_v + j.nv - 1));
+        }
+        for d in 0..nv {
+            paths.push(chain(d));
+        }
+        let npaths = paths.len();
+        let mut lcp = vec![0; npaths * npaths];
+        for a in 0..npaths {
+            for b in 0..npaths {
+                lcp[a * npaths + b] = paths[a]
+                    .iter()
+                    .zip(&paths[b])
+                    .take_while(|(x, y)| x == y)
+                    .count();
+            }
+        }
+        let path_max = paths.iter().map(Vec::len).max().unwrap_or(1).max(1);
+        let lpack = paths.iter().map(|p| vec![0.0; p.len() * p.len()]).collect();
         let sensors = Sensors {
             time: 0.0,
             step: 0,
@@ -358,11 +403,16 @@ impl Simulator {
             v_free: DVector::zeros(nv),
             tmp: DVector::zeros(nv),
             q_next: DVector::zeros(nq),
-            jrows: Matrix3xX::zeros(nv),
-            y: DMatrix::zeros(nv, cap.max(1)),
+            yp: vec![0.0; cap.max(1) * path_max],
+            path_max,
             solver: ContactSolver::with_capacity(cap),
             points: Vec::with_capacity(nf * np),
             limit_rows: Vec::with_capacity(cap),
+            row_path: Vec::with_capacity(cap),
+            lpack_valid: vec![false; npaths],
+            lcp,
+            lpack,
+            paths,
             warm_points: vec![None; nf * np],
             warm_points_next: vec![None; nf * np],
             warm_limits: vec![[0.0; 2]; model.nv],
@@ -674,7 +724,7 @@ impl Simulator {
         let quat = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
             self.q[6], self.q[3], self.q[4], self.q[5],
         ));
-        let mut r = quat.to_rotation_matrix().into_inner();
+        let mut qn = quat;
         let mut p = Vector3::new(self.q[0], self.q[1], self.q[2]);
         if noise.base_orientation > 0.0 || noise.base_position > 0.0 {
             let w = Vector3::new(
@@ -682,13 +732,12 @@ impl Simulator {
                 gauss(noise.base_orientation),
                 gauss(noise.base_orientation),
             );
-            r *= exp3(&w);
+            qn = quat * quat_exp(&w);
             for k in 0..3 {
                 p[k] += gauss(noise.base_position);
             }
         }
-        s.base_pose = Se3::new(r, p);
-        let qn = UnitQuaternion::from_matrix(&r);
+        s.base_pose = Se3::new(qn.to_rotation_matrix().into_inner(), p);
         for k in 0..3 {
             s.q[k] = p[k];
         }
@@ -823,16 +872,19 @@ impl Simulator {
         }
         self.build_constraints();
         self.last_status = self.solver.solve(&self.settings.solver);
-        // v+ = v_free + L^-1 (Y lambda).
+        // v+ = v_free + L^-1 (Y lambda), Y scattered from its packed rows.
         let m = self.solver.rows();
         self.tmp.fill(0.0);
         {
             let lam = self.solver.lambda();
+            let pm = self.path_max;
             for r in 0..m {
                 let l = lam[r];
                 if l != 0.0 {
-                    for c in 0..nv {
-                        self.tmp[c] += self.y[(c, r)] * l;
+                    let path = &self.paths[self.row_path[r]];
+                    let yr = &self.yp[r * pm..r * pm + path.len()];
+                    for (&c, &y) in path.iter().zip(yr) {
+                        self.tmp[c] += y * l;
                     }
                 }
             }
@@ -858,7 +910,7 @@ impl Simulator {
             for w in self.warm_limits.iter_mut() {
                 *w = [0.0; 2];
             }
-            for (k, &(iv, sign)) in self.limit_rows.iter().enumerate() {
+            for (k, &(_, iv, sign, _)) in self.limit_rows.iter().enumerate() {
                 let row = 3 * self.points.len() + k;
                 self.warm_limits[iv][usize::from(sign < 0.0)] = lam[row];
             }
@@ -892,10 +944,10 @@ impl Simulator {
     fn build_constraints(&mut self) {
         let dt = self.settings.dt;
         let beta = self.settings.baumgarte;
-        let nv = self.model.nv;
         let np = self.settings.rim_points;
         self.solver.clear();
         self.limit_rows.clear();
+        self.row_path.clear();
         for p in self.points.iter_mut() {
             let mu = self.feet[p.foot].mu;
             p.row = self.solver.push(BlockKind::Contact { mu }).unwrap_or(0);
@@ -905,14 +957,16 @@ impl Simulator {
             for &(iq, iv, lo, hi) in &self.limited {
                 let qv = self.q[iq];
                 let pred = qv + dt * self.v_free[iv];
-                if qv - lo < margin || pred < lo {
-                    if self.solver.push(BlockKind::Unilateral).is_some() {
-                        self.limit_rows.push((iv, 1.0));
-                    }
+                let side = if qv - lo < margin || pred < lo {
+                    1.0
                 } else if hi - qv < margin || pred > hi {
-                    if self.solver.push(BlockKind::Unilateral).is_some() {
-                        self.limit_rows.push((iv, -1.0));
-                    }
+                    -1.0
+                } else {
+                    continue;
+                };
+                if self.solver.push(BlockKind::Unilateral).is_some() {
+                    self.limit_rows
+                        .push((iq, iv, side, if side > 0.0 { lo } else { hi }));
                 }
             }
         }
@@ -920,18 +974,19 @@ impl Simulator {
         if m == 0 {
             return;
         }
-        // Y columns: L^-T J^T, and b = J v_free + bias.
-        for (pi, p) in self.points.iter().enumerate() {
+        // Packed Y rows (L^-T J^T on each row's path) and b = J v_free + bias.
+        self.lpack_valid.iter_mut().for_each(|v| *v = false);
+        let nf = self.spec.feet.len();
+        let pm = self.path_max;
+        for pi in 0..self.points.len() {
+            let p = self.points[pi];
+            self.ensure_lpack(p.foot);
             let jf = &self.jac_foot[p.foot];
+            let path = &self.paths[p.foot];
+            let len = path.len();
             // Point Jacobian in C: R_CW (J_lin - [r]x J_ang).
             let rx = skew(&p.r_WFP);
             let rct = p.R_WC.transpose();
-            for c in 0..nv {
-                let lin = jf.fixed_view::<3, 1>(0, c);
-                let ang = jf.fixed_view::<3, 1>(3, c);
-                let col = rct * (lin - rx * ang);
-                self.jrows.set_column(c, &col);
-            }
             let panel = &self.scene.panels[p.panel];
             let x = self.x_WF[p.foot];
             let phi = panel.signed_distance(&(x.translation + p.r_WFP));
@@ -940,21 +995,25 @@ impl Simulator {
             } else {
                 beta * phi / dt
             };
+            let mut b3 = Vector3::new(0.0, 0.0, bias);
+            for (k, &c) in path.iter().enumerate() {
+                let lin = jf.fixed_view::<3, 1>(0, c);
+                let ang = jf.fixed_view::<3, 1>(3, c);
+                let col = rct * (lin - rx * ang);
+                b3 += col * self.v_free[c];
+                for a in 0..3 {
+                    self.yp[(p.row + a) * pm + k] = col[a];
+                }
+            }
             let b = self.solver.b_mut();
             for a in 0..3 {
-                let mut acc = 0.0;
-                for c in 0..nv {
-                    acc += self.jrows[(a, c)] * self.v_free[c];
-                }
-                b[p.row + a] = acc + if a == 2 { bias } else { 0.0 };
+                b[p.row + a] = b3[a];
             }
+            let lp = &self.lpack[p.foot];
             for a in 0..3 {
-                let col = p.row + a;
-                for c in 0..nv {
-                    self.y[(c, col)] = self.jrows[(a, c)];
-                }
-                let mut ycol = self.y.column_mut(col);
-                self.chol.solve_lt(ycol.as_mut_slice());
+                let row = p.row + a;
+                self.row_path.push(p.foot);
+                packed_solve_lt(lp, len, &mut self.yp[row * pm..row * pm + len]);
             }
             // Warm start.
             if let Some((panel_prev, l)) = self.warm_points[p.foot * np + p.rim] {
@@ -965,44 +1024,58 @@ impl Simulator {
                     lam[p.row + 2] = l.z;
                 }
             }
-            let _ = pi;
         }
         let base = 3 * self.points.len();
-        for (k, &(iv, sign)) in self.limit_rows.iter().enumerate() {
+        for k in 0..self.limit_rows.len() {
+            let (iq, iv, sign, limit) = self.limit_rows[k];
             let row = base + k;
-            let (iq, lo, hi) = self
-                .limited
-                .iter()
-                .find(|l| l.1 == iv)
-                .map_or((0, 0.0, 0.0), |l| (l.0, l.2, l.3));
-            let gap = if sign > 0.0 {
-                self.q[iq] - lo
-            } else {
-                hi - self.q[iq]
-            };
+            let gap = sign * (self.q[iq] - limit);
             let bias = if gap >= 0.0 {
                 gap / dt
             } else {
                 beta * gap / dt
             };
             self.solver.b_mut()[row] = sign * self.v_free[iv] + bias;
-            let mut ycol = self.y.column_mut(row);
-            ycol.fill(0.0);
-            ycol[iv] = sign;
-            self.chol.solve_lt(ycol.as_mut_slice());
+            let pid = nf + iv;
+            self.ensure_lpack(pid);
+            let len = self.paths[pid].len();
+            let yr = &mut self.yp[row * pm..row * pm + len];
+            yr.fill(0.0);
+            yr[len - 1] = sign;
+            packed_solve_lt(&self.lpack[pid], len, yr);
+            self.row_path.push(pid);
             self.solver.lambda_mut()[row] = self.warm_limits[iv][usize::from(sign < 0.0)];
         }
-        // W = Y^T Y.
+        // W = Y^T Y: two rows share only the common prefix of their paths.
+        let npaths = self.paths.len();
         let w = self.solver.w_mut();
         for i in 0..m {
-            let yi = self.y.column(i);
+            let pi = self.row_path[i];
+            let yi = &self.yp[i * pm..(i + 1) * pm];
             for j in i..m {
-                let yj = self.y.column(j);
-                let d = yi.dot(&yj);
+                let l = self.lcp[pi * npaths + self.row_path[j]];
+                let yj = &self.yp[j * pm..(j + 1) * pm];
+                let d: f64 = yi[..l].iter().zip(&yj[..l]).map(|(a, b)| a * b).sum();
                 w[i * m + j] = d;
                 w[j * m + i] = d;
             }
         }
+    }
+
+    /// Extracts `L` restricted to path `pid` (after the step's factorisation).
+    fn ensure_lpack(&mut self, pid: usize) {
+        if self.lpack_valid[pid] {
+            return;
+        }
+        let path = &self.paths[pid];
+        let len = path.len();
+        let lp = &mut self.lpack[pid];
+        for (r, &dr) in path.iter().enumerate() {
+            for (c, &dc) in path.iter().enumerate().take(r + 1) {
+                lp[r * len + c] = self.chol.entry(dr, dc);
+            }
+        }
+        self.lpack_valid[pid] = true;
     }
 
     /// One full step: [`step1`](Self::step1), the controller, [`step2`](Self::step2) with its
@@ -1127,4 +1200,19 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
         });
     }
     s.magnet.validate()
+}
+
+/// In place `y <- L_p^-T y` for the dense lower-triangular `len x len` path factor `lp`
+/// (row-major): on a root-to-leaf chain every DOF is an ancestor of the ones after it.
+fn packed_solve_lt(lp: &[f64], len: usize, y: &mut [f64]) {
+    for i in (0..len).rev() {
+        let yi = y[i] / lp[i * len + i];
+        y[i] = yi;
+        if yi != 0.0 {
+            let row = &lp[i * len..i * len + i];
+            for (yj, l) in y[..i].iter_mut().zip(row) {
+                *yj -= l * yi;
+            }
+        }
+    }
 }

@@ -1,0 +1,73 @@
+//! `step/magneto_slope`: Magneto standing on the 1 rad slope with its four magnets on and a
+//! joint PD hold, 1 kHz: median step time; the throughput (steps/s) is printed after the run.
+//!
+//! Reproduce: `CARGO_TARGET_DIR=/work/targets/sim cargo bench -p climb-sim --bench step`.
+
+use std::hint::black_box;
+use std::time::Instant;
+
+use climb_sim::{Scene, SimSettings, Simulator};
+use criterion::{Criterion, criterion_group, criterion_main};
+use magneto_model::{Model, RobotSpec};
+
+fn slope_sim() -> Simulator {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+    let model = Model::from_urdf_file(path).expect("assets/magneto.urdf");
+    let spec = RobotSpec::magneto(&model).expect("magneto spec");
+    let scene = Scene::try_from_spec(Scene::slope()).expect("slope scene");
+    Simulator::new(model, spec, scene, SimSettings::default()).expect("simulator")
+}
+
+fn bench_step(c: &mut Criterion) {
+    let mut sim = slope_sim();
+    let mut pd = sim.pd_hold_here(20.0, 3.0);
+    // Settle so that all four pads are seated (4 feet x 4 rim points in contact).
+    for _ in 0..500 {
+        sim.step_with(&mut pd).expect("settle");
+    }
+    let points: usize = sim.sensors().feet.iter().map(|f| f.active_points).sum();
+    let mut group = c.benchmark_group("step");
+    group.bench_function("magneto_slope", |b| {
+        b.iter(|| {
+            sim.step_with(&mut pd).expect("step");
+            black_box(sim.q()[0]);
+        });
+    });
+    group.finish();
+    // Throughput over 100 000 steps (100 s of simulated time): wall clock, and this thread's
+    // CPU time (Linux /proc; insensitive to other processes competing for the cores).
+    let n = 100_000;
+    let c0 = thread_cpu_seconds();
+    let t0 = Instant::now();
+    for _ in 0..n {
+        sim.step_with(&mut pd).expect("step");
+    }
+    let el = t0.elapsed().as_secs_f64();
+    let cpu = thread_cpu_seconds().zip(c0).map(|(a, b)| a - b);
+    println!(
+        "step/magneto_slope: {points} rim points in contact; wall {:.2} us/step = {:.0} steps/s over {n} steps",
+        el / n as f64 * 1e6,
+        n as f64 / el
+    );
+    if let Some(cpu) = cpu {
+        println!(
+            "step/magneto_slope: thread CPU time {:.2} us/step = {:.0} steps/s",
+            cpu / n as f64 * 1e6,
+            n as f64 / cpu
+        );
+    }
+}
+
+criterion_group!(benches, bench_step);
+criterion_main!(benches);
+
+/// User + system CPU time of the current thread, s (Linux only; 10 ms resolution).
+fn thread_cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/thread-self/stat").ok()?;
+    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
+    let rest = stat.rsplit_once(')')?.1;
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let utime: f64 = fields.get(11)?.parse().ok()?;
+    let stime: f64 = fields.get(12)?.parse().ok()?;
+    Some((utime + stime) / 100.0)
+}
