@@ -186,6 +186,28 @@ pub enum KalmanStatus {
 
 /// Per-foot state of the Kalman-like estimator: `theta = [mu, mu f_m]` and its covariance `P`.
 /// Updating never allocates.
+///
+/// ```
+/// use contact_estimator::{
+///     ContactParameters, ForceSample, ForceWindow, KalmanEstimator, KalmanSettings, KalmanStatus,
+///     ParameterBounds,
+/// };
+///
+/// let prior = ContactParameters { mu: 0.5, f_m: 50.0 };
+/// let mut kf = KalmanEstimator::try_new(KalmanSettings::default(), prior).unwrap();
+/// let mut window = ForceWindow::try_new(15).unwrap();
+/// let bounds = ParameterBounds::default();
+/// for k in 0..200 {
+///     let f_z = 10.0 + 10.0 * (0.063 * k as f64).sin();
+///     window.push(ForceSample { f_z, f_t: 0.3 * (f_z + 20.0) }).unwrap();
+///     if window.is_full() {
+///         let status = kf.update(&window.stats(), 0.1, &bounds);
+///         assert!(matches!(status, KalmanStatus::Updated { .. }));
+///     }
+/// }
+/// let p = kf.parameters(&bounds);
+/// assert!((p.mu - 0.3).abs() < 1e-3 && (p.f_m - 20.0).abs() < 0.1);
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KalmanEstimator {
     settings: KalmanSettings,
@@ -342,5 +364,34 @@ impl KalmanEstimator {
         self.det_p = 1.0 / det_lambda;
         self.updates += 1;
         KalmanStatus::Updated { clamped }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn determinant_identities() {
+        let p = Sym2 {
+            xx: 2.0,
+            xy: 0.3,
+            yy: 0.7,
+        };
+        let q = Sym2 {
+            xx: 0.5,
+            xy: -0.1,
+            yy: 1.1,
+        };
+        let det = |m: Sym2| m.xx * m.yy - m.xy * m.xy;
+        let sum = Sym2 {
+            xx: p.xx + q.xx,
+            xy: p.xy + q.xy,
+            yy: p.yy + q.yy,
+        };
+        assert!((det(sum) - (det(p) + det(q) + p.tr_adj_mul(q))).abs() < 1e-14);
+        let inv = p.inv_with_det(det(p));
+        let m = p.to_matrix() * inv.to_matrix();
+        assert!((m - Matrix2::identity()).norm() < 1e-14);
     }
 }

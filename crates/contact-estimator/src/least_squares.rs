@@ -49,6 +49,18 @@ pub struct LeastSquaresEstimate {
 /// `min_f_z_std` (N) is the smallest standard deviation of `f_z` over the window for which
 /// `mu` and `f_m` are considered separately observable.
 ///
+/// ```
+/// use contact_estimator::{ForceSample, ParameterBounds, least_squares};
+///
+/// // Noise-free samples of mu = 0.3, f_m = 20 N: f_t = 0.3 (f_z + 20).
+/// let samples: Vec<ForceSample> =
+///     (0..15).map(|k| ForceSample { f_z: k as f64, f_t: 0.3 * (k as f64 + 20.0) }).collect();
+/// let est = least_squares(&samples, 0.1, &ParameterBounds::default()).unwrap();
+/// assert!((est.parameters.mu - 0.3).abs() < 1e-12);
+/// assert!((est.parameters.f_m - 20.0).abs() < 1e-10);
+/// assert!((est.theta.mu_f_m() - 6.0).abs() < 1e-11); // theta_1 = mu f_m
+/// ```
+///
 /// # Errors
 /// - [`EstimatorError::TooFewSamples`] for fewer than 2 samples;
 /// - [`EstimatorError::NonFinite`] (`index` = sample index, `what = "force sample"`) for a NaN

@@ -173,3 +173,24 @@ impl ParameterBounds {
         (ContactParameters { mu, f_m }, changed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn theta_round_trip_and_clamping() {
+        let p = ContactParameters::try_new(0.4, 25.0).unwrap();
+        let back = p.to_theta().to_parameters().unwrap();
+        assert!((back.mu - 0.4).abs() < 1e-15 && (back.f_m - 25.0).abs() < 1e-13);
+        assert!(Theta(Vector2::new(0.0, 1.0)).to_parameters().is_none());
+        assert!(Theta(Vector2::new(-0.2, 1.0)).to_parameters().is_none());
+        let b = ParameterBounds::default();
+        let (c, changed) = b.clamp_theta(Theta(Vector2::new(f64::NAN, f64::INFINITY)));
+        assert!(changed && c.0[0] == b.mu_min && c.0[1] == b.mu_min * b.f_m_max);
+        let (c, changed) = b.clamp_theta(p.to_theta());
+        assert!(!changed && c == p.to_theta());
+        let (q, changed) = b.to_parameters(Theta(Vector2::new(5.0, -3.0)));
+        assert!(changed && q.mu == b.mu_max && q.f_m == 0.0);
+    }
+}

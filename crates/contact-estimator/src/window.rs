@@ -196,3 +196,66 @@ impl ForceWindow {
         WindowStats::from_samples(&self.buf[..self.len])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn s(i: usize) -> ForceSample {
+        ForceSample {
+            f_t: i as f64,
+            f_z: 2.0 * i as f64,
+        }
+    }
+
+    #[test]
+    fn ring_buffer_keeps_the_last_samples_in_order() {
+        let mut w = ForceWindow::try_new(4).unwrap();
+        assert!(w.is_empty() && !w.is_full());
+        for i in 0..3 {
+            w.push(s(i)).unwrap();
+        }
+        assert_eq!(
+            w.iter().copied().collect::<Vec<_>>(),
+            vec![s(0), s(1), s(2)]
+        );
+        for i in 3..10 {
+            w.push(s(i)).unwrap();
+            assert_eq!(w.len(), (i + 1).min(4));
+        }
+        assert!(w.is_full());
+        assert_eq!(
+            w.iter().copied().collect::<Vec<_>>(),
+            vec![s(6), s(7), s(8), s(9)]
+        );
+        w.clear();
+        assert!(w.is_empty() && w.iter().next().is_none());
+    }
+
+    #[test]
+    fn shifted_statistics_equal_two_pass_statistics() {
+        let v: Vec<ForceSample> = (0..15)
+            .map(|i| ForceSample {
+                f_t: 3.0 + (i as f64 * 1.3).cos(),
+                f_z: 1e4 + (i as f64).sin(),
+            })
+            .collect();
+        let st = WindowStats::from_samples(&v);
+        let n = v.len() as f64;
+        let mz = v.iter().map(|x| x.f_z).sum::<f64>() / n;
+        let mt = v.iter().map(|x| x.f_t).sum::<f64>() / n;
+        let szz: f64 = v.iter().map(|x| (x.f_z - mz).powi(2)).sum();
+        let szt: f64 = v.iter().map(|x| (x.f_z - mz) * (x.f_t - mt)).sum();
+        assert!((st.mean_f_z - mz).abs() < 1e-10 && (st.mean_f_t - mt).abs() < 1e-13);
+        assert!((st.s_zz - szz).abs() < 1e-9 * szz && (st.s_zt - szt).abs() < 1e-9 * szz);
+        // A constant normal force gives exactly zero spread.
+        let c: Vec<ForceSample> = (0..15)
+            .map(|i| ForceSample {
+                f_t: i as f64,
+                f_z: 0.1,
+            })
+            .collect();
+        assert_eq!(WindowStats::from_samples(&c).s_zz, 0.0);
+        assert_eq!(WindowStats::from_samples(&[]).n, 0);
+    }
+}
