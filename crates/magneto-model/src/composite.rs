@@ -39,31 +39,42 @@ impl InertiaO {
     }
 
     /// The same body expressed in frame `A`, given `X_AB` (this inertia is in `B`):
-    /// `h_A = R h + m t`, `I_OA = R I_O R^T - [Rh]x[t]x - [t]x[Rh]x - m [t]x^2`.
-    #[inline]
+    /// `h_A = R h + m t`, `I_OA = R I_O R^T - [Rh]x[t]x - [t]x[Rh]x - m [t]x^2`, using
+    /// `[a]x[b]x = b a^T - (a.b) I` and the symmetry of `I_O` (45 multiplications for the
+    /// rotation, 6 symmetric entries for the shift).
+    #[inline(always)]
     pub(crate) fn transformed(&self, x: &Se3) -> Self {
         let r = &x.rotation;
         let t = &x.translation;
+        let m = self.m;
         let rh = r * self.h;
-        let rio = r * self.io * r.transpose();
-        let th = t.dot(&rh);
-        let tt = t.norm_squared();
-        // [a]x[b]x = b a^T - (a.b) I.
-        let cross = t * rh.transpose() + rh * t.transpose();
-        let mut io = rio - cross - t * t.transpose() * self.m;
-        let diag = 2.0 * th + self.m * tt;
-        io[(0, 0)] += diag;
-        io[(1, 1)] += diag;
-        io[(2, 2)] += diag;
+        // A = R I_O.
+        let a = r * self.io;
+        let th2 = 2.0 * t.dot(&rh) + m * t.norm_squared();
+        let mut io = Matrix3::zeros();
+        for i in 0..3 {
+            for j in i..3 {
+                // (R I_O R^T)_ij - t_i rh_j - rh_i t_j - m t_i t_j.
+                let mut v = a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)]
+                    - t[i] * rh[j]
+                    - rh[i] * t[j]
+                    - m * t[i] * t[j];
+                if i == j {
+                    v += th2;
+                }
+                io[(i, j)] = v;
+                io[(j, i)] = v;
+            }
+        }
         Self {
-            m: self.m,
-            h: rh + t * self.m,
+            m,
+            h: rh + t * m,
             io,
         }
     }
 
     /// Momentum `[m v - h x w; I_O w + h x v]`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn mul_motion(&self, v: &Motion) -> Force {
         Force::new(
             v.linear * self.m - self.h.cross(&v.angular),

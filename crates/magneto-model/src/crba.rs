@@ -29,7 +29,7 @@ pub fn crba<'d>(
             data.oS[i] = data.oMi[i].act_motion(&model.subspaces[i]);
         }
     }
-    data.M.fill(0.0);
+    data.M.as_mut_slice().fill(0.0);
     let x0 = data.oMi[0];
     for i in (1..nj).rev() {
         let p = model.parents[i];

@@ -101,7 +101,7 @@ pub fn frame_jacobian(
             got: jac.ncols(),
         });
     }
-    jac.fill(0.0);
+    jac.as_mut_slice().fill(0.0);
     let x_wf = frame_pose(model, data, frame);
     let mut j = model.frames[frame].parent;
     while j != 0 {
