@@ -476,3 +476,27 @@ mod arbitrary_input {
         }
     }
 }
+
+#[test]
+fn pipeline_matches_the_bare_estimator() {
+    // A foot slipping from its first stance tick: the pipeline's Kalman estimate equals a bare
+    // KalmanEstimator fed the same window, tick for tick.
+    use contact_estimator::{ForceSample, ForceWindow, KalmanEstimator};
+    let s = EstimatorSettings {
+        acceptance: None,
+        ..Default::default()
+    };
+    let mut est = ContactEstimator::try_new(s, &["f"]).unwrap();
+    let mut kf = KalmanEstimator::try_new(s.kalman, s.prior).unwrap();
+    let mut w = ForceWindow::try_new(s.window_len).unwrap();
+    for k in 0..300 {
+        let mut input = sliding(k, 0.03);
+        input.f_C.x += 0.2 * ((k * 37 % 11) as f64 - 5.0) / 5.0; // some noise
+        let out = est.update(FootId(0), &input).unwrap();
+        w.push(ForceSample::from_force(&input.f_C)).unwrap();
+        if w.is_full() {
+            let _ = kf.update(&w.stats(), s.min_f_z_std, &s.bounds);
+        }
+        assert_eq!(out.estimate, kf.parameters(&s.bounds), "k {k}");
+    }
+}

@@ -361,3 +361,45 @@ proptest! {
         prop_assert!((th.mu_f_m() - mu * f_m).abs() < 1e-2 * (1.0 + mu * f_m), "{} vs {}", th.mu_f_m(), mu * f_m);
     }
 }
+
+#[test]
+fn one_update_from_a_flat_prior_is_least_squares() {
+    // With P0 -> infinity the posterior after one update is the least-squares fit of the
+    // window (the information form's Lambda -> H^T H / r): two independent computations.
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for trial in 0..20 {
+        let mut window = ForceWindow::try_new(15).unwrap();
+        for _ in 0..15 {
+            let f_z = rng.random_range(-5.0..40.0);
+            window
+                .push(ForceSample {
+                    f_t: 0.2 * (f_z + 30.0) + rng.random_range(-1.0..1.0),
+                    f_z,
+                })
+                .unwrap();
+        }
+        let settings = KalmanSettings {
+            p0: Matrix2::new(1e10, 0.0, 0.0, 1e12),
+            ..Default::default()
+        };
+        let mut kf = KalmanEstimator::try_new(
+            settings,
+            ContactParameters {
+                mu: 1.0,
+                f_m: 100.0,
+            },
+        )
+        .unwrap();
+        assert!(matches!(
+            kf.update(&window.stats(), 0.0, &wide_bounds()),
+            KalmanStatus::Updated { .. }
+        ));
+        let ls = contact_estimator::least_squares(window.samples_unordered(), 0.0, &wide_bounds())
+            .unwrap();
+        let (a, b) = (kf.theta().0, ls.theta.0);
+        assert!(
+            (a - b).norm() < 1e-6 * (1.0 + b.norm()),
+            "trial {trial}: {a} vs {b}"
+        );
+    }
+}
