@@ -8,6 +8,7 @@ and compares to 1e-9 relative. Run from the repository root:
 
     pip install -r tools/requirements.txt
     python3 tools/pinocchio_fixtures.py
+    python3 tools/pinocchio_fixtures.py --time   # time Pinocchio's algorithms on Magneto instead
 
 Conventions at the boundary (docs/conventions.md): q = [p_WB, quat_WB (x, y, z, w), joints],
 v = [v_B, w_B in B, joint rates], spatial vectors [linear; angular]: all as in Pinocchio,
@@ -165,7 +166,45 @@ def sample(model, data, frames, rng):
     return s
 
 
+def time_pinocchio():
+    """Median time per call of Pinocchio's algorithms on Magneto through the Python bindings
+    (includes the binding overhead, printed first), for comparison with
+    `cargo bench -p magneto-model`."""
+    import timeit
+
+    model = pin.buildModelFromUrdf(os.path.join(ROOT, "assets/magneto.urdf"), pin.JointModelFreeFlyer())
+    data = model.createData()
+    rng = np.random.default_rng(7)
+    q = to_pin_q(model, random_q(model, rng))
+    v, a, tau = (rng.uniform(-1, 1, model.nv) for _ in range(3))
+    feet = [model.getFrameId(f"{leg}_foot_link") for leg in ("AL", "AR", "BL", "BR")]
+
+    def jacobians_feet():
+        pin.computeJointJacobians(model, data, q)
+        for f in feet:
+            pin.getFrameJacobian(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+
+    cases = {
+        "binding overhead (neutral)": lambda: pin.neutral(model),
+        "fk": lambda: pin.forwardKinematics(model, data, q),
+        "rnea": lambda: pin.rnea(model, data, q, v, a),
+        "nle": lambda: pin.nonLinearEffects(model, data, q, v),
+        "crba": lambda: pin.crba(model, data, q),
+        "aba": lambda: pin.aba(model, data, q, v, tau),
+        "jacobians_feet": jacobians_feet,
+        "com": lambda: pin.centerOfMass(model, data, q),
+        "centroidal_map": lambda: pin.computeCentroidalMap(model, data, q),
+    }
+    for name, f in cases.items():
+        n = 20000
+        ts = [timeit.timeit(f, number=n) / n * 1e6 for _ in range(7)]
+        print(f"{name:28s} median {np.median(ts):7.3f} us")
+
+
 def main():
+    if "--time" in sys.argv:
+        time_pinocchio()
+        return
     os.makedirs(OUT, exist_ok=True)
     for name, path, frames, n in ROBOTS:
         model = pin.buildModelFromUrdf(os.path.join(ROOT, path), pin.JointModelFreeFlyer())

@@ -57,7 +57,8 @@ pub struct Data {
     pub hg: Force,
     /// Centroidal bias `dA_G v` (frame `G`, N and N m) from [`crate::centroidal_map_bias`].
     pub dhg_bias: Force,
-    /// Total mass (kg), cached at construction.
+    /// Total mass (kg), cached at construction (make a new `Data` after
+    /// [`Model::set_body_inertia`]).
     pub mass: f64,
     /// Composite inertia of each subtree in `W` (CRBA / CoM / centroidal scratch).
     pub(crate) oYcrb: Vec<InertiaO>,

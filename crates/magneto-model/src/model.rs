@@ -102,13 +102,16 @@ pub struct Model {
     /// `parents[i]`: parent joint of joint `i` (`parents[0] = 0`, unused).
     pub parents: Vec<usize>,
     /// `X_{parent(i), i}` at zero joint position: pose of joint `i`'s frame in its parent joint
-    /// frame (identity for the free-flyer, whose parent is the world).
+    /// frame (identity for the free-flyer, whose parent is the world). Read-only in practice:
+    /// the topology fields (`joints`, `parents`, `joint_placements`, `subspaces`, `frames`)
+    /// have derived caches built by the loader.
     pub joint_placements: Vec<Se3>,
     /// Motion subspace of each 1-dof joint in its own frame (`[linear; angular]`:
     /// `[0; axis]` revolute, `[axis; 0]` prismatic); zero for the free-flyer (its subspace is
     /// the identity).
     pub subspaces: Vec<Motion>,
     /// Body inertia carried by each joint, expressed in the joint frame, fixed children merged.
+    /// Change it only through [`Model::set_body_inertia`] (the algorithms use a derived cache).
     pub inertias: Vec<Inertia>,
     /// `subtree_end[i]`: one past the last joint of the subtree rooted at `i` (depth-first).
     pub subtree_end: Vec<usize>,
@@ -163,6 +166,22 @@ impl Model {
     #[must_use]
     pub fn njoints(&self) -> usize {
         self.joints.len()
+    }
+
+    /// Replaces the body inertia of joint `joint` (in its joint frame), e.g. to add a payload,
+    /// keeping the derived caches consistent.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownJoint`] for a bad index.
+    pub fn set_body_inertia(&mut self, joint: usize, inertia: Inertia) -> Result<(), ModelError> {
+        if joint >= self.joints.len() {
+            return Err(ModelError::UnknownJoint {
+                name: format!("#{joint}"),
+            });
+        }
+        self.inertias[joint] = inertia;
+        self.inertias_o[joint] = InertiaO::from_inertia(&inertia);
+        Ok(())
     }
 
     /// Joint index by URDF joint name (`"root_joint"` is the free-flyer).

@@ -444,3 +444,24 @@ fn nan_and_size_errors_name_the_element() {
     crba(&model, &mut data, &q2).unwrap();
     assert!(data.M.iter().all(|x| x.is_finite()));
 }
+
+#[test]
+fn set_body_inertia_keeps_algorithms_consistent() {
+    let mut model = Model::from_urdf_file(asset("magneto.urdf")).unwrap();
+    let mut data = Data::new(&model);
+    let mut r = rng(8);
+    let q = random(&model, &mut r);
+    let mut payload = model.inertias[0];
+    payload.mass += 0.5;
+    model.set_body_inertia(0, payload).unwrap();
+    let mut data2 = Data::new(&model);
+    crba(&model, &mut data2, &q).unwrap();
+    let zero = DVector::zeros(model.nv);
+    for k in [0, 2, 5, 9] {
+        let mut e = DVector::zeros(model.nv);
+        e[k] = 1.0;
+        let t = rnea_no_gravity(&model, &mut data, &q, &zero, &e).unwrap();
+        assert!(close(t.as_slice(), data2.M.column(k).as_slice(), 1e-12));
+    }
+    assert!(model.set_body_inertia(999, payload).is_err());
+}
