@@ -1,7 +1,9 @@
 //! Contact set of one phase: the centroidal matrices of eqs. 7 and 9 and the weighted inverse
 //! of appendix 8.2.
 
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Matrix6x3, Vector3, Vector6};
+#[cfg(test)]
+use nalgebra::Matrix6x3;
+use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
 
 use crate::problem::StepProblem;
 
@@ -119,26 +121,36 @@ impl PhaseSet {
         }
         self.r = r;
         let n = self.feet.len();
-        // M = A W^-1 A^T, A_i = [[p_i - r]x R_i ; R_i]; c accumulates the magnet wrench.
-        let mut m6 = Matrix6::<f64>::zeros();
+        // M = A W^-1 A^T by blocks (A_i = [[p_i - r]x R_i ; R_i]):
+        //   S_i = R_i diag(mu^2, mu^2, 1) R_i^T = mu^2 I + (1 - mu^2) n_i n_i^T
+        //   M = sum [[P S P^T, P S], [S P^T, S]],  P = [p_i - r]x
+        // and the magnet wrench of c.
+        let mut m11 = Matrix3::<f64>::zeros();
+        let mut m12 = Matrix3::<f64>::zeros();
+        let mut m22 = Matrix3::<f64>::zeros();
         let mut mag_moment = Vector3::zeros();
         let mut mag_force = Vector3::zeros();
         self.k.resize(n, Matrix3x6::zeros());
         self.kc.resize(n, Vector3::zeros());
         for j in 0..n {
-            let a = self.a_block(j);
             let mu2 = self.mu[j] * self.mu[j];
-            let mut aw = a;
-            for row in 0..6 {
-                aw[(row, 0)] *= mu2;
-                aw[(row, 1)] *= mu2;
-            }
-            m6 += aw * a.transpose();
+            let nz = self.r_wc[j].column(2).into_owned();
+            let s = Matrix3::from_diagonal_element(mu2) + (nz * nz.transpose()) * (1.0 - mu2);
+            let px = (self.p[j] - r).cross_matrix();
+            let ps = px * s;
+            m11 -= ps * px; // P S P^T = -P S P since P^T = -P
+            m12 += ps;
+            m22 += s;
             // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
-            let fm_w = self.r_wc[j].column(2) * (-self.f_m[j]);
+            let fm_w = nz * (-self.f_m[j]);
             mag_moment += (self.p[j] - r).cross(&fm_w);
             mag_force += fm_w;
         }
+        let mut m6 = Matrix6::<f64>::zeros();
+        m6.fixed_view_mut::<3, 3>(0, 0).copy_from(&m11);
+        m6.fixed_view_mut::<3, 3>(0, 3).copy_from(&m12);
+        m6.fixed_view_mut::<3, 3>(3, 0).copy_from(&m12.transpose());
+        m6.fixed_view_mut::<3, 3>(3, 3).copy_from(&m22);
         let Some(chol) = m6.cholesky() else {
             return false;
         };
@@ -152,6 +164,9 @@ impl PhaseSet {
         if lmin.is_nan() || lmin <= 1e-7 * lmax {
             return false;
         }
+        let inv = chol.inverse();
+        let n_top = inv.fixed_view::<3, 6>(0, 0).into_owned();
+        let n_bot = inv.fixed_view::<3, 6>(3, 0).into_owned();
         let m = problem.mass;
         let l_dot = problem.angular_momentum_rate;
         let mut c = Vector6::zeros();
@@ -159,21 +174,28 @@ impl PhaseSet {
         c.fixed_rows_mut::<3>(3)
             .copy_from(&(-problem.gravity * m - mag_force));
         self.c = c;
+        let nc_top = n_top * c;
+        let nc_bot = n_bot * c;
         for j in 0..n {
-            let a = self.a_block(j);
-            let y = chol.solve(&a); // M^-1 A_i, 6x3
+            // K_j = W_j^-1 A_j^T M^-1 = W_j^-1 R_j^T (N_bot - P N_top)
+            let px = (self.p[j] - r).cross_matrix();
+            let rt = self.r_wc[j].transpose();
+            let mut kj = rt * (n_bot - px * n_top);
             let mu2 = self.mu[j] * self.mu[j];
-            let mut kj = y.transpose();
             for col in 0..6 {
                 kj[(0, col)] *= mu2;
                 kj[(1, col)] *= mu2;
             }
             self.k[j] = kj;
-            self.kc[j] = kj * c;
+            let mut kc = rt * (nc_bot - px * nc_top);
+            kc[0] *= mu2;
+            kc[1] *= mu2;
+            self.kc[j] = kc;
         }
         true
     }
 
+    #[cfg(test)]
     /// `A_i = [[p_i - r]x R_i ; R_i]` (6x3), the columns of `A_s` / `A_f` of eqs. 7, 9 for
     /// foot `j` of this phase.
     pub fn a_block(&self, j: usize) -> Matrix6x3<f64> {
@@ -200,5 +222,60 @@ impl PhaseSet {
             .copy_from(&((p - self.r).cross(&(a - gravity)) * mass));
         w.fixed_rows_mut::<3>(3).copy_from(&(a * mass));
         self.k[j] * w + self.kc[j]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::problem::{FootContact, PhaseDurations};
+    use nalgebra::{DMatrix, Rotation3};
+
+    #[test]
+    fn weighted_inverse_is_a_right_inverse_and_matches_the_formula() {
+        let feet: Vec<FootContact> = (0..5)
+            .map(|i| {
+                let a = i as f64 * 1.3;
+                FootContact {
+                    name: format!("F{i}"),
+                    p_WC: Vector3::new(0.2 * a.cos(), 0.2 * a.sin(), 0.03 * (i as f64 - 2.0)),
+                    R_WC: Rotation3::from_euler_angles(0.2 * a.sin(), 0.3 * a.cos(), a)
+                        .into_inner(),
+                    mu: 0.3 + 0.1 * i as f64,
+                    f_m: 10.0 * i as f64,
+                }
+            })
+            .collect();
+        let problem = StepProblem::new(
+            5.0,
+            feet,
+            1,
+            Vector3::new(0.05, 0.0, 0.0),
+            Vector3::new(0.0, 0.0, 0.1),
+            Vector3::new(0.01, 0.0, 0.1),
+            PhaseDurations::new(0.2, 0.3, 0.1),
+        );
+        let mut set = PhaseSet::default();
+        assert!(set.compute(&problem, Phase::PostSwing, problem.com_goal));
+        let n = set.feet.len();
+        // dense A (6 x 3n), W^-1, direct formula
+        let mut a = DMatrix::<f64>::zeros(6, 3 * n);
+        let mut winv = DMatrix::<f64>::zeros(3 * n, 3 * n);
+        for j in 0..n {
+            a.view_mut((0, 3 * j), (6, 3)).copy_from(&set.a_block(j));
+            let mu2 = set.mu[j] * set.mu[j];
+            winv[(3 * j, 3 * j)] = mu2;
+            winv[(3 * j + 1, 3 * j + 1)] = mu2;
+            winv[(3 * j + 2, 3 * j + 2)] = 1.0;
+        }
+        let m = &a * &winv * a.transpose();
+        let k_direct = &winv * a.transpose() * m.try_inverse().unwrap();
+        let mut ak = nalgebra::Matrix6::<f64>::zeros();
+        for j in 0..n {
+            let kd = k_direct.view((3 * j, 0), (3, 6));
+            assert!((kd - set.k[j]).amax() < 1e-9, "foot {j}");
+            ak += set.a_block(j) * set.k[j];
+        }
+        assert!((ak - nalgebra::Matrix6::identity()).amax() < 1e-10);
     }
 }

@@ -419,25 +419,53 @@ impl Planner {
             (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
+            let first = self.rows.len();
+            // per foot: rows u^T (1/2 m f K1 G + m kappa K2), offset u^T K c, with the
+            // pyramid's structure (rows z, +-x + mu~ z, +-y + mu~ z)
+            let nf = set.feet.len();
             for (si, &f) in samples.iter().enumerate() {
-                for (j, &foot) in set.feet.iter().enumerate() {
-                    let kg = set.k[j].fixed_view::<3, 3>(0, 0) * gmat;
-                    let k2 = set.k[j].fixed_view::<3, 3>(0, 3);
-                    let b = kg * (0.5 * m * f) + k2 * (m * kappa);
-                    for (ci, u) in friction_pyramid(set.mu[j]).iter().enumerate() {
-                        let uv = Vector3::from(*u);
-                        let row = b.tr_mul(&uv);
-                        self.rows.push([row[0], row[1], row[2]]);
-                        self.offs.push(uv.dot(&set.kc[j]));
+                for j in 0..nf {
+                    let k = &set.k[j];
+                    let kg = k.fixed_view::<3, 3>(0, 0) * gmat;
+                    let (a1, a2) = (0.5 * m * f, m * kappa);
+                    // b = a1 K1 G + a2 K2 (3x3); rows of b
+                    let mut b = [[0.0; 3]; 3];
+                    for r in 0..3 {
+                        for cc in 0..3 {
+                            b[r][cc] = a1 * kg[(r, cc)] + a2 * k[(r, 3 + cc)];
+                        }
+                    }
+                    let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
+                    let kc = &set.kc[j];
+                    let z = b[2];
+                    let mz = [mt * z[0], mt * z[1], mt * z[2]];
+                    let rows5 = [
+                        z,
+                        [b[0][0] + mz[0], b[0][1] + mz[1], b[0][2] + mz[2]],
+                        [-b[0][0] + mz[0], -b[0][1] + mz[1], -b[0][2] + mz[2]],
+                        [b[1][0] + mz[0], b[1][1] + mz[1], b[1][2] + mz[2]],
+                        [-b[1][0] + mz[0], -b[1][1] + mz[1], -b[1][2] + mz[2]],
+                    ];
+                    let offs5 = [
+                        kc[2],
+                        kc[0] + mt * kc[2],
+                        -kc[0] + mt * kc[2],
+                        kc[1] + mt * kc[2],
+                        -kc[1] + mt * kc[2],
+                    ];
+                    for ci in 0..5 {
+                        self.rows.push(rows5[ci]);
+                        self.offs.push(offs5[ci]);
                         self.tags.push(RowTag {
                             phase,
-                            foot,
+                            foot: set.feet[j],
                             sample: si as u8,
                             cone_row: ci as u8,
                         });
                     }
                 }
             }
+            debug_assert_eq!(self.rows.len() - first, 5 * nf * samples.len());
         }
 
         let (mut x, qp_status, iters) = solve_qp(&s, &self.rows, &self.offs);
