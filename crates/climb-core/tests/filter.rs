@@ -291,6 +291,27 @@ proptest! {
         }
     }
 
+    /// Linear and time-invariant: filtering `a x + b w` gives `a y(x) + b y(w)` (the
+    /// first-sample initialisation rule is linear too), for both first-order discretisations.
+    #[test]
+    fn filter_is_linear(
+        xw in prop::collection::vec((-1e3..1e3f64, -1e3..1e3f64), 1..60),
+        a in -3.0..3.0f64,
+        b in -3.0..3.0f64,
+        tustin in any::<bool>(),
+    ) {
+        let disc = if tustin { Discretisation::Tustin } else { Discretisation::ZeroOrderHold };
+        let s = LowPassSettings::new(30.0, 1e-3).with_discretisation(disc);
+        let mut fx = LowPass::<f64>::try_new(s).unwrap();
+        let mut fw = LowPass::<f64>::try_new(s).unwrap();
+        let mut fs = LowPass::<f64>::try_new(s).unwrap();
+        for &(x, w) in &xw {
+            let (yx, yw) = (fx.update(x).unwrap(), fw.update(w).unwrap());
+            let ys = fs.update(a * x + b * w).unwrap();
+            prop_assert!((ys - (a * yx + b * yw)).abs() <= 1e-9 * (1.0 + ys.abs()));
+        }
+    }
+
     /// The output stays within the range of the inputs seen (both first-order discretisations
     /// are convex combinations with non-negative coefficients; Tustin needs `f_c dt < 1/4`).
     #[test]

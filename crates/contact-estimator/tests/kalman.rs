@@ -216,6 +216,60 @@ fn estimates_are_clamped_to_physical_bounds() {
 }
 
 #[test]
+fn parameter_covariance_matches_monte_carlo() {
+    // Drive the estimator to a small covariance, then sample theta ~ N(theta_hat, P) and
+    // compare the empirical covariance of (mu, f_m = theta_1 / theta_0) with J P J^T.
+    let bounds = ParameterBounds::default();
+    let mut kf = KalmanEstimator::try_new(
+        KalmanSettings::default(),
+        ContactParameters { mu: 0.5, f_m: 50.0 },
+    )
+    .unwrap();
+    let mut window = ForceWindow::try_new(15).unwrap();
+    for k in 0..100 {
+        let f_z = 10.0 + 10.0 * (0.0628 * k as f64).sin();
+        window
+            .push(ForceSample {
+                f_t: 0.3 * (f_z + 20.0),
+                f_z,
+            })
+            .unwrap();
+        if window.is_full() {
+            let _ = kf.update(&window.stats(), 0.1, &bounds);
+        }
+    }
+    let p = kf.covariance();
+    let l = p.cholesky().unwrap().l();
+    let th = kf.theta().0;
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let normal = rand_distr::StandardNormal;
+    let n = 200_000;
+    let mut samples = Vec::with_capacity(n);
+    for _ in 0..n {
+        let e = Vector2::new(
+            rand_distr::Distribution::<f64>::sample(&normal, &mut rng),
+            rand_distr::Distribution::<f64>::sample(&normal, &mut rng),
+        );
+        let t = th + l * e;
+        samples.push(Vector2::new(t[0], t[1] / t[0]));
+    }
+    let mean = samples.iter().fold(Vector2::zeros(), |a, x| a + x) / n as f64;
+    let emp = samples.iter().fold(Matrix2::zeros(), |a, x| {
+        a + (x - mean) * (x - mean).transpose()
+    }) / (n as f64 - 1.0);
+    let lin = kf.parameter_covariance();
+    for (i, j) in [(0, 0), (1, 1), (0, 1)] {
+        let scale = (lin[(i, i)] * lin[(j, j)]).sqrt();
+        assert!(
+            (emp[(i, j)] - lin[(i, j)]).abs() < 0.03 * scale,
+            "({i},{j}): {} vs {}",
+            emp[(i, j)],
+            lin[(i, j)]
+        );
+    }
+}
+
+#[test]
 fn parameter_covariance_is_the_delta_method() {
     let kf = KalmanEstimator::try_new(
         KalmanSettings::default(),

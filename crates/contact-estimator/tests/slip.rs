@@ -148,6 +148,21 @@ fn slippage_rate_is_continuous_and_at_least_one() {
 }
 
 #[test]
+fn slippage_rate_does_not_wait_for_the_debounce() {
+    // alpha_s follows the filtered speed at once; only the slip flag is debounced.
+    let mut det = SlipDetector::try_new(SlipSettings {
+        onset_ticks: 5,
+        ..SlipSettings::default()
+    })
+    .unwrap();
+    for k in 0..6 {
+        let out = det.update(&Vector3::new(0.02, 0.0, 0.0), STANCE).unwrap();
+        assert!((out.alpha_s - 4.0).abs() < 1e-12, "k {k}");
+        assert_eq!(out.slipping, k >= 4, "k {k}");
+    }
+}
+
+#[test]
 fn slip_stops_after_release_ticks() {
     let settings = SlipSettings {
         release_ticks: 5,
