@@ -8,24 +8,51 @@ use crate::rnea::check_external_forces;
 use climb_core::spatial::{Force, Motion, Se3};
 use nalgebra::{DVector, Matrix3, Matrix6, Vector3, Vector6};
 
-/// `X* Ia X^-1` for `X = X_{parent, i}`, i.e. `Xf Ia Xf^T` with `Xf` the force action matrix,
-/// written blockwise (`Ia = [[A, B], [B^T, C]]`, `Xf = [[R, 0], [P R, R]]`, `P = [p]x`).
-#[inline]
+/// `R M R^T` for a symmetric `M` (45 multiplications).
+#[inline(always)]
+fn rotate_sym(r: &Matrix3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * m;
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let v = a[(i, 0)] * r[(j, 0)] + a[(i, 1)] * r[(j, 1)] + a[(i, 2)] * r[(j, 2)];
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
+}
+
+/// `[t]x M`, column by column.
+#[inline(always)]
+fn skew_mul(t: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    Matrix3::from_columns(&[
+        t.cross(&m.column(0).into_owned()),
+        t.cross(&m.column(1).into_owned()),
+        t.cross(&m.column(2).into_owned()),
+    ])
+}
+
+/// `X* Ia X^-1` for `X = X_{parent, i}`, i.e. `Xf Ia Xf^T` with `Xf = [[R, 0], [P R, R]]` the
+/// force action matrix (`P = [t]x`), for a symmetric `Ia = [[A, B], [B^T, C]]`, blockwise:
+/// with `A' = R A R^T`, `B' = R B R^T`, `C' = R C R^T`: top-left `A'`, top-right
+/// `B' - A' P = B' + (P A')^T`, bottom-right `C' + P B' + (P B')^T - P A' P`, where
+/// `P A' P = -(P (P A')^T)^T`.
+#[inline(always)]
 fn transform_articulated(x: &Se3, ia: &Matrix6<f64>) -> Matrix6<f64> {
     let r = &x.rotation;
+    let t = &x.translation;
     let a: Matrix3<f64> = ia.fixed_view::<3, 3>(0, 0).into_owned();
     let b: Matrix3<f64> = ia.fixed_view::<3, 3>(0, 3).into_owned();
     let c: Matrix3<f64> = ia.fixed_view::<3, 3>(3, 3).into_owned();
-    // In the rotated frame: A' = R A R^T, B' = R B R^T, C' = R C R^T.
-    let ra = r * a * r.transpose();
+    let ra = rotate_sym(r, &a);
     let rb = r * b * r.transpose();
-    let rc = r * c * r.transpose();
-    // Then translate: [[I, 0], [P, I]] [[A', B'], [B'^T, C']] [[I, -P], [0, I]]  (P^T = -P).
-    let p = climb_core::spatial::skew(&x.translation);
-    let pa = p * ra;
-    let b2 = rb - ra * p;
-    let c2 = rc + pa * (-p) + p * rb + (p * rb).transpose();
-    // B2 block (top-right) = A' (-P) + B' = B' - A' P; C2 = P A' (-P) + P B' + B'^T P^T + C'.
+    let rc = rotate_sym(r, &c);
+    let pa = skew_mul(t, &ra);
+    let b2 = rb + pa.transpose();
+    let pb = skew_mul(t, &rb);
+    let papa = skew_mul(t, &pa.transpose());
+    let c2 = rc + pb + pb.transpose() + papa.transpose();
     let mut out = Matrix6::zeros();
     out.fixed_view_mut::<3, 3>(0, 0).copy_from(&ra);
     out.fixed_view_mut::<3, 3>(0, 3).copy_from(&b2);
@@ -79,7 +106,7 @@ pub fn aba<'d>(
             data.c[i] = vi.cross_motion(&vj);
         }
         let y = &model.inertias[i];
-        data.Ia[i] = y.matrix();
+        data.Ia[i] = model.inertia_matrices[i];
         let mut pa = data.v[i].cross_force(&y.mul_motion(&data.v[i]));
         if let Some(f) = fext {
             pa -= f[i];

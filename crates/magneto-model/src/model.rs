@@ -144,6 +144,8 @@ pub struct Model {
     pub(crate) frame_is_joint: Vec<bool>,
     /// Body inertias in origin form (see `composite.rs`).
     pub(crate) inertias_o: Vec<InertiaO>,
+    /// Body inertias as 6x6 matrices (ABA).
+    pub(crate) inertia_matrices: Vec<nalgebra::Matrix6<f64>>,
 }
 
 /// Joint-axis specialisation used by the kinematics inner loop.
@@ -181,6 +183,7 @@ impl Model {
         }
         self.inertias[joint] = inertia;
         self.inertias_o[joint] = InertiaO::from_inertia(&inertia);
+        self.inertia_matrices[joint] = inertia.matrix();
         Ok(())
     }
 

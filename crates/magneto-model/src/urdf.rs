@@ -558,10 +558,12 @@ impl Builder<'_> {
             .map(|f| f.placement == Se3::identity())
             .collect();
         let inertias_o = self.inertias.iter().map(InertiaO::from_inertia).collect();
+        let inertia_matrices = self.inertias.iter().map(Inertia::matrix).collect();
         Ok(Model {
             axis_kind,
             frame_is_joint,
             inertias_o,
+            inertia_matrices,
             name: self.robot.name.clone(),
             nq,
             nv,
