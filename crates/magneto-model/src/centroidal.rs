@@ -6,7 +6,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{acceleration_pass, placements_pass, velocity_pass};
+use crate::kinematics::{acceleration_pass, placements_pass, velocity_pass, world_subspace};
 use crate::model::{Model, check_vec};
 use climb_core::spatial::{Force, Motion};
 use nalgebra::{DVector, Vector3};
@@ -49,7 +49,7 @@ pub fn centroidal_map(model: &Model, data: &mut Data, q: &DVector<f64>) -> Resul
         data.Ag.set_column(k, &h.to_vector());
     }
     for j in 1..model.njoints() {
-        let m = data.oMi[j].act_motion(&model.subspaces[j]);
+        let m = world_subspace(model, data, j);
         let h = shift_to(&data.oYcrb[j].mul_motion(&m), &c);
         data.Ag.set_column(model.joints[j].idx_v, &h.to_vector());
     }

@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{placements_pass, velocity_pass};
+use crate::kinematics::{placements_pass, velocity_pass, world_subspace};
 use crate::model::{Model, check_vec};
 use nalgebra::{DVector, Vector3};
 
@@ -98,10 +98,8 @@ pub fn jacobian_center_of_mass(
         data.Jcom.set_column(3 + k, &e.cross(&r));
     }
     for j in 1..model.njoints() {
-        let x = &data.oMi[j];
-        let s = &model.subspaces[j];
-        let w = x.rotation * s.angular;
-        let v0 = x.rotation * s.linear + x.translation.cross(&w);
+        let sw = world_subspace(model, data, j);
+        let (v0, w) = (sw.linear, sw.angular);
         let y = &data.oYcrb[j];
         let col = (v0 * y.m + w.cross(&y.h)) * inv_m;
         data.Jcom.set_column(model.joints[j].idx_v, &col);

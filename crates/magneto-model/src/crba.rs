@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::placements_pass;
+use crate::kinematics::{placements_pass, world_subspace};
 use crate::model::Model;
 use nalgebra::DVector;
 
@@ -26,7 +26,7 @@ pub fn crba<'d>(
     for i in 0..nj {
         data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
         if i > 0 {
-            data.oS[i] = data.oMi[i].act_motion(&model.subspaces[i]);
+            data.oS[i] = world_subspace(model, data, i);
         }
     }
     data.M.as_mut_slice().fill(0.0);

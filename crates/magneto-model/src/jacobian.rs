@@ -2,7 +2,7 @@
 
 use crate::data::Data;
 use crate::error::ModelError;
-use crate::kinematics::{frame_pose, placements_pass, update_frame_placements};
+use crate::kinematics::{frame_pose, placements_pass, update_frame_placements, world_subspace};
 use crate::model::Model;
 use climb_core::spatial::{Motion, Se3};
 use nalgebra::{DVector, Matrix6xX, Vector3};
@@ -32,7 +32,7 @@ fn world_column(model: &Model, data: &Data, j: usize, k: usize) -> Motion {
             Motion::new(x.translation.cross(&e), e)
         }
     } else {
-        x.act_motion(&model.subspaces[j])
+        world_subspace(model, data, j)
     }
 }
 

@@ -45,6 +45,21 @@ pub(crate) fn joint_transform(model: &Model, i: usize, qi: f64) -> Se3 {
     }
 }
 
+/// World-frame motion subspace `oMi[j] S_j` of a 1-dof joint `j` (`[linear; angular]` at the
+/// world origin), specialised for axis-aligned revolute joints.
+#[inline(always)]
+pub(crate) fn world_subspace(model: &Model, data: &Data, j: usize) -> Motion {
+    let x = &data.oMi[j];
+    let k = match model.axis_kind[j] {
+        AxisKind::RevX => 0,
+        AxisKind::RevY => 1,
+        AxisKind::RevZ => 2,
+        _ => return x.act_motion(&model.subspaces[j]),
+    };
+    let w = x.rotation.column(k).into_owned();
+    Motion::new(x.translation.cross(&w), w)
+}
+
 /// The base pose `X_WB` from `q[0..7]` (`p_WB`, quaternion x, y, z, w, normalised here).
 #[inline]
 pub(crate) fn base_transform(q: &DVector<f64>) -> Se3 {
