@@ -55,35 +55,38 @@ impl TreeCholesky {
     pub fn factor(&mut self, m: &DMatrix<f64>) -> bool {
         let n = self.parent.len();
         assert!(m.nrows() == n && m.ncols() == n);
-        // Copy the tree entries of the lower triangle.
+        // Copy the tree entries of the lower triangle (column-major storage: (i, j) at j n + i).
+        let src = m.as_slice();
+        let l = self.l.as_mut_slice();
+        let par = &self.parent;
         for k in 0..n {
             let mut j = k;
             while j != NO_PARENT {
-                self.l[(k, j)] = m[(k, j)];
-                j = self.parent[j];
+                l[j * n + k] = src[j * n + k];
+                j = par[j];
             }
         }
         for k in (0..n).rev() {
-            let d = self.l[(k, k)];
+            let d = l[k * n + k];
             if !(d > 0.0) {
                 return false;
             }
             let a = d.sqrt();
-            self.l[(k, k)] = a;
-            let mut i = self.parent[k];
+            l[k * n + k] = a;
+            let mut i = par[k];
             while i != NO_PARENT {
-                self.l[(k, i)] /= a;
-                i = self.parent[i];
+                l[i * n + k] /= a;
+                i = par[i];
             }
-            let mut i = self.parent[k];
+            let mut i = par[k];
             while i != NO_PARENT {
-                let lki = self.l[(k, i)];
+                let lki = l[i * n + k];
                 let mut j = i;
                 while j != NO_PARENT {
-                    self.l[(i, j)] -= lki * self.l[(k, j)];
-                    j = self.parent[j];
+                    l[j * n + i] -= lki * l[j * n + k];
+                    j = par[j];
                 }
-                i = self.parent[i];
+                i = par[i];
             }
         }
         true

@@ -28,10 +28,10 @@
 //! the controller reads [`Simulator::sensors`]; [`Simulator::step2`] applies the command and
 //! integrates. [`Simulator::step_with`] does all three with a [`Controller`].
 
-use climb_core::spatial::{Force, Motion, Se3, quat_exp, skew};
+use climb_core::spatial::{Force, Motion, Se3, exp6, quat_exp, skew};
 use magneto_model::{
     Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
-    frame_jacobian, integrate, nonlinear_effects,
+    frame_jacobian, nonlinear_effects,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector2, Vector3};
 use rand::SeedableRng;
@@ -920,12 +920,7 @@ impl Simulator {
         for c in 0..nv {
             self.tmp[c] = self.v[c] * dt;
         }
-        integrate(&self.model, &self.q, &self.tmp, &mut self.q_next).map_err(|_| {
-            SimError::Diverged {
-                step,
-                reason: "integration failed (non-finite velocity)",
-            }
-        })?;
+        integrate_free_flyer(&self.q, &self.tmp, &mut self.q_next);
         std::mem::swap(&mut self.q, &mut self.q_next);
         let vmax = self.settings.max_velocity;
         if self.v.iter().any(|x| !x.is_finite() || x.abs() > vmax)
@@ -1055,7 +1050,7 @@ impl Simulator {
             for j in i..m {
                 let l = self.lcp[pi * npaths + self.row_path[j]];
                 let yj = &self.yp[j * pm..(j + 1) * pm];
-                let d: f64 = yi[..l].iter().zip(&yj[..l]).map(|(a, b)| a * b).sum();
+                let d = crate::solver::dot(&yi[..l], &yj[..l]);
                 w[i * m + j] = d;
                 w[j * m + i] = d;
             }
@@ -1147,6 +1142,40 @@ impl Simulator {
     }
 }
 
+/// `q_out = integrate(q, dv)` for a free-flyer root (Pinocchio's convention, as
+/// `magneto_model::integrate`): `X_WB <- X_WB exp6(dv[0..6])` and joints `q += dv`. Written here
+/// with the closed-form quaternion exponential (`magneto_model::integrate` goes through a
+/// rotation matrix and nalgebra's iterative `from_matrix`, a visible cost in the step); the test
+/// `integration_matches_the_model` checks they agree.
+pub(crate) fn integrate_free_flyer(q: &DVector<f64>, dv: &DVector<f64>, q_out: &mut DVector<f64>) {
+    let w = Vector3::new(dv[3], dv[4], dv[5]);
+    let u = Vector3::new(dv[0], dv[1], dv[2]);
+    let q0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
+    let t = q0 * exp6(&Motion::new(u, w)).translation;
+    let q1 = q0 * quat_exp(&w);
+    // Renormalise and stay in the input's hemisphere.
+    let mut c = [q1.i, q1.j, q1.k, q1.w];
+    let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let sgn = if c[0] * q[3] + c[1] * q[4] + c[2] * q[5] + c[3] * q[6] < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
+    for x in &mut c {
+        *x *= sgn / n;
+    }
+    for k in 0..3 {
+        q_out[k] = q[k] + t[k];
+    }
+    q_out[3] = c[0];
+    q_out[4] = c[1];
+    q_out[5] = c[2];
+    q_out[6] = c[3];
+    for k in 7..q.len() {
+        q_out[k] = q[k] + dv[k - 1];
+    }
+}
+
 fn check_vec(what: &'static str, x: &DVector<f64>, n: usize) -> Result<(), SimError> {
     if x.len() != n {
         return Err(SimError::DimensionMismatch {
@@ -1213,6 +1242,28 @@ fn packed_solve_lt(lp: &[f64], len: usize, y: &mut [f64]) {
             for (yj, l) in y[..i].iter_mut().zip(row) {
                 *yj -= l * yi;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    #[test]
+    fn integration_matches_the_model() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+        let model = Model::from_urdf_file(path).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut a = DVector::zeros(model.nq);
+        let mut b = DVector::zeros(model.nq);
+        for _ in 0..20 {
+            let q = magneto_model::random(&model, &mut rng);
+            let dv = DVector::from_fn(model.nv, |_, _| rng.random_range(-0.5..0.5));
+            magneto_model::integrate(&model, &q, &dv, &mut a).unwrap();
+            integrate_free_flyer(&q, &dv, &mut b);
+            assert!((&a - &b).amax() < 1e-12, "{}", (&a - &b).amax());
         }
     }
 }
