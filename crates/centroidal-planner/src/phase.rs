@@ -3,7 +3,7 @@
 
 #[cfg(test)]
 use nalgebra::Matrix6x3;
-use nalgebra::{Matrix3, Matrix3x6, Matrix6, Vector3, Vector6};
+use nalgebra::{Matrix3, Vector3, Vector6};
 
 use crate::problem::StepProblem;
 
@@ -83,9 +83,11 @@ pub(crate) struct PhaseSet {
     pub mu: Vec<f64>,
     /// Magnet forces (magnitudes), N.
     pub f_m: Vec<f64>,
-    /// `K_i`: the 3x6 block of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` of foot i (appendix 8.2);
-    /// columns 0..3 act on the moment, 3..6 on the force.
-    pub k: Vec<Matrix3x6<f64>>,
+    /// `K1_i`, `K2_i`: foot i's rows of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` (appendix 8.2),
+    /// acting on the moment (`K1`) and on the force (`K2`).
+    pub k1: Vec<Matrix3<f64>>,
+    /// See `k1`.
+    pub k2: Vec<Matrix3<f64>>,
     /// Moment reference point `r` in `W`, m (`p_b` in eqs. 7 and 9, `p_a` in eq. 22).
     pub r: Vector3<f64>,
     /// `c = [L_dot - sum (p_i - r) x R_i f_m,i ; -m g - sum R_i f_m,i]` (eqs. 7, 9).
@@ -130,7 +132,6 @@ impl PhaseSet {
         let mut m22 = Matrix3::<f64>::zeros();
         let mut mag_moment = Vector3::zeros();
         let mut mag_force = Vector3::zeros();
-        self.k.resize(n, Matrix3x6::zeros());
         self.kc.resize(n, Vector3::zeros());
         for j in 0..n {
             let mu2 = self.mu[j] * self.mu[j];
@@ -146,51 +147,45 @@ impl PhaseSet {
             mag_moment += (self.p[j] - r).cross(&fm_w);
             mag_force += fm_w;
         }
-        let mut m6 = Matrix6::<f64>::zeros();
-        m6.fixed_view_mut::<3, 3>(0, 0).copy_from(&m11);
-        m6.fixed_view_mut::<3, 3>(0, 3).copy_from(&m12);
-        m6.fixed_view_mut::<3, 3>(3, 0).copy_from(&m12.transpose());
-        m6.fixed_view_mut::<3, 3>(3, 3).copy_from(&m22);
-        let Some(chol) = m6.cholesky() else {
+        // M^-1 by blocks (M22 = sum S_i is SPD; Schur complement of M22):
+        //   Ai = M22^-1, Si = (M11 - M12 Ai M12^T)^-1, X = -Si M12 Ai, Y = Ai - X^T M12 Ai
+        //   M^-1 = [[Si, X], [X^T, Y]]
+        let Some(ai) = spd_inverse(&m22) else {
             return false;
         };
-        // condition guard: smallest pivot relative to largest
-        let l = chol.l_dirty();
-        let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
-        for i in 0..6 {
-            lmin = lmin.min(l[(i, i)].abs());
-            lmax = lmax.max(l[(i, i)].abs());
-        }
-        if lmin.is_nan() || lmin <= 1e-7 * lmax {
+        let bai = m12 * ai;
+        let schur = m11 - bai * m12.transpose();
+        let Some(si) = spd_inverse(&schur) else {
             return false;
-        }
-        let inv = chol.inverse();
-        let n_top = inv.fixed_view::<3, 6>(0, 0).into_owned();
-        let n_bot = inv.fixed_view::<3, 6>(3, 0).into_owned();
+        };
+        let x = -(si * bai);
+        let xt = x.transpose();
+        let y = ai - xt * bai;
         let m = problem.mass;
         let l_dot = problem.angular_momentum_rate;
+        let c_mom = l_dot - mag_moment;
+        let c_force = -problem.gravity * m - mag_force;
         let mut c = Vector6::zeros();
-        c.fixed_rows_mut::<3>(0).copy_from(&(l_dot - mag_moment));
-        c.fixed_rows_mut::<3>(3)
-            .copy_from(&(-problem.gravity * m - mag_force));
+        c.fixed_rows_mut::<3>(0).copy_from(&c_mom);
+        c.fixed_rows_mut::<3>(3).copy_from(&c_force);
         self.c = c;
-        let nc_top = n_top * c;
-        let nc_bot = n_bot * c;
+        // N c split: top = Si c_m + X c_f, bottom = X^T c_m + Y c_f
+        let nc_top = si * c_mom + x * c_force;
+        let nc_bot = xt * c_mom + y * c_force;
+        self.k1.resize(n, Matrix3::zeros());
+        self.k2.resize(n, Matrix3::zeros());
         for j in 0..n {
-            // K_j = W_j^-1 A_j^T M^-1 = W_j^-1 R_j^T (N_bot - P N_top)
+            // K_j = W_j^-1 R_j^T (N_bot - P N_top) = W^-1 R^T [X^T - P Si | Y - P X]
             let px = (self.p[j] - r).cross_matrix();
-            let rt = self.r_wc[j].transpose();
-            let mut kj = rt * (n_bot - px * n_top);
+            let mut wrt = self.r_wc[j].transpose();
             let mu2 = self.mu[j] * self.mu[j];
-            for col in 0..6 {
-                kj[(0, col)] *= mu2;
-                kj[(1, col)] *= mu2;
+            for col in 0..3 {
+                wrt[(0, col)] *= mu2;
+                wrt[(1, col)] *= mu2;
             }
-            self.k[j] = kj;
-            let mut kc = rt * (nc_bot - px * nc_top);
-            kc[0] *= mu2;
-            kc[1] *= mu2;
-            self.kc[j] = kc;
+            self.k1[j] = wrt * (xt - px * si);
+            self.k2[j] = wrt * (y - px * x);
+            self.kc[j] = wrt * (nc_bot - px * nc_top);
         }
         true
     }
@@ -221,8 +216,42 @@ impl PhaseSet {
         w.fixed_rows_mut::<3>(0)
             .copy_from(&((p - self.r).cross(&(a - gravity)) * mass));
         w.fixed_rows_mut::<3>(3).copy_from(&(a * mass));
-        self.k[j] * w + self.kc[j]
+        self.k1[j] * w.fixed_rows::<3>(0) + self.k2[j] * w.fixed_rows::<3>(3) + self.kc[j]
     }
+}
+
+/// Inverse of a symmetric positive-definite 3x3 matrix (adjugate over determinant, one
+/// division); `None` unless Sylvester's criterion holds with a margin relative to the scale
+/// (singular, indefinite or NaN).
+fn spd_inverse(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let (a00, a01, a02) = (a[(0, 0)], a[(0, 1)], a[(0, 2)]);
+    let (a11, a12, a22) = (a[(1, 1)], a[(1, 2)], a[(2, 2)]);
+    let c00 = a11 * a22 - a12 * a12;
+    let c01 = a02 * a12 - a01 * a22;
+    let c02 = a01 * a12 - a02 * a11;
+    let c11 = a00 * a22 - a02 * a02;
+    let c12 = a01 * a02 - a00 * a12;
+    let c22 = a00 * a11 - a01 * a01;
+    let det = a00 * c00 + a01 * c01 + a02 * c02;
+    let tr = a00 + a11 + a22;
+    let tol = 1e-12 * tr;
+    // leading minors a00, c22, det positive (relative to the trace)
+    let positive = a00 > tol && c22 > tol * tr && det > tol * tr * tr;
+    if !positive {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some(Matrix3::new(
+        c00 * inv,
+        c01 * inv,
+        c02 * inv,
+        c01 * inv,
+        c11 * inv,
+        c12 * inv,
+        c02 * inv,
+        c12 * inv,
+        c22 * inv,
+    ))
 }
 
 #[cfg(test)]
@@ -273,8 +302,12 @@ mod tests {
         let mut ak = nalgebra::Matrix6::<f64>::zeros();
         for j in 0..n {
             let kd = k_direct.view((3 * j, 0), (3, 6));
-            assert!((kd - set.k[j]).amax() < 1e-9, "foot {j}");
-            ak += set.a_block(j) * set.k[j];
+            let mut kj = nalgebra::Matrix3x6::<f64>::zeros();
+            kj.fixed_view_mut::<3, 3>(0, 0).copy_from(&set.k1[j]);
+            kj.fixed_view_mut::<3, 3>(0, 3).copy_from(&set.k2[j]);
+            assert!((kd - kj).amax() < 1e-9, "foot {j}");
+            assert!((set.kc[j] - kj * set.c).amax() < 1e-9);
+            ak += set.a_block(j) * kj;
         }
         assert!((ak - nalgebra::Matrix6::identity()).amax() < 1e-10);
     }

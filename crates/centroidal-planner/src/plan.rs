@@ -289,9 +289,8 @@ pub(crate) fn piece_margins(
     }
     let force = [c[2] * (2.0 * mass), c[3] * (6.0 * mass)];
     for (j, &foot) in set.feet.iter().enumerate() {
-        let k = &set.k[j];
-        let k1 = k.fixed_view::<3, 3>(0, 0);
-        let k2 = k.fixed_view::<3, 3>(0, 3);
+        let k1 = &set.k1[j];
+        let k2 = &set.k2[j];
         let mut fc = [Vector3::zeros(); 5];
         for (deg, fcd) in fc.iter_mut().enumerate() {
             *fcd = k1 * mom[deg];

@@ -269,7 +269,8 @@ impl Planner {
             set.r_wc.reserve(n_feet);
             set.mu.reserve(n_feet);
             set.f_m.reserve(n_feet);
-            set.k.reserve(n_feet);
+            set.k1.reserve(n_feet);
+            set.k2.reserve(n_feet);
             set.kc.reserve(n_feet);
         }
         Ok(p)
@@ -423,45 +424,54 @@ impl Planner {
             // per foot: rows u^T (1/2 m f K1 G + m kappa K2), offset u^T K c, with the
             // pyramid's structure (rows z, +-x + mu~ z, +-y + mu~ z)
             let nf = set.feet.len();
-            for (si, &f) in samples.iter().enumerate() {
-                for j in 0..nf {
-                    let k = &set.k[j];
-                    let kg = k.fixed_view::<3, 3>(0, 0) * gmat;
-                    let (a1, a2) = (0.5 * m * f, m * kappa);
-                    // b = a1 K1 G + a2 K2 (3x3); rows of b
-                    let mut b = [[0.0; 3]; 3];
-                    for r in 0..3 {
-                        for cc in 0..3 {
-                            b[r][cc] = a1 * kg[(r, cc)] + a2 * k[(r, 3 + cc)];
-                        }
+            let ns = samples.len();
+            let total = first + 5 * nf * ns;
+            self.rows.resize(total, [0.0; 3]);
+            self.offs.resize(total, 0.0);
+            self.tags.resize(
+                total,
+                RowTag {
+                    phase,
+                    foot: 0,
+                    sample: 0,
+                    cone_row: 0,
+                },
+            );
+            for j in 0..nf {
+                // rows u^T (f 1/2 m K1 G + m kappa K2), offsets u^T K c, for the pyramid's
+                // rows z, +-x + mu~ z, +-y + mu~ z
+                let r1 = set.k1[j] * gmat * (0.5 * m);
+                let r0 = set.k2[j] * (m * kappa);
+                let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
+                let kc = &set.kc[j];
+                let offs5 = [
+                    kc[2],
+                    kc[0] + mt * kc[2],
+                    -kc[0] + mt * kc[2],
+                    kc[1] + mt * kc[2],
+                    -kc[1] + mt * kc[2],
+                ];
+                for (si, &f) in samples.iter().enumerate() {
+                    let b = r1 * f + r0;
+                    let mut rows5 = [[0.0; 3]; 5];
+                    for cc in 0..3 {
+                        let (bx, by, bz) = (b[(0, cc)], b[(1, cc)], b[(2, cc)]);
+                        rows5[0][cc] = bz;
+                        rows5[1][cc] = bx + mt * bz;
+                        rows5[2][cc] = -bx + mt * bz;
+                        rows5[3][cc] = by + mt * bz;
+                        rows5[4][cc] = -by + mt * bz;
                     }
-                    let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
-                    let kc = &set.kc[j];
-                    let z = b[2];
-                    let mz = [mt * z[0], mt * z[1], mt * z[2]];
-                    let rows5 = [
-                        z,
-                        [b[0][0] + mz[0], b[0][1] + mz[1], b[0][2] + mz[2]],
-                        [-b[0][0] + mz[0], -b[0][1] + mz[1], -b[0][2] + mz[2]],
-                        [b[1][0] + mz[0], b[1][1] + mz[1], b[1][2] + mz[2]],
-                        [-b[1][0] + mz[0], -b[1][1] + mz[1], -b[1][2] + mz[2]],
-                    ];
-                    let offs5 = [
-                        kc[2],
-                        kc[0] + mt * kc[2],
-                        -kc[0] + mt * kc[2],
-                        kc[1] + mt * kc[2],
-                        -kc[1] + mt * kc[2],
-                    ];
+                    let base = first + 5 * (si * nf + j);
                     for ci in 0..5 {
-                        self.rows.push(rows5[ci]);
-                        self.offs.push(offs5[ci]);
-                        self.tags.push(RowTag {
+                        self.rows[base + ci] = rows5[ci];
+                        self.offs[base + ci] = offs5[ci];
+                        self.tags[base + ci] = RowTag {
                             phase,
                             foot: set.feet[j],
                             sample: si as u8,
                             cone_row: ci as u8,
-                        });
+                        };
                     }
                 }
             }
@@ -534,8 +544,8 @@ impl Planner {
         ] {
             let set = &plan.phases[phase.index()];
             for (j, &foot) in set.feet.iter().enumerate() {
-                let y1 = set.k[j].fixed_view::<3, 3>(0, 0) * (gmat * x) * (0.5 * m);
-                let y0 = set.k[j].fixed_view::<3, 3>(0, 3) * x * (m * kappa) + set.kc[j];
+                let y1 = set.k1[j] * (gmat * x) * (0.5 * m);
+                let y0 = set.k2[j] * x * (m * kappa) + set.kc[j];
                 let mut best = f64::INFINITY;
                 for u in friction_pyramid(set.mu[j]) {
                     let uv = Vector3::from(u);
@@ -889,8 +899,8 @@ fn push_poly_rows(
     subdivisions: usize,
 ) {
     for (j, &foot) in set.feet.iter().enumerate() {
-        let k1 = set.k[j].fixed_view::<3, 3>(0, 0).into_owned();
-        let k2 = set.k[j].fixed_view::<3, 3>(0, 3).into_owned();
+        let k1 = set.k1[j];
+        let k2 = set.k2[j];
         for (ci, u) in friction_pyramid(set.mu[j]).iter().enumerate() {
             let uv = Vector3::from(*u);
             let ku1 = k1.tr_mul(&uv);
