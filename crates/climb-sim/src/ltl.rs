@@ -72,10 +72,11 @@ impl TreeCholesky {
                 return false;
             }
             let a = d.sqrt();
+            let inv = 1.0 / a;
             l[k * n + k] = a;
             let mut i = par[k];
             while i != NO_PARENT {
-                l[i * n + k] /= a;
+                l[i * n + k] *= inv;
                 i = par[i];
             }
             let mut i = par[k];

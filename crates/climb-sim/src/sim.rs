@@ -181,7 +181,8 @@ pub struct Simulator {
     paths: Vec<Vec<usize>>,
     /// Length of the common prefix of paths `a` and `b` at `a * npaths + b`.
     lcp: Vec<usize>,
-    /// `L` restricted to each path (row-major `len x len`, lower triangle), refreshed per step.
+    /// `L` restricted to each path (row-major `len x len`, lower triangle, reciprocal
+    /// diagonal), refreshed per step.
     lpack: Vec<Vec<f64>>,
     lpack_valid: Vec<bool>,
     warm_points: Vec<Option<(usize, Vector3<f64>)>>,
@@ -1066,9 +1067,10 @@ impl Simulator {
         let len = path.len();
         let lp = &mut self.lpack[pid];
         for (r, &dr) in path.iter().enumerate() {
-            for (c, &dc) in path.iter().enumerate().take(r + 1) {
+            for (c, &dc) in path.iter().enumerate().take(r) {
                 lp[r * len + c] = self.chol.entry(dr, dc);
             }
+            lp[r * len + r] = 1.0 / self.chol.entry(dr, dr);
         }
         self.lpack_valid[pid] = true;
     }
@@ -1232,10 +1234,11 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
 }
 
 /// In place `y <- L_p^-T y` for the dense lower-triangular `len x len` path factor `lp`
-/// (row-major): on a root-to-leaf chain every DOF is an ancestor of the ones after it.
+/// (row-major, **reciprocal** diagonal): on a root-to-leaf chain every DOF is an ancestor of the
+/// ones after it.
 fn packed_solve_lt(lp: &[f64], len: usize, y: &mut [f64]) {
     for i in (0..len).rev() {
-        let yi = y[i] / lp[i * len + i];
+        let yi = y[i] * lp[i * len + i];
         y[i] = yi;
         if yi != 0.0 {
             let row = &lp[i * len..i * len + i];
