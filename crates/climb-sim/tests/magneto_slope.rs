@@ -67,6 +67,18 @@ fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() 
         sim.contact_residual()
     );
     assert!(drift_feet < 1e-3 && drift_base < 1e-3);
+    // Every pad's force is strictly inside its cone (mu 0.5): it must not creep (issue:
+    // < 0.01 mm/s), measured on the true slip velocity at every tick.
+    for (k, f) in sim.sensors().feet.iter().enumerate() {
+        let c = f.contact_wrench_C.linear;
+        let ratio = (c.x * c.x + c.y * c.y).sqrt() / c.z;
+        println!(
+            "foot {k}: |f_t| / f_n = {ratio:.3}, F/T z {:.2} N",
+            f.wrench_F.linear.z
+        );
+        assert!(ratio < 0.9 * 0.5);
+    }
+    assert!(max_slip < 1e-5, "creep {max_slip} m/s");
     // Net reactions: sum of F/T normal components balances gravity's normal part (plus pulls).
     // Switch all magnets off: it slides or falls.
     for k in 0..4 {

@@ -38,7 +38,10 @@ fn scene_files_match_the_builtin_scenes() {
             assert!((a.R_WP - b.R_WP).amax() < 1e-12, "{name}: {}", a.name);
         }
         assert_eq!(from_file.spec.initial, built.spec.initial, "{name}");
-        assert_eq!(from_file.spec.default_foot, built.spec.default_foot, "{name}");
+        assert_eq!(
+            from_file.spec.default_foot, built.spec.default_foot,
+            "{name}"
+        );
     }
 }
 
