@@ -28,7 +28,7 @@
 //! the controller reads [`Simulator::sensors`]; [`Simulator::step2`] applies the command and
 //! integrates. [`Simulator::step_with`] does all three with a [`Controller`].
 
-use climb_core::spatial::{Force, Motion, Se3, exp6, quat_exp, skew};
+use climb_core::spatial::{Force, Motion, Se3, exp6, quat_exp};
 use magneto_model::{
     Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
     frame_jacobian, nonlinear_effects,
@@ -185,6 +185,11 @@ pub struct Simulator {
     /// diagonal), refreshed per step.
     lpack: Vec<Vec<f64>>,
     lpack_valid: Vec<bool>,
+    /// Per foot and path column: the pad-centre Jacobian (linear, angular) rotated into the
+    /// contact frame of panel `jc_panel[foot]` (`nf x path_max`).
+    jc_lin: Vec<Vector3<f64>>,
+    jc_ang: Vec<Vector3<f64>>,
+    jc_panel: Vec<usize>,
     warm_points: Vec<Option<(usize, Vector3<f64>)>>,
     warm_points_next: Vec<Option<(usize, Vector3<f64>)>>,
     warm_limits: Vec<[f64; 2]>,
@@ -411,6 +416,9 @@ impl Simulator {
             limit_rows: Vec::with_capacity(cap),
             row_path: Vec::with_capacity(cap),
             lpack_valid: vec![false; npaths],
+            jc_lin: vec![Vector3::zeros(); nf * path_max],
+            jc_ang: vec![Vector3::zeros(); nf * path_max],
+            jc_panel: vec![usize::MAX; nf],
             lcp,
             lpack,
             paths,
@@ -972,17 +980,26 @@ impl Simulator {
         }
         // Packed Y rows (L^-T J^T on each row's path) and b = J v_free + bias.
         self.lpack_valid.iter_mut().for_each(|v| *v = false);
+        self.jc_panel.iter_mut().for_each(|v| *v = usize::MAX);
         let nf = self.spec.feet.len();
         let pm = self.path_max;
         for pi in 0..self.points.len() {
             let p = self.points[pi];
             self.ensure_lpack(p.foot);
-            let jf = &self.jac_foot[p.foot];
             let path = &self.paths[p.foot];
             let len = path.len();
-            // Point Jacobian in C: R_CW (J_lin - [r]x J_ang).
-            let rx = skew(&p.r_WFP);
-            let rct = p.R_WC.transpose();
+            // The foot's pad-centre Jacobian rotated into C, once per (foot, panel).
+            if self.jc_panel[p.foot] != p.panel {
+                let jf = &self.jac_foot[p.foot];
+                let rct = p.R_WC.transpose();
+                for (k, &c) in path.iter().enumerate() {
+                    self.jc_lin[p.foot * pm + k] = rct * jf.fixed_view::<3, 1>(0, c);
+                    self.jc_ang[p.foot * pm + k] = rct * jf.fixed_view::<3, 1>(3, c);
+                }
+                self.jc_panel[p.foot] = p.panel;
+            }
+            // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C.
+            let r_C = p.R_WC.transpose() * p.r_WFP;
             let panel = &self.scene.panels[p.panel];
             let x = self.x_WF[p.foot];
             let phi = panel.signed_distance(&(x.translation + p.r_WFP));
@@ -993,9 +1010,7 @@ impl Simulator {
             };
             let mut b3 = Vector3::new(0.0, 0.0, bias);
             for (k, &c) in path.iter().enumerate() {
-                let lin = jf.fixed_view::<3, 1>(0, c);
-                let ang = jf.fixed_view::<3, 1>(3, c);
-                let col = rct * (lin - rx * ang);
+                let col = self.jc_lin[p.foot * pm + k] + self.jc_ang[p.foot * pm + k].cross(&r_C);
                 b3 += col * self.v_free[c];
                 for a in 0..3 {
                     self.yp[(p.row + a) * pm + k] = col[a];
