@@ -207,7 +207,7 @@ impl StepProblem {
         for (i, f) in self.feet.iter().enumerate() {
             finite(f.p_WC.as_slice(), || format!("feet[{i}].position"))?;
             finite(f.R_WC.as_slice(), || format!("feet[{i}].orientation"))?;
-            let e = (f.R_WC.transpose() * f.R_WC - Matrix3::identity()).amax();
+            let e = orthonormality_error(&f.R_WC);
             if e > 1e-6 || f.R_WC.determinant() <= 0.0 {
                 return Err(PlannerError::InvalidParameter {
                     name: format!("feet[{i}].orientation"),
@@ -294,6 +294,20 @@ impl StepProblem {
             angular_momentum_rate: self.angular_momentum_rate.into(),
         }
     }
+}
+
+/// Largest entry of `|R^T R - I|` (unrolled: this runs in every plan).
+fn orthonormality_error(r: &Matrix3<f64>) -> f64 {
+    let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
+    let e = [
+        c0.dot(&c0) - 1.0,
+        c1.dot(&c1) - 1.0,
+        c2.dot(&c2) - 1.0,
+        c0.dot(&c1),
+        c0.dot(&c2),
+        c1.dot(&c2),
+    ];
+    e.iter().fold(0.0, |m: f64, v| m.max(v.abs()))
 }
 
 fn default_gravity() -> [f64; 3] {

@@ -56,3 +56,27 @@ fn baseline_rejects_bad_dt() {
         .is_err()
     );
 }
+
+#[test]
+fn baseline_on_the_hexagonal_column() {
+    // the baseline distributes forces freely (no weighted inverse): it also finds the bottom-
+    // foot steps that the planner reports infeasible at 6.179 kg (docs/planner.md)
+    for foot in ["AR", "BL"] {
+        let problem = common::load_step(&format!("hexagonal_{foot}"));
+        let out = baseline::solve(
+            &problem,
+            &BaselineSettings {
+                dt: 0.05,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        println!(
+            "hexagonal {foot}: {:?} after {} linearisations, {} variables, min margin {:.3} N",
+            out.status, out.iterations, out.variables, out.min_margin
+        );
+        assert_eq!(out.status, BaselineStatus::Solved, "{foot}");
+        assert!(out.angular_residual < 1e-6);
+        assert!(out.min_margin > -1e-6);
+    }
+}
