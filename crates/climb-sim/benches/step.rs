@@ -1,7 +1,8 @@
 //! `step/magneto_slope`: Magneto standing on the 1 rad slope with its four magnets on and a
 //! joint PD hold, 1 kHz: median step time; the throughput (steps/s) is printed after the run.
 //!
-//! Reproduce: `CARGO_TARGET_DIR=/work/targets/sim cargo bench -p climb-sim --bench step`.
+//! Reproduce: `CARGO_TARGET_DIR=/work/targets/sim cargo bench -p climb-sim --bench step`
+//! (`CLIMB_SIM_RIM_POINTS=3` to bench three rim points per pad instead of the default four).
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -10,16 +11,24 @@ use climb_sim::{Scene, SimSettings, Simulator};
 use criterion::{Criterion, criterion_group, criterion_main};
 use magneto_model::{Model, RobotSpec};
 
-fn slope_sim() -> Simulator {
+fn slope_sim(rim_points: usize) -> Simulator {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
     let model = Model::from_urdf_file(path).expect("assets/magneto.urdf");
     let spec = RobotSpec::magneto(&model).expect("magneto spec");
     let scene = Scene::try_from_spec(Scene::slope()).expect("slope scene");
-    Simulator::new(model, spec, scene, SimSettings::default()).expect("simulator")
+    let settings = SimSettings {
+        rim_points,
+        ..SimSettings::default()
+    };
+    Simulator::new(model, spec, scene, settings).expect("simulator")
 }
 
 fn bench_step(c: &mut Criterion) {
-    let mut sim = slope_sim();
+    let rim_points = std::env::var("CLIMB_SIM_RIM_POINTS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SimSettings::default().rim_points);
+    let mut sim = slope_sim(rim_points);
     let mut pd = sim.pd_hold_here(20.0, 3.0);
     // Settle so that all four pads are seated (4 feet x 4 rim points in contact).
     for _ in 0..500 {

@@ -59,7 +59,9 @@ pub struct SimSettings {
     /// Pad radius, m (default 0.025): rim points sit on this circle in the foot frame's xy
     /// plane.
     pub pad_radius: f64,
-    /// Rim points per pad (default 4; at least 3 for a pad to resist tipping).
+    /// Rim points per pad (default 3: the fewest with which a seated pad resists tipping in
+    /// every direction; their triangle's inradius is half the pad radius). 4 gives a square
+    /// support polygon at about 30 % more step time.
     pub rim_points: usize,
     /// A rim point closer than this to a panel (m) is a contact candidate (default 0.002).
     pub contact_margin: f64,
@@ -92,7 +94,7 @@ impl Default for SimSettings {
             magnet: MagnetLaw::default(),
             solver: SolverSettings::default(),
             pad_radius: 0.025,
-            rim_points: 4,
+            rim_points: 3,
             contact_margin: 0.002,
             contact_depth: 0.02,
             baumgarte: 0.2,

@@ -19,8 +19,6 @@ fn slide(theta: f64, mu: f64, f_m: f64) -> (f64, f64) {
     let down = Vector3::new(theta.cos(), 0.0, -theta.sin());
     run_passive(&mut sim, 200);
     let p0 = base_p(&sim);
-    let v0 = sim.v().fixed_rows::<3>(0).into_owned();
-    let _ = v0;
     run_passive(&mut sim, 250);
     let p1 = base_p(&sim);
     run_passive(&mut sim, 250);
@@ -31,6 +29,11 @@ fn slide(theta: f64, mu: f64, f_m: f64) -> (f64, f64) {
     let x2 = down.dot(&p2);
     let a = (x2 - 2.0 * x1 + x0) / 0.0625;
     let creep = (x2 - x0).abs() / 0.5;
+    // A sticking pad does not rock either.
+    if creep < 1e-5 {
+        let w = sim.v().fixed_rows::<3>(3).norm();
+        assert!(w < 1e-6, "seated pad rotates at {w} rad/s");
+    }
     // Stays on the surface.
     let n = Vector3::new(theta.sin(), 0.0, theta.cos());
     assert!(
