@@ -41,6 +41,12 @@ proptest! {
         let mut planner = Planner::new(settings).unwrap();
         if planner.plan(&problem).unwrap().is_solved() {
             common::check_solved_plan(planner.climb_plan(), &problem, 300);
+            // the printed f_s range contains the true one: the corrected problem is feasible
+            // too, with a least-norm x no larger
+            let x_typo = planner.climb_plan().x().norm();
+            let mut exact = Planner::new(PlannerSettings::default()).unwrap();
+            prop_assert!(exact.plan(&problem).unwrap().is_solved());
+            prop_assert!(exact.climb_plan().x().norm() <= x_typo + 1e-9);
         }
     }
 }
