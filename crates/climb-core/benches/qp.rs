@@ -2,12 +2,16 @@
 //!
 //! `cargo bench -p climb-core --bench qp`: `qp_dense/3x70` (Goldfarb-Idnani, this crate) and
 //! `qp_clarabel/3x70` (interior point) on the same 64 feasible problems, cycled one per
-//! iteration, so each median is the time of one solve.
+//! iteration, so each median is the time of one solve. `qp_dense/3x70_drift_{warm,cold}`
+//! re-solve one problem whose right-hand side drifts (the re-planning pattern) with and without
+//! the warm start.
 
 #[path = "../tests/common/planner_shape.rs"]
 mod planner_shape;
 
-use climb_core::qp::{ClarabelQpSolver, DenseQpSolver, QpProblem, QpSolver, QpStatus};
+use climb_core::qp::{
+    ClarabelQpSolver, DenseQpSettings, DenseQpSolver, QpProblem, QpSolver, QpStatus,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DVector;
 use std::hint::black_box;
@@ -41,6 +45,35 @@ fn bench_qp(c: &mut Criterion) {
             black_box(o.map(|o| o.iterations).unwrap_or(0))
         })
     });
+
+    // Re-planning pattern: one problem whose right-hand side drifts slowly, solved in
+    // sequence, with and without the warm start.
+    let base = &ps[0];
+    let drifting: Vec<QpProblem> = (0..64)
+        .map(|k| {
+            let mut p = base.clone();
+            let drift = 0.002 * f64::from(k);
+            for i in 0..p.n_in() {
+                p.b_in[i] = base.b_in[i] * (1.0 + drift * ((i % 7) as f64 - 3.0) / 3.0);
+            }
+            p
+        })
+        .collect();
+    for (name, warm) in [("3x70_drift_warm", true), ("3x70_drift_cold", false)] {
+        let settings = DenseQpSettings {
+            warm_start: warm,
+            ..DenseQpSettings::default()
+        };
+        let mut solver = DenseQpSolver::with_settings(3, 0, 70, settings);
+        let mut k = 0;
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % drifting.len();
+                let o = solver.solve(black_box(&drifting[k]), &mut x);
+                black_box(o.map(|o| o.iterations).unwrap_or(0))
+            })
+        });
+    }
     g.finish();
 
     let mut g = c.benchmark_group("qp_clarabel");

@@ -337,9 +337,8 @@ where
             });
         }
     }
-    for (k, &w) in w_inv.iter().enumerate() {
+    for &w in w_inv {
         if !(w.is_finite() && w > 0.0) {
-            let _ = k;
             return Err(CoreError::InvalidParameter {
                 name: "w_inv",
                 value: w,

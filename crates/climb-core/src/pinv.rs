@@ -15,16 +15,20 @@
 //!
 //! # Backend
 //! The SVD is faer's (`faer::linalg::svd::svd`) run on a [`PinvWorkspace`] that owns faer's
-//! scratch memory (`MemBuffer`) and the factors, so a call does not touch the heap. faer was
-//! chosen over nalgebra's SVD because nalgebra's `DMatrix::svd` allocates its factors and
-//! bidiagonalisation buffers on every call and is slower at controller sizes (`pinv_*`
-//! benches in `benches/pinv.rs` measure both on a 30x30 matrix; numbers in docs/core.md).
+//! scratch memory (`MemBuffer`) and the factors, so a call does not touch the heap. faer is
+//! used rather than nalgebra's `DMatrix::svd` because the latter allocates its factors and
+//! work vectors on every call, which the controller tick must not do. The price is some speed:
+//! for a 30x30 matrix the whole pseudo-inverse plus projector through nalgebra's allocating
+//! SVD is about 1.2x faster than this faer path (CPU time about 75 us vs 88 us; criterion
+//! benches `pinv/*` in `benches/linalg.rs`, numbers in docs/core.md). The products after the SVD
+//! (`V diag(g) U^T` and `V_r V_r^T`) are faer matrix products into the caller's matrices.
 
 use crate::CoreError;
-use crate::convert::as_faer;
+use crate::convert::{as_faer, as_faer_mut};
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::matmul::matmul;
 use faer::linalg::svd::{ComputeSvdVectors, svd, svd_scratch};
-use faer::{Mat, Par};
+use faer::{Accum, Mat, Par};
 use nalgebra::DMatrix;
 
 /// Settings of the damped pseudo-inverse.
@@ -55,6 +59,8 @@ pub struct PinvWorkspace {
     u: Mat<f64>,
     v: Mat<f64>,
     s: Mat<f64>,
+    /// Scratch: `U` or `V` with scaled / selected columns.
+    scaled: Mat<f64>,
     buffer: MemBuffer,
 }
 
@@ -86,6 +92,7 @@ impl PinvWorkspace {
             u: Mat::zeros(m, k),
             v: Mat::zeros(n, k),
             s: Mat::zeros(k, 1),
+            scaled: Mat::zeros(m.max(n), k),
             buffer: MemBuffer::new(req),
         };
         // Warm-up: faer's matrix products allocate a per-thread packing buffer (4 MiB) on
@@ -113,12 +120,17 @@ impl PinvWorkspace {
 
     /// Thin SVD of `j` into the workspace.
     fn factor(&mut self, j: &DMatrix<f64>) -> Result<(), CoreError> {
-        if (j.nrows(), j.ncols()) != (self.m, self.n) {
-            return Err(CoreError::DimensionMismatch {
-                what: "pinv: J rows x cols (rows shown)",
-                expected: self.m,
-                got: j.nrows(),
-            });
+        for (what, expected, got) in [
+            ("pinv: J rows", self.m, j.nrows()),
+            ("pinv: J cols", self.n, j.ncols()),
+        ] {
+            if expected != got {
+                return Err(CoreError::DimensionMismatch {
+                    what,
+                    expected,
+                    got,
+                });
+            }
         }
         if let Some(index) = j.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::NonFinite {
@@ -185,7 +197,8 @@ pub fn damped_pinv_into(
     let k = ws.m.min(ws.n);
     let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
     let lam2 = settings.damping * settings.damping;
-    out.fill(0.0);
+    // out = V diag(gain) U^T, as one matrix product of V with the gain-scaled U.
+    let (m, n) = (ws.m, ws.n);
     for i in 0..k {
         let si = ws.s[(i, 0)];
         let gain = if lam2 > 0.0 {
@@ -195,16 +208,19 @@ pub fn damped_pinv_into(
         } else {
             0.0
         };
-        if gain == 0.0 {
-            continue;
-        }
-        for c in 0..ws.m {
-            let uc = gain * ws.u[(c, i)];
-            for r in 0..ws.n {
-                out[(r, c)] += ws.v[(r, i)] * uc;
-            }
+        for r in 0..m {
+            ws.scaled[(r, i)] = gain * ws.u[(r, i)];
         }
     }
+    matmul(
+        as_faer_mut(out),
+        Accum::Replace,
+        ws.v.as_ref(),
+        ws.scaled.as_ref().subrows(0, m).transpose(),
+        1.0,
+        Par::Seq,
+    );
+    let _ = n;
     Ok(())
 }
 
@@ -233,22 +249,31 @@ pub fn null_space_projector_into(
     Ok(())
 }
 
-fn projector_from_factors(ws: &PinvWorkspace, settings: &PinvSettings, out: &mut DMatrix<f64>) {
+fn projector_from_factors(ws: &mut PinvWorkspace, settings: &PinvSettings, out: &mut DMatrix<f64>) {
     let k = ws.m.min(ws.n);
+    let n = ws.n;
     let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
-    out.fill_with_identity();
+    // The kept right singular vectors V_r, then N = I - V_r V_r^T (one matrix product).
+    let mut r = 0;
     for i in 0..k {
         let si = ws.s[(i, 0)];
-        if !(si > settings.rcond * smax && si > 0.0) {
-            continue;
-        }
-        for c in 0..ws.n {
-            let vc = ws.v[(c, i)];
-            for r in 0..ws.n {
-                out[(r, c)] -= ws.v[(r, i)] * vc;
+        if si > settings.rcond * smax && si > 0.0 {
+            for row in 0..n {
+                ws.scaled[(row, r)] = ws.v[(row, i)];
             }
+            r += 1;
         }
     }
+    out.fill_with_identity();
+    let vr = ws.scaled.as_ref().subrows(0, n).subcols(0, r);
+    matmul(
+        as_faer_mut(out),
+        Accum::Add,
+        vr,
+        vr.transpose(),
+        -1.0,
+        Par::Seq,
+    );
 }
 
 /// Both [`damped_pinv_into`] and [`null_space_projector_into`] from a single SVD.

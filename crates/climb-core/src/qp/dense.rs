@@ -673,8 +673,8 @@ impl QpSolver for DenseQpSolver {
             let Some((pid, mut sp)) = self.most_violated(p, x.as_slice()) else {
                 return Ok(self.finish(p, x, QpStatus::Solved, it));
             };
-            let b = self.load_normal(p, pid);
-            let _ = b;
+            // The right-hand side is already folded into `sp` by the scan.
+            self.load_normal(p, pid);
             let mut u_new = 0.0;
             loop {
                 it += 1;
