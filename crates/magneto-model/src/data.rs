@@ -16,11 +16,16 @@ pub struct Data {
     pub liMi: Vec<Se3>,
     /// `X_W J_i(q)`: placement of each joint frame in the world. Same filler as `liMi`.
     pub oMi: Vec<Se3>,
-    /// `X_WF`: placement of each frame. Filled by [`crate::forward_kinematics`] and
-    /// [`crate::update_frame_placements`].
+    /// `X_WF`: placement of each frame. Filled by the kinematics functions
+    /// ([`crate::forward_kinematics`] and its `_velocity`/`_acceleration` variants,
+    /// [`crate::compute_joint_jacobians`], [`crate::compute_frame_jacobian`],
+    /// [`crate::frame_jacobian_time_variation_times_v`]) and by
+    /// [`crate::update_frame_placements`]; the dynamics and centroidal functions do not update
+    /// it (frame Jacobians and frame velocities read `oMi`, never a stale `oMf`).
     pub oMf: Vec<Se3>,
     /// `V_W J_i` expressed in `J_i` (spatial velocity, `[linear; angular]`, m/s and rad/s).
-    /// Filled by [`crate::forward_kinematics_velocity`], RNEA, ABA and the centroidal bias.
+    /// Filled by [`crate::forward_kinematics_velocity`], RNEA, ABA,
+    /// [`crate::center_of_mass_velocity`] and the centroidal momentum and bias.
     pub v: Vec<Motion>,
     /// Spatial acceleration of each joint frame, in `J_i` (time derivative of `v` in the
     /// moving frame; m/s^2 and rad/s^2), without gravity. Filled by

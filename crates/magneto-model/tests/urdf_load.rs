@@ -272,3 +272,37 @@ fn bad_inputs_are_typed_errors() {
         Err(ModelError::InvalidJoint { what: "axis", .. })
     ));
 }
+
+mod fuzz {
+    use super::asset;
+    use magneto_model::{Data, Model, ReferenceFrame, aba, crba, frame_jacobian, random};
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Truncated or corrupted URDF text never panics: it loads or returns an error.
+        #[test]
+        fn corrupted_urdf_never_panics(cut in 0usize..4000, len in 0usize..200, junk in "[<>/=\" a-z0-9.-]{0,20}") {
+            let text = std::fs::read_to_string(asset("test/branched_prismatic.urdf")).unwrap();
+            let cut = cut.min(text.len());
+            let end = (cut + len).min(text.len());
+            let (a, b) = (text.get(..cut), text.get(end..));
+            if let (Some(a), Some(b)) = (a, b) {
+                let broken = format!("{a}{junk}{b}");
+                if let Ok(model) = Model::from_urdf_str(&broken) {
+                    // Whatever loaded must run without NaN.
+                    let mut data = Data::new(&model);
+                    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(cut as u64);
+                    let q = random(&model, &mut rng);
+                    if crba(&model, &mut data, &q).is_ok() {
+                        prop_assert!(data.M.iter().all(|x| x.is_finite()));
+                    }
+                    let v = nalgebra::DVector::zeros(model.nv);
+                    let _ = aba(&model, &mut data, &q, &v, &v, None);
+                    let mut jac = nalgebra::Matrix6xX::zeros(model.nv);
+                    let _ = frame_jacobian(&model, &data, model.frames.len() - 1, ReferenceFrame::World, &mut jac);
+                }
+            }
+        }
+    }
+}
