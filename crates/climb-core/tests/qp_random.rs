@@ -77,6 +77,40 @@ fn random_infeasible(seed: u64) -> QpProblem {
     p
 }
 
+/// A feasible problem made degenerate: duplicated rows, positively scaled copies, redundant
+/// copies with slack and all-zero rows with a non-positive right-hand side.
+fn random_degenerate(seed: u64) -> QpProblem {
+    let p = random_feasible(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
+    let n = p.n();
+    let extra = rng.random_range(1..=6usize);
+    let n_in = p.n_in() + extra;
+    let mut a_in = DMatrix::zeros(n_in, n);
+    let mut b_in = DVector::zeros(n_in);
+    a_in.rows_mut(0, p.n_in()).copy_from(&p.a_in);
+    b_in.rows_mut(0, p.n_in()).copy_from(&p.b_in);
+    for r in p.n_in()..n_in {
+        if p.n_in() == 0 || rng.random_bool(0.2) {
+            b_in[r] = -rng.random_range(0.0..1.0); // zero row, always satisfied
+            continue;
+        }
+        let src = rng.random_range(0..p.n_in());
+        let scale = if rng.random_bool(0.5) {
+            1.0
+        } else {
+            rng.random_range(0.1..10.0)
+        };
+        let slack = if rng.random_bool(0.5) {
+            0.0
+        } else {
+            rng.random_range(0.0..0.3)
+        };
+        a_in.row_mut(r).copy_from(&(p.a_in.row(src) * scale));
+        b_in[r] = p.b_in[src] * scale - slack;
+    }
+    QpProblem { a_in, b_in, ..p }
+}
+
 /// KKT conditions from the dense solver's active set and multipliers.
 fn check_kkt(p: &QpProblem, x: &DVector<f64>, solver: &DenseQpSolver) -> Result<(), TestCaseError> {
     let n = p.n();
@@ -150,6 +184,24 @@ proptest! {
         let ow = dense.solve(&p, &mut xw).unwrap();
         prop_assert_eq!(ow.status, QpStatus::Solved);
         prop_assert!((&xw - &xd).amax() < 1e-9);
+    }
+
+    #[test]
+    fn degenerate_problems_are_solved_consistently(seed in any::<u64>()) {
+        let p = random_degenerate(seed);
+        let mut dense = DenseQpSolver::new(p.n(), p.n_eq(), p.n_in());
+        let mut xd = DVector::zeros(p.n());
+        let od = dense.solve(&p, &mut xd).unwrap();
+        prop_assert_eq!(od.status, QpStatus::Solved);
+        check_kkt(&p, &xd, &dense)?;
+        let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
+            tolerance: 1e-11,
+            ..ClarabelQpSettings::default()
+        });
+        let mut xc = DVector::zeros(p.n());
+        let oc = cl.solve(&p, &mut xc).unwrap();
+        prop_assert_eq!(oc.status, QpStatus::Solved);
+        prop_assert!((&xd - &xc).amax() < 1e-6, "dense {xd} vs clarabel {xc}");
     }
 
     #[test]
