@@ -68,7 +68,7 @@ impl TreeCholesky {
         }
         for k in (0..n).rev() {
             let d = l[k * n + k];
-            if !(d > 0.0) {
+            if d.is_nan() || d <= 0.0 {
                 return false;
             }
             let a = d.sqrt();

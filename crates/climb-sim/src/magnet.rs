@@ -65,7 +65,7 @@ impl MagnetLaw {
                 reason: "must be finite and > 0",
             });
         }
-        if !(self.range > 0.0) {
+        if self.range.is_nan() || self.range <= 0.0 {
             return Err(SimError::InvalidParameter {
                 name: "magnet.range",
                 value: self.range,

@@ -1226,7 +1226,7 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
     pos("contact_margin", s.contact_margin)?;
     pos("contact_depth", s.contact_depth)?;
     pos("max_velocity", s.max_velocity)?;
-    if !(s.torque_limit >= 0.0) {
+    if s.torque_limit.is_nan() || s.torque_limit < 0.0 {
         return Err(SimError::InvalidParameter {
             name: "torque_limit",
             value: s.torque_limit,

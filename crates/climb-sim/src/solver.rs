@@ -475,6 +475,25 @@ pub fn solve_local(
     project_cone(&stick, mu)
 }
 
+/// Dot product with four independent accumulators (lets the compiler use SIMD lanes).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a4, b4) = (&a[..n - n % 4], &b[..n - n % 4]);
+    let mut acc = [0.0; 4];
+    for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
+        acc[0] += x[0] * y[0];
+        acc[1] += x[1] * y[1];
+        acc[2] += x[2] * y[2];
+        acc[3] += x[3] * y[3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for k in n - n % 4..n {
+        s += a[k] * b[k];
+    }
+    s
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -523,23 +542,4 @@ mod tests {
         let l = solve_local(&a, &inv, &r, 0.8, &Vector3::zeros());
         assert!((a * l + r).norm() < 1e-14);
     }
-}
-
-/// Dot product with four independent accumulators (lets the compiler use SIMD lanes).
-#[inline]
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a4, b4) = (&a[..n - n % 4], &b[..n - n % 4]);
-    let mut acc = [0.0; 4];
-    for (x, y) in a4.chunks_exact(4).zip(b4.chunks_exact(4)) {
-        acc[0] += x[0] * y[0];
-        acc[1] += x[1] * y[1];
-        acc[2] += x[2] * y[2];
-        acc[3] += x[3] * y[3];
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for k in n - n % 4..n {
-        s += a[k] * b[k];
-    }
-    s
 }
