@@ -26,6 +26,9 @@ fn shift_to(f: &Force, c: &Vector3<f64>) -> Force {
 /// As [`crate::forward_kinematics`].
 pub fn centroidal_map(model: &Model, data: &mut Data, q: &DVector<f64>) -> Result<(), ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     placements_pass(model, data, q);
     for i in 0..model.njoints() {
         data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
@@ -68,6 +71,9 @@ pub fn centroidal_momentum(
     v: &DVector<f64>,
 ) -> Result<Force, ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
@@ -97,6 +103,9 @@ pub fn centroidal_map_bias(
     v: &DVector<f64>,
 ) -> Result<Force, ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);

@@ -34,6 +34,9 @@ pub fn center_of_mass(
     q: &DVector<f64>,
 ) -> Result<Vector3<f64>, ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     placements_pass(model, data, q);
     let mut mc = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -56,6 +59,9 @@ pub fn center_of_mass_velocity(
     v: &DVector<f64>,
 ) -> Result<(), ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
@@ -85,6 +91,9 @@ pub fn jacobian_center_of_mass(
     q: &DVector<f64>,
 ) -> Result<(), ModelError> {
     model.check_q(q)?;
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     placements_pass(model, data, q);
     subtree_mass_moments(model, data);
     let inv_m = 1.0 / data.mass;

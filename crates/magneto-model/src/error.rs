@@ -124,6 +124,9 @@ pub enum ModelError {
         /// The joint.
         joint: String,
     },
+    /// The robot has no mass, so its centre of mass is undefined.
+    #[error("the model has zero total mass: centre of mass undefined")]
+    ZeroMass,
     /// The base quaternion of `q` has (numerically) zero norm.
     #[error("base quaternion in q has zero norm")]
     ZeroQuaternion,

@@ -306,3 +306,24 @@ mod fuzz {
         }
     }
 }
+
+#[test]
+fn massless_robot_loads_but_has_no_centre_of_mass() {
+    let t = r#"<robot name="m"><link name="a"/><link name="b"/><joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>"#;
+    let model = Model::from_urdf_str(t).unwrap();
+    let mut data = magneto_model::Data::new(&model);
+    let q = magneto_model::neutral(&model);
+    let v = nalgebra::DVector::zeros(model.nv);
+    assert_eq!(
+        magneto_model::center_of_mass(&model, &mut data, &q),
+        Err(ModelError::ZeroMass)
+    );
+    assert_eq!(
+        magneto_model::centroidal_map(&model, &mut data, &q),
+        Err(ModelError::ZeroMass)
+    );
+    assert!(matches!(
+        magneto_model::aba(&model, &mut data, &q, &v, &v, None),
+        Err(ModelError::SingularInertia { .. })
+    ));
+}
