@@ -383,7 +383,8 @@ fn detect_virtual_base(
         }
         link = child;
     }
-    if negligible_child {
+    // Only a chain that ends at a real body is a virtual base (a massless toy tree is not).
+    if negligible_child && robot.links[link].inertial.mass.value >= options.negligible_mass {
         return Err(ModelError::VirtualBaseJoints {
             base_link: robot.links[link].name.clone(),
             joints: moving,
