@@ -33,6 +33,7 @@ ROBOTS = [
     ("magneto_hexa", "assets/magneto-hexa.urdf", ["AL_foot_link", "CR_foot_link"], 3),
     ("pendulum", "assets/test/pendulum.urdf", ["rod", "tip"], 4),
     ("branched_prismatic", "assets/test/branched_prismatic.urdf", ["a_sole", "b_disc", "c_head", "c_mast_link"], 6),
+    ("public_style_arm", "assets/test/public_style_arm.urdf", ["tool0", "finger_right", "base_link"], 3),
 ]
 
 RF = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}

@@ -225,3 +225,8 @@ fn pendulum_matches_pinocchio() {
 fn branched_prismatic_matches_pinocchio() {
     run("branched_prismatic");
 }
+
+#[test]
+fn public_style_arm_matches_pinocchio() {
+    run("public_style_arm");
+}

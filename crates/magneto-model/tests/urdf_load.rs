@@ -327,3 +327,28 @@ fn massless_robot_loads_but_has_no_centre_of_mass() {
         Err(ModelError::SingularInertia { .. })
     ));
 }
+
+#[test]
+fn public_style_urdf_loads() {
+    let m = Model::from_urdf_file(asset("test/public_style_arm.urdf")).unwrap();
+    assert_eq!(
+        m.joint_names(),
+        [
+            "shoulder_pan_joint",
+            "shoulder_lift_joint",
+            "finger_left_joint",
+            "finger_right_joint"
+        ]
+    );
+    assert_eq!(m.joints[0].link, "world");
+    assert!((m.total_mass() - (4.0 + 3.7 + 8.393 + 0.1)).abs() < 1e-12);
+    for f in ["world", "base_link", "tool0", "finger_right"] {
+        m.frame_id(f).unwrap();
+    }
+    assert_eq!(m.effort_limit[6], 150.0);
+    assert!(m.warnings.is_empty());
+    let mut data = magneto_model::Data::new(&m);
+    let q = magneto_model::neutral(&m);
+    magneto_model::crba(&m, &mut data, &q).unwrap();
+    assert!(data.M.clone().cholesky().is_some());
+}
