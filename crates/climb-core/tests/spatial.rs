@@ -253,3 +253,17 @@ fn inertia_validity_errors() {
     let msg = Inertia::try_new(1.0, c, triangle).unwrap_err().to_string();
     assert!(msg.contains("triangle inequality"), "{msg}");
 }
+
+#[test]
+fn rpy_is_urdf_fixed_axis_order() {
+    // URDF: R = Rz(yaw) Ry(pitch) Rx(roll).
+    let (r, p, y) = (0.3, -0.7, 1.1);
+    let x = Se3::from_rpy_xyz([r, p, y], [1.0, 2.0, 3.0]);
+    let rz = exp3(&Vector3::new(0.0, 0.0, y));
+    let ry = exp3(&Vector3::new(0.0, p, 0.0));
+    let rx = exp3(&Vector3::new(r, 0.0, 0.0));
+    assert!((x.rotation - rz * ry * rx).amax() < 1e-15);
+    assert_eq!(x.translation, Vector3::new(1.0, 2.0, 3.0));
+    assert!(x.orthonormality_error() < 1e-15);
+    assert!((x.quaternion().to_rotation_matrix().into_inner() - x.rotation).amax() < 1e-15);
+}
