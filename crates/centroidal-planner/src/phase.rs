@@ -137,9 +137,9 @@ impl PhaseSet {
             let mu2 = self.mu[j] * self.mu[j];
             let nz = self.r_wc[j].column(2).into_owned();
             let s = Matrix3::from_diagonal_element(mu2) + (nz * nz.transpose()) * (1.0 - mu2);
-            let px = (self.p[j] - r).cross_matrix();
-            let ps = px * s;
-            m11 -= ps * px; // P S P^T = -P S P since P^T = -P
+            let q = self.p[j] - r;
+            let ps = cross_mul(&q, &s);
+            m11 += mul_cross_t(&ps, &q); // P S P^T
             m12 += ps;
             m22 += s;
             // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
@@ -176,16 +176,16 @@ impl PhaseSet {
         self.k2.resize(n, Matrix3::zeros());
         for j in 0..n {
             // K_j = W_j^-1 R_j^T (N_bot - P N_top) = W^-1 R^T [X^T - P Si | Y - P X]
-            let px = (self.p[j] - r).cross_matrix();
+            let q = self.p[j] - r;
             let mut wrt = self.r_wc[j].transpose();
             let mu2 = self.mu[j] * self.mu[j];
             for col in 0..3 {
                 wrt[(0, col)] *= mu2;
                 wrt[(1, col)] *= mu2;
             }
-            self.k1[j] = wrt * (xt - px * si);
-            self.k2[j] = wrt * (y - px * x);
-            self.kc[j] = wrt * (nc_bot - px * nc_top);
+            self.k1[j] = wrt * (xt - cross_mul(&q, &si));
+            self.k2[j] = wrt * (y - cross_mul(&q, &x));
+            self.kc[j] = wrt * (nc_bot - q.cross(&nc_top));
         }
         true
     }
@@ -218,6 +218,33 @@ impl PhaseSet {
         w.fixed_rows_mut::<3>(3).copy_from(&(a * mass));
         self.k1[j] * w.fixed_rows::<3>(0) + self.k2[j] * w.fixed_rows::<3>(3) + self.kc[j]
     }
+}
+
+/// `[q]x M`, column by column (`q x m_k`): half the flops of the 3x3 product.
+#[inline]
+fn cross_mul(q: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut out = Matrix3::zeros();
+    for k in 0..3 {
+        let (a, b, c) = (m[(0, k)], m[(1, k)], m[(2, k)]);
+        out[(0, k)] = q[1] * c - q[2] * b;
+        out[(1, k)] = q[2] * a - q[0] * c;
+        out[(2, k)] = q[0] * b - q[1] * a;
+    }
+    out
+}
+
+/// `M [q]x^T = -M [q]x`, row by row (`q x m_i` for row `m_i`).
+#[inline]
+fn mul_cross_t(m: &Matrix3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        let (a, b, c) = (m[(i, 0)], m[(i, 1)], m[(i, 2)]);
+        // row_i(M) [q]x^T = (q x row_i)^T
+        out[(i, 0)] = q[1] * c - q[2] * b;
+        out[(i, 1)] = q[2] * a - q[0] * c;
+        out[(i, 2)] = q[0] * b - q[1] * a;
+    }
+    out
 }
 
 /// Inverse of a symmetric positive-definite 3x3 matrix (adjugate over determinant, one

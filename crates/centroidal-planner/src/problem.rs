@@ -157,6 +157,44 @@ impl StepProblem {
     /// orthonormal `R_WC`, a valid swing foot, at least two feet, unique names.
     /// Allocates only to build an error.
     pub fn validate(&self) -> Result<(), PlannerError> {
+        if self.quick_check() {
+            return Ok(());
+        }
+        self.validate_detailed()
+    }
+
+    /// The common case in one pass: everything finite and in range (no error to build).
+    fn quick_check(&self) -> bool {
+        let d = &self.durations;
+        let mut ok = self.mass > 0.0
+            && self.mass.is_finite()
+            && d.t1 > 0.0
+            && d.t2 > 0.0
+            && d.t3 > 0.0
+            && (d.t1 + d.t2 + d.t3).is_finite()
+            && self.feet.len() >= 2
+            && self.swing_foot < self.feet.len();
+        let mut sum = 0.0;
+        for v in [
+            &self.gravity,
+            &self.swing_displacement,
+            &self.com_initial,
+            &self.com_initial_velocity,
+            &self.com_goal,
+            &self.angular_momentum_rate,
+        ] {
+            sum += v[0] + v[1] + v[2];
+        }
+        for (i, f) in self.feet.iter().enumerate() {
+            sum += f.p_WC[0] + f.p_WC[1] + f.p_WC[2] + f.R_WC.sum();
+            ok &= f.mu > 0.0 && f.mu.is_finite() && f.f_m >= 0.0 && f.f_m.is_finite();
+            ok &= orthonormality_error(&f.R_WC) <= 1e-6 && f.R_WC.determinant() > 0.0;
+            ok &= !self.feet[..i].iter().any(|g| g.name == f.name);
+        }
+        ok && sum.is_finite()
+    }
+
+    fn validate_detailed(&self) -> Result<(), PlannerError> {
         fn finite(v: &[f64], what: impl FnOnce() -> String) -> Result<(), PlannerError> {
             if v.iter().all(|x| x.is_finite()) {
                 Ok(())

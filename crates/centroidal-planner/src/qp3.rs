@@ -32,7 +32,7 @@ fn dot(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
-/// Solves `min 1/2 |x|^2 s.t. g[i] . x + d[i] >= -tol (1 + |d[i]|)` for all rows `i`.
+/// Solves `min 1/2 |x|^2 s.t. g[i] . x + d[i] >= -tol (1 + max_j |d[j]|)` for all rows `i`.
 ///
 /// `x` is overwritten with the solution (or with the last iterate when infeasible).
 /// # Panics
@@ -48,14 +48,17 @@ pub(crate) fn solve(g: &[[f64; 3]], d: &[f64], tol: f64, x: &mut [f64; 3]) -> Qp
     let mut q = 0usize;
     let mut iterations = 0usize;
     let max_iter = 4 * g.len() + 20;
+    // one violation threshold for all rows: tol (1 + max |d|)
+    let dmax = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let threshold = -tol * (1.0 + dmax);
 
     loop {
         // most violated constraint
         let mut p = usize::MAX;
-        let mut worst = 0.0;
+        let mut worst = threshold;
         for (i, (gi, di)) in g.iter().zip(d).enumerate() {
             let s = dot(gi, x) + di;
-            if s < -tol * (1.0 + di.abs()) && s < worst {
+            if s < worst {
                 worst = s;
                 p = i;
             }
