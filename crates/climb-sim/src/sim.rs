@@ -81,6 +81,10 @@ pub struct SimSettings {
     pub contact_flag_distance: f64,
     /// A step whose velocity exceeds this (any component) reports divergence (default 1e3).
     pub max_velocity: f64,
+    /// Evaluate the velocity-product forces `h(q, v)` at the midpoint velocity of the free
+    /// motion (one predictor-corrector pass, one extra RNEA per step) instead of at the start
+    /// of the step (default `false`).
+    pub midpoint_bias: bool,
     /// Sensor noise (default none).
     pub noise: SensorNoise,
     /// Seed of the noise generator (default 0).
@@ -104,6 +108,7 @@ impl Default for SimSettings {
             limit_margin: 0.02,
             contact_flag_distance: 0.005,
             max_velocity: 1e3,
+            midpoint_bias: false,
             noise: SensorNoise::default(),
             seed: 0,
         }
@@ -165,6 +170,7 @@ pub struct Simulator {
     h: DVector<f64>,
     tau: DVector<f64>,
     v_free: DVector<f64>,
+    v_mid: DVector<f64>,
     tmp: DVector<f64>,
     q_next: DVector<f64>,
     /// Packed `Y = L^-T J^T` rows: row `i` holds its values on `paths[row_path[i]]`
@@ -409,6 +415,7 @@ impl Simulator {
             h: DVector::zeros(nv),
             tau: DVector::zeros(nv),
             v_free: DVector::zeros(nv),
+            v_mid: DVector::zeros(nv),
             tmp: DVector::zeros(nv),
             q_next: DVector::zeros(nq),
             yp: vec![0.0; cap.max(1) * path_max],
@@ -880,6 +887,22 @@ impl Simulator {
         self.chol.solve(&mut self.tmp);
         for c in 0..nv {
             self.v_free[c] = self.v[c] + self.tmp[c];
+        }
+        if self.settings.midpoint_bias {
+            // Predictor-corrector: re-evaluate h at the midpoint velocity of the free motion.
+            for c in 0..nv {
+                self.v_mid[c] = 0.5 * (self.v[c] + self.v_free[c]);
+            }
+            nonlinear_effects(&self.model, &mut self.data, &self.q, &self.v_mid)
+                .map_err(model_err)?;
+            for c in 0..nv {
+                let d = self.model.damping[c];
+                self.tmp[c] = dt * (self.tau[c] - self.data.nle[c] - d * self.v[c]);
+            }
+            self.chol.solve(&mut self.tmp);
+            for c in 0..nv {
+                self.v_free[c] = self.v[c] + self.tmp[c];
+            }
         }
         self.build_constraints();
         self.last_status = self.solver.solve(&self.settings.solver);

@@ -13,6 +13,10 @@ use rand_chacha::ChaCha8Rng;
 
 /// A far-away panel only (no contact), gravity `g_z`.
 fn free_sim(g_z: f64, dt: f64) -> Simulator {
+    free_sim_with(g_z, dt, false)
+}
+
+fn free_sim_with(g_z: f64, dt: f64, midpoint: bool) -> Simulator {
     let (mut model, spec) = magneto_model();
     model.damping.fill(0.0);
     let mut scene = Scene::flat_ground(0.1);
@@ -21,6 +25,7 @@ fn free_sim(g_z: f64, dt: f64) -> Simulator {
     let settings = SimSettings {
         dt,
         joint_limits: false,
+        midpoint_bias: midpoint,
         ..SimSettings::default()
     };
     Simulator::new(model, spec, Scene::try_from_spec(scene).unwrap(), settings).unwrap()
@@ -49,8 +54,8 @@ fn random_state(sim: &Simulator, seed: u64) -> (DVector<f64>, DVector<f64>) {
 }
 
 /// Relative energy and momentum drift over `t` seconds.
-fn drift(dt: f64, t: f64) -> (f64, f64) {
-    let mut sim = free_sim(0.0, dt);
+fn drift(dt: f64, t: f64, midpoint: bool) -> (f64, f64) {
+    let mut sim = free_sim_with(0.0, dt, midpoint);
     let (q, v) = random_state(&sim, 5);
     sim.set_state(&q, &v).unwrap();
     let model = sim.model().clone();
@@ -79,9 +84,9 @@ fn drift(dt: f64, t: f64) -> (f64, f64) {
 }
 
 #[test]
-fn energy_and_momentum_drift_within_the_issue_figures_and_at_first_order() {
-    let (e1, h1) = drift(1e-3, 10.0);
-    let (e2, h2) = drift(5e-4, 10.0);
+fn semi_implicit_euler_drift_is_small_and_first_order() {
+    let (e1, h1) = drift(1e-3, 10.0, false);
+    let (e2, h2) = drift(5e-4, 10.0, false);
     println!(
         "dt 1 ms: energy {e1:.3e}, momentum {h1:.3e}; dt 0.5 ms: energy {e2:.3e}, momentum {h2:.3e}"
     );
@@ -92,6 +97,20 @@ fn energy_and_momentum_drift_within_the_issue_figures_and_at_first_order() {
     // Semi-implicit Euler is first order: halving dt halves the drift.
     let (re, rh) = (e1 / e2, h1 / h2);
     println!("ratios: energy {re:.2}, momentum {rh:.2}");
+    assert!((1.5..2.6).contains(&re), "energy ratio {re}");
+    assert!((1.5..2.6).contains(&rh), "momentum ratio {rh}");
+}
+
+#[test]
+fn midpoint_bias_meets_the_issue_figures_at_first_order() {
+    let (e1, h1) = drift(1e-3, 10.0, true);
+    let (e2, h2) = drift(5e-4, 10.0, true);
+    println!(
+        "midpoint bias, dt 1 ms: energy {e1:.3e}, momentum {h1:.3e}; dt 0.5 ms: energy {e2:.3e}, momentum {h2:.3e}"
+    );
+    // Issue: semi-implicit Euler drifts 0.4 % in energy and 0.2 % in momentum.
+    assert!(e1 < 4e-3 && h1 < 2e-3, "{e1} {h1}");
+    let (re, rh) = (e1 / e2, h1 / h2);
     assert!((1.5..2.6).contains(&re), "energy ratio {re}");
     assert!((1.5..2.6).contains(&rh), "momentum ratio {rh}");
 }
