@@ -11,8 +11,13 @@ use proptest::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// A random strictly convex feasible problem built around a known feasible point `x_f`.
-fn random_feasible(seed: u64) -> QpProblem {
+/// A random strictly convex problem built around a known feasible point `x_f`.
+///
+/// With `strict`, `x_f` is strictly inside every inequality and bound (Slater's condition,
+/// which an interior-point method such as clarabel needs to converge reliably); without it,
+/// about 30 % of the rows and the bounds pass exactly through `x_f`, so the feasible set may
+/// have an empty interior.
+fn random_problem(seed: u64, strict: bool) -> QpProblem {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let n = rng.random_range(1..=8usize);
     let n_eq = rng.random_range(0..=(n - 1).min(3));
@@ -25,23 +30,30 @@ fn random_feasible(seed: u64) -> QpProblem {
     p.a_eq = DMatrix::from_fn(n_eq, n, |_, _| rng.random_range(-1.0..1.0));
     p.b_eq = &p.a_eq * &xf;
     p.a_in = DMatrix::from_fn(n_in, n, |_, _| rng.random_range(-1.0..1.0));
-    let slack = DVector::from_fn(n_in, |_, _| {
-        if rng.random_bool(0.3) {
+    let lo = if strict { 0.02 } else { 0.0 };
+    let margin = |rng: &mut ChaCha8Rng| {
+        if !strict && rng.random_bool(0.3) {
             0.0
         } else {
-            rng.random_range(0.0..0.5)
+            rng.random_range(lo..0.5)
         }
-    });
+    };
+    let slack = DVector::from_fn(n_in, |_, _| margin(&mut rng));
     p.b_in = &p.a_in * &xf - slack;
     for i in 0..n {
         if rng.random_bool(0.3) {
-            p.lb[i] = xf[i] - rng.random_range(0.0..0.5);
+            p.lb[i] = xf[i] - margin(&mut rng);
         }
         if rng.random_bool(0.3) {
-            p.ub[i] = xf[i] + rng.random_range(0.0..0.5);
+            p.ub[i] = xf[i] + margin(&mut rng);
         }
     }
     p
+}
+
+/// A random strictly feasible problem (see [`random_problem`]).
+fn random_feasible(seed: u64) -> QpProblem {
+    random_problem(seed, true)
 }
 
 /// A random problem made infeasible by a contradictory pair of rows
@@ -171,6 +183,7 @@ proptest! {
         // clarabel's answer accurate enough for a 1e-6 comparison.
         let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
             tolerance: 1e-11,
+            max_iterations: 1000,
             ..ClarabelQpSettings::default()
         });
         let mut xc = DVector::zeros(p.n());
@@ -186,6 +199,18 @@ proptest! {
         prop_assert!((&xw - &xd).amax() < 1e-9);
     }
 
+    /// Feasible sets with empty interior (rows and bounds through the feasible point): the
+    /// dense solver still solves them and satisfies KKT.
+    #[test]
+    fn dense_solves_problems_without_interior(seed in any::<u64>()) {
+        let p = random_problem(seed, false);
+        let mut dense = DenseQpSolver::new(p.n(), p.n_eq(), p.n_in());
+        let mut xd = DVector::zeros(p.n());
+        let od = dense.solve(&p, &mut xd).unwrap();
+        prop_assert_eq!(od.status, QpStatus::Solved);
+        check_kkt(&p, &xd, &dense)?;
+    }
+
     #[test]
     fn degenerate_problems_are_solved_consistently(seed in any::<u64>()) {
         let p = random_degenerate(seed);
@@ -196,12 +221,16 @@ proptest! {
         check_kkt(&p, &xd, &dense)?;
         let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
             tolerance: 1e-11,
+            max_iterations: 1000,
             ..ClarabelQpSettings::default()
         });
         let mut xc = DVector::zeros(p.n());
         let oc = cl.solve(&p, &mut xc).unwrap();
         prop_assert_eq!(oc.status, QpStatus::Solved);
-        prop_assert!((&xd - &xc).amax() < 1e-6, "dense {xd} vs clarabel {xc}");
+        // Duplicated rows make the multipliers non-unique; an interior-point method then stops
+        // a little further from the vertex (about 1e-6 here), while the dense solution is
+        // certified by the KKT check above. Hence a looser comparison.
+        prop_assert!((&xd - &xc).amax() < 1e-5, "dense {xd} vs clarabel {xc}");
     }
 
     #[test]
