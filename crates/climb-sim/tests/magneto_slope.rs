@@ -79,6 +79,16 @@ fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() 
         assert!(ratio < 0.9 * 0.5);
     }
     assert!(max_slip < 1e-5, "creep {max_slip} m/s");
+    // Statics: what the four F/T sensors measure (contact + magnet on each pad) carries the
+    // whole weight: sum_k R_WF f_F = -m g.
+    let mass = sim.model().total_mass();
+    let mut total = Vector3::zeros();
+    for (k, f) in sim.sensors().feet.iter().enumerate() {
+        total += sim.foot_pose(k).rotation * f.wrench_F.linear;
+    }
+    let weight = Vector3::new(0.0, 0.0, mass * 9.81);
+    println!("sum of F/T forces {total:?} vs weight {weight:?}");
+    assert!((total - weight).norm() < 1e-6 * weight.norm());
     // Net reactions: sum of F/T normal components balances gravity's normal part (plus pulls).
     // Switch all magnets off: it slides or falls.
     for k in 0..4 {

@@ -214,3 +214,19 @@ fn step_does_not_allocate() {
     });
     assert_eq!(info.count_total, 0, "{info:?}");
 }
+
+#[test]
+fn sensor_noise_has_the_configured_spread() {
+    let mut sim = slope_sim(noisy());
+    let n = 2000;
+    let mut s_q = 0.0;
+    for _ in 0..n {
+        sim.step1().unwrap();
+        let s = sim.sensors();
+        s_q += (s.q[10] - sim.q()[10]).powi(2);
+        sim.step2(&DVector::zeros(12)).unwrap();
+    }
+    let std_q = (s_q / n as f64).sqrt();
+    println!("joint position noise std {std_q:.2e} (configured 1e-3)");
+    assert!((std_q - 1e-3).abs() < 1e-4);
+}
