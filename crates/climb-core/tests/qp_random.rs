@@ -18,10 +18,21 @@ use rand_chacha::ChaCha8Rng;
 /// about 30 % of the rows and the bounds pass exactly through `x_f`, so the feasible set may
 /// have an empty interior.
 fn random_problem(seed: u64, strict: bool) -> QpProblem {
+    random_problem_sized(seed, strict, 1..=8, 3, 0..=20)
+}
+
+/// [`random_problem`] with chosen ranges of sizes.
+fn random_problem_sized(
+    seed: u64,
+    strict: bool,
+    n_range: std::ops::RangeInclusive<usize>,
+    max_eq: usize,
+    in_range: std::ops::RangeInclusive<usize>,
+) -> QpProblem {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let n = rng.random_range(1..=8usize);
-    let n_eq = rng.random_range(0..=(n - 1).min(3));
-    let n_in = rng.random_range(0..=20usize);
+    let n = rng.random_range(n_range);
+    let n_eq = rng.random_range(0..=(n - 1).min(max_eq));
+    let n_in = rng.random_range(in_range);
     let mut p = QpProblem::new(n, n_eq, n_in);
     let m = DMatrix::from_fn(n, n, |_, _| rng.random_range(-1.0..1.0));
     p.h = &m * m.transpose() + DMatrix::identity(n, n) * 0.1;
@@ -197,6 +208,26 @@ proptest! {
         let ow = dense.solve(&p, &mut xw).unwrap();
         prop_assert_eq!(ow.status, QpStatus::Solved);
         prop_assert!((&xw - &xd).amax() < 1e-9);
+    }
+
+    /// Controller-sized problems (20-40 variables, up to 12 equalities, 40-80 rows).
+    #[test]
+    fn larger_problems_agree(seed in any::<u64>()) {
+        let p = random_problem_sized(seed, true, 20..=40, 12, 40..=80);
+        let mut dense = DenseQpSolver::new(p.n(), p.n_eq(), p.n_in());
+        let mut xd = DVector::zeros(p.n());
+        let od = dense.solve(&p, &mut xd).unwrap();
+        prop_assert_eq!(od.status, QpStatus::Solved);
+        check_kkt(&p, &xd, &dense)?;
+        let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
+            tolerance: 1e-11,
+            max_iterations: 1000,
+            ..ClarabelQpSettings::default()
+        });
+        let mut xc = DVector::zeros(p.n());
+        let oc = cl.solve(&p, &mut xc).unwrap();
+        prop_assert_eq!(oc.status, QpStatus::Solved);
+        prop_assert!((&xd - &xc).amax() < 1e-6, "max diff {}", (&xd - &xc).amax());
     }
 
     /// Feasible sets with empty interior (rows and bounds through the feasible point): the
