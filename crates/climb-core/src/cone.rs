@@ -7,6 +7,20 @@
 //! `w = [f; tau]` (N, N m) at the pad centre in `C`, force first (the workspace's
 //! `[linear; angular]` order). A constraint matrix `U` means `U f >= 0` (or `U f >= rhs` where
 //! a right-hand side is returned).
+//!
+//! ```
+//! use climb_core::cone::{cone_weighted_inverse_into, friction_pyramid, pyramid_margin};
+//! use nalgebra::{SMatrix, Vector3};
+//! let f = Vector3::new(1.0, 0.5, 10.0); // N, in the contact frame
+//! assert!((friction_pyramid(0.6).unwrap() * f).min() >= 0.0);
+//! assert!(pyramid_margin(0.6, &f) > 0.0);
+//!
+//! // Three contacts sharing a 6-D wrench: f = A_W^+ b (appendix 8.2), allocation-free.
+//! let a = SMatrix::<f64, 6, 9>::from_fn(|i, j| if i == j % 6 { 1.0 } else { 0.1 * (i + j) as f64 });
+//! let mut a_inv = SMatrix::<f64, 9, 6>::zeros();
+//! cone_weighted_inverse_into(&a, &[0.5, 0.6, 0.7], &mut a_inv).unwrap();
+//! assert!((a * a_inv - SMatrix::<f64, 6, 6>::identity()).amax() < 1e-10);
+//! ```
 
 // `!(x > 0.0)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]

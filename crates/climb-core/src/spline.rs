@@ -12,6 +12,18 @@
 //! climbing step from three such pieces (pre-swing, swing, post-swing; section 3.1, Table 1).
 //! Values are generic over `SVector<f64, D>`: positions in m, velocities in m/s, accelerations
 //! in m/s^2, in whatever frame the knots are given (the planner uses `W`).
+//!
+//! ```
+//! use climb_core::spline::PiecewiseHermite3;
+//! use nalgebra::Vector3;
+//! // Rest -> 0.1 m along x with 0.2 m/s -> rest at 0.15 m, over 0.25 s + 0.1 s.
+//! let p = [Vector3::zeros(), Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.15, 0.0, 0.0)];
+//! let v = [Vector3::zeros(), Vector3::new(0.2, 0.0, 0.0), Vector3::zeros()];
+//! let curve = PiecewiseHermite3::from_knots(&[0.25, 0.1], &p, &v).unwrap();
+//! let s = curve.state(0.25);
+//! assert!((s.position - p[1]).norm() < 1e-12 && (s.velocity - v[1]).norm() < 1e-12);
+//! assert_eq!(curve.state(1.0).position, p[2]); // clamped after the end
+//! ```
 
 // `!(x > 0.0)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
