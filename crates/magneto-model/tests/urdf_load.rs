@@ -63,6 +63,13 @@ fn magneto_matches_reference_mass_and_joints() {
         assert_eq!(r.nv, m.nv);
         assert_eq!(r.joint_names(), m.joint_names());
         assert!((r.total_mass() - m.total_mass()).abs() < 1e-12);
+        // Same dynamics: identical mass matrices at a random configuration.
+        let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(3);
+        let q = magneto_model::random(&m, &mut rng);
+        let (mut dm, mut dr) = (magneto_model::Data::new(&m), magneto_model::Data::new(&r));
+        magneto_model::crba(&m, &mut dm, &q).unwrap();
+        magneto_model::crba(&r, &mut dr, &q).unwrap();
+        assert!((&dm.M - &dr.M).amax() < 1e-15);
         // The reference's own joints: 6 virtual + 24 moving + 4 fixed.
         let raw = urdf_rs::read_from_string(&text).unwrap();
         let moving = raw
