@@ -241,3 +241,30 @@ fn crossing_bounds_are_infeasible() {
             .is_infeasible()
     );
 }
+
+#[test]
+fn bad_settings_are_rejected() {
+    use climb_core::qp::{ClarabelQpSettings, DenseQpSettings};
+    let mut x = DVector::zeros(3);
+    let mut d = DenseQpSolver::with_settings(
+        3,
+        1,
+        2,
+        DenseQpSettings {
+            tolerance: f64::NAN,
+            ..DenseQpSettings::default()
+        },
+    );
+    assert!(matches!(
+        d.solve(&good(), &mut x),
+        Err(CoreError::InvalidParameter { .. })
+    ));
+    let mut c = ClarabelQpSolver::with_settings(ClarabelQpSettings {
+        tolerance: -1.0,
+        ..ClarabelQpSettings::default()
+    });
+    assert!(matches!(
+        c.solve(&good(), &mut x),
+        Err(CoreError::InvalidParameter { .. })
+    ));
+}

@@ -72,8 +72,9 @@ const DEPENDENCE_TOL: f64 = 1e-10;
 /// `H` must be positive definite.
 ///
 /// # Errors (from [`QpSolver::solve`])
-/// Validation errors of [`QpProblem::validate`], and [`CoreError::Singular`] (`"qp.h"`) when
-/// `H` is not numerically positive definite.
+/// Validation errors of [`QpProblem::validate`], [`CoreError::InvalidParameter`] for a
+/// tolerance that is negative or not finite, and [`CoreError::Singular`] (`"qp.h"`) when `H`
+/// is not numerically positive definite.
 #[derive(Debug, Clone)]
 pub struct DenseQpSolver {
     settings: DenseQpSettings,
@@ -611,6 +612,14 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
 impl QpSolver for DenseQpSolver {
     fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<QpOutput, CoreError> {
         p.validate()?;
+        let t = self.settings.tolerance;
+        if !(t.is_finite() && t >= 0.0) {
+            return Err(CoreError::InvalidParameter {
+                name: "DenseQpSettings::tolerance",
+                value: t,
+                reason: "must be finite and >= 0",
+            });
+        }
         let (n, ne) = (p.n(), p.n_eq());
         self.ensure_dims(n, ne, p.n_in());
         if x.len() != n {
