@@ -50,6 +50,11 @@ pub struct SolverSettings {
     /// Convergence threshold on the largest per-block velocity change of a sweep, m/s
     /// (default `1e-10`).
     pub tolerance: f64,
+    /// Sweeps after which block updates are under-relaxed (default 30): breaks the cycling of
+    /// Gauss-Seidel between strongly coupled sliding contacts (several rim points of one pad).
+    pub relax_after: usize,
+    /// Relaxation factor in `(0, 1]` used after `relax_after` sweeps (default 0.5).
+    pub relaxation: f64,
 }
 
 impl Default for SolverSettings {
@@ -57,6 +62,8 @@ impl Default for SolverSettings {
         Self {
             max_iterations: 500,
             tolerance: 1e-10,
+            relax_after: 30,
+            relaxation: 0.5,
         }
     }
 }
@@ -279,7 +286,14 @@ impl ContactSolver {
                         let ui =
                             Vector3::new(self.row_dot(s), self.row_dot(s + 1), self.row_dot(s + 2));
                         let r = ui - a * li;
-                        let ln = solve_local(&a, &self.inv[bi], &r, mu, &li);
+                        let exact = solve_local(&a, &self.inv[bi], &r, mu, &li);
+                        // Under-relaxed after `relax_after` sweeps (the cone is convex, so the
+                        // blend stays admissible; the fixed point is unchanged).
+                        let ln = if it > settings.relax_after {
+                            li + (exact - li) * settings.relaxation
+                        } else {
+                            exact
+                        };
                         let dv = a * (ln - li);
                         change = change.max(dv.amax());
                         self.lambda[s] = ln.x;
@@ -290,7 +304,12 @@ impl ContactSolver {
                         let a = self.w[s * m + s];
                         let li = self.lambda[s];
                         let r = self.row_dot(s) - a * li;
-                        let ln = if a > 0.0 { (-r / a).max(0.0) } else { 0.0 };
+                        let exact = if a > 0.0 { (-r / a).max(0.0) } else { 0.0 };
+                        let ln = if it > settings.relax_after {
+                            li + (exact - li) * settings.relaxation
+                        } else {
+                            exact
+                        };
                         change = change.max((a * (ln - li)).abs());
                         self.lambda[s] = ln;
                     }

@@ -64,6 +64,8 @@ fn random_episodes_never_produce_nan() {
     let q_init = sim.q().clone();
     let nv = sim.model().nv;
     let mut diverged = 0;
+    let (mut max_sweeps, mut capped) = (0, 0);
+    let mut worst_capped: f64 = 0.0;
     for _episode in 0..200 {
         let mut q = q_init.clone();
         for k in 0..3 {
@@ -91,6 +93,16 @@ fn random_episodes_never_produce_nan() {
             let r = sim.step1().and_then(|()| sim.step2(&tau));
             match r {
                 Ok(()) => {
+                    match sim.last_solve() {
+                        climb_sim::SolveStatus::Converged { iterations } => {
+                            max_sweeps = max_sweeps.max(iterations);
+                        }
+                        climb_sim::SolveStatus::MaxIterations { .. } => {
+                            capped += 1;
+                            worst_capped = worst_capped.max(sim.contact_residual());
+                        }
+                        climb_sim::SolveStatus::Empty => {}
+                    }
                     assert!(sim.q().iter().chain(sim.v().iter()).all(|x| x.is_finite()));
                     for f in &sim.sensors().feet {
                         assert!(f.wrench_F.is_finite());
@@ -104,7 +116,9 @@ fn random_episodes_never_produce_nan() {
             }
         }
     }
-    println!("{diverged} of 200 episodes reported divergence");
+    println!(
+        "{diverged} of 200 episodes reported divergence; solver: max {max_sweeps} sweeps when converged, {capped} of 10000 solves hit the cap (worst residual then {worst_capped:.1e} m/s)"
+    );
     assert_eq!(diverged, 0);
 }
 

@@ -101,6 +101,7 @@ fn gauss_seidel(W: &DMatrix<f64>, b: &DVector<f64>, mu: &[f64]) -> (ContactSolve
     let status = solver.solve(&SolverSettings {
         max_iterations: 20_000,
         tolerance: 1e-13,
+        ..SolverSettings::default()
     });
     (solver, status)
 }
@@ -171,6 +172,7 @@ fn unilateral_rows_are_complementary() {
         let st = s.solve(&SolverSettings {
             max_iterations: 10_000,
             tolerance: 1e-14,
+            ..SolverSettings::default()
         });
         assert!(matches!(st, SolveStatus::Converged { .. }));
         for i in 0..m {
