@@ -262,14 +262,16 @@ impl DenseQpSolver {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let np = self.np.as_mut_slice();
         if id < ne {
-            for k in 0..n {
-                np[k] = p.a_eq[(id, k)];
+            let a = p.a_eq.as_slice();
+            for (k, v) in np.iter_mut().enumerate() {
+                *v = a[k * ne + id];
             }
             p.b_eq[id]
         } else if id < ne + ni {
             let i = id - ne;
-            for k in 0..n {
-                np[k] = p.a_in[(i, k)];
+            let a = p.a_in.as_slice();
+            for (k, v) in np.iter_mut().enumerate() {
+                *v = a[k * ni + i];
             }
             p.b_in[i]
         } else if id < ne + ni + n {
@@ -444,9 +446,17 @@ impl DenseQpSolver {
             self.previous.clear();
             self.previous.extend_from_slice(&self.active);
         }
+        // 1/2 x^T H x + g^T x over contiguous column-major data.
+        let (n, h, g, xs) = (self.n, p.h.as_slice(), p.g.as_slice(), x.as_slice());
+        let mut objective = 0.0;
+        for c in 0..n {
+            let col = &h[c * n..(c + 1) * n];
+            let hx: f64 = col.iter().zip(xs).map(|(a, b)| a * b).sum();
+            objective += xs[c] * (0.5 * hx + g[c]);
+        }
         QpOutput {
             status,
-            objective: p.objective(x),
+            objective,
             iterations: it,
         }
     }
