@@ -28,7 +28,9 @@
 //!    `u_n = 0` gives `lambda_n(th) = -r_n / (A_nn + mu A_nt d)` and the remaining condition is that
 //!    the tangential velocity `u_t(th)` is anti-parallel to `d`: the scalar root
 //!    `d x u_t(th) = 0` with `d . u_t <= 0`, bracketed on 24 angles starting from the warm-start
-//!    direction and refined by the Illinois method to `1e-14` rad.
+//!    direction (384 if that finds no admissible bracket) and refined by the Illinois method to
+//!    `1e-14` rad. If still no root is found (a numerically degenerate block) the stick impulse
+//!    is projected on the cone (exact for an isotropic block).
 //!
 //! The solution is exact when the iteration has converged; [`ContactSolver::coulomb_residual`]
 //! measures the distance to the exact law (the natural-map residual in m/s), and the tests
@@ -434,59 +436,62 @@ pub fn solve_local(
         // Direction opposing the stick candidate's tangential velocity ~ the stick impulse.
         stick.y.atan2(stick.x)
     };
-    const N: usize = 24;
-    let h = std::f64::consts::TAU / N as f64;
-    // Visit intervals in order of distance from th0: [th0, th0+h], [th0-h, th0], ...
-    for k in 0..N {
-        let j = (k / 2) as f64;
-        let (lo, hi) = if k % 2 == 0 {
-            (th0 + j * h, th0 + (j + 1.0) * h)
-        } else {
-            (th0 - (j + 1.0) * h, th0 - j * h)
-        };
-        let (glo, _, _, vlo) = eval(lo);
-        let (ghi, _, _, vhi) = eval(hi);
-        if !(vlo && vhi) || glo * ghi > 0.0 {
-            continue;
-        }
-        // Illinois refinement.
-        let (mut x0, mut g0, mut x1, mut g1) = (lo, glo, hi, ghi);
-        let mut side = 0i8;
-        let mut root = 0.5 * (lo + hi);
-        for _ in 0..100 {
-            let x = if g1 != g0 {
-                (x0 * g1 - x1 * g0) / (g1 - g0)
+    // 24 intervals first; if no valid bracket is found (a root next to an angle where
+    // lambda_n is not admissible, or two roots in one interval), 384.
+    for n in [24usize, 384] {
+        let h = std::f64::consts::TAU / n as f64;
+        // Visit intervals in order of distance from th0: [th0, th0+h], [th0-h, th0], ...
+        for k in 0..n {
+            let j = (k / 2) as f64;
+            let (lo, hi) = if k % 2 == 0 {
+                (th0 + j * h, th0 + (j + 1.0) * h)
             } else {
-                0.5 * (x0 + x1)
+                (th0 - (j + 1.0) * h, th0 - j * h)
             };
-            let (gx, _, _, vx) = eval(x);
-            root = x;
-            if !vx || gx == 0.0 || (x1 - x0).abs() < 1e-14 {
-                break;
+            let (glo, _, _, vlo) = eval(lo);
+            let (ghi, _, _, vhi) = eval(hi);
+            if !(vlo && vhi) || glo * ghi > 0.0 {
+                continue;
             }
-            if gx * g1 < 0.0 {
-                x0 = x1;
-                g0 = g1;
-                x1 = x;
-                g1 = gx;
-                side = 0;
-            } else {
-                x1 = x;
-                g1 = gx;
-                if side == 1 {
-                    g0 *= 0.5;
+            // Illinois refinement.
+            let (mut x0, mut g0, mut x1, mut g1) = (lo, glo, hi, ghi);
+            let mut side = 0i8;
+            let mut root = 0.5 * (lo + hi);
+            for _ in 0..100 {
+                let x = if g1 != g0 {
+                    (x0 * g1 - x1 * g0) / (g1 - g0)
+                } else {
+                    0.5 * (x0 + x1)
+                };
+                let (gx, _, _, vx) = eval(x);
+                root = x;
+                if !vx || gx == 0.0 || (x1 - x0).abs() < 1e-14 {
+                    break;
                 }
-                side = 1;
+                if gx * g1 < 0.0 {
+                    x0 = x1;
+                    g0 = g1;
+                    x1 = x;
+                    g1 = gx;
+                    side = 0;
+                } else {
+                    x1 = x;
+                    g1 = gx;
+                    if side == 1 {
+                        g0 *= 0.5;
+                    }
+                    side = 1;
+                }
+                if (x1 - x0).abs() < 1e-14 {
+                    root = x1;
+                    break;
+                }
             }
-            if (x1 - x0).abs() < 1e-14 {
-                root = x1;
-                break;
+            let (_, dot, ln, v) = eval(root);
+            if v && dot <= 0.0 && ln >= 0.0 {
+                let (s, c) = root.sin_cos();
+                return Vector3::new(mu * ln * c, mu * ln * s, ln);
             }
-        }
-        let (_, dot, ln, v) = eval(root);
-        if v && dot <= 0.0 && ln >= 0.0 {
-            let (s, c) = root.sin_cos();
-            return Vector3::new(mu * ln * c, mu * ln * s, ln);
         }
     }
     // No sliding root (numerically degenerate block): fall back to the cone projection of the
