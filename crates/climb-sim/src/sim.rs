@@ -69,6 +69,10 @@ pub struct SimSettings {
     pub contact_depth: f64,
     /// Penetration correction rate per step `beta` (default 0.2).
     pub baumgarte: f64,
+    /// Penetration depth left uncorrected, m (default 1e-6): the correction velocity
+    /// `beta (phi + slop) / dt` starts below it, so rounding-level penetrations do not make a
+    /// seated pad rock.
+    pub penetration_slop: f64,
     /// Torque limit of the actuated joints, N m (default 5, PAPER-NOTES §1).
     pub torque_limit: f64,
     /// Passive joint spring towards 0, N m/rad (default 0; the authors used 5 on the gimbals).
@@ -102,6 +106,7 @@ impl Default for SimSettings {
             contact_margin: 0.002,
             contact_depth: 0.02,
             baumgarte: 0.2,
+            penetration_slop: 1e-6,
             torque_limit: 5.0,
             passive_stiffness: 0.0,
             joint_limits: true,
@@ -1028,10 +1033,13 @@ impl Simulator {
             let panel = &self.scene.panels[p.panel];
             let x = self.x_WF[p.foot];
             let phi = panel.signed_distance(&(x.translation + p.r_WFP));
+            let slop = self.settings.penetration_slop;
             let bias = if phi >= 0.0 {
                 phi / dt
+            } else if phi > -slop {
+                0.0
             } else {
-                beta * phi / dt
+                beta * (phi + slop) / dt
             };
             let mut b3 = Vector3::new(0.0, 0.0, bias);
             for (k, &c) in path.iter().enumerate() {

@@ -106,3 +106,50 @@ fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() 
     println!("magnets off, 1 s: base moved {moved:.3} m");
     assert!(moved > 0.05);
 }
+
+#[test]
+fn a_weak_foot_slips_while_the_others_stick_exactly() {
+    // Section 6.4's situation, stronger: AR's friction and magnet drop at run time.
+    let mut sim = slope_sim(true);
+    let mut pd = sim.pd_hold_here(20.0, 3.0);
+    for _ in 0..500 {
+        sim.step_with(&mut pd).unwrap();
+    }
+    let ar = sim.foot_index("AR").unwrap();
+    sim.set_foot_params_by_name("AR", 0.1, 5.0).unwrap();
+    let mut slip = [0.0f64; 4];
+    let mut worst_residual: f64 = 0.0;
+    for _ in 0..300 {
+        sim.step_with(&mut pd).unwrap();
+        assert!(matches!(
+            sim.last_solve(),
+            climb_sim::SolveStatus::Converged { .. }
+        ));
+        worst_residual = worst_residual.max(sim.contact_residual());
+        for (k, f) in sim.sensors().feet.iter().enumerate() {
+            // Issue: a pad whose force is strictly inside its cone (all rim points loaded,
+            // |f_t| < 0.9 mu f_n) must not creep; the weak foot is measured unconditionally.
+            // "Inside" for a rim-point pad also needs the torsion and the centre of pressure well
+            // inside what the rim points can carry (torsion mu f_n r, CoP within r/2).
+            let c = f.contact_wrench_C.linear;
+            let t = f.contact_wrench_C.angular;
+            let mu = sim.foot_params(k).unwrap().mu;
+            let r = sim.settings().pad_radius;
+            let inside = f.active_points == sim.settings().rim_points
+                && (c.x * c.x + c.y * c.y).sqrt() < 0.9 * mu * c.z
+                && t.z.abs() < 0.5 * mu * c.z * r
+                && (t.x * t.x + t.y * t.y).sqrt() < 0.25 * c.z * r;
+            if k == ar || inside {
+                slip[k] = slip[k].max(f.slip_velocity_C.norm());
+            }
+        }
+    }
+    println!("max slip speeds {slip:?} m/s, worst residual {worst_residual:.1e} m/s");
+    assert!(slip[ar] > 1e-2, "AR slips");
+    for (k, s) in slip.iter().enumerate() {
+        if k != ar {
+            assert!(*s < 1e-5, "foot {k} creeps at {s} m/s");
+        }
+    }
+    assert!(worst_residual < 1e-9);
+}
