@@ -96,5 +96,63 @@ fn bench_baseline(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_plan, bench_baseline);
+/// Prints Table 3's ratio: median baseline time over median plan time, per scenario step.
+fn print_ratios(_c: &mut Criterion) {
+    fn median(mut v: Vec<f64>) -> f64 {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    }
+    println!(
+        "\nTable 3 ratios (median of quick timings; criterion's numbers above are the reference)"
+    );
+    for (scenario, dts) in [
+        ("flat_slope", &[0.05, 0.01][..]),
+        ("hexagonal", &[0.05][..]),
+    ] {
+        for foot in ORDER {
+            let problem = load(&format!("{scenario}_{foot}"));
+            let settings = PlannerSettings {
+                pre_swing: PreSwingCheck::Skip,
+                ..PlannerSettings::default()
+            };
+            let mut planner = Planner::with_capacity(settings, 4).expect("settings");
+            let plan_us = median(
+                (0..21)
+                    .map(|_| {
+                        let t = std::time::Instant::now();
+                        for _ in 0..2000 {
+                            black_box(planner.plan(black_box(&problem)).expect("plan"));
+                        }
+                        t.elapsed().as_secs_f64() * 1e6 / 2000.0
+                    })
+                    .collect(),
+            );
+            let mut line = format!("  {scenario}/{foot}: plan {plan_us:.2} us");
+            for &dt in dts {
+                let bs = BaselineSettings {
+                    dt,
+                    ..BaselineSettings::default()
+                };
+                let base_us = median(
+                    (0..3)
+                        .map(|_| {
+                            let t = std::time::Instant::now();
+                            black_box(baseline::solve(&problem, &bs).expect("baseline"));
+                            t.elapsed().as_secs_f64() * 1e6
+                        })
+                        .collect(),
+                );
+                line += &format!(
+                    ", baseline dt {} ms {:.2} ms (x{:.0})",
+                    (dt * 1000.0).round(),
+                    base_us / 1000.0,
+                    base_us / plan_us
+                );
+            }
+            println!("{line}");
+        }
+    }
+}
+
+criterion_group!(benches, bench_plan, bench_baseline, print_ratios);
 criterion_main!(benches);
