@@ -90,3 +90,55 @@ fn print_summary(planner: &Planner, problem: &StepProblem, status: PlanStatus) {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn asset(name: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../../assets/steps/{name}.json"))
+    }
+
+    #[test]
+    fn writes_the_documented_json_schema() {
+        let out = std::env::temp_dir().join(format!("slip-bench-plan-{}.json", std::process::id()));
+        for (name, status) in [("flat_slope_BR", "solved"), ("hexagonal_AR", "infeasible")] {
+            let args = PlanArgs {
+                input: asset(name),
+                json: Some(out.clone()),
+                variant: Variant::Paper,
+            };
+            run(&args).unwrap();
+            let v: serde_json::Value =
+                serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+            for key in [
+                "status", "alpha", "beta", "d", "x", "gamma", "knots", "margins", "D_x", "d_x",
+            ] {
+                assert!(v.get(key).is_some(), "{name}: missing {key}");
+            }
+            assert_eq!(v["status"], status);
+            assert_eq!(v["D_x"].as_array().unwrap().len(), 70);
+            assert_eq!(v["d_x"].as_array().unwrap().len(), 70);
+            assert_eq!(v.get("worst_violation").is_some(), status == "infeasible");
+            for k in ["start", "swing_start", "post_swing_start", "end"] {
+                assert!(v["knots"][k]["p"].is_array(), "{name}: knot {k}");
+            }
+            assert!(v["margins"]["AL"]["post_swing"].is_number());
+        }
+        let _ = std::fs::remove_file(&out);
+    }
+
+    #[test]
+    fn bad_input_is_an_error_naming_the_key() {
+        let path = std::env::temp_dir().join(format!("slip-bench-bad-{}.json", std::process::id()));
+        std::fs::write(&path, r#"{"mass": 1.0, "feet": []}"#).unwrap();
+        let args = PlanArgs {
+            input: path.clone(),
+            json: None,
+            variant: Variant::Paper,
+        };
+        let e = format!("{:#}", run(&args).unwrap_err());
+        assert!(e.contains("swing_foot"), "{e}");
+        let _ = std::fs::remove_file(&path);
+    }
+}
