@@ -103,7 +103,8 @@ pub struct PlannerSettings {
     /// Swing moment arm. Default [`SwingMomentArm::Corrected`].
     pub swing_moment_arm: SwingMomentArm,
     /// Optional clamp `alpha <= alpha_max` (m/s^2) followed by `beta = alpha / gamma`, as in the
-    /// authors' code (1.2 nominal, 0.5 swing re-plan). Not in the paper; default `None`.
+    /// authors' code. Not in the paper; default `None`. The same value applies to nominal plans
+    /// and swing re-plans (the authors use 1.2 and 0.5; set it per call site if needed).
     /// Margins and status are those of the clamped trajectory.
     pub alpha_max: Option<f64>,
     /// Pre-swing verification. Default [`PreSwingCheck::Report`].
