@@ -7,24 +7,17 @@
 use crate::error::ModelError;
 use crate::kinematics::base_transform;
 use crate::model::{JointKind, Model, check_vec};
-use climb_core::spatial::{Motion, Se3, exp6, log6, quat_to_xyzw};
-use nalgebra::{DVector, UnitQuaternion, Vector3};
+use climb_core::spatial::{Motion, exp6_quat, log6};
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use rand::Rng;
-
-fn write_base(x: &Se3, out: &mut DVector<f64>) {
-    let q = UnitQuaternion::from_matrix(&x.rotation);
-    let xyzw = quat_to_xyzw(&q);
-    for k in 0..3 {
-        out[k] = x.translation[k];
-    }
-    for k in 0..4 {
-        out[3 + k] = xyzw[k];
-    }
-}
 
 /// `q_out = q (+) v`: the configuration reached from `q` moving with velocity `v` for one
 /// second (scale `v` by `dt` for a time step). The quaternion of `q` need not be normalised;
 /// the output quaternion is unit, in the same hemisphere as the input one.
+///
+/// The free-flyer part is `X_WB' = X_WB exp6(v_B)` computed in closed form on the quaternion
+/// ([`climb_core::spatial::exp6_quat`]): `quat' = quat exp(w)`, `p' = p + R V(w) v`, with no
+/// rotation matrix and no matrix-to-quaternion conversion; joints `q' = q + v`. Allocation-free.
 ///
 /// # Errors
 /// Size and finiteness of `q`, `v`, `q_out` ([`ModelError::DimensionMismatch`],
@@ -44,19 +37,26 @@ pub fn integrate(
             got: q_out.len(),
         });
     }
-    let x0 = base_transform(q);
-    let nu = Motion::new(
+    let quat0 = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
+    let (dquat, dp) = exp6_quat(&Motion::new(
         Vector3::new(v[0], v[1], v[2]),
         Vector3::new(v[3], v[4], v[5]),
-    );
-    let x1 = x0 * exp6(&nu);
-    write_base(&x1, q_out);
+    ));
+    let p1 = Vector3::new(q[0], q[1], q[2]) + quat0 * dp;
+    // The product of two unit quaternions drifts from unit by rounding only; renormalise so
+    // that repeated integration cannot accumulate it.
+    let quat1 = (quat0 * dquat).into_inner();
+    let mut xyzw = [quat1.i, quat1.j, quat1.k, quat1.w];
+    let n = xyzw.iter().map(|x| x * x).sum::<f64>().sqrt();
     // Keep the quaternion in the hemisphere of the input (as Pinocchio does).
-    let dot: f64 = (3..7).map(|k| q[k] * q_out[k]).sum();
-    if dot < 0.0 {
-        for k in 3..7 {
-            q_out[k] = -q_out[k];
-        }
+    let dot: f64 = (0..4).map(|k| q[3 + k] * xyzw[k]).sum();
+    let scale = if dot < 0.0 { -1.0 / n } else { 1.0 / n };
+    xyzw.iter_mut().for_each(|x| *x *= scale);
+    for k in 0..3 {
+        q_out[k] = p1[k];
+    }
+    for k in 0..4 {
+        q_out[3 + k] = xyzw[k];
     }
     for i in 0..model.nv - 6 {
         q_out[7 + i] = q[7 + i] + v[6 + i];

@@ -33,7 +33,8 @@ pub use force::Force;
 pub use inertia::{Inertia, InertiaViolation};
 pub use motion::Motion;
 pub use quaternion::{
-    exp3, exp6, log3, log6, normalize_quat, quat_exp, quat_from_xyzw, quat_log, quat_to_xyzw,
+    exp3, exp6, exp6_quat, log3, log6, normalize_quat, quat_exp, quat_from_xyzw, quat_log,
+    quat_to_xyzw,
 };
 pub use se3::Se3;
 
