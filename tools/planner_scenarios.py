@@ -11,6 +11,17 @@ fixed origins `xyz rpy` and single-axis joints). Run from the repository root:
 
     python3 tools/planner_scenarios.py [path/to/magneto-reference.urdf]
 
+Goal-CoM study (docs/planner.md section 4.1; needs scipy and a built `slip-bench`, does not
+rewrite the files):
+
+    python3 tools/planner_scenarios.py --goal-search [path/to/slip-bench]
+
+For each hexagonal step it scans p_b over the plane parallel to the structure through
+p_a + dp/2 (offsets along the mean face normal `dn` and the horizontal tangent `y`; shifts along
+gravity change neither the static nor the planned forces) and reports the largest uniform slack
+`max t s.t. D_x x + d_x >= t` of the planner's own QP-15 rows (an LP on `D_x`, `d_x` printed by
+`slip-bench plan`), i.e. the best any p_b can do under the weighted-inverse force split.
+
 Modelling choices (documented in docs/planner.md):
 * Foot position = origin of `XX_foot_link` (pad centre); contact orientation = the foot link
   rotation re-aligned to the surface normal (minimal rotation; the passive gimbal does this).
@@ -207,7 +218,44 @@ def scenario(name, pose, leg, normals, params, step, durations, report, offsets=
         report.append(f"wrote {path} ({LABEL[swing]})")
 
 
+def goal_search(bench):
+    """Best uniform slack of QP 15 over p_b (see the module docstring)."""
+    import subprocess
+    import tempfile
+
+    from scipy.optimize import linprog
+
+    def slack(doc):
+        with tempfile.NamedTemporaryFile("w", suffix=".json") as f:
+            json.dump(doc, f)
+            f.flush()
+            out = json.loads(subprocess.run([bench, "plan", "--input", f.name],
+                                            capture_output=True, text=True, check=True).stdout)
+        D, d = np.array(out["D_x"]), np.array(out["d_x"])
+        A = np.hstack([-D, np.ones((len(d), 1))])
+        r = linprog([0, 0, 0, -1], A_ub=A, b_ub=d, bounds=[(None, None)] * 3 + [(None, 100)])
+        return r.x[3]
+
+    for swing in ORDER:
+        doc = json.load(open(f"{OUT}/hexagonal_{swing}.json"))
+        p_a, dp = np.array(doc["com_initial"]), np.array(doc["swing_displacement"])
+        base = dict(doc)
+        print(f"hexagonal_{swing}: slack at the file's p_b = {slack(base):+.3f} N")
+        for dn in (0.0, -0.01, -0.02):
+            best = max((slack(dict(doc, com_goal=(p_a + dp / 2 + [dn, y, 0.0]).tolist())), y)
+                       for y in np.arange(-0.06, 0.0605, 0.001))
+            print(f"  dn = {dn:+.3f} m, z = 0: best slack {best[0]:+.3f} N at y = {best[1]:+.3f} m")
+        half = np.linalg.norm(dp) / 2
+        best = max((slack(dict(doc, com_goal=(p_a + dp / 2 + [0.0, iy * 1e-3, half * iz / 7]).tolist())),
+                    iy, half * iz / 7) for iy in range(-30, 31) for iz in range(-7, 8))
+        print(f"  dn = 0, |y| <= 30 mm, |z| <= |dp|/2: best slack {best[0]:+.3f} N "
+              f"at y = {best[1]} mm, z = {best[2]:+.3f} m")
+
+
 def main():
+    if len(sys.argv) > 1 and sys.argv[1] == "--goal-search":
+        goal_search(sys.argv[2] if len(sys.argv) > 2 else "target/debug/slip-bench")
+        return
     report = []
     s1 = math.sin(1.0)
     c1 = math.cos(1.0)

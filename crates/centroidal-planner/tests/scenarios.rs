@@ -194,3 +194,56 @@ fn print_scenario_table() {
         }
     }
 }
+
+/// Plans the hexagonal `foot` step, with every `mu` scaled by `mu_scale`, for each goal CoM
+/// `p_b = p_a + dp / 2 + (0, y, z)` on a grid over the plane parallel to the column (normal `x`,
+/// the mean face normal): `y` in 1 mm steps over `|y| <= 30 mm`, `z` in 15 steps over
+/// `|z| <= |dp| / 2` (the body between its initial position and a full step ahead). Returns
+/// (feasible goals, all goals).
+fn hexagonal_goal_scan(foot: &str, mu_scale: f64) -> (usize, usize) {
+    let mut problem = common::load_step(&format!("hexagonal_{foot}"));
+    for f in &mut problem.feet {
+        f.mu *= mu_scale;
+    }
+    let mid = problem.com_initial + problem.swing_displacement * 0.5;
+    let half = 0.5 * problem.swing_displacement.norm();
+    let mut planner = Planner::new(PlannerSettings::default()).unwrap();
+    let (mut feasible, mut all) = (0, 0);
+    let mut p = problem.clone();
+    for iy in -30..=30 {
+        for iz in -7..=7 {
+            let dz = half * f64::from(iz) / 7.0;
+            p.com_goal = mid + nalgebra::Vector3::new(0.0, 1e-3 * f64::from(iy), dz);
+            all += 1;
+            if planner.plan(&p).unwrap().is_solved() {
+                feasible += 1;
+            }
+        }
+    }
+    (feasible, all)
+}
+
+#[test]
+fn hexagonal_bottom_steps_have_no_robust_goal_com_at_the_reference_mass() {
+    // docs/planner.md 4.1: the infeasibility of the bottom-foot steps at 6.179 kg is not an
+    // artefact of the hand-chosen p_b = p_a + dp / 4: over the whole region of goals both are
+    // feasible only on a thin ridge, which vanishes when mu is lowered by 2 %; the top steps are
+    // feasible for every goal of the region, with or without the 2 %.
+    for foot in ORDER {
+        let (feasible, all) = hexagonal_goal_scan(foot, 1.0);
+        let (robust, _) = hexagonal_goal_scan(foot, 0.98);
+        println!("{foot}: feasible at {feasible} of {all} goals, {robust} with mu x 0.98");
+        if foot == "AR" || foot == "AL" {
+            assert!(
+                feasible * 20 < all,
+                "{foot} feasible at {feasible} of {all}"
+            );
+            assert_eq!(
+                robust, 0,
+                "{foot} feasible at {robust} goals with mu x 0.98"
+            );
+        } else {
+            assert_eq!(robust, all, "{foot} with mu x 0.98: {robust} of {all}");
+        }
+    }
+}
