@@ -28,7 +28,7 @@
 //! the controller reads [`Simulator::sensors`]; [`Simulator::step2`] applies the command and
 //! integrates. [`Simulator::step_with`] does all three with a [`Controller`].
 
-use climb_core::spatial::{Force, Motion, Se3, exp6, quat_exp};
+use climb_core::spatial::{Force, Motion, Se3, quat_exp};
 use magneto_model::{
     Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
     frame_jacobian, nonlinear_effects,
@@ -955,21 +955,28 @@ impl Simulator {
             }
         }
         std::mem::swap(&mut self.warm_points, &mut self.warm_points_next);
-        // Integrate on the manifold.
-        for c in 0..nv {
-            self.tmp[c] = self.v[c] * dt;
-        }
-        integrate_free_flyer(&self.q, &self.tmp, &mut self.q_next);
-        std::mem::swap(&mut self.q, &mut self.q_next);
+        // Integrate on the manifold (closed-form quaternion exponential in
+        // `magneto_model::integrate`). The velocity is checked first so that the model's own
+        // validation can only fail on a state that has already diverged.
         let vmax = self.settings.max_velocity;
-        if self.v.iter().any(|x| !x.is_finite() || x.abs() > vmax)
-            || self.q.iter().any(|x| !x.is_finite())
-        {
+        if self.v.iter().any(|x| !x.is_finite() || x.abs() > vmax) {
             return Err(SimError::Diverged {
                 step,
                 reason: "velocity non-finite or above max_velocity",
             });
         }
+        for c in 0..nv {
+            self.tmp[c] = self.v[c] * dt;
+        }
+        if magneto_model::integrate(&self.model, &self.q, &self.tmp, &mut self.q_next).is_err()
+            || self.q_next.iter().any(|x| !x.is_finite())
+        {
+            return Err(SimError::Diverged {
+                step,
+                reason: "configuration non-finite after integration",
+            });
+        }
+        std::mem::swap(&mut self.q, &mut self.q_next);
         self.time += dt;
         self.steps += 1;
         Ok(())
@@ -1192,40 +1199,6 @@ impl Simulator {
     }
 }
 
-/// `q_out = integrate(q, dv)` for a free-flyer root (Pinocchio's convention, as
-/// `magneto_model::integrate`): `X_WB <- X_WB exp6(dv[0..6])` and joints `q += dv`. Written here
-/// with the closed-form quaternion exponential (`magneto_model::integrate` goes through a
-/// rotation matrix and nalgebra's iterative `from_matrix`, a visible cost in the step); the test
-/// `integration_matches_the_model` checks they agree.
-pub(crate) fn integrate_free_flyer(q: &DVector<f64>, dv: &DVector<f64>, q_out: &mut DVector<f64>) {
-    let w = Vector3::new(dv[3], dv[4], dv[5]);
-    let u = Vector3::new(dv[0], dv[1], dv[2]);
-    let q0 = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]));
-    let t = q0 * exp6(&Motion::new(u, w)).translation;
-    let q1 = q0 * quat_exp(&w);
-    // Renormalise and stay in the input's hemisphere.
-    let mut c = [q1.i, q1.j, q1.k, q1.w];
-    let n = c.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let sgn = if c[0] * q[3] + c[1] * q[4] + c[2] * q[5] + c[3] * q[6] < 0.0 {
-        -1.0
-    } else {
-        1.0
-    };
-    for x in &mut c {
-        *x *= sgn / n;
-    }
-    for k in 0..3 {
-        q_out[k] = q[k] + t[k];
-    }
-    q_out[3] = c[0];
-    q_out[4] = c[1];
-    q_out[5] = c[2];
-    q_out[6] = c[3];
-    for k in 7..q.len() {
-        q_out[k] = q[k] + dv[k - 1];
-    }
-}
-
 fn check_vec(what: &'static str, x: &DVector<f64>, n: usize) -> Result<(), SimError> {
     if x.len() != n {
         return Err(SimError::DimensionMismatch {
@@ -1302,19 +1275,51 @@ mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
 
+    /// The position update is semi-implicit Euler on the manifold: after every step,
+    /// `q' = magneto_model::integrate(q, v' dt)` with the *new* velocity, bit for bit; over
+    /// many steps with a tumbling base the quaternion stays unit and never flips hemisphere.
     #[test]
-    fn integration_matches_the_model() {
+    fn integration_is_the_models_with_the_new_velocity() {
         let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
         let model = Model::from_urdf_file(path).unwrap();
+        let spec = RobotSpec::magneto(&model).unwrap();
+        let mut scene = Scene::flat_ground(0.1);
+        scene.panels[0].center = [100.0, 100.0, -100.0];
+        let scene = Scene::try_from_spec(scene).unwrap();
+        let settings = SimSettings {
+            joint_limits: false,
+            ..SimSettings::default()
+        };
+        let dt = settings.dt;
+        let mut sim = Simulator::new(model.clone(), spec, scene, settings).unwrap();
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let mut a = DVector::zeros(model.nq);
-        let mut b = DVector::zeros(model.nq);
-        for _ in 0..20 {
-            let q = magneto_model::random(&model, &mut rng);
-            let dv = DVector::from_fn(model.nv, |_, _| rng.random_range(-0.5..0.5));
-            magneto_model::integrate(&model, &q, &dv, &mut a).unwrap();
-            integrate_free_flyer(&q, &dv, &mut b);
-            assert!((&a - &b).amax() < 1e-12, "{}", (&a - &b).amax());
+        let mut q = magneto_model::random(&model, &mut rng);
+        for k in 7..model.nq {
+            q[k] *= 0.3;
+        }
+        // A fast tumble (up to 6 rad/s about each axis) so that the rotation part matters.
+        let v = DVector::from_fn(model.nv, |i, _| {
+            let r: f64 = rng.random_range(-1.0..1.0);
+            if (3..6).contains(&i) { 6.0 * r } else { r }
+        });
+        sim.set_state(&q, &v).unwrap();
+        let mut hold = sim.pd_hold_here(5.0, 0.5);
+        let mut expected = DVector::zeros(model.nq);
+        for n in 0..1000 {
+            let q0 = sim.q().clone();
+            sim.step_with(&mut hold).unwrap();
+            if n % 50 == 0 {
+                let dv = sim.v() * dt;
+                magneto_model::integrate(&model, &q0, &dv, &mut expected).unwrap();
+                assert_eq!(sim.q(), &expected, "step {n}");
+            }
+            let (a, b) = (q0.rows(3, 4), sim.q().rows(3, 4));
+            assert!(
+                (b.norm() - 1.0).abs() < 1e-14,
+                "step {n}: |quat| = {}",
+                b.norm()
+            );
+            assert!(a.dot(&b) > 0.99, "step {n}: quaternion jumped");
         }
     }
 }
