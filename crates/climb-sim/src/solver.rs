@@ -32,6 +32,26 @@
 //!    `1e-14` rad. If still no root is found (a numerically degenerate block) the stick impulse
 //!    is projected on the cone (exact for an isotropic block).
 //!
+//! **Stalled solves.** Two mechanisms make plain Gauss-Seidel crawl, both met when several rim
+//! points of one rigid pad touch (their rows make `W` singular):
+//! - *null-space drift*: when `b` has a component in the null space of `W` (the gap bias of a
+//!   tilted or penetrating pad asks its rim points for normal velocities that no rigid motion
+//!   gives), every sweep adds the same increment to an internal force between the points until
+//!   one reaches its cone boundary and slides, which may take 1e5 sweeps. From sweep
+//!   [`SolverSettings::drift_after`] on, two successive equal increments trigger a jump along
+//!   the increment to the first cone boundary (the velocities barely change and every block
+//!   stays in its cone);
+//! - *slow linear convergence / cycling* between coupled sliding contacts: under-relaxation
+//!   after [`SolverSettings::relax_after`] sweeps, and from sweep
+//!   [`SolverSettings::anderson_after`] on Anderson acceleration (type II, memory 5, on the
+//!   sweep map, each block projected back on its cone), restarted whenever a sweep's change
+//!   more than doubles; at the sweep cap the iterate with the smallest sweep change is
+//!   returned.
+//!
+//! Neither acts before its sweep count, so a warm-started standing robot (1-2 sweeps) pays
+//! nothing; their fixed points are those of the plain iteration, so a converged result is
+//! exact as before.
+//!
 //! The solution is exact when the iteration has converged; [`ContactSolver::coulomb_residual`]
 //! measures the distance to the exact law (the natural-map residual in m/s), and the tests
 //! compare the result with clarabel solving the equivalent SOCP fixed point (Acary et al. 2011:
@@ -57,6 +77,12 @@ pub struct SolverSettings {
     pub relax_after: usize,
     /// Relaxation factor in `(0, 1]` used after `relax_after` sweeps (default 0.5).
     pub relaxation: f64,
+    /// Sweeps after which null-space drift is detected and extrapolated (default 5; 0 disables
+    /// it): see the module documentation.
+    pub drift_after: usize,
+    /// Sweeps after which the Gauss-Seidel map is Anderson-accelerated (default 40; 0 disables
+    /// it): see the module documentation.
+    pub anderson_after: usize,
 }
 
 impl Default for SolverSettings {
@@ -66,6 +92,8 @@ impl Default for SolverSettings {
             tolerance: 1e-10,
             relax_after: 30,
             relaxation: 0.5,
+            drift_after: 5,
+            anderson_after: 40,
         }
     }
 }
@@ -137,6 +165,51 @@ pub struct ContactSolver {
     lambda: Vec<f64>,
     u: Vec<f64>,
     inv: Vec<Matrix3<f64>>,
+    prev: Vec<f64>,
+    delta: Vec<f64>,
+    aa: Anderson,
+}
+
+/// Number of past iterates of the Anderson acceleration.
+const AA_MEMORY: usize = 5;
+
+/// Preallocated state of the Anderson acceleration (type II) of the Gauss-Seidel map.
+#[derive(Debug, Clone)]
+struct Anderson {
+    /// Iterate before the current sweep.
+    x: Vec<f64>,
+    /// Previous residual `f = G(x) - x` and map value `G(x)`.
+    f_prev: Vec<f64>,
+    g_prev: Vec<f64>,
+    /// Ring buffers of `AA_MEMORY` differences of `f` and of `G`, column-major `capacity` each.
+    df: Vec<f64>,
+    dg: Vec<f64>,
+    /// Valid columns, next column to write, whether `f_prev` is valid.
+    len: usize,
+    next: usize,
+    started: bool,
+    /// Iterate with the smallest sweep change since acceleration started, and that change.
+    best: Vec<f64>,
+    best_change: f64,
+    last_change: f64,
+}
+
+impl Anderson {
+    fn with_capacity(capacity: usize) -> Self {
+        Self {
+            x: vec![0.0; capacity],
+            f_prev: vec![0.0; capacity],
+            g_prev: vec![0.0; capacity],
+            df: vec![0.0; capacity * AA_MEMORY],
+            dg: vec![0.0; capacity * AA_MEMORY],
+            len: 0,
+            next: 0,
+            started: false,
+            best: vec![0.0; capacity],
+            best_change: f64::INFINITY,
+            last_change: f64::INFINITY,
+        }
+    }
 }
 
 impl ContactSolver {
@@ -152,6 +225,9 @@ impl ContactSolver {
             lambda: vec![0.0; capacity],
             u: vec![0.0; capacity],
             inv: vec![Matrix3::zeros(); capacity],
+            prev: vec![0.0; capacity],
+            delta: vec![0.0; capacity],
+            aa: Anderson::with_capacity(capacity),
         }
     }
 
@@ -276,9 +352,24 @@ impl ContactSolver {
             iterations: settings.max_iterations,
             change: f64::INFINITY,
         };
+        let mut steady = 0usize;
+        if settings.drift_after > 0 {
+            self.prev[..m].copy_from_slice(&self.lambda[..m]);
+            self.delta[..m].fill(0.0);
+        }
+        self.aa.len = 0;
+        self.aa.next = 0;
+        self.aa.started = false;
+        self.aa.best_change = f64::INFINITY;
+        self.aa.last_change = f64::INFINITY;
         for it in 1..=settings.max_iterations {
+            let use_aa = settings.anderson_after > 0 && it >= settings.anderson_after;
+            if use_aa {
+                self.aa.x[..m].copy_from_slice(&self.lambda[..m]);
+            }
             let mut change: f64 = 0.0;
-            for bi in 0..self.blocks.len() {
+            let nb = self.blocks.len();
+            for bi in 0..nb {
                 let Block { start: s, kind } = self.blocks[bi];
                 match kind {
                     BlockKind::Contact { mu } => {
@@ -328,15 +419,222 @@ impl ContactSolver {
                 status = SolveStatus::Converged { iterations: it };
                 break;
             }
+            if settings.drift_after > 0 && it >= settings.drift_after {
+                steady = self.drift_step(steady);
+            }
+            if use_aa {
+                if change < self.aa.best_change {
+                    self.aa.best_change = change;
+                    self.aa.best[..m].copy_from_slice(&self.lambda[..m]);
+                }
+                if change > 2.0 * self.aa.last_change {
+                    // The extrapolation made things worse: restart from plain sweeps.
+                    self.aa.len = 0;
+                    self.aa.next = 0;
+                    self.aa.started = false;
+                } else {
+                    self.anderson_step();
+                }
+                self.aa.last_change = change;
+            }
             status = SolveStatus::MaxIterations {
                 iterations: it,
                 change,
             };
         }
+        if let SolveStatus::MaxIterations { change, .. } = status {
+            if self.aa.best_change < change {
+                self.lambda[..m].copy_from_slice(&self.aa.best[..m]);
+                status = SolveStatus::MaxIterations {
+                    iterations: settings.max_iterations,
+                    change: self.aa.best_change,
+                };
+            }
+        }
         for k in 0..m {
             self.u[k] = self.row_dot(k);
         }
         status
+    }
+
+    /// Null-space drift extrapolation, called after a sweep that did not converge; `steady` is
+    /// the number of consecutive sweeps with the same impulse increment so far, the return value
+    /// its new value.
+    ///
+    /// When `W` is singular (rim points of one rigid pad) and `b` has a component in its null
+    /// space (the gap bias of a tilted pad asks for velocities no rigid motion has), Gauss-Seidel
+    /// drifts: every sweep adds the same increment `delta` (an internal force between rim points,
+    /// `W delta ~ 0`) until a contact reaches its cone boundary and slides, which can take 1e5
+    /// sweeps. Once two successive increments agree to 1e-3 relative, the impulses jump along
+    /// `delta` to the first cone boundary (or to 1e4 increments if no cone bounds the drift):
+    /// the velocities `u` barely change, every block stays in its cone, and the iteration
+    /// resumes from the state it was crawling towards.
+    fn drift_step(&mut self, steady: usize) -> usize {
+        let m = self.m;
+        let mut dmax: f64 = 0.0;
+        let mut diff: f64 = 0.0;
+        for k in 0..m {
+            let d = self.lambda[k] - self.prev[k];
+            diff = diff.max((d - self.delta[k]).abs());
+            dmax = dmax.max(d.abs());
+            self.delta[k] = d;
+            self.prev[k] = self.lambda[k];
+        }
+        if dmax == 0.0 || diff > 1e-3 * dmax {
+            return 0;
+        }
+        if steady < 1 {
+            return steady + 1;
+        }
+        // Largest step t in [0, T] keeping every block admissible (bisection per block on the
+        // interval {t : lambda + t delta in K}, which contains 0).
+        const T: f64 = 1e4;
+        let mut t_max = T;
+        for blk in &self.blocks {
+            let s = blk.start;
+            let n = blk.kind.rows();
+            if self.delta[s..s + n].iter().all(|d| d.abs() <= 1e-12 * dmax) {
+                // Not drifting: the jump leaves this block where it is.
+                continue;
+            }
+            let inside = |t: f64| -> bool {
+                match blk.kind {
+                    BlockKind::Contact { mu } => {
+                        let x = self.lambda[s] + t * self.delta[s];
+                        let y = self.lambda[s + 1] + t * self.delta[s + 1];
+                        let z = self.lambda[s + 2] + t * self.delta[s + 2];
+                        // Relative slack: a sliding block is on the boundary up to rounding.
+                        (x * x + y * y).sqrt() <= mu * z * (1.0 + 1e-12)
+                    }
+                    BlockKind::Unilateral => self.lambda[s] + t * self.delta[s] >= 0.0,
+                }
+            };
+            if inside(t_max) {
+                continue;
+            }
+            if !inside(0.0) {
+                // Already on the boundary (sliding): the drift leaves it at once.
+                if blk.kind != BlockKind::Unilateral || self.delta[s] < 0.0 {
+                    t_max = 0.0;
+                    break;
+                }
+            }
+            let (mut lo, mut hi) = (0.0, t_max);
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if inside(mid) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            t_max = lo;
+        }
+        if t_max <= 1.0 {
+            return 0;
+        }
+        for blk in &self.blocks {
+            let s = blk.start;
+            match blk.kind {
+                BlockKind::Contact { mu } => {
+                    let x = Vector3::new(
+                        self.lambda[s] + t_max * self.delta[s],
+                        self.lambda[s + 1] + t_max * self.delta[s + 1],
+                        self.lambda[s + 2] + t_max * self.delta[s + 2],
+                    );
+                    let p = project_cone(&x, mu);
+                    self.lambda[s] = p.x;
+                    self.lambda[s + 1] = p.y;
+                    self.lambda[s + 2] = p.z;
+                }
+                BlockKind::Unilateral => {
+                    self.lambda[s] = (self.lambda[s] + t_max * self.delta[s]).max(0.0);
+                }
+            }
+        }
+        for k in 0..m {
+            self.prev[k] = self.lambda[k];
+            self.delta[k] = 0.0;
+        }
+        0
+    }
+
+    /// One Anderson (type II) step after a sweep: `self.lambda` holds `g = G(x)`, `aa.x` holds
+    /// `x`. Replaces `lambda` by `g - dG gamma` with `gamma` the least-squares fit of the
+    /// residual `f = g - x` by the stored residual differences `dF`, then projects every block on
+    /// its cone (so the iterate stays admissible).
+    fn anderson_step(&mut self) {
+        let m = self.m;
+        let cap = self.capacity;
+        let aa = &mut self.aa;
+        let mut fnorm2 = 0.0;
+        if aa.started {
+            let c = aa.next;
+            for k in 0..m {
+                let f = self.lambda[k] - aa.x[k];
+                fnorm2 += f * f;
+                aa.df[c * cap + k] = f - aa.f_prev[k];
+                aa.dg[c * cap + k] = self.lambda[k] - aa.g_prev[k];
+            }
+            aa.next = (c + 1) % AA_MEMORY;
+            aa.len = (aa.len + 1).min(AA_MEMORY);
+        }
+        for k in 0..m {
+            aa.f_prev[k] = self.lambda[k] - aa.x[k];
+            aa.g_prev[k] = self.lambda[k];
+        }
+        aa.started = true;
+        let n = aa.len;
+        if n == 0 || fnorm2 == 0.0 {
+            return;
+        }
+        let mut h = nalgebra::SMatrix::<f64, AA_MEMORY, AA_MEMORY>::identity();
+        let mut rhs = nalgebra::SVector::<f64, AA_MEMORY>::zeros();
+        let mut scale: f64 = 0.0;
+        for i in 0..n {
+            let di = &aa.df[i * cap..i * cap + m];
+            for j in 0..=i {
+                let dj = &aa.df[j * cap..j * cap + m];
+                let v = dot(di, dj);
+                h[(i, j)] = v;
+                h[(j, i)] = v;
+            }
+            scale = scale.max(h[(i, i)]);
+            rhs[i] = dot(di, &aa.f_prev[..m]);
+        }
+        if scale <= 0.0 {
+            return;
+        }
+        for i in 0..n {
+            h[(i, i)] += 1e-10 * scale;
+        }
+        let Some(ch) = h.cholesky() else {
+            return;
+        };
+        let gamma = ch.solve(&rhs);
+        if !gamma.iter().all(|g| g.is_finite()) {
+            return;
+        }
+        for k in 0..m {
+            let mut corr = 0.0;
+            for i in 0..n {
+                corr += aa.dg[i * cap + k] * gamma[i];
+            }
+            self.lambda[k] -= corr;
+        }
+        for blk in &self.blocks {
+            let s = blk.start;
+            match blk.kind {
+                BlockKind::Contact { mu } => {
+                    let x = Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
+                    let p = project_cone(&x, mu);
+                    self.lambda[s] = p.x;
+                    self.lambda[s + 1] = p.y;
+                    self.lambda[s + 2] = p.z;
+                }
+                BlockKind::Unilateral => self.lambda[s] = self.lambda[s].max(0.0),
+            }
+        }
     }
 
     /// Distance of the current `(lambda, u)` to the exact law, m/s: the largest natural-map

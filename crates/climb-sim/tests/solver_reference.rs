@@ -197,3 +197,89 @@ fn solve_does_not_allocate() {
     });
     assert_eq!(info.count_total, 0);
 }
+
+/// Two rim points of one rigid pad (`W` of rank 5) whose free velocity `b` has a component in
+/// the null space of `W` (a tilted pad whose gap bias asks the two points to close different
+/// gaps, which no rigid motion does exactly): plain Gauss-Seidel drifts along the null space
+/// (an internal force between the points growing by the same increment every sweep) and
+/// stalls at the sweep cap; with the drift extrapolation and Anderson acceleration it reaches
+/// the exact law.
+#[test]
+fn null_space_drift_of_a_rigid_pad_converges() {
+    let mass = 2.0;
+    let inertia = [0.01, 0.02, 0.015];
+    let points = [[0.025, 0.0, -0.05], [-0.025, 0.0, -0.048]];
+    // J_i = [I3 | -[p_i]x] (point velocity v + w x p_i, world frame = contact frame).
+    let mut J = DMatrix::<f64>::zeros(6, 6);
+    for (i, p) in points.iter().enumerate() {
+        for a in 0..3 {
+            J[(3 * i + a, a)] = 1.0;
+        }
+        let skew = [[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]];
+        for a in 0..3 {
+            for c in 0..3 {
+                J[(3 * i + a, 3 + c)] = -skew[a][c];
+            }
+        }
+    }
+    let Minv = DMatrix::from_diagonal(&DVector::from_vec(vec![
+        1.0 / mass,
+        1.0 / mass,
+        1.0 / mass,
+        1.0 / inertia[0],
+        1.0 / inertia[1],
+        1.0 / inertia[2],
+    ]));
+    let W = &J * &Minv * J.transpose();
+    let v0 = DVector::from_vec(vec![0.02, -0.01, -0.3, 0.1, -0.2, 0.05]);
+    let dt = 1e-3;
+    let mut b = &J * &v0;
+    b[5] += 2e-6 / dt; // the second point is 2 um above the panel
+    let mu = [0.8, 0.8];
+    let eig = W.clone().symmetric_eigen();
+    let (k0, _) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|a, c| a.1.total_cmp(c.1))
+        .unwrap();
+    let null_b = eig.eigenvectors.column(k0).dot(&b);
+    assert!(
+        eig.eigenvalues[k0].abs() < 1e-12 && null_b.abs() > 1e-6,
+        "{null_b}"
+    );
+    let run = |settings: SolverSettings| {
+        let mut s = ContactSolver::with_capacity(6);
+        for &mu_c in &mu {
+            s.push(BlockKind::Contact { mu: mu_c }).unwrap();
+        }
+        for i in 0..6 {
+            for j in 0..6 {
+                s.w_mut()[i * 6 + j] = W[(i, j)];
+            }
+            s.b_mut()[i] = b[i];
+        }
+        let st = s.solve(&settings);
+        (st, s.coulomb_residual())
+    };
+    let plain = run(SolverSettings {
+        drift_after: 0,
+        anderson_after: 0,
+        ..SolverSettings::default()
+    });
+    let accelerated = run(SolverSettings::default());
+    println!(
+        "null-space part of b {null_b:.2e} m/s; plain GS {plain:?}; accelerated {accelerated:?}"
+    );
+    // The scenario exercises the stall ...
+    assert!(
+        matches!(plain.0, SolveStatus::MaxIterations { .. }) && plain.1 > 1e-6,
+        "{plain:?}"
+    );
+    // ... which the accelerated solver resolves.
+    assert!(
+        matches!(accelerated.0, SolveStatus::Converged { .. }),
+        "{accelerated:?}"
+    );
+    assert!(accelerated.1 < 1e-9, "{accelerated:?}");
+}
