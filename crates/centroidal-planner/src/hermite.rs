@@ -1,7 +1,10 @@
 //! One cubic Hermite piece of the CoM trajectory (appendix 8.1).
 //!
-//! A private, allocation-free copy: `climb_core::spline` was not available when this crate was
-//! written; the formulas are those of appendix 8.1.
+//! A private, allocation-free copy of `climb_core::spline::HermitePiece<3>` with the same
+//! formulas, kept on purpose: the core type validates its 13 inputs and returns a `Result` on
+//! every construction, which costs about 350 instructions per plan (+2.1 %, callgrind on
+//! `examples/plan_loop`, docs/planner.md section 5) on a path whose knots are finite by
+//! construction; it also has no start time nor monomial form, which the margins need.
 
 use nalgebra::Vector3;
 

@@ -9,6 +9,7 @@ use crate::phase::{Phase, PhaseSet, friction_pyramid};
 use crate::plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus, piece_margins};
 use crate::problem::StepProblem;
 use crate::qp3::{self, Qp3Status};
+use climb_core::quadratic::Quadratic;
 
 /// `gamma* = alpha / beta` of eq. 11: the negative root of
 /// `1/2 T2^2 g^2 + T3 (T2 + T3) g - 1/2 T3^2 = 0`, which minimises the largest distance between
@@ -33,19 +34,15 @@ fn swing_quadratic(gamma: f64, t2: f64, t3: f64, k: f64) -> (f64, f64, f64) {
     )
 }
 
-/// Exact bounds of `a t^2 + b t + c` on `[0, T]`. Private copy of what
-/// `climb_core::quadratic` provides (not available when this was written).
-fn quadratic_bounds(a: f64, b: f64, c: f64, t_end: f64) -> (f64, f64) {
-    let f = |t: f64| (a * t + b) * t + c;
-    let (mut lo, mut hi) = (f(0.0).min(f(t_end)), f(0.0).max(f(t_end)));
-    if a != 0.0 {
-        let tv = -b / (2.0 * a);
-        if tv > 0.0 && tv < t_end {
-            lo = lo.min(f(tv));
-            hi = hi.max(f(tv));
-        }
+/// Exact bounds `(min, max)` of `a t^2 + b t + c` on `[0, T]` (Proposition 1's `f_min`,
+/// `f_max`), by `climb_core::quadratic` (ends and interior vertex, allocation-free).
+fn quadratic_bounds(a: f64, b: f64, c: f64, t_end: f64) -> Result<(f64, f64), PlannerError> {
+    match Quadratic::new(a, b, c).bounds(t_end) {
+        Ok(q) => Ok((q.min, q.max)),
+        Err(_) => Err(PlannerError::NonFinite {
+            what: "the swing function f_s(t) (durations)".to_string(),
+        }),
     }
-    (lo, hi)
 }
 
 /// How the swing-phase LMI 12 is reduced to finitely many rows (PAPER-NOTES 2.6).
@@ -390,7 +387,7 @@ impl Planner {
         let mut fs = [0.0; 3];
         let n_fs = match s.swing_bounds {
             SwingBounds::Exact => {
-                let (lo, hi) = quadratic_bounds(qa, qb, qc, t2);
+                let (lo, hi) = quadratic_bounds(qa, qb, qc, t2)?;
                 fs[0] = lo;
                 fs[1] = hi;
                 2
@@ -409,7 +406,7 @@ impl Planner {
             }
         };
         let (ta, tb, tc) = swing_quadratic(gamma, t2, t3, 2.0);
-        let fs_true = quadratic_bounds(ta, tb, tc, t2);
+        let fs_true = quadratic_bounds(ta, tb, tc, t2)?;
         let ff = [0.0, t3 * t3];
 
         self.rows.clear();
