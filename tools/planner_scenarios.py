@@ -20,7 +20,8 @@ For each hexagonal step it scans p_b over the plane parallel to the structure th
 p_a + dp/2 (offsets along the mean face normal `dn` and the horizontal tangent `y`; shifts along
 gravity change neither the static nor the planned forces) and reports the largest uniform slack
 `max t s.t. D_x x + d_x >= t` of the planner's own QP-15 rows (an LP on `D_x`, `d_x` printed by
-`slip-bench plan`), i.e. the best any p_b can do under the weighted-inverse force split.
+`slip-bench plan`), i.e. the best any p_b can do under the weighted-inverse force split; then
+the same slack at the file's p_b for other splits of the 0.8 s horizon (T2 = 0.30 s, T3 varied).
 
 Modelling choices (documented in docs/planner.md):
 * Foot position = origin of `XX_foot_link` (pad centre); contact orientation = the foot link
@@ -250,6 +251,13 @@ def goal_search(bench):
                     iy, half * iz / 7) for iy in range(-30, 31) for iz in range(-7, 8))
         print(f"  dn = 0, |y| <= 30 mm, |z| <= |dp|/2: best slack {best[0]:+.3f} N "
               f"at y = {best[1]} mm, z = {best[2]:+.3f} m")
+    # the split of the 0.8 s horizon: T2 = 0.30 s (Tt1 + Ts of both scripts), T3 varied, T1 the rest
+    for t3 in np.arange(0.10, 0.451, 0.05):
+        row = []
+        for swing in ORDER:
+            doc = json.load(open(f"{OUT}/hexagonal_{swing}.json"))
+            row.append(f"{swing} {slack(dict(doc, durations=[0.5 - t3, 0.30, t3])):+.2f}")
+        print(f"durations [{0.5 - t3:.2f}, 0.30, {t3:.2f}], file's p_b: slack " + ", ".join(row))
 
 
 def main():
