@@ -120,8 +120,8 @@ fn random_episodes_never_produce_nan() {
         "{diverged} of 200 episodes reported divergence; solver: max {max_sweeps} sweeps when converged, {capped} of 10000 solves hit the cap (worst residual then {worst_capped:.1e} m/s)"
     );
     assert_eq!(diverged, 0);
-    // Plain Gauss-Seidel capped 516 of these solves (worst residual 1.4e-2 m/s); with the
-    // null-space drift extrapolation and Anderson acceleration 316 (1.2e-2 m/s).
+    // Plain Gauss-Seidel capped 516 of these solves (worst residual 1.3e-2 m/s); with the
+    // null-space drift extrapolation and Anderson acceleration 320 (1.2e-2 m/s).
     assert!(capped <= 450, "{capped} solves hit the sweep cap");
     assert!(worst_capped < 5e-2, "{worst_capped}");
 }
