@@ -48,6 +48,11 @@ mod problem;
 mod qp3;
 
 pub use error::PlannerError;
+
+/// The README's quick start, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
 pub use hermite::HermitePiece;
 pub use output::PlanOutput;
 pub use phase::{Phase, friction_pyramid};
