@@ -6,11 +6,25 @@ fn asset(p: &str) -> String {
     format!("{}/../../assets/{p}", env!("CARGO_MANIFEST_DIR"))
 }
 
-const REFERENCE: &str = "/work/shared/reference/magneto-reference.urdf";
-const HEXA_REFERENCE: &str = "/work/shared/reference/magneto-hexa-reference.urdf";
+const REFERENCE: &str = "magneto-reference.urdf";
+const HEXA_REFERENCE: &str = "magneto-hexa-reference.urdf";
+
+/// The reference files live in `shared/reference/` beside the repository (CI lays a copy of
+/// `shared/` next to its clone); `/work/shared` is the developers' location.
+fn reference_path(name: &str) -> String {
+    let beside = format!(
+        "{}/../../../shared/reference/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    if std::path::Path::new(&beside).exists() {
+        beside
+    } else {
+        format!("/work/shared/reference/{name}")
+    }
+}
 
 fn reference_text() -> Option<String> {
-    std::fs::read_to_string(REFERENCE).ok()
+    std::fs::read_to_string(reference_path(REFERENCE)).ok()
 }
 
 #[test]
@@ -104,7 +118,7 @@ fn hexapod_loads() {
     let feet: Vec<&str> = spec.feet.iter().map(|f| f.name.as_str()).collect();
     assert_eq!(feet, ["AL", "AR", "BL", "BR", "CL", "CR"]);
     assert_eq!(spec.actuated.len(), 18);
-    if let Ok(text) = std::fs::read_to_string(HEXA_REFERENCE) {
+    if let Ok(text) = std::fs::read_to_string(reference_path(HEXA_REFERENCE)) {
         let opts = UrdfOptions {
             root_link: Some("base_link".into()),
             ..UrdfOptions::default()
