@@ -70,6 +70,29 @@ pub enum LoadWarning {
     },
 }
 
+impl std::fmt::Display for LoadWarning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NegligibleBody {
+                link,
+                mass,
+                violation,
+            } => write!(
+                f,
+                "link `{link}` ({mass:e} kg) is below the negligible-mass threshold and its \
+                 inertia is non-physical ({violation}); kept exactly as written"
+            ),
+            Self::DroppedAncestors { joints } => {
+                write!(
+                    f,
+                    "dropped the joints above the root link: {}",
+                    joints.join(", ")
+                )
+            }
+        }
+    }
+}
+
 /// A named frame rigidly attached to a joint's body: every URDF link (including links merged
 /// through fixed joints) is a frame.
 #[derive(Debug, Clone, PartialEq)]

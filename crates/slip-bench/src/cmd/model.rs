@@ -181,7 +181,7 @@ fn print_summary(
         writeln!(out, "feet: {}", names.join(", "))?;
     }
     for w in &model.warnings {
-        writeln!(out, "note: {w:?}")?;
+        writeln!(out, "note: {w}")?;
     }
     Ok(())
 }
