@@ -117,6 +117,36 @@ impl Default for PhaseDurations {
 }
 
 impl ClimbPlan {
+    /// Resets the plan for a new solve of `problem` and builds the swing and post-swing
+    /// contact sets, with moments taken about `r_swing` and `r_post` (m, in `W`).
+    ///
+    /// # Errors
+    /// [`crate::PlannerError::DegenerateContacts`] naming the phase whose contact set cannot
+    /// carry a general wrench.
+    pub(crate) fn reset_for(
+        &mut self,
+        kind: PlanKind,
+        problem: &crate::StepProblem,
+        gamma: f64,
+        r_swing: Vector3<f64>,
+        r_post: Vector3<f64>,
+    ) -> Result<(), crate::PlannerError> {
+        self.kind = kind;
+        self.mass = problem.mass;
+        self.gravity = problem.gravity;
+        self.durations = problem.durations;
+        self.gamma = gamma;
+        self.margins.clear();
+        self.margins.resize(problem.feet.len(), [None; 3]);
+        self.phases[0].active = false;
+        for (k, phase, r) in [(1, Phase::Swing, r_swing), (2, Phase::PostSwing, r_post)] {
+            if !self.phases[k].compute(problem, phase, r) {
+                return Err(crate::PlannerError::DegenerateContacts { phase });
+            }
+        }
+        Ok(())
+    }
+
     /// Solved or infeasible (with the foot, phase and violation).
     #[must_use]
     pub fn status(&self) -> PlanStatus {

@@ -356,27 +356,9 @@ impl Planner {
         let gmat = g.cross_matrix();
         let p_b = problem.com_goal;
         let gamma = gamma_star(t2, t3);
-        let n = problem.feet.len();
 
         let plan = &mut self.plan;
-        plan.kind = kind;
-        plan.mass = m;
-        plan.gravity = g;
-        plan.durations = dur;
-        plan.gamma = gamma;
-        plan.margins.clear();
-        plan.margins.resize(n, [None; 3]);
-        plan.phases[0].active = false;
-        if !plan.phases[1].compute(problem, Phase::Swing, p_b) {
-            return Err(PlannerError::DegenerateContacts {
-                phase: Phase::Swing,
-            });
-        }
-        if !plan.phases[2].compute(problem, Phase::PostSwing, p_b) {
-            return Err(PlannerError::DegenerateContacts {
-                phase: Phase::PostSwing,
-            });
-        }
+        plan.reset_for(kind, problem, gamma, p_b, p_b)?;
 
         // f_s samples (Proposition 1) and the true range for the margins
         let k_arm = match s.swing_moment_arm {
@@ -614,28 +596,10 @@ impl Planner {
         let g = problem.gravity;
         let gm = g.cross_matrix();
         let p_b = problem.com_goal;
-        let n = problem.feet.len();
         let t2p = t2 - t_now;
 
         let plan = &mut self.plan;
-        plan.kind = PlanKind::SwingReplan { t_now };
-        plan.mass = m;
-        plan.gravity = g;
-        plan.durations = dur;
-        plan.gamma = 0.0;
-        plan.margins.clear();
-        plan.margins.resize(n, [None; 3]);
-        plan.phases[0].active = false;
-        if !plan.phases[1].compute(problem, Phase::Swing, p_now) {
-            return Err(PlannerError::DegenerateContacts {
-                phase: Phase::Swing,
-            });
-        }
-        if !plan.phases[2].compute(problem, Phase::PostSwing, p_b) {
-            return Err(PlannerError::DegenerateContacts {
-                phase: Phase::PostSwing,
-            });
-        }
+        plan.reset_for(PlanKind::SwingReplan { t_now }, problem, 0.0, p_now, p_b)?;
         self.rows.clear();
         self.offs.clear();
         self.tags.clear();

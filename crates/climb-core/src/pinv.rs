@@ -198,7 +198,7 @@ pub fn damped_pinv_into(
     let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
     let lam2 = settings.damping * settings.damping;
     // out = V diag(gain) U^T, as one matrix product of V with the gain-scaled U.
-    let (m, n) = (ws.m, ws.n);
+    let m = ws.m;
     for i in 0..k {
         let si = ws.s[(i, 0)];
         let gain = if lam2 > 0.0 {
@@ -220,7 +220,6 @@ pub fn damped_pinv_into(
         1.0,
         Par::Seq,
     );
-    let _ = n;
     Ok(())
 }
 
