@@ -284,15 +284,22 @@ fn ours(midpoint: bool, dt: f64) -> &'static [Outcome] {
         1
     };
     RUNS[2 * usize::from(midpoint) + half].get_or_init(|| {
+        // One thread per state: the runs are independent and this file's wall time is theirs.
         let r = reference();
-        r.cases
-            .iter()
-            .map(|c| {
-                let mut sim = free_sim_with(0.0, dt, midpoint);
-                let (q, v) = c.state0();
-                measure(&mut sim, &q, &v, r.duration, &SNAPSHOTS)
-            })
-            .collect()
+        std::thread::scope(|s| {
+            let handles: Vec<_> = r
+                .cases
+                .iter()
+                .map(|c| {
+                    s.spawn(move || {
+                        let mut sim = free_sim_with(0.0, dt, midpoint);
+                        let (q, v) = c.state0();
+                        measure(&mut sim, &q, &v, r.duration, &SNAPSHOTS)
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        })
     })
 }
 
@@ -357,7 +364,7 @@ fn fixture_states_and_measures_are_ours() {
             .to_vector();
         let h_ref = DVector::from_column_slice(&c.momentum0);
         assert!(
-            (&h - &h_ref).norm() <= 1e-12 * h_ref.norm(),
+            h.metric_distance(&h_ref) <= 1e-12 * h_ref.norm(),
             "seed {}: h_G0 {h} vs Pinocchio {h_ref}",
             c.seed
         );
@@ -480,8 +487,8 @@ fn semi_implicit_euler_converges_at_first_order_to_rk4() {
 
 /// Whatever `SimSettings::default()` uses, and each of the two schemes explicitly: on every
 /// fixture state the simulator drifts no more than Pinocchio's semi-implicit Euler at the same
-/// step (the "as well as its integrator allows"), and halving the step halves the
-/// drift (both schemes are first order).
+/// step, at 1 ms and at 0.5 ms (the "as well as its integrator allows"), and halving
+/// the step halves the drift (both schemes are first order).
 #[test]
 fn default_integrator_drifts_no_more_than_semi_implicit_euler() {
     let r = reference();
@@ -528,6 +535,17 @@ fn default_integrator_drifts_no_more_than_semi_implicit_euler() {
                 c.seed,
                 o.momentum,
                 euler.momentum_drift
+            );
+            let euler2 = c.run("euler_0.5ms");
+            assert!(
+                o2.energy <= euler2.energy_drift * (1.0 + 1e-6)
+                    && o2.momentum <= euler2.momentum_drift * (1.0 + 1e-6),
+                "{label}, seed {}, dt 0.5 ms: drifts {} {} > Euler's {} {}",
+                c.seed,
+                o2.energy,
+                o2.momentum,
+                euler2.energy_drift,
+                euler2.momentum_drift
             );
             assert!(
                 (1.5..2.6).contains(&re),
