@@ -19,8 +19,11 @@
 //! Constraints are imposed on the end-of-step velocity with a position bias: for a rim point
 //! (or joint limit) at signed gap `phi`, the normal velocity must satisfy
 //! `u_n >= -phi / dt` if `phi >= 0` (speculative contact: an approaching point may close the gap
-//! exactly, never cross it) and `u_n >= -beta phi / dt` if `phi < 0` (penetration from
-//! rotation/linearisation is removed at rate `beta` per step, default 0.2). Nothing is soft: no
+//! exactly, never cross it) and `u_n >= -beta (phi + slop) / dt` if `phi < -slop` (penetration
+//! from rotation/linearisation is removed at rate `beta` per step, default 0.2). The rim points
+//! of one pad get these biases through one rigid correction twist fitted to them (see
+//! `Simulator::pad_biases`), so the bias vector lies in the range of the pad's rigid motion and
+//! the contact problem has no component of `b` in the null space of `W`. Nothing is soft: no
 //! compliance, no regularisation.
 //!
 //! # Split step (MuJoCo style)
@@ -203,6 +206,13 @@ pub struct Simulator {
     jc_lin: Vec<Vector3<f64>>,
     jc_ang: Vec<Vector3<f64>>,
     jc_panel: Vec<usize>,
+    /// Stabilisation bias of each active point in `C` (m/s): the velocity, at the point, of the
+    /// rigid pad correction twist fitted to the per-point gap biases (see
+    /// `Simulator::pad_biases`).
+    bias_C: Vec<Vector3<f64>>,
+    /// Signed gap (m) and own normal bias (m/s) of each active point.
+    point_gap: Vec<f64>,
+    point_own_bias: Vec<f64>,
     warm_points: Vec<Option<(usize, Vector3<f64>)>>,
     warm_points_next: Vec<Option<(usize, Vector3<f64>)>>,
     warm_limits: Vec<[f64; 2]>,
@@ -436,6 +446,9 @@ impl Simulator {
             lcp,
             lpack,
             paths,
+            bias_C: vec![Vector3::zeros(); nf * np],
+            point_gap: vec![0.0; nf * np],
+            point_own_bias: vec![0.0; nf * np],
             warm_points: vec![None; nf * np],
             warm_points_next: vec![None; nf * np],
             warm_limits: vec![[0.0; 2]; model.nv],
@@ -1015,6 +1028,7 @@ impl Simulator {
         if m == 0 {
             return;
         }
+        self.pad_biases();
         // Packed Y rows (L^-T J^T on each row's path) and b = J v_free + bias.
         self.lpack_valid.iter_mut().for_each(|v| *v = false);
         self.jc_panel.iter_mut().for_each(|v| *v = usize::MAX);
@@ -1037,18 +1051,7 @@ impl Simulator {
             }
             // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C.
             let r_C = p.R_WC.transpose() * p.r_WFP;
-            let panel = &self.scene.panels[p.panel];
-            let x = self.x_WF[p.foot];
-            let phi = panel.signed_distance(&(x.translation + p.r_WFP));
-            let slop = self.settings.penetration_slop;
-            let bias = if phi >= 0.0 {
-                phi / dt
-            } else if phi > -slop {
-                0.0
-            } else {
-                beta * (phi + slop) / dt
-            };
-            let mut b3 = Vector3::new(0.0, 0.0, bias);
+            let mut b3 = self.bias_C[pi];
             for (k, &c) in path.iter().enumerate() {
                 let col = self.jc_lin[p.foot * pm + k] + self.jc_ang[p.foot * pm + k].cross(&r_C);
                 b3 += col * self.v_free[c];
@@ -1109,6 +1112,100 @@ impl Simulator {
                 let d = crate::solver::dot(&yi[..l], &yj[..l]);
                 w[i * m + j] = d;
                 w[j * m + i] = d;
+            }
+        }
+    }
+
+    /// Stabilisation bias of every active point, consistent with a rigid pad.
+    ///
+    /// Each point first gets its own normal bias from its signed gap `phi` (m):
+    /// `beta_i = phi / dt` if `phi >= 0` (speculative contact), `0` if `-slop < phi < 0`,
+    /// `beta (phi + slop) / dt` below. Per point these values generally ask the rim points of one
+    /// rigid pad for velocities no rigid motion gives (a tilted pad's rim points sit at
+    /// different heights, so rotating it to close their gaps also moves them tangentially),
+    /// which puts part of `b` in the null space of the pad's singular Delassus block and makes
+    /// Gauss-Seidel drift. So, per pad and panel, the normal biases are fitted (least squares)
+    /// by an affine field `beta(rho) = a + c . rho` of the in-plane position `rho` of the rim
+    /// point relative to the pad centre (exact for up to 3 points, or whenever the points are
+    /// on one branch of the law above, since the gaps of a planar pad are affine in `rho`), and
+    /// the bias of each point is the velocity at the point of the rigid twist that realises
+    /// this field: translation `a` along `z_C` plus rotation `c x z_C` about an axis in the panel
+    /// plane below the pad centre. At a point of gap `phi_i` that is `(-phi_i c, a + c . rho_i)`
+    /// in `C`: a point touching the panel gets no tangential bias, and the bias vector of the pad
+    /// is in the range of its rigid motion. If the fit raises a speculative point's bias above
+    /// `phi / dt` (4 or more points straddling the branches) the field is lowered by the excess,
+    /// so an approaching point still closes its gap at most exactly.
+    fn pad_biases(&mut self) {
+        let dt = self.settings.dt;
+        let beta = self.settings.baumgarte;
+        let slop = self.settings.penetration_slop;
+        let n = self.points.len();
+        for pi in 0..n {
+            let p = self.points[pi];
+            let x = self.x_WF[p.foot];
+            let phi = self.scene.panels[p.panel].signed_distance(&(x.translation + p.r_WFP));
+            self.point_gap[pi] = phi;
+            self.point_own_bias[pi] = if phi >= 0.0 {
+                phi / dt
+            } else if phi > -slop {
+                0.0
+            } else {
+                beta * (phi + slop) / dt
+            };
+        }
+        for pi in 0..n {
+            let key = |p: &ActivePoint| (p.foot, p.panel);
+            if self.points[..pi]
+                .iter()
+                .any(|p| key(p) == key(&self.points[pi]))
+            {
+                // Group fitted with its first point.
+                continue;
+            }
+            let (foot, panel) = (self.points[pi].foot, self.points[pi].panel);
+            let R_CW = self.points[pi].R_WC.transpose();
+            let in_group = |p: &ActivePoint| p.foot == foot && p.panel == panel;
+            // Centred least squares: c = S^+ g, a = mean(beta) - c . mean(rho).
+            let (mut rho_sum, mut own_sum, mut count) = (Vector2::zeros(), 0.0, 0.0);
+            for (q, p) in self.points[pi..].iter().enumerate() {
+                if in_group(p) {
+                    let r = R_CW * p.r_WFP;
+                    rho_sum += Vector2::new(r.x, r.y);
+                    own_sum += self.point_own_bias[pi + q];
+                    count += 1.0;
+                }
+            }
+            let (rho_mean, own_mean) = (rho_sum / count, own_sum / count);
+            let mut s = nalgebra::Matrix2::zeros();
+            let mut g = Vector2::zeros();
+            for (q, p) in self.points[pi..].iter().enumerate() {
+                if in_group(p) {
+                    let r = R_CW * p.r_WFP;
+                    let d = Vector2::new(r.x, r.y) - rho_mean;
+                    s += d * d.transpose();
+                    g += d * (self.point_own_bias[pi + q] - own_mean);
+                }
+            }
+            let c = pinv2_sym(&s, 1e-12 * self.settings.pad_radius.powi(2)) * g;
+            let field = |p: &ActivePoint| {
+                let r = R_CW * p.r_WFP;
+                own_mean + c.dot(&(Vector2::new(r.x, r.y) - rho_mean))
+            };
+            // Lower the field if it lets a speculative point cross its gap.
+            let mut excess: f64 = 0.0;
+            for (q, p) in self.points[pi..].iter().enumerate() {
+                let phi = self.point_gap[pi + q];
+                if in_group(p) && phi >= 0.0 {
+                    excess = excess.max(field(p) - phi / dt);
+                }
+            }
+            for q in pi..n {
+                let p = self.points[q];
+                if in_group(&p) {
+                    let phi = self.point_gap[q];
+                    let bn = field(&p) - excess;
+                    self.bias_C[q] = Vector3::new(-phi * c.x, -phi * c.y, bn);
+                }
             }
         }
     }
@@ -1254,6 +1351,37 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
     s.magnet.validate()
 }
 
+/// Moore-Penrose pseudo-inverse of a symmetric positive semi-definite 2x2 matrix (eigenvalues
+/// at or below `eps` are treated as zero).
+fn pinv2_sym(s: &nalgebra::Matrix2<f64>, eps: f64) -> nalgebra::Matrix2<f64> {
+    let (a, b, d) = (s[(0, 0)], s[(0, 1)], s[(1, 1)]);
+    let mean = 0.5 * (a + d);
+    let rad = (0.25 * (a - d) * (a - d) + b * b).sqrt();
+    let (l1, l2) = (mean + rad, mean - rad);
+    if l1 <= eps {
+        return nalgebra::Matrix2::zeros();
+    }
+    if l2 > eps {
+        let det = a * d - b * b;
+        return nalgebra::Matrix2::new(d, -b, -b, a) / det;
+    }
+    // Rank one: s ~ l1 e e^T, pinv = e e^T / l1.
+    let e = if rad > 0.0 {
+        // Eigenvector of l1: (b, l1 - a) or (l1 - d, b), whichever is better conditioned.
+        let v1 = Vector2::new(b, l1 - a);
+        let v2 = Vector2::new(l1 - d, b);
+        let v = if v1.norm_squared() >= v2.norm_squared() {
+            v1
+        } else {
+            v2
+        };
+        v / v.norm()
+    } else {
+        Vector2::new(1.0, 0.0)
+    };
+    e * e.transpose() / l1
+}
+
 /// In place `y <- L_p^-T y` for the dense lower-triangular `len x len` path factor `lp`
 /// (row-major, **reciprocal** diagonal): on a root-to-leaf chain every DOF is an ancestor of the
 /// ones after it.
@@ -1274,6 +1402,113 @@ fn packed_solve_lt(lp: &[f64], len: usize, y: &mut [f64]) {
 mod tests {
     use super::*;
     use rand::{Rng, SeedableRng};
+
+    /// The stabilisation bias of each pad is the velocity field of one rigid twist (so it lies
+    /// in the range of the pad's rigid motion), its normal part reproduces the per-point gap
+    /// law exactly for up to three points (and a point touching the panel gets no tangential
+    /// bias), and no speculative point may approach faster than `phi / dt`. Checked over random
+    /// tilted, penetrating pads with 3 and 4 rim points.
+    #[test]
+    fn pad_biases_are_rigid_and_keep_the_gap_law() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+        let model = Model::from_urdf_file(path).unwrap();
+        let spec = RobotSpec::magneto(&model).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let (mut groups, mut mixed) = (0, 0);
+        for rim_points in [3, 4] {
+            let settings = SimSettings {
+                rim_points,
+                ..SimSettings::default()
+            };
+            let (dt, beta, slop) = (settings.dt, settings.baumgarte, settings.penetration_slop);
+            let scene = Scene::try_from_spec(Scene::slope()).unwrap();
+            let mut sim = Simulator::new(model.clone(), spec.clone(), scene, settings).unwrap();
+            let q0 = sim.q().clone();
+            for _ in 0..200 {
+                let mut q = q0.clone();
+                for k in 0..3 {
+                    q[k] += rng.random_range(-0.01..0.01);
+                }
+                for k in 7..q.len() {
+                    q[k] += rng.random_range(-0.3..0.3);
+                }
+                sim.set_state(&q, &DVector::zeros(model.nv)).unwrap();
+                sim.step1().unwrap();
+                sim.pad_biases();
+                let pts = sim.points.clone();
+                for (i, p) in pts.iter().enumerate() {
+                    if pts[..i]
+                        .iter()
+                        .any(|o| (o.foot, o.panel) == (p.foot, p.panel))
+                    {
+                        continue;
+                    }
+                    let idx: Vec<usize> = (i..pts.len())
+                        .filter(|&k| (pts[k].foot, pts[k].panel) == (p.foot, p.panel))
+                        .collect();
+                    groups += 1;
+                    // Least-squares twist (v, w) in C with bias_k = v + w x r_k.
+                    let mut a = DMatrix::zeros(3 * idx.len(), 6);
+                    let mut b = DVector::zeros(3 * idx.len());
+                    let mut scale: f64 = 1e-12;
+                    let (mut any_pos, mut any_neg) = (false, false);
+                    for (row, &k) in idx.iter().enumerate() {
+                        let r = pts[k].R_WC.transpose() * pts[k].r_WFP;
+                        let cross = r.cross_matrix();
+                        for x in 0..3 {
+                            a[(3 * row + x, x)] = 1.0;
+                            for y in 0..3 {
+                                a[(3 * row + x, 3 + y)] = -cross[(x, y)];
+                            }
+                            b[3 * row + x] = sim.bias_C[k][x];
+                        }
+                        scale = scale.max(sim.bias_C[k].amax());
+                        let (phi, own, bn) =
+                            (sim.point_gap[k], sim.point_own_bias[k], sim.bias_C[k].z);
+                        let expect = if phi >= 0.0 {
+                            phi / dt
+                        } else if phi > -slop {
+                            0.0
+                        } else {
+                            beta * (phi + slop) / dt
+                        };
+                        assert_eq!(own, expect);
+                        any_pos |= phi >= 0.0;
+                        any_neg |= phi < -slop;
+                        if phi >= 0.0 {
+                            assert!(
+                                bn <= phi / dt + 1e-12,
+                                "speculative point may cross: {bn} > {}",
+                                phi / dt
+                            );
+                        }
+                        if idx.len() <= 3 {
+                            assert!(
+                                (bn - own).abs() <= 1e-9 * scale.max(own.abs()),
+                                "{bn} vs {own}"
+                            );
+                        }
+                        // Tangential bias vanishes with the point's gap.
+                        let t = sim.bias_C[k].xy().norm();
+                        assert!(t <= 1e-9 * scale || phi != 0.0);
+                    }
+                    mixed += usize::from(any_pos && any_neg);
+                    // Twist by the normal equations, regularised for 1- and 2-point pads
+                    // (whose twist is not unique); the residual is what no twist explains.
+                    let ata = a.transpose() * &a + DMatrix::identity(6, 6) * 1e-14;
+                    let x = ata.cholesky().unwrap().solve(&(a.transpose() * &b));
+                    let res = (&a * x - &b).amax();
+                    assert!(
+                        res <= 1e-10 * scale,
+                        "bias not rigid: residual {res:e} of {scale:e} ({} points)",
+                        idx.len()
+                    );
+                }
+            }
+        }
+        // The random poses exercise many pads, some straddling the gap law's branches.
+        assert!(groups > 500 && mixed > 20, "{groups} pads, {mixed} mixed");
+    }
 
     /// The position update is semi-implicit Euler on the manifold: after every step,
     /// `q' = magneto_model::integrate(q, v' dt)` with the *new* velocity, bit for bit; over

@@ -34,9 +34,10 @@
 //!
 //! **Stalled solves.** Two mechanisms make plain Gauss-Seidel crawl, both met when several rim
 //! points of one rigid pad touch (their rows make `W` singular):
-//! - *null-space drift*: when `b` has a component in the null space of `W` (the gap bias of a
-//!   tilted or penetrating pad asks its rim points for normal velocities that no rigid motion
-//!   gives), every sweep adds the same increment to an internal force between the points until
+//! - *null-space drift*: when `b` has a component in the null space of `W` (e.g. a per-point
+//!   gap bias on a tilted or penetrating pad, which asks its rim points for velocities that no
+//!   rigid motion gives; the simulator avoids that cause with a rigid pad bias, but the problem
+//!   may come from elsewhere), every sweep adds the same increment to an internal force between the points until
 //!   one reaches its cone boundary and slides, which may take 1e5 sweeps. From sweep
 //!   [`SolverSettings::drift_after`] on, two successive equal increments trigger a jump along
 //!   the increment to the first cone boundary (the velocities barely change and every block

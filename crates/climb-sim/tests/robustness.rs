@@ -64,8 +64,10 @@ fn random_episodes_never_produce_nan() {
     let q_init = sim.q().clone();
     let nv = sim.model().nv;
     let mut diverged = 0;
-    let (mut max_sweeps, mut capped) = (0, 0);
+    let (mut max_sweeps, mut capped, mut total_sweeps, mut solves) = (0, 0, 0, 0);
+    let (mut over_100, mut loose) = (0, 0);
     let mut worst_capped: f64 = 0.0;
+    let mut worst_residual: f64 = 0.0;
     for _episode in 0..200 {
         let mut q = q_init.clone();
         for k in 0..3 {
@@ -93,15 +95,24 @@ fn random_episodes_never_produce_nan() {
             let r = sim.step1().and_then(|()| sim.step2(&tau));
             match r {
                 Ok(()) => {
+                    let residual = sim.contact_residual();
                     match sim.last_solve() {
                         climb_sim::SolveStatus::Converged { iterations } => {
                             max_sweeps = max_sweeps.max(iterations);
+                            total_sweeps += iterations;
+                            over_100 += usize::from(iterations > 100);
                         }
-                        climb_sim::SolveStatus::MaxIterations { .. } => {
+                        climb_sim::SolveStatus::MaxIterations { iterations, .. } => {
                             capped += 1;
-                            worst_capped = worst_capped.max(sim.contact_residual());
+                            total_sweeps += iterations;
+                            worst_capped = worst_capped.max(residual);
                         }
                         climb_sim::SolveStatus::Empty => {}
+                    }
+                    if sim.last_solve() != climb_sim::SolveStatus::Empty {
+                        solves += 1;
+                        worst_residual = worst_residual.max(residual);
+                        loose += usize::from(residual > 1e-8);
                     }
                     assert!(sim.q().iter().chain(sim.v().iter()).all(|x| x.is_finite()));
                     for f in &sim.sensors().feet {
@@ -117,13 +128,16 @@ fn random_episodes_never_produce_nan() {
         }
     }
     println!(
-        "{diverged} of 200 episodes reported divergence; solver: max {max_sweeps} sweeps when converged, {capped} of 10000 solves hit the cap (worst residual then {worst_capped:.1e} m/s)"
+        "{diverged} of 200 episodes reported divergence; solver: {solves} solves, {total_sweeps} sweeps in all, max {max_sweeps} when converged ({over_100} above 100), {capped} hit the cap (worst residual then {worst_capped:.1e} m/s); {loose} with residual > 1e-8 m/s, worst {worst_residual:.1e} m/s"
     );
     assert_eq!(diverged, 0);
-    // Plain Gauss-Seidel capped 516 of these solves (worst residual 1.3e-2 m/s); with the
-    // null-space drift extrapolation and Anderson acceleration 320 (1.2e-2 m/s).
-    assert!(capped <= 450, "{capped} solves hit the sweep cap");
-    assert!(worst_capped < 5e-2, "{worst_capped}");
+    // Measured: with per-point gap biases (part of b in the null space of the pads' Delassus
+    // blocks) 305-320 solves hit the cap (worst residual 1.2e-2 m/s, 212 000 sweeps); with the
+    // rigid pad bias 1 of 6818 (6.9e-3 m/s), 52 669 sweeps in all, 1 solve above 1e-8 m/s.
+    assert!(capped <= 5, "{capped} solves hit the sweep cap");
+    assert!(loose <= 5, "{loose} solves with residual > 1e-8 m/s");
+    assert!(worst_capped < 2e-2, "{worst_capped}");
+    assert!(total_sweeps <= 80_000, "{total_sweeps} sweeps");
 }
 
 #[test]
