@@ -3,7 +3,8 @@
 //! Subcommands:
 //! - `status`: what the bench can run today, crate by crate;
 //! - `model`: inspect a URDF model and dump reference quantities as JSON;
-//! - `plan`: solve one climbing step with the centroidal planner.
+//! - `plan`: solve one climbing step with the centroidal planner;
+//! - `steps`: write the paper's step problems from the simulator's settled state.
 #![warn(missing_docs)]
 
 use clap::{Parser, Subcommand};
@@ -26,6 +27,9 @@ enum Command {
     Model(cmd::model::ModelArgs),
     /// Solve one climbing step (section 3 of the paper) from a JSON step description.
     Plan(cmd::plan::PlanArgs),
+    /// Write the paper's step problems (section 6.1) from the state the robot settles into in
+    /// the simulator.
+    Steps(cmd::steps::StepsArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -34,5 +38,6 @@ fn main() -> anyhow::Result<()> {
         Command::Status => cmd::status::run(),
         Command::Model(args) => cmd::model::run(&args),
         Command::Plan(args) => cmd::plan::run(&args),
+        Command::Steps(args) => cmd::steps::run(&args),
     }
 }

@@ -240,3 +240,77 @@ fn plan_unknown_key_is_an_error_naming_the_key() {
     let err = stderr_of_failure(bench().arg("plan").arg("--input").arg(&path));
     assert!(err.contains("swing_foot_typo"), "{err}");
 }
+
+/// Recursively compares two JSON documents, numbers to `tol` (absolute).
+fn assert_json_close(a: &Value, b: &Value, tol: f64, at: &str) {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().expect("f64"), y.as_f64().expect("f64"));
+            assert!((x - y).abs() <= tol, "{at}: {x} vs {y}");
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            assert_eq!(x.len(), y.len(), "{at}: lengths");
+            for (k, (u, v)) in x.iter().zip(y).enumerate() {
+                assert_json_close(u, v, tol, &format!("{at}[{k}]"));
+            }
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            let keys = |m: &serde_json::Map<String, Value>| m.keys().cloned().collect::<Vec<_>>();
+            assert_eq!(keys(x), keys(y), "{at}: keys");
+            for (k, u) in x {
+                assert_json_close(u, &y[k], tol, &format!("{at}.{k}"));
+            }
+        }
+        _ => assert_eq!(a, b, "{at}"),
+    }
+}
+
+/// The committed step problems (`assets/steps/*.json`, read by the planner's scenario tests)
+/// are exactly what `slip-bench steps` writes from the simulator's settled state: the fixtures
+/// are reproducible, not hand-edited. Regenerate them with
+/// `cargo run --release -p slip-bench -- steps --scenario <flat-slope|hexagonal>`.
+#[test]
+fn steps_regenerates_the_committed_step_problems() {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for (scenario, prefix) in [("flat-slope", "flat_slope"), ("hexagonal", "hexagonal")] {
+        let text = stdout_of(
+            bench()
+                .arg("steps")
+                .arg("--scenario")
+                .arg(scenario)
+                .arg("--urdf")
+                .arg(asset("assets/magneto.urdf"))
+                .arg("--out-dir")
+                .arg(dir.path()),
+        );
+        // every paper step is feasible for the paper's planner
+        assert_eq!(text.matches(": solved").count(), 4, "{text}");
+        for foot in ["AR", "BL", "BR", "AL"] {
+            let name = format!("{prefix}_{foot}.json");
+            let read = |p: PathBuf| -> Value {
+                serde_json::from_str(&std::fs::read_to_string(&p).expect("step file"))
+                    .expect("json")
+            };
+            let ours = read(dir.path().join(&name));
+            let committed = read(asset(&format!("assets/steps/{name}")));
+            assert_json_close(&ours, &committed, 1e-12, &name);
+        }
+    }
+}
+
+#[test]
+fn steps_rejects_a_bad_settle_time() {
+    let err = stderr_of_failure(
+        bench()
+            .arg("steps")
+            .arg("--scenario")
+            .arg("hexagonal")
+            .arg("--urdf")
+            .arg(asset("assets/magneto.urdf"))
+            .arg("--settle")
+            .arg("NaN")
+            .arg("--out-dir")
+            .arg(std::env::temp_dir()),
+    );
+    assert!(err.contains("--settle"), "{err}");
+}

@@ -102,9 +102,22 @@ mod tests {
     #[test]
     fn writes_the_documented_json_schema() {
         let out = std::env::temp_dir().join(format!("slip-bench-plan-{}.json", std::process::id()));
-        for (name, status) in [("flat_slope_BR", "solved"), ("hexagonal_AR", "infeasible")] {
+        // an infeasible variant of a paper step: every mu lowered to 0.1
+        let slippery =
+            std::env::temp_dir().join(format!("slip-bench-slippery-{}.json", std::process::id()));
+        let mut doc: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(asset("hexagonal_AR")).unwrap()).unwrap();
+        for foot in doc["feet"].as_array_mut().unwrap() {
+            foot["mu"] = serde_json::Value::from(0.1);
+        }
+        std::fs::write(&slippery, doc.to_string()).unwrap();
+        for (input, status) in [
+            (asset("flat_slope_BR"), "solved"),
+            (slippery.clone(), "infeasible"),
+        ] {
+            let name = input.display().to_string();
             let args = PlanArgs {
-                input: asset(name),
+                input,
                 json: Some(out.clone()),
                 variant: Variant::Paper,
             };
@@ -126,6 +139,7 @@ mod tests {
             assert!(v["margins"]["AL"]["post_swing"].is_number());
         }
         let _ = std::fs::remove_file(&out);
+        let _ = std::fs::remove_file(&slippery);
     }
 
     #[test]
