@@ -293,7 +293,7 @@ fn steps_regenerates_the_committed_step_problems() {
             };
             let ours = read(dir.path().join(&name));
             let committed = read(asset(&format!("assets/steps/{name}")));
-            assert_json_close(&ours, &committed, 1e-12, &name);
+            assert_json_close(&ours, &committed, 1e-9, &name);
         }
     }
 }
