@@ -19,7 +19,8 @@
 //! min |x|^2  s.t.  D_x x + d_x >= 0          (QP 15)
 //! ```
 //!
-//! solved here by a specialised allocation-free Goldfarb-Idnani solver.
+//! solved here by `climb_core`'s fixed-size allocation-free Goldfarb-Idnani solver
+//! (`climb_core::qp::SmallQpSolver<3>`).
 //!
 //! ## Entry points
 //! - [`Planner::plan`]: section 3; [`Planner::replan_pre_swing`], [`Planner::replan_swing`]:
@@ -38,14 +39,12 @@
 pub mod baseline;
 mod clarabel_qp;
 pub mod error;
-mod hermite;
 mod output;
 mod phase;
 mod plan;
 mod planner;
 mod poly;
 mod problem;
-mod qp3;
 
 pub use error::PlannerError;
 
@@ -53,7 +52,7 @@ pub use error::PlannerError;
 #[cfg(doctest)]
 #[doc = include_str!("../../../README.md")]
 pub struct ReadmeDoctests;
-pub use hermite::HermitePiece;
+pub use climb_core::spline::HermitePiece3;
 pub use output::PlanOutput;
 pub use phase::{Phase, friction_pyramid};
 pub use plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus};

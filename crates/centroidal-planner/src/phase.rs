@@ -69,6 +69,13 @@ pub fn friction_pyramid(mu: f64) -> [[f64; 3]; 5] {
 
 /// Contact set, weighted inverse and constant term of one phase (allocation-free after the
 /// first use with a given number of feet).
+///
+/// The weighted inverse `A^-1_W = W^-1 A^T N` of appendix 8.2, `N = (A W^-1 A^T)^-1`, is kept
+/// in factored form: the 6x6 `N` by 3x3 blocks (`si`, `xb`, `yb`) and, per foot, `R_i`,
+/// `p_i - r` and `mu_i`, so that foot `i`'s force for a wrench `w` is
+/// `K_i w = W_i^-1 R_i^T ((N w)_force - (p_i - r) x (N w)_moment)` (the rows of `A^-1_W`
+/// belonging to foot `i`). `K1_i`, `K2_i` (moment and force columns) are formed only where a
+/// caller needs them ([`PhaseSet::k_blocks`]).
 #[derive(Debug, Clone, Default)]
 pub(crate) struct PhaseSet {
     /// Whether the phase is part of the current plan.
@@ -83,23 +90,152 @@ pub(crate) struct PhaseSet {
     pub mu: Vec<f64>,
     /// Magnet forces (magnitudes), N.
     pub f_m: Vec<f64>,
-    /// `K1_i`, `K2_i`: foot i's rows of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` (appendix 8.2),
-    /// acting on the moment (`K1`) and on the force (`K2`).
-    pub k1: Vec<Matrix3<f64>>,
-    /// See `k1`.
-    pub k2: Vec<Matrix3<f64>>,
-    /// Moment reference point `r` in `W`, m (`p_b` in eqs. 7 and 9, `p_a` in eq. 22).
+    /// Moment reference point `r` in `W`, m (`p_b` in eqs. 7 and 9, `p_now` in eq. 22).
     pub r: Vector3<f64>,
     /// `c = [L_dot - sum (p_i - r) x R_i f_m,i ; -m g - sum R_i f_m,i]` (eqs. 7, 9).
     pub c: Vector6<f64>,
+    /// `N = (A W^-1 A^T)^-1 = [[si, xb], [xb^T, yb]]` by 3x3 blocks (moment, force).
+    pub si: Matrix3<f64>,
+    /// See `si`.
+    pub xb: Matrix3<f64>,
+    /// See `si`.
+    pub yb: Matrix3<f64>,
     /// `K_i c`, the force of foot i for zero CoM acceleration and zero offset from `r`.
     pub kc: Vec<Vector3<f64>>,
 }
 
+/// One foot's terms of `M = A W^-1 A^T` (blocks `m11, m12, m22`) and of the magnet wrench,
+/// about a reference point `r`: `S = R diag(mu^2, mu^2, 1) R^T = mu^2 I + (1 - mu^2) n n^T`,
+/// `P = [p - r]x`, `[[P S P^T, P S], [S P^T, S]]`.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct FootTerms {
+    m11: Matrix3<f64>,
+    m12: Matrix3<f64>,
+    m22: Matrix3<f64>,
+    mag_moment: Vector3<f64>,
+    mag_force: Vector3<f64>,
+}
+
+impl FootTerms {
+    fn zero() -> Self {
+        Self {
+            m11: Matrix3::zeros(),
+            m12: Matrix3::zeros(),
+            m22: Matrix3::zeros(),
+            mag_moment: Vector3::zeros(),
+            mag_force: Vector3::zeros(),
+        }
+    }
+
+    fn of(p: &Vector3<f64>, r_wc: &Matrix3<f64>, mu: f64, f_m: f64, r: &Vector3<f64>) -> Self {
+        let mu2 = mu * mu;
+        let nz = r_wc.column(2).into_owned();
+        let s = Matrix3::from_diagonal_element(mu2) + (nz * nz.transpose()) * (1.0 - mu2);
+        let q = p - r;
+        let ps = cross_mul(&q, &s);
+        // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
+        let fm_w = nz * (-f_m);
+        Self {
+            m11: mul_cross_t(&ps, &q), // P S P^T
+            m12: ps,
+            m22: s,
+            mag_moment: q.cross(&fm_w),
+            mag_force: fm_w,
+        }
+    }
+
+    fn add(&mut self, o: &Self) {
+        self.m11 += o.m11;
+        self.m12 += o.m12;
+        self.m22 += o.m22;
+        self.mag_moment += o.mag_moment;
+        self.mag_force += o.mag_force;
+    }
+}
+
+/// Fills the swing and post-swing contact sets (and the pre-swing set when `pre_swing`) of
+/// `problem`, with moments about `r_swing` (swing set) and `r_post` (the others). When both
+/// are the same point the stance feet's terms of `A W^-1 A^T` are computed once and shared:
+/// the swing set is the stance, the post-swing set adds the landed swing foot, the pre-swing
+/// set the swing foot at its start. Returns the first phase (swing, post-swing, pre-swing)
+/// whose `A W^-1 A^T` is singular.
+pub(crate) fn compute_sets(
+    sets: &mut [PhaseSet; 3],
+    problem: &StepProblem,
+    r_swing: Vector3<f64>,
+    r_post: Vector3<f64>,
+    pre_swing: bool,
+) -> Result<(), Phase> {
+    let sw = problem.swing_foot;
+    let target = problem.swing_target();
+    for (k, phase) in [
+        (1, Phase::Swing),
+        (2, Phase::PostSwing),
+        (0, Phase::PreSwing),
+    ] {
+        if k == 0 && !pre_swing {
+            sets[0].active = false;
+            continue;
+        }
+        sets[k].fill(problem, phase);
+    }
+    let f = &problem.feet[sw];
+    if r_swing == r_post {
+        let r = r_swing;
+        let mut stance = FootTerms::zero();
+        for (i, foot) in problem.feet.iter().enumerate() {
+            if i != sw {
+                stance.add(&FootTerms::of(
+                    &foot.p_WC, &foot.R_WC, foot.mu, foot.f_m, &r,
+                ));
+            }
+        }
+        if !sets[1].finish(problem, &stance, r) {
+            return Err(Phase::Swing);
+        }
+        let mut post = stance;
+        post.add(&FootTerms::of(&target, &f.R_WC, f.mu, f.f_m, &r));
+        if !sets[2].finish(problem, &post, r) {
+            return Err(Phase::PostSwing);
+        }
+        if pre_swing {
+            let mut pre = stance;
+            pre.add(&FootTerms::of(&f.p_WC, &f.R_WC, f.mu, f.f_m, &r));
+            if !sets[0].finish(problem, &pre, r) {
+                return Err(Phase::PreSwing);
+            }
+        }
+    } else {
+        for (k, phase, r) in [
+            (1, Phase::Swing, r_swing),
+            (2, Phase::PostSwing, r_post),
+            (0, Phase::PreSwing, r_post),
+        ] {
+            if k == 0 && !pre_swing {
+                continue;
+            }
+            let set = &sets[k];
+            let mut sum = FootTerms::zero();
+            for j in 0..set.feet.len() {
+                sum.add(&FootTerms::of(
+                    &set.p[j],
+                    &set.r_wc[j],
+                    set.mu[j],
+                    set.f_m[j],
+                    &r,
+                ));
+            }
+            if !sets[k].finish(problem, &sum, r) {
+                return Err(phase);
+            }
+        }
+    }
+    Ok(())
+}
+
 impl PhaseSet {
-    /// Fills the contact set of `phase` with moment reference `r`. Returns `false` when
-    /// `A W^-1 A^T` is (numerically) singular.
-    pub fn compute(&mut self, problem: &StepProblem, phase: Phase, r: Vector3<f64>) -> bool {
+    /// Copies the contact set of `phase` from `problem`.
+    fn fill(&mut self, problem: &StepProblem, phase: Phase) {
         self.active = true;
         self.feet.clear();
         self.p.clear();
@@ -121,73 +257,95 @@ impl PhaseSet {
             self.mu.push(f.mu);
             self.f_m.push(f.f_m);
         }
+    }
+
+    /// From the summed terms of this set's feet about `r`: `N` by blocks, `c` and `K_i c`.
+    /// Returns `false` when `A W^-1 A^T` is (numerically) singular.
+    fn finish(&mut self, problem: &StepProblem, t: &FootTerms, r: Vector3<f64>) -> bool {
         self.r = r;
-        let n = self.feet.len();
-        // M = A W^-1 A^T by blocks (A_i = [[p_i - r]x R_i ; R_i]):
-        //   S_i = R_i diag(mu^2, mu^2, 1) R_i^T = mu^2 I + (1 - mu^2) n_i n_i^T
-        //   M = sum [[P S P^T, P S], [S P^T, S]],  P = [p_i - r]x
-        // and the magnet wrench of c.
-        let mut m11 = Matrix3::<f64>::zeros();
-        let mut m12 = Matrix3::<f64>::zeros();
-        let mut m22 = Matrix3::<f64>::zeros();
-        let mut mag_moment = Vector3::zeros();
-        let mut mag_force = Vector3::zeros();
-        self.kc.resize(n, Vector3::zeros());
-        for j in 0..n {
-            let mu2 = self.mu[j] * self.mu[j];
-            let nz = self.r_wc[j].column(2).into_owned();
-            let s = Matrix3::from_diagonal_element(mu2) + (nz * nz.transpose()) * (1.0 - mu2);
-            let q = self.p[j] - r;
-            let ps = cross_mul(&q, &s);
-            m11 += mul_cross_t(&ps, &q); // P S P^T
-            m12 += ps;
-            m22 += s;
-            // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
-            let fm_w = nz * (-self.f_m[j]);
-            mag_moment += (self.p[j] - r).cross(&fm_w);
-            mag_force += fm_w;
-        }
         // M^-1 by blocks (M22 = sum S_i is SPD; Schur complement of M22):
         //   Ai = M22^-1, Si = (M11 - M12 Ai M12^T)^-1, X = -Si M12 Ai, Y = Ai - X^T M12 Ai
         //   M^-1 = [[Si, X], [X^T, Y]]
-        let Some(ai) = spd_inverse(&m22) else {
+        let Some(ai) = spd_inverse(&t.m22) else {
             return false;
         };
-        let bai = m12 * ai;
-        let schur = m11 - bai * m12.transpose();
+        let bai = t.m12 * ai;
+        let schur = t.m11 - bai * t.m12.transpose();
         let Some(si) = spd_inverse(&schur) else {
             return false;
         };
         let x = -(si * bai);
-        let xt = x.transpose();
-        let y = ai - xt * bai;
+        let y = ai - x.transpose() * bai;
         let m = problem.mass;
-        let l_dot = problem.angular_momentum_rate;
-        let c_mom = l_dot - mag_moment;
-        let c_force = -problem.gravity * m - mag_force;
+        let c_mom = problem.angular_momentum_rate - t.mag_moment;
+        let c_force = -problem.gravity * m - t.mag_force;
         let mut c = Vector6::zeros();
         c.fixed_rows_mut::<3>(0).copy_from(&c_mom);
         c.fixed_rows_mut::<3>(3).copy_from(&c_force);
         self.c = c;
+        self.si = si;
+        self.xb = x;
+        self.yb = y;
         // N c split: top = Si c_m + X c_f, bottom = X^T c_m + Y c_f
         let nc_top = si * c_mom + x * c_force;
-        let nc_bot = xt * c_mom + y * c_force;
-        self.k1.resize(n, Matrix3::zeros());
-        self.k2.resize(n, Matrix3::zeros());
+        let nc_bot = x.tr_mul(&c_mom) + y * c_force;
+        let n = self.feet.len();
+        self.kc.resize(n, Vector3::zeros());
         for j in 0..n {
-            // K_j = W_j^-1 R_j^T (N_bot - P N_top) = W^-1 R^T [X^T - P Si | Y - P X]
-            let q = self.p[j] - r;
-            let mut wrt = self.r_wc[j].transpose();
-            let mu2 = self.mu[j] * self.mu[j];
-            for col in 0..3 {
-                wrt[(0, col)] *= mu2;
-                wrt[(1, col)] *= mu2;
-            }
-            self.k1[j] = wrt * (xt - cross_mul(&q, &si));
-            self.k2[j] = wrt * (y - cross_mul(&q, &x));
-            self.kc[j] = wrt * (nc_bot - q.cross(&nc_top));
+            self.kc[j] = self.foot_map(j, &nc_top, &nc_bot);
         }
         true
+    }
+
+    /// `W_j^-1 R_j^T (z_force - (p_j - r) x z_moment)`: foot `j`'s force for a wrench whose
+    /// image by `N` is `(z_moment, z_force)`.
+    #[inline]
+    pub fn foot_map(&self, j: usize, z_top: &Vector3<f64>, z_bot: &Vector3<f64>) -> Vector3<f64> {
+        let q = self.p[j] - self.r;
+        let v = z_bot - q.cross(z_top);
+        let mut out = self.r_wc[j].tr_mul(&v);
+        let mu2 = self.mu[j] * self.mu[j];
+        out[0] *= mu2;
+        out[1] *= mu2;
+        out
+    }
+
+    /// [`PhaseSet::foot_map`] applied to the three columns of `(z_top, z_bot)` (6x3).
+    #[inline]
+    pub fn foot_map_mat(
+        &self,
+        j: usize,
+        z_top: &Matrix3<f64>,
+        z_bot: &Matrix3<f64>,
+    ) -> Matrix3<f64> {
+        let q = self.p[j] - self.r;
+        let v = z_bot - cross_mul(&q, z_top);
+        let mut out = self.r_wc[j].tr_mul(&v);
+        let mu2 = self.mu[j] * self.mu[j];
+        for col in 0..3 {
+            out[(0, col)] *= mu2;
+            out[(1, col)] *= mu2;
+        }
+        out
+    }
+
+    /// `N [a G ; b I]` as (moment, force) 3x3 blocks, for `G` any 3x3 matrix: the image of the
+    /// wrench map `x -> [a G x ; b x]` (eqs. 7 and 9 with `G = [g]x`).
+    #[inline]
+    pub fn n_times(&self, a_g: &Matrix3<f64>, b: f64) -> (Matrix3<f64>, Matrix3<f64>) {
+        (
+            self.si * a_g + self.xb * b,
+            self.xb.tr_mul(a_g) + self.yb * b,
+        )
+    }
+
+    /// `K1_j`, `K2_j`: foot `j`'s rows of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` (appendix 8.2),
+    /// acting on the moment (`K1`) and on the force (`K2`).
+    pub fn k_blocks(&self, j: usize) -> (Matrix3<f64>, Matrix3<f64>) {
+        (
+            self.foot_map_mat(j, &self.si, &self.xb.transpose()),
+            self.foot_map_mat(j, &self.xb, &self.yb),
+        )
     }
 
     #[cfg(test)]
@@ -212,11 +370,11 @@ impl PhaseSet {
         p: &Vector3<f64>,
         a: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let mut w = Vector6::zeros();
-        w.fixed_rows_mut::<3>(0)
-            .copy_from(&((p - self.r).cross(&(a - gravity)) * mass));
-        w.fixed_rows_mut::<3>(3).copy_from(&(a * mass));
-        self.k1[j] * w.fixed_rows::<3>(0) + self.k2[j] * w.fixed_rows::<3>(3) + self.kc[j]
+        let w_top = (p - self.r).cross(&(a - gravity)) * mass;
+        let w_bot = a * mass;
+        let z_top = self.si * w_top + self.xb * w_bot;
+        let z_bot = self.xb.tr_mul(&w_top) + self.yb * w_bot;
+        self.foot_map(j, &z_top, &z_bot) + self.kc[j]
     }
 }
 
@@ -311,8 +469,18 @@ mod tests {
             Vector3::new(0.01, 0.0, 0.1),
             PhaseDurations::new(0.2, 0.3, 0.1),
         );
-        let mut set = PhaseSet::default();
-        assert!(set.compute(&problem, Phase::PostSwing, problem.com_goal));
+        let mut sets: [PhaseSet; 3] = Default::default();
+        let r = problem.com_goal;
+        assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());
+        // the shared computation equals the separate one (moments about two points)
+        let mut other: [PhaseSet; 3] = Default::default();
+        let r2 = r + Vector3::new(0.01, -0.02, 0.03);
+        assert!(compute_sets(&mut other, &problem, r2, r, true).is_ok());
+        for k in [0, 2] {
+            assert!((sets[k].si - other[k].si).amax() < 1e-9);
+            assert!((sets[k].yb - other[k].yb).amax() < 1e-9);
+        }
+        let set = &sets[2];
         let n = set.feet.len();
         // dense A (6 x 3n), W^-1, direct formula
         let mut a = DMatrix::<f64>::zeros(6, 3 * n);
@@ -330,8 +498,9 @@ mod tests {
         for j in 0..n {
             let kd = k_direct.view((3 * j, 0), (3, 6));
             let mut kj = nalgebra::Matrix3x6::<f64>::zeros();
-            kj.fixed_view_mut::<3, 3>(0, 0).copy_from(&set.k1[j]);
-            kj.fixed_view_mut::<3, 3>(0, 3).copy_from(&set.k2[j]);
+            let (k1, k2) = set.k_blocks(j);
+            kj.fixed_view_mut::<3, 3>(0, 0).copy_from(&k1);
+            kj.fixed_view_mut::<3, 3>(0, 3).copy_from(&k2);
             assert!((kd - kj).amax() < 1e-9, "foot {j}");
             assert!((set.kc[j] - kj * set.c).amax() < 1e-9);
             ak += set.a_block(j) * kj;

@@ -1,10 +1,10 @@
 //! The planner's output: [`ClimbPlan`], the three-piece CoM trajectory of Table 1 (or Table 2
 //! after a swing re-plan) with its contact forces and friction margins.
 
+use climb_core::spline::HermitePiece3;
 use nalgebra::Vector3;
 
-use crate::hermite::HermitePiece;
-use crate::phase::{Phase, PhaseSet, friction_pyramid};
+use crate::phase::{Phase, PhaseSet, compute_sets, friction_pyramid};
 use crate::poly::min_on_interval;
 use crate::problem::PhaseDurations;
 
@@ -102,7 +102,9 @@ pub struct ClimbPlan {
     pub(crate) alpha_clamped: bool,
     pub(crate) knots: Knots,
     pub(crate) durations: PhaseDurations,
-    pub(crate) pieces: [HermitePiece; 3],
+    pub(crate) pieces: [HermitePiece3; 3],
+    /// Start time of each piece, s from the start of the step.
+    pub(crate) piece_starts: [f64; 3],
     pub(crate) phases: [PhaseSet; 3],
     pub(crate) margins: Vec<[Option<f64>; 3]>,
     pub(crate) mass: f64,
@@ -118,7 +120,8 @@ impl Default for PhaseDurations {
 
 impl ClimbPlan {
     /// Resets the plan for a new solve of `problem` and builds the swing and post-swing
-    /// contact sets, with moments taken about `r_swing` and `r_post` (m, in `W`).
+    /// contact sets (and the pre-swing set when `pre_swing`), with moments taken about
+    /// `r_swing` (swing) and `r_post` (the others) (m, in `W`).
     ///
     /// # Errors
     /// [`crate::PlannerError::DegenerateContacts`] naming the phase whose contact set cannot
@@ -130,6 +133,7 @@ impl ClimbPlan {
         gamma: f64,
         r_swing: Vector3<f64>,
         r_post: Vector3<f64>,
+        pre_swing: bool,
     ) -> Result<(), crate::PlannerError> {
         self.kind = kind;
         self.mass = problem.mass;
@@ -138,13 +142,8 @@ impl ClimbPlan {
         self.gamma = gamma;
         self.margins.clear();
         self.margins.resize(problem.feet.len(), [None; 3]);
-        self.phases[0].active = false;
-        for (k, phase, r) in [(1, Phase::Swing, r_swing), (2, Phase::PostSwing, r_post)] {
-            if !self.phases[k].compute(problem, phase, r) {
-                return Err(crate::PlannerError::DegenerateContacts { phase });
-            }
-        }
-        Ok(())
+        compute_sets(&mut self.phases, problem, r_swing, r_post, pre_swing)
+            .map_err(|phase| crate::PlannerError::DegenerateContacts { phase })
     }
 
     /// Solved or infeasible (with the foot, phase and violation).
@@ -203,10 +202,17 @@ impl ClimbPlan {
     pub fn qp_iterations(&self) -> usize {
         self.qp_iterations
     }
-    /// The Hermite piece of `phase` (for a swing re-plan the pre-swing piece is unused).
+    /// The cubic Hermite piece of `phase` (appendix 8.1, positions in `W`), in local time
+    /// `0 ..= duration()` from [`ClimbPlan::piece_start`] (for a swing re-plan the pre-swing
+    /// piece is unused).
     #[must_use]
-    pub fn piece(&self, phase: Phase) -> &HermitePiece {
+    pub fn piece(&self, phase: Phase) -> &HermitePiece3 {
         &self.pieces[phase.index()]
+    }
+    /// Start time of the piece of `phase`, s from the start of the step.
+    #[must_use]
+    pub fn piece_start(&self, phase: Phase) -> f64 {
+        self.piece_starts[phase.index()]
     }
     /// Whether `phase` is part of this plan (a swing re-plan has no pre-swing).
     #[must_use]
@@ -242,8 +248,9 @@ impl ClimbPlan {
     #[must_use]
     pub fn com(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
         let t = t.clamp(self.knots.start.t, self.end_time());
-        let piece = &self.pieces[self.phase_at(t).index()];
-        piece.eval_local(t - piece.t0)
+        let k = self.phase_at(t).index();
+        let s = self.pieces[k].state(t - self.piece_starts[k]);
+        (s.position, s.velocity, s.acceleration)
     }
 
     /// Planned contact force `f_c` of foot `foot` at time `t`, in its contact frame `C`, N
@@ -300,7 +307,7 @@ impl ClimbPlan {
 /// with the contact set `set`; writes `out[foot] = Some(min)` for its feet.
 pub(crate) fn piece_margins(
     set: &PhaseSet,
-    piece: &HermitePiece,
+    piece: &HermitePiece3,
     mass: f64,
     gravity: &Vector3<f64>,
     phase: Phase,
@@ -319,8 +326,7 @@ pub(crate) fn piece_margins(
     }
     let force = [c[2] * (2.0 * mass), c[3] * (6.0 * mass)];
     for (j, &foot) in set.feet.iter().enumerate() {
-        let k1 = &set.k1[j];
-        let k2 = &set.k2[j];
+        let (k1, k2) = set.k_blocks(j);
         let mut fc = [Vector3::zeros(); 5];
         for (deg, fcd) in fc.iter_mut().enumerate() {
             *fcd = k1 * mom[deg];
@@ -339,7 +345,7 @@ pub(crate) fn piece_margins(
                 uv.dot(&fc[3]),
                 uv.dot(&fc[4]),
             ];
-            best = best.min(min_on_interval(&poly, piece.duration));
+            best = best.min(min_on_interval(&poly, piece.duration()));
         }
         out[foot][phase.index()] = Some(best);
     }

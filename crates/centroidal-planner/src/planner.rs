@@ -4,12 +4,12 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::error::PlannerError;
-use crate::hermite::HermitePiece;
 use crate::phase::{Phase, PhaseSet, friction_pyramid};
 use crate::plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus, piece_margins};
 use crate::problem::StepProblem;
-use crate::qp3::{self, Qp3Status};
+use climb_core::qp::{SmallQpSolver, SmallQpStatus};
 use climb_core::quadratic::Quadratic;
+use climb_core::spline::HermitePiece3;
 
 /// `gamma* = alpha / beta` of eq. 11: the negative root of
 /// `1/2 T2^2 g^2 + T3 (T2 + T3) g - 1/2 T3^2 = 0`, which minimises the largest distance between
@@ -84,7 +84,8 @@ pub enum PreSwingCheck {
 /// Which solver solves the 3-variable QP.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum QpBackend {
-    /// The specialised allocation-free Goldfarb-Idnani solver (the hot path).
+    /// `climb_core::qp::SmallQpSolver<3>`, the allocation-free fixed-size Goldfarb-Idnani
+    /// solver (the hot path).
     #[default]
     Dense,
     /// clarabel's interior-point method on the same QP (allocates; for cross-checks).
@@ -239,6 +240,7 @@ pub struct Planner {
     rows: Vec<[f64; 3]>,
     offs: Vec<f64>,
     tags: Vec<RowTag>,
+    qp: SmallQpSolver<3>,
     plan: ClimbPlan,
 }
 
@@ -246,8 +248,16 @@ impl Planner {
     /// A planner with validated settings.
     pub fn new(settings: PlannerSettings) -> Result<Self, PlannerError> {
         settings.validate()?;
+        let mut qp = SmallQpSolver::new();
+        qp.set_tolerance(settings.qp_tolerance)
+            .map_err(|_| PlannerError::InvalidParameter {
+                name: "settings.qp_tolerance".into(),
+                value: settings.qp_tolerance,
+                reason: "must be finite and > 0",
+            })?;
         Ok(Self {
             settings,
+            qp,
             ..Self::default()
         })
     }
@@ -260,6 +270,13 @@ impl Planner {
         p.rows.reserve(rows);
         p.offs.reserve(rows);
         p.tags.reserve(rows);
+        p.qp = SmallQpSolver::with_capacity(rows);
+        p.qp.set_tolerance(settings.qp_tolerance)
+            .map_err(|_| PlannerError::InvalidParameter {
+                name: "settings.qp_tolerance".into(),
+                value: settings.qp_tolerance,
+                reason: "must be finite and > 0",
+            })?;
         p.plan.margins.reserve(n_feet);
         for set in &mut p.plan.phases {
             set.feet.reserve(n_feet);
@@ -267,8 +284,6 @@ impl Planner {
             set.r_wc.reserve(n_feet);
             set.mu.reserve(n_feet);
             set.f_m.reserve(n_feet);
-            set.k1.reserve(n_feet);
-            set.k2.reserve(n_feet);
             set.kc.reserve(n_feet);
         }
         Ok(p)
@@ -358,7 +373,8 @@ impl Planner {
         let gamma = gamma_star(t2, t3);
 
         let plan = &mut self.plan;
-        plan.reset_for(kind, problem, gamma, p_b, p_b)?;
+        let pre_swing = s.pre_swing != PreSwingCheck::Skip;
+        plan.reset_for(kind, problem, gamma, p_b, p_b, pre_swing)?;
 
         // f_s samples (Proposition 1) and the true range for the margins
         let k_arm = match s.swing_moment_arm {
@@ -395,17 +411,14 @@ impl Planner {
         self.offs.clear();
         self.tags.clear();
         // eq. 14, in the paper's block order: swing samples, then post-swing samples
+        let mut check = 0.0;
         for (phase, samples, kappa) in [
             (Phase::Swing, &fs[..n_fs], gamma),
             (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
             let first = self.rows.len();
-            // per foot: rows u^T (1/2 m f K1 G + m kappa K2), offset u^T K c, with the
-            // pyramid's structure (rows z, +-x + mu~ z, +-y + mu~ z)
-            let nf = set.feet.len();
-            let ns = samples.len();
-            let total = first + 5 * nf * ns;
+            let total = first + 5 * set.feet.len() * samples.len();
             self.rows.resize(total, [0.0; 3]);
             self.offs.resize(total, 0.0);
             self.tags.resize(
@@ -417,48 +430,23 @@ impl Planner {
                     cone_row: 0,
                 },
             );
-            for j in 0..nf {
-                // rows u^T (f 1/2 m K1 G + m kappa K2), offsets u^T K c, for the pyramid's
-                // rows z, +-x + mu~ z, +-y + mu~ z
-                let r1 = set.k1[j] * gmat * (0.5 * m);
-                let r0 = set.k2[j] * (m * kappa);
-                let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
-                let kc = &set.kc[j];
-                let offs5 = [
-                    kc[2],
-                    kc[0] + mt * kc[2],
-                    -kc[0] + mt * kc[2],
-                    kc[1] + mt * kc[2],
-                    -kc[1] + mt * kc[2],
-                ];
-                for (si, &f) in samples.iter().enumerate() {
-                    let b = r1 * f + r0;
-                    let mut rows5 = [[0.0; 3]; 5];
-                    for cc in 0..3 {
-                        let (bx, by, bz) = (b[(0, cc)], b[(1, cc)], b[(2, cc)]);
-                        rows5[0][cc] = bz;
-                        rows5[1][cc] = bx + mt * bz;
-                        rows5[2][cc] = -bx + mt * bz;
-                        rows5[3][cc] = by + mt * bz;
-                        rows5[4][cc] = -by + mt * bz;
-                    }
-                    let base = first + 5 * (si * nf + j);
-                    for ci in 0..5 {
-                        self.rows[base + ci] = rows5[ci];
-                        self.offs[base + ci] = offs5[ci];
-                        self.tags[base + ci] = RowTag {
-                            phase,
-                            foot: set.feet[j],
-                            sample: si as u8,
-                            cone_row: ci as u8,
-                        };
-                    }
-                }
-            }
-            debug_assert_eq!(self.rows.len() - first, 5 * nf * samples.len());
+            check += pyramid_rows(
+                set,
+                samples,
+                (0.5 * m, m * kappa),
+                &gmat,
+                &mut self.rows[first..],
+                &mut self.offs[first..],
+                &mut self.tags[first..],
+            );
+        }
+        if !check.is_finite() {
+            return Err(PlannerError::NonFinite {
+                what: "D_x, d_x (overflow in the assembly of eq. 14)".into(),
+            });
         }
 
-        let (mut x, qp_status, iters) = solve_qp(&s, &self.rows, &self.offs);
+        let (mut x, qp_status, iters) = solve_qp(&mut self.qp, &s, &self.rows, &self.offs);
         let plan = &mut self.plan;
         plan.qp_iterations = iters;
         // alpha, beta, d (section 3.4.4): beta <= 0 < alpha since gamma < 0
@@ -511,37 +499,50 @@ impl Planner {
             },
         };
         plan.pieces = [
-            hermite(t_now, t1 - t_now, p_now, v_now, p1, v1),
-            hermite(t1, t2, p1, v1, p2, v2),
-            hermite(t1 + t2, t3, p2, v2, p_b, z),
+            hermite(t1 - t_now, p_now, v_now, p1, v1)?,
+            hermite(t2, p1, v1, p2, v2)?,
+            hermite(t3, p2, v2, p_b, z)?,
         ];
+        plan.piece_starts = [t_now, t1, t1 + t2];
 
         // exact swing / post-swing margins along the true trajectory (Proposition 1 with the
-        // true f ranges, evaluated at the final x)
-        for (phase, (lo, hi), kappa) in [
-            (Phase::Swing, fs_true, gamma),
-            (Phase::PostSwing, (ff[0], ff[1]), 1.0),
+        // true f ranges, evaluated at the final x): the phase's rows of D_x x + d_x when they
+        // were built at the true range (the default), else rows built at it
+        let swing_rows_exact = n_fs == 2 && fs[0] == fs_true.0 && fs[1] == fs_true.1;
+        let mut first = 0;
+        for (phase, samples, kappa) in [
+            (Phase::Swing, &fs[..n_fs], gamma),
+            (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
-            for (j, &foot) in set.feet.iter().enumerate() {
-                let y1 = set.k1[j] * (gmat * x) * (0.5 * m);
-                let y0 = set.k2[j] * x * (m * kappa) + set.kc[j];
-                let mut best = f64::INFINITY;
-                for u in friction_pyramid(set.mu[j]) {
-                    let uv = Vector3::from(u);
-                    let (lin, con) = (uv.dot(&y1), uv.dot(&y0));
-                    best = best.min(con + (lo * lin).min(hi * lin));
+            let len = 5 * set.feet.len() * samples.len();
+            if phase == Phase::PostSwing || swing_rows_exact {
+                block_margins(
+                    set,
+                    phase,
+                    &self.rows[first..first + len],
+                    &self.offs[first..first + len],
+                    &x,
+                    &mut plan.margins,
+                );
+            } else {
+                for foot in &set.feet {
+                    plan.margins[*foot][phase.index()] = None;
                 }
-                plan.margins[foot][phase.index()] = Some(best);
+                for f in [fs_true.0, fs_true.1] {
+                    let z = set.n_times(&(gmat * (0.5 * m * f)), m * kappa);
+                    for j in 0..set.feet.len() {
+                        let (rows, offs, _) = pyramid_rows_of_foot(set, j, &z);
+                        let v = min_value(&rows, &offs, &x);
+                        let slot = &mut plan.margins[set.feet[j]][phase.index()];
+                        *slot = Some(slot.map_or(v, |w: f64| w.min(v)));
+                    }
+                }
             }
+            first += len;
         }
 
-        if s.pre_swing != PreSwingCheck::Skip {
-            if !plan.phases[0].compute(problem, Phase::PreSwing, p_b) {
-                return Err(PlannerError::DegenerateContacts {
-                    phase: Phase::PreSwing,
-                });
-            }
+        if pre_swing {
             let (set, piece) = (&plan.phases[0], &plan.pieces[0]);
             piece_margins(set, piece, m, &g, Phase::PreSwing, &mut plan.margins);
         }
@@ -599,7 +600,14 @@ impl Planner {
         let t2p = t2 - t_now;
 
         let plan = &mut self.plan;
-        plan.reset_for(PlanKind::SwingReplan { t_now }, problem, 0.0, p_now, p_b)?;
+        plan.reset_for(
+            PlanKind::SwingReplan { t_now },
+            problem,
+            0.0,
+            p_now,
+            p_b,
+            false,
+        )?;
         self.rows.clear();
         self.offs.clear();
         self.tags.clear();
@@ -654,7 +662,7 @@ impl Planner {
             sub,
         );
 
-        let (mut x, qp_status, iters) = solve_qp(&s, &self.rows, &self.offs);
+        let (mut x, qp_status, iters) = solve_qp(&mut self.qp, &s, &self.rows, &self.offs);
         let plan = &mut self.plan;
         plan.qp_iterations = iters;
         let xn = x.norm();
@@ -698,10 +706,11 @@ impl Planner {
             },
         };
         plan.pieces = [
-            hermite(t1 + t_now, t2p, p_now, v_now, p_now, v_now),
-            hermite(t1 + t_now, t2p, p_now, v_now, p1, v1),
-            hermite(t1 + t2, t3, p1, v1, p_b, Vector3::zeros()),
+            hermite(t2p, p_now, v_now, p_now, v_now)?,
+            hermite(t2p, p_now, v_now, p1, v1)?,
+            hermite(t3, p1, v1, p_b, Vector3::zeros())?,
         ];
+        plan.piece_starts = [t1 + t_now, t1 + t_now, t1 + t2];
         for phase in [Phase::Swing, Phase::PostSwing] {
             let i = phase.index();
             let (set, piece) = (&plan.phases[i], &plan.pieces[i]);
@@ -734,55 +743,156 @@ fn check_state(p: &Vector3<f64>, v: &Vector3<f64>) -> Result<(), PlannerError> {
     Ok(())
 }
 
+/// One cubic Hermite piece of the trajectory (appendix 8.1) by `climb_core`'s checked
+/// constructor; its error (a non-finite knot, impossible for validated input short of
+/// overflow) becomes [`PlannerError::NonFinite`].
 fn hermite(
-    t0: f64,
     duration: f64,
     p_i: Vector3<f64>,
     v_i: Vector3<f64>,
     p_g: Vector3<f64>,
     v_g: Vector3<f64>,
-) -> HermitePiece {
-    HermitePiece {
-        t0,
-        duration,
-        p_i,
-        p_g,
-        v_i,
-        v_g,
-    }
+) -> Result<HermitePiece3, PlannerError> {
+    HermitePiece3::new(duration, p_i, v_i, p_g, v_g).map_err(|e| PlannerError::NonFinite {
+        what: format!("trajectory knots ({e})"),
+    })
 }
 
 /// Solves QP 15 / 24 with the configured backend; returns `x`, the status, iterations.
 fn solve_qp(
+    qp: &mut SmallQpSolver<3>,
     s: &PlannerSettings,
     rows: &[[f64; 3]],
     offs: &[f64],
-) -> (Vector3<f64>, Qp3Status, usize) {
+) -> (Vector3<f64>, SmallQpStatus, usize) {
     let mut x = [0.0; 3];
-    let status = qp3::solve(rows, offs, s.qp_tolerance, &mut x);
-    let iters = match status {
-        Qp3Status::Solved { iterations } => iterations,
-        _ => 0,
-    };
+    // rows and offsets are finite: checked after the assembly
+    let out = qp.solve_unchecked(rows, offs, &mut x);
     if s.backend == QpBackend::Clarabel {
         if let Some((xc, it)) = crate::clarabel_qp::solve(rows, offs) {
-            return (Vector3::from(xc), Qp3Status::Solved { iterations: it }, it);
+            return (Vector3::from(xc), SmallQpStatus::Solved, it);
         }
     }
-    (Vector3::from(x), status, iters)
+    (Vector3::from(x), out.status, out.iterations)
+}
+
+/// Fills `rows`, `offs`, `tags` (length `5 n_feet samples.len()`, laid out sample-major then
+/// foot then pyramid row; the tags' phase already set) with the rows of eq. 14 of one phase:
+/// for foot `j` and sample `f`, `U_f(mu_j) K_j [a f G ; b I]` and offsets `U_f(mu_j) K_j c`,
+/// where `(a, b) = (m / 2, m kappa)` and `G = [g]x`. Returns the sum of the entries (finite
+/// unless something overflowed).
+fn pyramid_rows(
+    set: &PhaseSet,
+    samples: &[f64],
+    ab: (f64, f64),
+    gmat: &Matrix3<f64>,
+    rows: &mut [[f64; 3]],
+    offs: &mut [f64],
+    tags: &mut [RowTag],
+) -> f64 {
+    let nf = set.feet.len();
+    let mut check = 0.0;
+    let mut blocks = rows
+        .chunks_exact_mut(5)
+        .zip(offs.chunks_exact_mut(5))
+        .zip(tags.chunks_exact_mut(5));
+    for (si, &f) in samples.iter().enumerate() {
+        // N [a f G ; b I], shared by the feet of the set
+        let z = set.n_times(&(gmat * (ab.0 * f)), ab.1);
+        for j in 0..nf {
+            let Some(((r5, o5), t5)) = blocks.next() else {
+                return f64::NAN;
+            };
+            let (rows5, offs5, sum) = pyramid_rows_of_foot(set, j, &z);
+            r5.copy_from_slice(&rows5);
+            o5.copy_from_slice(&offs5);
+            let foot = set.feet[j];
+            for (ci, t) in t5.iter_mut().enumerate() {
+                t.foot = foot;
+                t.sample = si as u8;
+                t.cone_row = ci as u8;
+            }
+            check += sum;
+        }
+    }
+    check
+}
+
+/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]),
+/// and the sum of their inputs.
+#[inline]
+fn pyramid_rows_of_foot(
+    set: &PhaseSet,
+    j: usize,
+    (zt, zb): &(Matrix3<f64>, Matrix3<f64>),
+) -> ([[f64; 3]; 5], [f64; 5], f64) {
+    let bm = set.foot_map_mat(j, zt, zb);
+    let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
+    let kc = &set.kc[j];
+    let offs5 = [
+        kc[2],
+        kc[0] + mt * kc[2],
+        -kc[0] + mt * kc[2],
+        kc[1] + mt * kc[2],
+        -kc[1] + mt * kc[2],
+    ];
+    let mut rows5 = [[0.0; 3]; 5];
+    for cc in 0..3 {
+        let (bx, by, bz) = (bm[(0, cc)], bm[(1, cc)], bm[(2, cc)]);
+        rows5[0][cc] = bz;
+        rows5[1][cc] = bx + mt * bz;
+        rows5[2][cc] = -bx + mt * bz;
+        rows5[3][cc] = by + mt * bz;
+        rows5[4][cc] = -by + mt * bz;
+    }
+    (rows5, offs5, bm.sum() + kc.sum())
+}
+
+/// `min_i rows[i] . x + offs[i]`.
+fn min_value(rows: &[[f64; 3]], offs: &[f64], x: &Vector3<f64>) -> f64 {
+    rows.iter().zip(offs).fold(f64::INFINITY, |m, (r, o)| {
+        m.min(r[0] * x[0] + r[1] * x[1] + r[2] * x[2] + o)
+    })
+}
+
+/// Per-foot minimum of `D_x x + d_x` over one phase's rows (laid out as by [`pyramid_rows`]).
+fn block_margins(
+    set: &PhaseSet,
+    phase: Phase,
+    rows: &[[f64; 3]],
+    offs: &[f64],
+    x: &Vector3<f64>,
+    margins: &mut [[Option<f64>; 3]],
+) {
+    let nf = set.feet.len();
+    let ns = rows.len() / (5 * nf);
+    let zero = *x == Vector3::zeros();
+    for (j, &foot) in set.feet.iter().enumerate() {
+        let mut best = f64::INFINITY;
+        for si in 0..ns {
+            let base = 5 * (si * nf + j);
+            let o = &offs[base..base + 5];
+            best = if zero {
+                o.iter().fold(best, |m, v| m.min(*v))
+            } else {
+                best.min(min_value(&rows[base..base + 5], o, x))
+            };
+        }
+        margins[foot][phase.index()] = Some(best);
+    }
 }
 
 /// Status of a plan: the QP's infeasibility, else the worst checked margin below tolerance.
 fn final_status(
     plan: &ClimbPlan,
-    qp: Qp3Status,
+    qp: SmallQpStatus,
     rows: &[[f64; 3]],
     offs: &[f64],
     tags: &[RowTag],
     tol: f64,
     check_pre: bool,
 ) -> PlanStatus {
-    if let Qp3Status::Infeasible { row, violation } = qp {
+    if let SmallQpStatus::Infeasible { row, violation } = qp {
         let tag = tags[row];
         return PlanStatus::Infeasible(Infeasibility {
             foot: tag.foot,
@@ -809,7 +919,7 @@ fn final_status(
     }
     match (worst, qp) {
         (Some(w), _) => PlanStatus::Infeasible(w),
-        (None, Qp3Status::MaxIterations) => {
+        (None, SmallQpStatus::MaxIterations) => {
             // not expected; report the most violated row at the returned x
             let x = plan.x;
             let mut best = (0, f64::INFINITY);
@@ -861,8 +971,7 @@ fn push_poly_rows(
     subdivisions: usize,
 ) {
     for (j, &foot) in set.feet.iter().enumerate() {
-        let k1 = set.k1[j];
-        let k2 = set.k2[j];
+        let (k1, k2) = set.k_blocks(j);
         for (ci, u) in friction_pyramid(set.mu[j]).iter().enumerate() {
             let uv = Vector3::from(*u);
             let ku1 = k1.tr_mul(&uv);

@@ -99,7 +99,7 @@ fn planned_forces_equal_climb_core_weighted_inverse() {
             let k = climb_core::cone::cone_weighted_inverse(&a, &mus).unwrap();
             let piece = plan.piece(phase);
             for s in [0.1, 0.5, 0.9] {
-                let t = piece.t0 + s * piece.duration;
+                let t = plan.piece_start(phase) + s * piece.duration();
                 let (p, _, acc) = plan.com(t);
                 // eq. 5 about the world origin: A f_c = [m p x (a - g) + L_dot; m (a - g)] - A f_m
                 let mut b = DVector::zeros(6);

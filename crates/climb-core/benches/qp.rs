@@ -4,13 +4,15 @@
 //! `qp_clarabel/3x70` (interior point) on the same 64 feasible problems, cycled one per
 //! iteration, so each median is the time of one solve. `qp_dense/3x70_drift_{warm,cold}`
 //! re-solve one problem whose right-hand side drifts (the re-planning pattern) with and without
-//! the warm start.
+//! the warm start. `qp_small/3x70` is the fixed-size `SmallQpSolver<3>` (the planner's solver) on
+//! the same 64 problems, rows handed over as `&[[f64; 3]]`, checked (`solve`) and unchecked
+//! (`solve_unchecked`).
 
 #[path = "../tests/common/planner_shape.rs"]
 mod planner_shape;
 
 use climb_core::qp::{
-    ClarabelQpSolver, DenseQpSettings, DenseQpSolver, QpProblem, QpSolver, QpStatus,
+    ClarabelQpSolver, DenseQpSettings, DenseQpSolver, QpProblem, QpSolver, QpStatus, SmallQpSolver,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::DVector;
@@ -74,6 +76,42 @@ fn bench_qp(c: &mut Criterion) {
             })
         });
     }
+    g.finish();
+
+    let mut g = c.benchmark_group("qp_small");
+    type Rows = (Vec<[f64; 3]>, Vec<f64>);
+    let small: Vec<Rows> = ps
+        .iter()
+        .map(|p| {
+            let rows = (0..p.n_in())
+                .map(|i| std::array::from_fn(|k| p.a_in[(i, k)]))
+                .collect();
+            let offs = (0..p.n_in()).map(|i| -p.b_in[i]).collect();
+            (rows, offs)
+        })
+        .collect();
+    let mut solver = SmallQpSolver::<3>::with_capacity(70);
+    let mut xs = [0.0; 3];
+    let mut k = 0;
+    g.bench_function("3x70", |b| {
+        b.iter(|| {
+            k = (k + 1) % small.len();
+            let (rows, offs) = &small[k];
+            let o = solver.solve(black_box(rows), black_box(offs), &mut xs);
+            black_box(o.map(|o| o.iterations).unwrap_or(0))
+        })
+    });
+    g.bench_function("3x70_unchecked", |b| {
+        b.iter(|| {
+            k = (k + 1) % small.len();
+            let (rows, offs) = &small[k];
+            black_box(
+                solver
+                    .solve_unchecked(black_box(rows), black_box(offs), &mut xs)
+                    .iterations,
+            )
+        })
+    });
     g.finish();
 
     let mut g = c.benchmark_group("qp_clarabel");

@@ -13,7 +13,8 @@
 //! - [`quadratic`]: exact bounds of `a t^2 + b t + c` on `[0, T]`, the ingredient of
 //!   Proposition 1.
 //! - [`qp`]: one quadratic-program type and two interchangeable solvers (a dense
-//!   Goldfarb-Idnani dual active-set solver and a clarabel backend).
+//!   Goldfarb-Idnani dual active-set solver and a clarabel backend), plus a fixed-size
+//!   allocation-free solver for a few variables ([`qp::SmallQpSolver`], the planner's QP 15).
 //! - [`filter`]: first-order low-pass filter.
 //! - [`convert`]: the single place where nalgebra, faer and clarabel matrices are converted.
 //!

@@ -41,6 +41,20 @@ pub struct HermitePiece<const D: usize> {
     v_g: SVector<f64, D>,
 }
 
+impl<const D: usize> Default for HermitePiece<D> {
+    /// A piece at rest at the origin, of duration 1 s (a placeholder for preallocated
+    /// storage).
+    fn default() -> Self {
+        Self {
+            duration: 1.0,
+            p_i: SVector::zeros(),
+            v_i: SVector::zeros(),
+            p_g: SVector::zeros(),
+            v_g: SVector::zeros(),
+        }
+    }
+}
+
 /// A 3-D Hermite piece (CoM and foot trajectories).
 pub type HermitePiece3 = HermitePiece<3>;
 
@@ -80,6 +94,19 @@ impl<const D: usize> HermitePiece<D> {
                 name: "duration",
                 value: duration,
                 reason: "must be finite and > 0",
+            });
+        }
+        // Fast path (the planner builds three pieces per plan): a sum of finite numbers is
+        // finite unless it overflows, and any NaN or infinity makes it non-finite; only then
+        // look for the offending entry.
+        let sum = p_i.sum() + v_i.sum() + p_g.sum() + v_g.sum();
+        if sum.is_finite() {
+            return Ok(Self {
+                duration,
+                p_i,
+                v_i,
+                p_g,
+                v_g,
             });
         }
         check_finite("hermite.p_i", &p_i)?;
@@ -123,6 +150,24 @@ impl<const D: usize> HermitePiece<D> {
     #[must_use]
     pub fn v_g(&self) -> &SVector<f64, D> {
         &self.v_g
+    }
+
+    /// Monomial coefficients `[c_0, c_1, c_2, c_3]` of the position in local time,
+    /// `p(t) = c_0 + c_1 t + c_2 t^2 + c_3 t^3` for `t in [0, T]` (units m, m/s, m/s^2,
+    /// m/s^3 for a position curve): `c_0 = p_i`, `c_1 = v_i`,
+    /// `c_2 = (3 (p_g - p_i) / T - 2 v_i - v_g) / T`, `c_3 = (-2 (p_g - p_i) / T + v_i + v_g) / T^2`.
+    /// Products of the trajectory with other polynomials (the planner's exact friction margins
+    /// along a piece) are formed from these.
+    #[must_use]
+    pub fn monomials(&self) -> [SVector<f64, D>; 4] {
+        let t = self.duration;
+        let dp = self.p_g - self.p_i;
+        [
+            self.p_i,
+            self.v_i,
+            (dp * 3.0 / t - self.v_i * 2.0 - self.v_g) / t,
+            (-dp * 2.0 / t + self.v_i + self.v_g) / (t * t),
+        ]
     }
 
     /// `p_HS(t)` of appendix 8.1; `t` (s, local to the piece) is clamped to `[0, T]`.

@@ -49,6 +49,19 @@ proptest! {
     }
 
     #[test]
+    fn monomials_reproduce_position_velocity_acceleration(h in piece(), u in 0.0..1.0f64) {
+        let t = u * h.duration();
+        let c = h.monomials();
+        let p = c[0] + c[1] * t + c[2] * (t * t) + c[3] * (t * t * t);
+        let v = c[1] + c[2] * (2.0 * t) + c[3] * (3.0 * t * t);
+        let a = c[2] * 2.0 + c[3] * (6.0 * t);
+        let scale = 1.0 + 1.0 / (h.duration() * h.duration());
+        prop_assert!((p - h.position(t)).amax() < 1e-11 * scale);
+        prop_assert!((v - h.velocity(t)).amax() < 1e-10 * scale);
+        prop_assert!((a - h.acceleration(t)).amax() < 1e-9 * scale * scale);
+    }
+
+    #[test]
     fn piecewise_curve_is_c1_and_matches_pieces(
         d in proptest::collection::vec(0.05..1.0f64, 1..5),
         knots in proptest::collection::vec((v3(), v3()), 6),
@@ -114,6 +127,25 @@ fn bad_input_is_rejected() {
             index: 1
         })
     ));
+    // every knot is checked and named, infinities as well as NaN
+    let inf = Vector3::new(f64::INFINITY, 0.0, 0.0);
+    assert!(matches!(
+        HermitePiece::new(1.0, z, z, z, inf),
+        Err(CoreError::NonFinite {
+            what: "hermite.v_g",
+            index: 0
+        })
+    ));
+    assert!(matches!(
+        HermitePiece::new(1.0, z, z, -inf, inf),
+        Err(CoreError::NonFinite {
+            what: "hermite.p_g",
+            index: 0
+        })
+    ));
+    // finite knots whose sum overflows (the fast path's check) are still accepted
+    let big = Vector3::new(1e308, 1e308, 1e308);
+    assert!(HermitePiece::new(1.0, big, big, big, big).is_ok());
     assert!(PiecewiseHermite3::new(vec![]).is_err());
     assert!(matches!(
         PiecewiseHermite3::from_knots(&[1.0], &[z], &[z, z]),

@@ -98,8 +98,8 @@ pub fn load_step(name: &str) -> StepProblem {
 
 /// Time interval `[start, end)` of `phase` in `plan`.
 pub fn phase_interval(plan: &ClimbPlan, phase: Phase) -> (f64, f64) {
-    let piece = plan.piece(phase);
-    (piece.t0, piece.t0 + piece.duration)
+    let t0 = plan.piece_start(phase);
+    (t0, t0 + plan.piece(phase).duration())
 }
 
 /// Smallest pyramid row of every foot over `samples` times strictly inside `phase`, checking
@@ -196,8 +196,8 @@ pub fn check_solved_plan(plan: &ClimbPlan, problem: &StepProblem, samples: usize
         }
         let pa = plan.piece(a);
         let pb = plan.piece(b);
-        let (p1, v1, _) = pa.eval_local(pa.duration);
-        let (p2, v2, _) = pb.eval_local(0.0);
+        let (sa, sb) = (pa.state(pa.duration()), pb.state(0.0));
+        let (p1, v1, p2, v2) = (sa.position, sa.velocity, sb.position, sb.velocity);
         assert!(
             (p1 - p2).norm() < 1e-12 && (v1 - v2).norm() < 1e-12,
             "knot {a} -> {b}"

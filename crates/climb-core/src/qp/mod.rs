@@ -21,6 +21,11 @@
 //! - [`ClarabelQpSolver`]: the interior-point solver clarabel, for general and larger problems
 //!   (allows a positive semi-definite `H`).
 //!
+//! For a handful of variables known at compile time and inequality rows only, [`SmallQpSolver`]
+//! (module [`small`]) runs the same dual method on stack arrays, with rows given as
+//! `&[[f64; N]]` (no copy into a [`QpProblem`]), an unchecked fast path and an exact row
+//! pruning: the solver of the planner's QP 15 / 24.
+//!
 //! Bad input (wrong sizes, NaN, infinities outside the bounds) is an `Err(CoreError)`; the
 //! solver's outcome is a [`QpStatus`] value inside an `Ok(QpOutput)`.
 //!
@@ -42,10 +47,12 @@
 mod clarabel;
 mod dense;
 mod problem;
+pub mod small;
 
 pub use self::clarabel::{ClarabelQpSettings, ClarabelQpSolver};
 pub use self::dense::{DenseQpSettings, DenseQpSolver};
 pub use self::problem::QpProblem;
+pub use self::small::{SmallQpOutput, SmallQpSolver, SmallQpStatus};
 
 use crate::CoreError;
 use nalgebra::DVector;

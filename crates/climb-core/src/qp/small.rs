@@ -1,0 +1,600 @@
+//! A fixed-size dense QP solver for a handful of variables (the planner's QP 15 / 24).
+//!
+//! [`SmallQpSolver<N>`] solves
+//!
+//! ```text
+//! minimise    1/2 x^T H x + g^T x          x in R^N, H positive definite
+//! subject to  G x + d >= 0                 (m rows, m arbitrary)
+//! ```
+//!
+//! with the same Goldfarb-Idnani dual active-set method as [`super::DenseQpSolver`], but with
+//! the size `N` known at compile time: every matrix is an `N x N` stack array, the factor of
+//! `H` is computed once by [`SmallQpSolver::set_objective`] (default `H = I`, `g = 0`, the
+//! paper's least-norm QP 15), and a solve touches no heap once [`SmallQpSolver::with_capacity`]
+//! has sized the per-row workspace. Rows are `[f64; N]` slices, so a caller assembling its rows
+//! in place (the planner's `D_x`, `d_x` of eq. 14) hands them over without a copy.
+//!
+//! Meant for `N <= 6` or so: an iteration costs `O(m N + N^2)`.
+//!
+//! # Speed
+//! The solver is the general [`super::DenseQpSolver`] stripped to what a fixed small size
+//! allows, plus one exact shortcut. In the dual method the iterate's distance to the
+//! unconstrained minimum `x0 = -H^-1 g`, `|x - x0|_H`, never decreases (the dual objective
+//! increases at every step), so a row with slack `s_i(x0) = g_i . x0 + d_i` well above the
+//! violation threshold cannot be violated while `|g_i|_{H^-1} |x - x0|_H` stays below that
+//! slack (Cauchy-Schwarz). After the first scan the solver stores, per row, the radius below
+//! which the row is certainly satisfied, and later scans skip those rows without evaluating
+//! them. The skipped rows are never the most violated one, so the iterates, the active sets
+//! and the outcome are exactly those of the unpruned method (the bound keeps a relative safety
+//! margin of `1e-9` over rounding). A problem solved at `x0` (no violated row, the common case
+//! of a static plan) costs one pass over the rows.
+//!
+//! # Checked and unchecked
+//! [`SmallQpSolver::solve`] validates its input (equal lengths, finite entries) and returns a
+//! [`CoreError`]; [`SmallQpSolver::solve_unchecked`] skips the finiteness checks (they are
+//! `debug_assert`s) for callers whose rows are finite by construction, and panics only on
+//! mismatched lengths (a caller bug). Both never produce NaN from finite input and both report
+//! an infeasible problem as [`SmallQpStatus::Infeasible`].
+//!
+//! ```
+//! use climb_core::qp::{SmallQpSolver, SmallQpStatus};
+//! // min 1/2 |x|^2  s.t.  x0 + x1 >= 1,  x2 >= 0.5
+//! let rows = [[1.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+//! let offs = [-1.0, -0.5];
+//! let mut qp = SmallQpSolver::<3>::new();
+//! let mut x = [0.0; 3];
+//! let out = qp.solve(&rows, &offs, &mut x).unwrap();
+//! assert_eq!(out.status, SmallQpStatus::Solved);
+//! assert!((x[0] - 0.5).abs() < 1e-12 && (x[1] - 0.5).abs() < 1e-12 && (x[2] - 0.5).abs() < 1e-12);
+//! ```
+
+// `!(x > 0.0)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+use crate::CoreError;
+use nalgebra::{SMatrix, SVector};
+
+/// Outcome of a [`SmallQpSolver`] solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SmallQpStatus {
+    /// Optimal (every row satisfied within the tolerance); `x` holds the solution.
+    Solved,
+    /// The rows are inconsistent: row `row` cannot be made active together with the current
+    /// active set (the dual step is unbounded). `violation` is its value `g_row . x + d_row`
+    /// (negative, in the rows' units) at the last iterate, which is left in `x`.
+    Infeasible {
+        /// Index of the row the method could not add.
+        row: usize,
+        /// Its value at the last iterate (negative).
+        violation: f64,
+    },
+    /// `4 m + 20` active-set changes without convergence (a safeguard; not expected).
+    MaxIterations,
+}
+
+impl SmallQpStatus {
+    /// `true` for [`SmallQpStatus::Solved`].
+    #[must_use]
+    pub fn is_solved(&self) -> bool {
+        matches!(self, SmallQpStatus::Solved)
+    }
+}
+
+/// Result of a [`SmallQpSolver`] solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SmallQpOutput {
+    /// The outcome.
+    pub status: SmallQpStatus,
+    /// Active-set changes (rows added plus rows dropped).
+    pub iterations: usize,
+}
+
+/// Goldfarb-Idnani dual active-set solver for `N`-variable strictly convex QPs with inequality
+/// rows `G x + d >= 0` (see the [module documentation](self)).
+///
+/// A row counts as violated when `g_i . x + d_i < -tolerance (1 + max_j |d_j|)` (one threshold
+/// for all rows, relative to the largest offset; default tolerance `1e-10`).
+///
+/// Holds the factor of `H`, the active set of the last solve and a per-row workspace (sized by
+/// [`SmallQpSolver::with_capacity`], grown, which allocates, only when a problem has more
+/// rows).
+#[derive(Debug, Clone)]
+pub struct SmallQpSolver<const N: usize> {
+    tolerance: f64,
+    /// Columns of `J0 = L^-T` (`H = L L^T`): `j0[c]` is column `c`.
+    j0: [[f64; N]; N],
+    /// `L^T` (upper triangular) by rows, for `|v|_H = |L^T v|`.
+    lt: [[f64; N]; N],
+    /// Unconstrained minimum `x0 = -H^-1 g`.
+    x0: [f64; N],
+    /// `x0 == 0` (then the first scan reads the offsets directly).
+    zero_start: bool,
+    /// Active rows and their multipliers after the last solve.
+    active: [usize; N],
+    u: [f64; N],
+    q: usize,
+    /// Skip rows certified satisfied (see the module documentation).
+    pruning: bool,
+    /// Per row: the radius `|x - x0|_H` below which the row is certainly not violated.
+    radius: Vec<f64>,
+}
+
+impl<const N: usize> Default for SmallQpSolver<N> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+#[inline]
+fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
+    let mut s = 0.0;
+    for k in 0..N {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+impl<const N: usize> SmallQpSolver<N> {
+    /// The least-norm problem `min 1/2 |x|^2` (`H = I`, `g = 0`), tolerance `1e-10`.
+    #[must_use]
+    pub fn new() -> Self {
+        const { assert!(N > 0, "SmallQpSolver needs at least one variable") };
+        let mut eye = [[0.0; N]; N];
+        for (k, col) in eye.iter_mut().enumerate() {
+            col[k] = 1.0;
+        }
+        Self {
+            tolerance: 1e-10,
+            j0: eye,
+            lt: eye,
+            x0: [0.0; N],
+            zero_start: true,
+            active: [0; N],
+            u: [0.0; N],
+            q: 0,
+            pruning: true,
+            radius: Vec::new(),
+        }
+    }
+
+    /// [`SmallQpSolver::new`] with the per-row workspace sized for `rows` rows (no allocation
+    /// in later solves with at most that many rows).
+    #[must_use]
+    pub fn with_capacity(rows: usize) -> Self {
+        let mut s = Self::new();
+        s.radius.reserve(rows);
+        s
+    }
+
+    /// Sets the feasibility tolerance (see the type documentation).
+    ///
+    /// # Errors
+    /// [`CoreError::InvalidParameter`] (`"tolerance"`) unless finite and `>= 0`.
+    pub fn set_tolerance(&mut self, tolerance: f64) -> Result<(), CoreError> {
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(CoreError::InvalidParameter {
+                name: "tolerance",
+                value: tolerance,
+                reason: "must be finite and >= 0",
+            });
+        }
+        self.tolerance = tolerance;
+        Ok(())
+    }
+
+    /// The feasibility tolerance.
+    #[must_use]
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+
+    /// Turns the exact row pruning of the later scans on (default) or off. The outcome, the
+    /// iterates and the iteration count are the same either way (tested); off only costs time.
+    pub fn set_pruning(&mut self, on: bool) {
+        self.pruning = on;
+    }
+
+    /// Sets the objective `1/2 x^T H x + g^T x` (Cholesky of `H`, once; the lower triangle of
+    /// `H` is read).
+    ///
+    /// # Errors
+    /// [`CoreError::NonFinite`] (`"small_qp.h"`, `"small_qp.g"`) for NaN or infinite entries;
+    /// [`CoreError::Singular`] (`"small_qp.h"`) when `H` is not numerically positive definite.
+    /// On error the previous objective is kept.
+    pub fn set_objective(
+        &mut self,
+        h: &SMatrix<f64, N, N>,
+        g: &SVector<f64, N>,
+    ) -> Result<(), CoreError> {
+        if let Some(index) = h.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "small_qp.h",
+                index,
+            });
+        }
+        if let Some(index) = g.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "small_qp.g",
+                index,
+            });
+        }
+        let singular = CoreError::Singular {
+            what: "small_qp.h (not positive definite)",
+        };
+        let scale = (0..N).fold(0.0_f64, |m, i| m.max(h[(i, i)].abs()));
+        // Cholesky H = L L^T
+        let mut l = [[0.0; N]; N]; // l[r][c]
+        for c in 0..N {
+            let mut diag = h[(c, c)];
+            for k in 0..c {
+                diag -= l[c][k] * l[c][k];
+            }
+            if !(diag > 1e-14 * scale) {
+                return Err(singular);
+            }
+            let lcc = diag.sqrt();
+            l[c][c] = lcc;
+            for r in (c + 1)..N {
+                let mut v = h[(r, c)];
+                for k in 0..c {
+                    v -= l[r][k] * l[c][k];
+                }
+                l[r][c] = v / lcc;
+            }
+        }
+        // L^-1 by forward substitution: li[r][c]
+        let mut li = [[0.0; N]; N];
+        for c in 0..N {
+            for r in c..N {
+                let mut v = if r == c { 1.0 } else { 0.0 };
+                for k in c..r {
+                    v -= l[r][k] * li[k][c];
+                }
+                li[r][c] = v / l[r][r];
+            }
+        }
+        // J0 = L^-T: column c of J0 = row c of L^-1; L^T by rows = columns of L
+        let mut j0 = [[0.0; N]; N];
+        let mut lt = [[0.0; N]; N];
+        for c in 0..N {
+            for k in 0..N {
+                j0[c][k] = li[c][k];
+                lt[c][k] = l[k][c];
+            }
+        }
+        // x0 = -H^-1 g = -J0 J0^T g
+        let mut w = [0.0; N];
+        let gv: [f64; N] = std::array::from_fn(|k| g[k]);
+        for c in 0..N {
+            w[c] = dot(&j0[c], &gv);
+        }
+        let mut x0 = [0.0; N];
+        for c in 0..N {
+            for k in 0..N {
+                x0[k] -= w[c] * j0[c][k];
+            }
+        }
+        self.j0 = j0;
+        self.lt = lt;
+        self.zero_start = x0.iter().all(|v| *v == 0.0);
+        self.x0 = x0;
+        Ok(())
+    }
+
+    /// The unconstrained minimum `x0 = -H^-1 g`.
+    #[must_use]
+    pub fn unconstrained_minimum(&self) -> [f64; N] {
+        self.x0
+    }
+
+    /// The rows active at the last solve's iterate with their multipliers `u_k >= 0`, such that
+    /// at a solution `H x + g = sum_k u_k g_k`.
+    pub fn active_set(&self) -> impl Iterator<Item = (usize, f64)> + '_ {
+        self.active[..self.q]
+            .iter()
+            .zip(&self.u[..self.q])
+            .map(|(&r, &u)| (r, u))
+    }
+
+    /// Solves the QP with rows `rows[i] . x + offsets[i] >= 0`, writing the solution (or the
+    /// last iterate when infeasible) into `x`.
+    ///
+    /// # Errors
+    /// [`CoreError::DimensionMismatch`] (`"small_qp.offsets"`) when the lengths differ;
+    /// [`CoreError::NonFinite`] (`"small_qp.rows"` with the flat index `N i + k`,
+    /// `"small_qp.offsets"`) for NaN or infinite entries.
+    pub fn solve(
+        &mut self,
+        rows: &[[f64; N]],
+        offsets: &[f64],
+        x: &mut [f64; N],
+    ) -> Result<SmallQpOutput, CoreError> {
+        if rows.len() != offsets.len() {
+            return Err(CoreError::DimensionMismatch {
+                what: "small_qp.offsets",
+                expected: rows.len(),
+                got: offsets.len(),
+            });
+        }
+        if let Some(index) = rows.iter().flatten().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "small_qp.rows",
+                index,
+            });
+        }
+        if let Some(index) = offsets.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::NonFinite {
+                what: "small_qp.offsets",
+                index,
+            });
+        }
+        Ok(self.solve_unchecked(rows, offsets, x))
+    }
+
+    /// [`SmallQpSolver::solve`] without the finiteness checks (`debug_assert`s only), for rows
+    /// finite by construction.
+    ///
+    /// # Panics
+    /// If `rows.len() != offsets.len()` (a caller bug).
+    pub fn solve_unchecked(
+        &mut self,
+        rows: &[[f64; N]],
+        offsets: &[f64],
+        x: &mut [f64; N],
+    ) -> SmallQpOutput {
+        assert_eq!(
+            rows.len(),
+            offsets.len(),
+            "small_qp: rows and offsets differ"
+        );
+        debug_assert!(rows.iter().flatten().all(|v| v.is_finite()));
+        debug_assert!(offsets.iter().all(|v| v.is_finite()));
+        let m = rows.len();
+        *x = self.x0;
+        self.q = 0;
+        let mut jm = self.j0;
+        let mut rm = [[0.0f64; N]; N]; // rm[r][c], upper triangular
+        let mut iterations = 0usize;
+        let max_iter = 4 * m + 20;
+        let dmax = offsets.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let threshold = -self.tolerance * (1.0 + dmax);
+
+        // first scan at x0: most violated row; the pruning radii only if one is violated
+        let mut p = usize::MAX;
+        let mut worst = threshold;
+        if self.zero_start {
+            for (i, &di) in offsets.iter().enumerate() {
+                if di < worst {
+                    worst = di;
+                    p = i;
+                }
+            }
+        } else {
+            for (i, (gi, di)) in rows.iter().zip(offsets).enumerate() {
+                let s = dot(gi, x) + di;
+                if s < worst {
+                    worst = s;
+                    p = i;
+                }
+            }
+        }
+        if p == usize::MAX {
+            return SmallQpOutput {
+                status: SmallQpStatus::Solved,
+                iterations,
+            };
+        }
+        if self.pruning {
+            self.fill_radii(rows, offsets, threshold);
+        } else {
+            self.radius.clear();
+            self.radius.resize(m, f64::NEG_INFINITY);
+        }
+
+        loop {
+            let np = &rows[p];
+            let mut up = 0.0;
+            loop {
+                iterations += 1;
+                if iterations > max_iter {
+                    return SmallQpOutput {
+                        status: SmallQpStatus::MaxIterations,
+                        iterations,
+                    };
+                }
+                let q = self.q;
+                let mut dv = [0.0; N];
+                for j in 0..N {
+                    dv[j] = dot(&jm[j], np);
+                }
+                // primal direction z = sum_{j >= q} d_j J_j
+                let mut z = [0.0; N];
+                for j in q..N {
+                    for k in 0..N {
+                        z[k] += dv[j] * jm[j][k];
+                    }
+                }
+                // dual direction r = R^-1 d[0..q]
+                let mut r = [0.0; N];
+                for i in (0..q).rev() {
+                    let mut s = dv[i];
+                    for k in i + 1..q {
+                        s -= rm[i][k] * r[k];
+                    }
+                    r[i] = s / rm[i][i];
+                }
+                // partial (dual) step
+                let mut t1 = f64::INFINITY;
+                let mut kdrop = usize::MAX;
+                for j in 0..q {
+                    if r[j] > 1e-14 {
+                        let t = self.u[j] / r[j];
+                        if t < t1 {
+                            t1 = t;
+                            kdrop = j;
+                        }
+                    }
+                }
+                // full (primal) step
+                let zn = dot(&z, np);
+                let nn = dot(np, np);
+                let sp = dot(np, x) + offsets[p];
+                let t2 = if zn > 1e-14 * nn.max(1e-300) {
+                    -sp / zn
+                } else {
+                    f64::INFINITY
+                };
+                if t1.is_infinite() && t2.is_infinite() {
+                    return SmallQpOutput {
+                        status: SmallQpStatus::Infeasible {
+                            row: p,
+                            violation: sp,
+                        },
+                        iterations,
+                    };
+                }
+                if t2.is_infinite() {
+                    for j in 0..q {
+                        self.u[j] -= t1 * r[j];
+                    }
+                    up += t1;
+                    self.drop_active(kdrop, &mut jm, &mut rm);
+                    continue;
+                }
+                let t = t1.min(t2);
+                for k in 0..N {
+                    x[k] += t * z[k];
+                }
+                for j in 0..q {
+                    self.u[j] -= t * r[j];
+                }
+                up += t;
+                if t2 <= t1 {
+                    // add p: rotate d so that d[q+1..] = 0, apply to the columns of J
+                    for j in (q + 1..N).rev() {
+                        let (a, b) = (dv[j - 1], dv[j]);
+                        let h = (a * a + b * b).sqrt();
+                        if h == 0.0 {
+                            continue;
+                        }
+                        let (c, s) = (a / h, b / h);
+                        dv[j - 1] = h;
+                        dv[j] = 0.0;
+                        for k in 0..N {
+                            let (ja, jb) = (jm[j - 1][k], jm[j][k]);
+                            jm[j - 1][k] = c * ja + s * jb;
+                            jm[j][k] = -s * ja + c * jb;
+                        }
+                    }
+                    for i in 0..=q {
+                        rm[i][q] = dv[i];
+                    }
+                    self.active[q] = p;
+                    self.u[q] = up;
+                    self.q = q + 1;
+                    break;
+                }
+                self.drop_active(kdrop, &mut jm, &mut rm);
+            }
+
+            // next most violated row, skipping rows certified satisfied at this radius
+            let mut dx = [0.0; N];
+            for k in 0..N {
+                dx[k] = x[k] - self.x0[k];
+            }
+            let mut rad2 = 0.0;
+            for row in &self.lt {
+                let v = dot(row, &dx);
+                rad2 += v * v;
+            }
+            let rad = rad2.sqrt() * (1.0 + 1e-9);
+            p = usize::MAX;
+            let mut worst = threshold;
+            for (i, ((gi, di), &ri)) in rows.iter().zip(offsets).zip(&self.radius).enumerate() {
+                if ri > rad {
+                    continue;
+                }
+                let s = dot(gi, x) + di;
+                if s < worst {
+                    worst = s;
+                    p = i;
+                }
+            }
+            if p == usize::MAX {
+                return SmallQpOutput {
+                    status: SmallQpStatus::Solved,
+                    iterations,
+                };
+            }
+        }
+    }
+
+    /// `radius[i]`: the row is certainly satisfied while `|x - x0|_H <= radius[i]`, i.e.
+    /// `(s_i(x0) - threshold - margin) / |J0^T g_i|_2` (`-inf` when not certified), because
+    /// `|g_i . (x - x0)| <= |J0^T g_i| |L^T (x - x0)|`.
+    fn fill_radii(&mut self, rows: &[[f64; N]], offsets: &[f64], threshold: f64) {
+        self.radius.clear();
+        let (x0, j0, zero) = (&self.x0, &self.j0, self.zero_start);
+        self.radius
+            .extend(rows.iter().zip(offsets).map(|(gi, &di)| {
+                let (s0, mag) = if zero {
+                    (di, di.abs())
+                } else {
+                    let mut mag = di.abs();
+                    for k in 0..N {
+                        mag += (gi[k] * x0[k]).abs();
+                    }
+                    (dot(gi, x0) + di, mag)
+                };
+                // margin over the rounding of s_i(x) = s_i(x0) + g_i . (x - x0)
+                let slack = s0 - threshold - 1e-12 * (1.0 + mag + threshold.abs());
+                let mut gn2 = 0.0;
+                for col in j0 {
+                    let v = dot(col, gi);
+                    gn2 += v * v;
+                }
+                let gn = gn2.sqrt() * (1.0 + 1e-9);
+                if slack > 0.0 {
+                    // gn = 0 gives +inf: a constant satisfied row
+                    slack / gn
+                } else {
+                    f64::NEG_INFINITY
+                }
+            }));
+    }
+
+    fn drop_active(&mut self, k: usize, jm: &mut [[f64; N]; N], rm: &mut [[f64; N]; N]) {
+        let n = self.q;
+        // remove column k of R, entry k of the active set and of u
+        for c in k..n - 1 {
+            for row in rm.iter_mut().take(n) {
+                row[c] = row[c + 1];
+            }
+            self.active[c] = self.active[c + 1];
+            self.u[c] = self.u[c + 1];
+        }
+        for row in rm.iter_mut() {
+            row[n - 1] = 0.0;
+        }
+        // restore triangularity (upper Hessenberg from column k) by Givens rotations
+        for j in k..n - 1 {
+            let (a, b) = (rm[j][j], rm[j + 1][j]);
+            let h = (a * a + b * b).sqrt();
+            if h == 0.0 {
+                continue;
+            }
+            let (c, s) = (a / h, b / h);
+            for l in j..n - 1 {
+                let (ra, rb) = (rm[j][l], rm[j + 1][l]);
+                rm[j][l] = c * ra + s * rb;
+                rm[j + 1][l] = -s * ra + c * rb;
+            }
+            for kk in 0..N {
+                let (ja, jb) = (jm[j][kk], jm[j + 1][kk]);
+                jm[j][kk] = c * ja + s * jb;
+                jm[j + 1][kk] = -s * ja + c * jb;
+            }
+        }
+        self.q = n - 1;
+    }
+}
