@@ -8,7 +8,7 @@ use std::hint::black_box;
 use std::time::Instant;
 
 use climb_sim::{Scene, SimSettings, Simulator};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::{Criterion, criterion_group};
 use magneto_model::{Model, RobotSpec};
 
 fn slope_sim(rim_points: usize) -> Simulator {
@@ -68,7 +68,38 @@ fn bench_step(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench_step);
-criterion_main!(benches);
+
+/// `CLIMB_SIM_PROFILE_STEPS=n` skips criterion and runs 5000 settling steps, then `n` steps (for
+/// `valgrind --tool=callgrind` or `perf`; instruction counts per step are then comparable
+/// between revisions on a loaded machine).
+fn main() {
+    if let Some(n) = std::env::var("CLIMB_SIM_PROFILE_STEPS")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    {
+        let mut sim = slope_sim(SimSettings::default().rim_points);
+        let mut pd = sim.pd_hold_here(20.0, 3.0);
+        // Settle as criterion's warm-up does (the robot converges to rest over the first
+        // seconds; the contact solve then takes 1 sweep).
+        for _ in 0..5000 {
+            sim.step_with(&mut pd).expect("settle");
+        }
+        profiled_steps(&mut sim, &mut pd, n);
+        return;
+    }
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+}
+
+/// The measured loop of the profile mode (`valgrind --tool=callgrind
+/// --toggle-collect='*profiled_steps*'` counts only it).
+#[inline(never)]
+fn profiled_steps(sim: &mut Simulator, pd: &mut climb_sim::JointPdHold, n: usize) {
+    for _ in 0..n {
+        sim.step_with(pd).expect("step");
+    }
+    black_box(sim.q()[0]);
+}
 
 /// User + system CPU time of the current thread, s (Linux only; 10 ms resolution).
 fn thread_cpu_seconds() -> Option<f64> {

@@ -16,11 +16,23 @@ use nalgebra::{DMatrix, DVector};
 pub const NO_PARENT: usize = usize::MAX;
 
 /// Workspace for the factorisation of an `nv x nv` matrix with a given DOF parent table.
+///
+/// Storage: row `i` of `L` is kept packed as `L[i][a_0], ..., L[i][a_{d-1}], L[i][i]`, with
+/// `a_0 < ... < a_{d-1}` the `d` ancestors of DOF `i` (its only non-zeros). Because the
+/// ancestors of an ancestor `a_p` of `i` are exactly `a_0 .. a_{p-1}`, every update of the
+/// factorisation and of a solve along a root-to-leaf chain is a contiguous slice operation.
 #[derive(Debug, Clone)]
 pub struct TreeCholesky {
     parent: Vec<usize>,
-    /// Factor `L` (lower triangle, tree entries only are meaningful).
-    l: DMatrix<f64>,
+    /// Ancestors of each DOF, ascending, packed: DOF `i`'s are `anc[start[i]..start[i] + depth]`.
+    anc: Vec<usize>,
+    /// Start of row `i` in `anc` and `rows`; row `i` has `start[i + 1] - start[i]` entries (its
+    /// ancestors, then the diagonal).
+    start: Vec<usize>,
+    /// Packed rows of `L`.
+    rows: Vec<f64>,
+    /// `1 / L[i][i]`.
+    inv_diag: Vec<f64>,
 }
 
 impl TreeCholesky {
@@ -35,9 +47,28 @@ impl TreeCholesky {
             assert!(p == NO_PARENT || p < i, "DOF parents must precede children");
         }
         let n = parent.len();
+        let mut anc = Vec::new();
+        let mut start = Vec::with_capacity(n + 1);
+        for i in 0..n {
+            start.push(anc.len());
+            let mut chain = Vec::new();
+            let mut j = parent[i];
+            while j != NO_PARENT {
+                chain.push(j);
+                j = parent[j];
+            }
+            chain.reverse();
+            anc.extend_from_slice(&chain);
+            // The diagonal's slot (its `anc` entry is the DOF itself).
+            anc.push(i);
+        }
+        start.push(anc.len());
         Self {
             parent: parent.to_vec(),
-            l: DMatrix::zeros(n, n),
+            rows: vec![0.0; anc.len()],
+            anc,
+            start,
+            inv_diag: vec![0.0; n],
         }
     }
 
@@ -53,50 +84,70 @@ impl TreeCholesky {
     /// # Panics
     /// If `m` is not `nv x nv`.
     pub fn factor(&mut self, m: &DMatrix<f64>) -> bool {
+        self.factor_shifted(m, None)
+    }
+
+    /// Factorises `m + diag(shift)` (`shift` of length `nv`, `None` for zero); see
+    /// [`factor`](Self::factor).
+    ///
+    /// # Panics
+    /// If `m` is not `nv x nv` or `shift` is not `nv` long.
+    pub fn factor_shifted(&mut self, m: &DMatrix<f64>, shift: Option<&[f64]>) -> bool {
         let n = self.parent.len();
         assert!(m.nrows() == n && m.ncols() == n);
+        if let Some(s) = shift {
+            assert_eq!(s.len(), n);
+        }
         // Copy the tree entries of the lower triangle (column-major storage: (i, j) at j n + i).
         let src = m.as_slice();
-        let l = self.l.as_mut_slice();
-        let par = &self.parent;
-        for k in 0..n {
-            let mut j = k;
-            while j != NO_PARENT {
-                l[j * n + k] = src[j * n + k];
-                j = par[j];
+        for i in 0..n {
+            let (s0, s1) = (self.start[i], self.start[i + 1]);
+            for (r, &j) in self.rows[s0..s1].iter_mut().zip(&self.anc[s0..s1]) {
+                *r = src[j * n + i];
+            }
+            if let Some(s) = shift {
+                self.rows[s1 - 1] += s[i];
             }
         }
         for k in (0..n).rev() {
-            let d = l[k * n + k];
+            let (s0, s1) = (self.start[k], self.start[k + 1]);
+            let d = self.rows[s1 - 1];
             if d.is_nan() || d <= 0.0 {
                 return false;
             }
             let a = d.sqrt();
             let inv = 1.0 / a;
-            l[k * n + k] = a;
-            let mut i = par[k];
-            while i != NO_PARENT {
-                l[i * n + k] *= inv;
-                i = par[i];
+            self.rows[s1 - 1] = a;
+            self.inv_diag[k] = inv;
+            let depth = s1 - 1 - s0;
+            for r in &mut self.rows[s0..s0 + depth] {
+                *r *= inv;
             }
-            let mut i = par[k];
-            while i != NO_PARENT {
-                let lki = l[i * n + k];
-                let mut j = i;
-                while j != NO_PARENT {
-                    l[j * n + i] -= lki * l[j * n + k];
-                    j = par[j];
+            // L[i][j] -= L[k][i] L[k][j] for every ancestor i of k and j <= i on i's chain:
+            // row i (depth p) is updated by the first p + 1 entries of row k.
+            let (head, tail) = self.rows.split_at_mut(s0);
+            let lk = &tail[..depth];
+            for p in 0..depth {
+                let i = self.anc[s0 + p];
+                let si = self.start[i];
+                let lki = lk[p];
+                for (x, &y) in head[si..si + p + 1].iter_mut().zip(&lk[..=p]) {
+                    *x -= lki * y;
                 }
-                i = par[i];
             }
         }
         true
     }
 
-    /// Entry `L[i][j]` of the factor (meaningful for `j` an ancestor of `i` or `j == i`).
+    /// Entry `L[i][j]` of the factor (meaningful for `j` an ancestor of `i` or `j == i`; 0
+    /// otherwise).
     #[must_use]
     pub fn entry(&self, i: usize, j: usize) -> f64 {
-        self.l[(i, j)]
+        let (s0, s1) = (self.start[i], self.start[i + 1]);
+        self.anc[s0..s1]
+            .iter()
+            .position(|&a| a == j)
+            .map_or(0.0, |p| self.rows[s0 + p])
     }
 
     /// In place `x <- L^-T x` (touches only ancestors of the non-zeros of `x`).
@@ -105,12 +156,11 @@ impl TreeCholesky {
             if x[i] == 0.0 {
                 continue;
             }
-            x[i] /= self.l[(i, i)];
-            let xi = x[i];
-            let mut j = self.parent[i];
-            while j != NO_PARENT {
-                x[j] -= self.l[(i, j)] * xi;
-                j = self.parent[j];
+            let xi = x[i] * self.inv_diag[i];
+            x[i] = xi;
+            let (s0, s1) = (self.start[i], self.start[i + 1] - 1);
+            for (&j, &l) in self.anc[s0..s1].iter().zip(&self.rows[s0..s1]) {
+                x[j] -= l * xi;
             }
         }
     }
@@ -118,13 +168,12 @@ impl TreeCholesky {
     /// In place `x <- L^-1 x`.
     pub fn solve_l(&self, x: &mut [f64]) {
         for i in 0..self.parent.len() {
+            let (s0, s1) = (self.start[i], self.start[i + 1] - 1);
             let mut acc = x[i];
-            let mut j = self.parent[i];
-            while j != NO_PARENT {
-                acc -= self.l[(i, j)] * x[j];
-                j = self.parent[j];
+            for (&j, &l) in self.anc[s0..s1].iter().zip(&self.rows[s0..s1]) {
+                acc -= l * x[j];
             }
-            x[i] = acc / self.l[(i, i)];
+            x[i] = acc * self.inv_diag[i];
         }
     }
 
@@ -132,6 +181,40 @@ impl TreeCholesky {
     pub fn solve(&self, x: &mut DVector<f64>) {
         self.solve_lt(x.as_mut_slice());
         self.solve_l(x.as_mut_slice());
+    }
+
+    /// In place `y <- L_p^-T y` for `rows` vectors restricted to the root-to-leaf chain `path`
+    /// (ascending DOFs, each the parent of the next): `y` holds `rows` vectors of stride
+    /// `stride` (`>= path.len()`), entry `r` of a vector being its value at DOF `path[r]`.
+    /// Since the ancestors of `path[r]` are `path[..r]`, this equals [`solve_lt`](Self::solve_lt)
+    /// on vectors supported on the chain, and the result stays on the chain.
+    ///
+    /// # Panics
+    /// If `path` is not a chain of this tree or `y` is shorter than `rows * stride`.
+    pub fn solve_lt_path(&self, path: &[usize], y: &mut [f64], rows: usize, stride: usize) {
+        let len = path.len();
+        assert!(stride >= len && y.len() >= rows * stride);
+        for r in (0..len).rev() {
+            let d = path[r];
+            let s0 = self.start[d];
+            assert_eq!(
+                self.start[d + 1] - 1 - s0,
+                r,
+                "path is not a root-to-leaf chain"
+            );
+            let lrow = &self.rows[s0..s0 + r];
+            let inv = self.inv_diag[d];
+            for k in 0..rows {
+                let v = &mut y[k * stride..k * stride + len];
+                let yr = v[r] * inv;
+                v[r] = yr;
+                if yr != 0.0 {
+                    for (x, &l) in v[..r].iter_mut().zip(lrow) {
+                        *x -= l * yr;
+                    }
+                }
+            }
+        }
     }
 }
 
@@ -175,5 +258,46 @@ mod tests {
         // Non-zeros only on the ancestors of 4: {0, 1, 2, 3, 4}.
         assert_eq!(e[5], 0.0);
         assert_eq!(e[6], 0.0);
+        // The chain solve equals the general one on vectors supported on a chain.
+        let path = [0, 1, 2, 3, 4];
+        let mut rows = vec![0.0; 2 * 6];
+        for k in 0..5 {
+            rows[k] = (k as f64 * 0.7).sin();
+            rows[6 + k] = (k as f64 * 1.3).cos();
+        }
+        let general: Vec<Vec<f64>> = (0..2)
+            .map(|r| {
+                let mut x = vec![0.0; n];
+                for (k, &d) in path.iter().enumerate() {
+                    x[d] = rows[6 * r + k];
+                }
+                f.solve_lt(&mut x);
+                x
+            })
+            .collect();
+        f.solve_lt_path(&path, &mut rows, 2, 6);
+        for r in 0..2 {
+            for (k, &d) in path.iter().enumerate() {
+                assert!((rows[6 * r + k] - general[r][d]).abs() < 1e-14);
+            }
+        }
+        // L^T L reproduces M (tree entries), and a shifted factorisation solves M + diag(s).
+        for i in 0..n {
+            for j in 0..=i {
+                let mut acc = 0.0;
+                for k in 0..n {
+                    acc += f.entry(k, i) * f.entry(k, j);
+                }
+                assert!((acc - m[(i, j)]).abs() < 1e-12, "({i}, {j})");
+            }
+        }
+        let shift: Vec<f64> = (0..n).map(|i| 0.1 * i as f64).collect();
+        assert!(f.factor_shifted(&m, Some(&shift)));
+        let ms = &m + DMatrix::from_diagonal(&DVector::from_vec(shift));
+        let mut x = b.clone();
+        f.solve(&mut x);
+        assert!((&ms * &x - &b).amax() < 1e-12);
+        // Not positive definite.
+        assert!(!f.factor(&(-&m)));
     }
 }

@@ -36,7 +36,7 @@ use magneto_model::{
     Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
     frame_jacobian, nonlinear_effects,
 };
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector2, Vector3};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -174,7 +174,8 @@ pub struct Simulator {
     x_WF: Vec<Se3>,
     magnet_panel: Vec<Option<(usize, f64)>>,
     magnet_pull: Vec<f64>,
-    m_tilde: DMatrix<f64>,
+    /// `dt D`: the implicit damping added to the mass matrix's diagonal (`nv`).
+    damping_shift: Vec<f64>,
     h: DVector<f64>,
     tau: DVector<f64>,
     v_free: DVector<f64>,
@@ -197,10 +198,6 @@ pub struct Simulator {
     paths: Vec<Vec<usize>>,
     /// Length of the common prefix of paths `a` and `b` at `a * npaths + b`.
     lcp: Vec<usize>,
-    /// `L` restricted to each path (row-major `len x len`, lower triangle, reciprocal
-    /// diagonal), refreshed per step.
-    lpack: Vec<Vec<f64>>,
-    lpack_valid: Vec<bool>,
     /// Per foot and path column: the pad-centre Jacobian (linear, angular) rotated into the
     /// contact frame of panel `jc_panel[foot]` (`nf x path_max`).
     jc_lin: Vec<Vector3<f64>>,
@@ -367,7 +364,6 @@ impl Simulator {
             }
         }
         let path_max = paths.iter().map(Vec::len).max().unwrap_or(1).max(1);
-        let lpack = paths.iter().map(|p| vec![0.0; p.len() * p.len()]).collect();
         let sensors = Sensors {
             time: 0.0,
             step: 0,
@@ -426,7 +422,7 @@ impl Simulator {
             x_WF: vec![Se3::identity(); nf],
             magnet_panel: vec![None; nf],
             magnet_pull: vec![0.0; nf],
-            m_tilde: DMatrix::zeros(nv, nv),
+            damping_shift: model.damping.iter().map(|d| settings.dt * d).collect(),
             h: DVector::zeros(nv),
             tau: DVector::zeros(nv),
             v_free: DVector::zeros(nv),
@@ -439,12 +435,10 @@ impl Simulator {
             points: Vec::with_capacity(nf * np),
             limit_rows: Vec::with_capacity(cap),
             row_path: Vec::with_capacity(cap),
-            lpack_valid: vec![false; npaths],
             jc_lin: vec![Vector3::zeros(); nf * path_max],
             jc_ang: vec![Vector3::zeros(); nf * path_max],
             jc_panel: vec![usize::MAX; nf],
             lcp,
-            lpack,
             paths,
             bias_C: vec![Vector3::zeros(); nf * np],
             point_gap: vec![0.0; nf * np],
@@ -683,7 +677,6 @@ impl Simulator {
         }
         let model = &self.model;
         crba(model, &mut self.data, &self.q).map_err(model_err)?;
-        self.m_tilde.copy_from(&self.data.M);
         nonlinear_effects(model, &mut self.data, &self.q, &self.v).map_err(model_err)?;
         self.h.copy_from(&self.data.nle);
         compute_joint_jacobians(model, &mut self.data, &self.q).map_err(model_err)?;
@@ -893,10 +886,12 @@ impl Simulator {
         // M~ = M + dt D; rhs = dt (tau - h - D v).
         for c in 0..nv {
             let d = self.model.damping[c];
-            self.m_tilde[(c, c)] += dt * d;
             self.tmp[c] = dt * (self.tau[c] - self.h[c] - d * self.v[c]);
         }
-        if !self.chol.factor(&self.m_tilde) {
+        if !self
+            .chol
+            .factor_shifted(&self.data.M, Some(&self.damping_shift))
+        {
             return Err(SimError::Diverged {
                 step,
                 reason: "mass matrix not positive definite",
@@ -1030,52 +1025,51 @@ impl Simulator {
         }
         self.pad_biases();
         // Packed Y rows (L^-T J^T on each row's path) and b = J v_free + bias.
-        self.lpack_valid.iter_mut().for_each(|v| *v = false);
         self.jc_panel.iter_mut().for_each(|v| *v = usize::MAX);
         let nf = self.spec.feet.len();
         let pm = self.path_max;
         for pi in 0..self.points.len() {
             let p = self.points[pi];
-            self.ensure_lpack(p.foot);
             let path = &self.paths[p.foot];
             let len = path.len();
             // The foot's pad-centre Jacobian rotated into C, once per (foot, panel).
             if self.jc_panel[p.foot] != p.panel {
-                let jf = &self.jac_foot[p.foot];
+                let jf = self.jac_foot[p.foot].as_slice();
                 let rct = p.R_WC.transpose();
-                for (k, &c) in path.iter().enumerate() {
-                    self.jc_lin[p.foot * pm + k] = rct * jf.fixed_view::<3, 1>(0, c);
-                    self.jc_ang[p.foot * pm + k] = rct * jf.fixed_view::<3, 1>(3, c);
+                let lin = &mut self.jc_lin[p.foot * pm..p.foot * pm + len];
+                let ang = &mut self.jc_ang[p.foot * pm..p.foot * pm + len];
+                for ((l, a), &c) in lin.iter_mut().zip(ang.iter_mut()).zip(path) {
+                    let col = &jf[6 * c..6 * c + 6];
+                    *l = rct * Vector3::new(col[0], col[1], col[2]);
+                    *a = rct * Vector3::new(col[3], col[4], col[5]);
                 }
                 self.jc_panel[p.foot] = p.panel;
             }
             // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C.
             let r_C = p.R_WC.transpose() * p.r_WFP;
             let mut b3 = self.bias_C[pi];
-            for (k, &c) in path.iter().enumerate() {
-                let col = self.jc_lin[p.foot * pm + k] + self.jc_ang[p.foot * pm + k].cross(&r_C);
-                b3 += col * self.v_free[c];
-                for a in 0..3 {
-                    self.yp[(p.row + a) * pm + k] = col[a];
-                }
+            let (y0, rest) = self.yp[p.row * pm..(p.row + 3) * pm].split_at_mut(pm);
+            let (y1, y2) = rest.split_at_mut(pm);
+            let lin = &self.jc_lin[p.foot * pm..p.foot * pm + len];
+            let ang = &self.jc_ang[p.foot * pm..p.foot * pm + len];
+            for (k, (l, a)) in lin.iter().zip(ang).enumerate() {
+                let col = l + a.cross(&r_C);
+                b3 += col * self.v_free[path[k]];
+                y0[k] = col.x;
+                y1[k] = col.y;
+                y2[k] = col.z;
             }
+            self.chol
+                .solve_lt_path(path, &mut self.yp[p.row * pm..(p.row + 3) * pm], 3, pm);
             let b = self.solver.b_mut();
-            for a in 0..3 {
-                b[p.row + a] = b3[a];
-            }
-            let lp = &self.lpack[p.foot];
-            for a in 0..3 {
-                let row = p.row + a;
+            b[p.row..p.row + 3].copy_from_slice(b3.as_slice());
+            for _ in 0..3 {
                 self.row_path.push(p.foot);
-                packed_solve_lt(lp, len, &mut self.yp[row * pm..row * pm + len]);
             }
             // Warm start.
             if let Some((panel_prev, l)) = self.warm_points[p.foot * np + p.rim] {
                 if panel_prev == p.panel {
-                    let lam = self.solver.lambda_mut();
-                    lam[p.row] = l.x;
-                    lam[p.row + 1] = l.y;
-                    lam[p.row + 2] = l.z;
+                    self.solver.lambda_mut()[p.row..p.row + 3].copy_from_slice(l.as_slice());
                 }
             }
         }
@@ -1091,24 +1085,40 @@ impl Simulator {
             };
             self.solver.b_mut()[row] = sign * self.v_free[iv] + bias;
             let pid = nf + iv;
-            self.ensure_lpack(pid);
             let len = self.paths[pid].len();
-            let yr = &mut self.yp[row * pm..row * pm + len];
+            let yr = &mut self.yp[row * pm..(row + 1) * pm];
             yr.fill(0.0);
             yr[len - 1] = sign;
-            packed_solve_lt(&self.lpack[pid], len, yr);
+            self.chol.solve_lt_path(&self.paths[pid], yr, 1, pm);
             self.row_path.push(pid);
             self.solver.lambda_mut()[row] = self.warm_limits[iv][usize::from(sign < 0.0)];
         }
-        // W = Y^T Y: two rows share only the common prefix of their paths.
+        // W = Y^T Y: two rows share only the common prefix of their paths. Contact blocks are
+        // done 3 x 3 at a time (9 products per pair of loads), joint-limit rows one by one.
         let npaths = self.paths.len();
         let w = self.solver.w_mut();
-        for i in 0..m {
-            let pi = self.row_path[i];
-            let yi = &self.yp[i * pm..(i + 1) * pm];
-            for j in i..m {
-                let l = self.lcp[pi * npaths + self.row_path[j]];
-                let yj = &self.yp[j * pm..(j + 1) * pm];
+        let yp = &self.yp;
+        let row_path = &self.row_path;
+        for (ai, pa) in self.points.iter().enumerate() {
+            let ya = &yp[pa.row * pm..(pa.row + 3) * pm];
+            for pb in &self.points[ai..] {
+                let l = self.lcp[pa.foot * npaths + pb.foot];
+                let yb = &yp[pb.row * pm..(pb.row + 3) * pm];
+                let blk = dot3x3(ya, yb, pm, l);
+                for (x, row) in blk.iter().enumerate() {
+                    for (y, &d) in row.iter().enumerate() {
+                        w[(pa.row + x) * m + pb.row + y] = d;
+                        w[(pb.row + y) * m + pa.row + x] = d;
+                    }
+                }
+            }
+        }
+        for i in base..m {
+            let pi = row_path[i];
+            let yi = &yp[i * pm..(i + 1) * pm];
+            for j in 0..=i {
+                let l = self.lcp[pi * npaths + row_path[j]];
+                let yj = &yp[j * pm..(j + 1) * pm];
                 let d = crate::solver::dot(&yi[..l], &yj[..l]);
                 w[i * m + j] = d;
                 w[j * m + i] = d;
@@ -1208,23 +1218,6 @@ impl Simulator {
                 }
             }
         }
-    }
-
-    /// Extracts `L` restricted to path `pid` (after the step's factorisation).
-    fn ensure_lpack(&mut self, pid: usize) {
-        if self.lpack_valid[pid] {
-            return;
-        }
-        let path = &self.paths[pid];
-        let len = path.len();
-        let lp = &mut self.lpack[pid];
-        for (r, &dr) in path.iter().enumerate() {
-            for (c, &dc) in path.iter().enumerate().take(r) {
-                lp[r * len + c] = self.chol.entry(dr, dc);
-            }
-            lp[r * len + r] = 1.0 / self.chol.entry(dr, dr);
-        }
-        self.lpack_valid[pid] = true;
     }
 
     /// One full step: [`step1`](Self::step1), the controller, [`step2`](Self::step2) with its
@@ -1382,25 +1375,33 @@ fn pinv2_sym(s: &nalgebra::Matrix2<f64>, eps: f64) -> nalgebra::Matrix2<f64> {
     e * e.transpose() / l1
 }
 
-/// In place `y <- L_p^-T y` for the dense lower-triangular `len x len` path factor `lp`
-/// (row-major, **reciprocal** diagonal): on a root-to-leaf chain every DOF is an ancestor of the
-/// ones after it.
-fn packed_solve_lt(lp: &[f64], len: usize, y: &mut [f64]) {
-    for i in (0..len).rev() {
-        let yi = y[i] * lp[i * len + i];
-        y[i] = yi;
-        if yi != 0.0 {
-            let row = &lp[i * len..i * len + i];
-            for (yj, l) in y[..i].iter_mut().zip(row) {
-                *yj -= l * yi;
-            }
-        }
+/// The 3 x 3 block `Y_a Y_b^T` over the first `l` columns of two row triples (rows of stride
+/// `pm`): 9 products per pair of loaded columns.
+#[inline]
+fn dot3x3(ya: &[f64], yb: &[f64], pm: usize, l: usize) -> [[f64; 3]; 3] {
+    let (a0, a1, a2) = (&ya[..l], &ya[pm..pm + l], &ya[2 * pm..2 * pm + l]);
+    let (b0, b1, b2) = (&yb[..l], &yb[pm..pm + l], &yb[2 * pm..2 * pm + l]);
+    let mut acc = [[0.0; 3]; 3];
+    for k in 0..l {
+        let (x0, x1, x2) = (a0[k], a1[k], a2[k]);
+        let (z0, z1, z2) = (b0[k], b1[k], b2[k]);
+        acc[0][0] += x0 * z0;
+        acc[0][1] += x0 * z1;
+        acc[0][2] += x0 * z2;
+        acc[1][0] += x1 * z0;
+        acc[1][1] += x1 * z1;
+        acc[1][2] += x1 * z2;
+        acc[2][0] += x2 * z0;
+        acc[2][1] += x2 * z1;
+        acc[2][2] += x2 * z2;
     }
+    acc
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
 
     /// The stabilisation bias of each pad is the velocity field of one rigid twist (so it lies
