@@ -194,22 +194,48 @@ impl TreeCholesky {
     pub fn solve_lt_path(&self, path: &[usize], y: &mut [f64], rows: usize, stride: usize) {
         let len = path.len();
         assert!(stride >= len && y.len() >= rows * stride);
-        for r in (0..len).rev() {
-            let d = path[r];
-            let s0 = self.start[d];
+        for (r, &d) in path.iter().enumerate() {
             assert_eq!(
-                self.start[d + 1] - 1 - s0,
+                self.start[d + 1] - 1 - self.start[d],
                 r,
                 "path is not a root-to-leaf chain"
             );
-            let lrow = &self.rows[s0..s0 + r];
-            let inv = self.inv_diag[d];
-            for k in 0..rows {
-                let v = &mut y[k * stride..k * stride + len];
-                let yr = v[r] * inv;
+        }
+        // Three vectors at a time share each row of L (a contact point's three rows).
+        let mut k = 0;
+        while k + 3 <= rows {
+            let (v0, rest) = y[k * stride..].split_at_mut(stride);
+            let (v1, rest) = rest.split_at_mut(stride);
+            let (v0, v1, v2) = (&mut v0[..len], &mut v1[..len], &mut rest[..len]);
+            for (r, &d) in path.iter().enumerate().rev() {
+                let s0 = self.start[d];
+                let inv = self.inv_diag[d];
+                let (a, b, c) = (v0[r] * inv, v1[r] * inv, v2[r] * inv);
+                v0[r] = a;
+                v1[r] = b;
+                v2[r] = c;
+                let lrow = &self.rows[s0..s0 + r];
+                for (((&l, x0), x1), x2) in lrow
+                    .iter()
+                    .zip(&mut v0[..r])
+                    .zip(&mut v1[..r])
+                    .zip(&mut v2[..r])
+                {
+                    *x0 -= l * a;
+                    *x1 -= l * b;
+                    *x2 -= l * c;
+                }
+            }
+            k += 3;
+        }
+        for k in k..rows {
+            let v = &mut y[k * stride..k * stride + len];
+            for (r, &d) in path.iter().enumerate().rev() {
+                let s0 = self.start[d];
+                let yr = v[r] * self.inv_diag[d];
                 v[r] = yr;
                 if yr != 0.0 {
-                    for (x, &l) in v[..r].iter_mut().zip(lrow) {
+                    for (x, &l) in v[..r].iter_mut().zip(&self.rows[s0..s0 + r]) {
                         *x -= l * yr;
                     }
                 }
@@ -260,12 +286,13 @@ mod tests {
         assert_eq!(e[6], 0.0);
         // The chain solve equals the general one on vectors supported on a chain.
         let path = [0, 1, 2, 3, 4];
-        let mut rows = vec![0.0; 2 * 6];
-        for k in 0..5 {
-            rows[k] = (k as f64 * 0.7).sin();
-            rows[6 + k] = (k as f64 * 1.3).cos();
+        let mut rows = vec![0.0; 4 * 6];
+        for r in 0..4 {
+            for k in 0..5 {
+                rows[6 * r + k] = ((r + 1) as f64 * 0.7 * k as f64 + r as f64).sin();
+            }
         }
-        let general: Vec<Vec<f64>> = (0..2)
+        let general: Vec<Vec<f64>> = (0..4)
             .map(|r| {
                 let mut x = vec![0.0; n];
                 for (k, &d) in path.iter().enumerate() {
@@ -275,8 +302,8 @@ mod tests {
                 x
             })
             .collect();
-        f.solve_lt_path(&path, &mut rows, 2, 6);
-        for r in 0..2 {
+        f.solve_lt_path(&path, &mut rows, 4, 6);
+        for r in 0..4 {
             for (k, &d) in path.iter().enumerate() {
                 assert!((rows[6 * r + k] - general[r][d]).abs() < 1e-14);
             }

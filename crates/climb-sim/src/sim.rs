@@ -33,8 +33,8 @@
 
 use climb_core::spatial::{Force, Motion, Se3, quat_exp};
 use magneto_model::{
-    Data, JointKind, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, crba,
-    frame_jacobian, nonlinear_effects,
+    Data, JointKind, Model, ReferenceFrame, RobotSpec, crba, frame_jacobian,
+    nonlinear_effects_at_placements, update_frame_placements,
 };
 use nalgebra::{DVector, Matrix3, Matrix6xX, UnitQuaternion, Vector2, Vector3};
 use rand::SeedableRng;
@@ -676,10 +676,12 @@ impl Simulator {
             });
         }
         let model = &self.model;
+        // CRBA computes the joint placements; h, the frame placements and the foot Jacobians
+        // reuse them.
         crba(model, &mut self.data, &self.q).map_err(model_err)?;
-        nonlinear_effects(model, &mut self.data, &self.q, &self.v).map_err(model_err)?;
+        nonlinear_effects_at_placements(model, &mut self.data, &self.v).map_err(model_err)?;
         self.h.copy_from(&self.data.nle);
-        compute_joint_jacobians(model, &mut self.data, &self.q).map_err(model_err)?;
+        update_frame_placements(model, &mut self.data);
         let panels = &self.scene.panels;
         for (k, foot) in self.spec.feet.iter().enumerate() {
             frame_jacobian(
@@ -906,7 +908,8 @@ impl Simulator {
             for c in 0..nv {
                 self.v_mid[c] = 0.5 * (self.v[c] + self.v_free[c]);
             }
-            nonlinear_effects(&self.model, &mut self.data, &self.q, &self.v_mid)
+            // The placements are those of step1's q.
+            nonlinear_effects_at_placements(&self.model, &mut self.data, &self.v_mid)
                 .map_err(model_err)?;
             for c in 0..nv {
                 let d = self.model.damping[c];

@@ -39,6 +39,7 @@
 #![warn(missing_docs)]
 
 pub mod aba;
+pub mod bias;
 pub mod centroidal;
 pub mod com;
 mod composite;
@@ -54,6 +55,7 @@ pub mod spec;
 pub mod urdf;
 
 pub use aba::aba;
+pub use bias::nonlinear_effects_at_placements;
 pub use centroidal::{centroidal_map, centroidal_map_bias, centroidal_momentum};
 pub use com::{center_of_mass, center_of_mass_velocity, jacobian_center_of_mass};
 pub use config::{check_configuration, check_velocity, difference, integrate, neutral, random};
