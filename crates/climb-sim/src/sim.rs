@@ -829,13 +829,11 @@ impl Simulator {
             fs.panel = panel;
             fs.in_contact = active > 0 && gap < self.settings.contact_flag_distance;
             // True slip velocity of the pad centre (LocalWorldAligned linear rows).
-            let j = &self.jac_foot[k];
+            let j = self.jac_foot[k].as_slice();
             let mut vel = Vector3::zeros();
-            for c in 0..nv {
+            for &c in &self.paths[k] {
                 let vc = self.v[c];
-                if vc != 0.0 {
-                    vel += j.fixed_view::<3, 1>(0, c) * vc;
-                }
+                vel += Vector3::new(j[6 * c], j[6 * c + 1], j[6 * c + 2]) * vc;
             }
             let v_C = R_WC.transpose() * vel;
             fs.slip_velocity_C = Vector2::new(v_C.x, v_C.y);
@@ -880,9 +878,10 @@ impl Simulator {
                 continue;
             };
             let f = -self.scene.panels[panel].normal() * pull;
-            let j = &self.jac_foot[k];
-            for c in 0..nv {
-                self.tau[c] += j[(0, c)] * f.x + j[(1, c)] * f.y + j[(2, c)] * f.z;
+            // The foot Jacobian is non-zero only on the foot's path.
+            let j = self.jac_foot[k].as_slice();
+            for &c in &self.paths[k] {
+                self.tau[c] += j[6 * c] * f.x + j[6 * c + 1] * f.y + j[6 * c + 2] * f.z;
             }
         }
         // M~ = M + dt D; rhs = dt (tau - h - D v).
@@ -928,7 +927,19 @@ impl Simulator {
         {
             let lam = self.solver.lambda();
             let pm = self.path_max;
-            for r in 0..m {
+            for p in &self.points {
+                let l = [lam[p.row], lam[p.row + 1], lam[p.row + 2]];
+                if l != [0.0; 3] {
+                    let path = &self.paths[p.foot];
+                    let len = path.len();
+                    let y = &self.yp[p.row * pm..(p.row + 3) * pm];
+                    let (y0, y1, y2) = (&y[..len], &y[pm..pm + len], &y[2 * pm..2 * pm + len]);
+                    for (k, &c) in path.iter().enumerate() {
+                        self.tmp[c] += y0[k] * l[0] + y1[k] * l[1] + y2[k] * l[2];
+                    }
+                }
+            }
+            for r in 3 * self.points.len()..m {
                 let l = lam[r];
                 if l != 0.0 {
                     let path = &self.paths[self.row_path[r]];
@@ -1109,10 +1120,12 @@ impl Simulator {
                 let yb = &yp[pb.row * pm..(pb.row + 3) * pm];
                 let blk = dot3x3(ya, yb, pm, l);
                 for (x, row) in blk.iter().enumerate() {
-                    for (y, &d) in row.iter().enumerate() {
-                        w[(pa.row + x) * m + pb.row + y] = d;
-                        w[(pb.row + y) * m + pa.row + x] = d;
-                    }
+                    let at = (pa.row + x) * m + pb.row;
+                    w[at..at + 3].copy_from_slice(row);
+                }
+                for y in 0..3 {
+                    let at = (pb.row + y) * m + pa.row;
+                    w[at..at + 3].copy_from_slice(&[blk[0][y], blk[1][y], blk[2][y]]);
                 }
             }
         }
@@ -1386,17 +1399,13 @@ fn dot3x3(ya: &[f64], yb: &[f64], pm: usize, l: usize) -> [[f64; 3]; 3] {
     let (b0, b1, b2) = (&yb[..l], &yb[pm..pm + l], &yb[2 * pm..2 * pm + l]);
     let mut acc = [[0.0; 3]; 3];
     for k in 0..l {
-        let (x0, x1, x2) = (a0[k], a1[k], a2[k]);
-        let (z0, z1, z2) = (b0[k], b1[k], b2[k]);
-        acc[0][0] += x0 * z0;
-        acc[0][1] += x0 * z1;
-        acc[0][2] += x0 * z2;
-        acc[1][0] += x1 * z0;
-        acc[1][1] += x1 * z1;
-        acc[1][2] += x1 * z2;
-        acc[2][0] += x2 * z0;
-        acc[2][1] += x2 * z1;
-        acc[2][2] += x2 * z2;
+        let x = [a0[k], a1[k], a2[k]];
+        let z = [b0[k], b1[k], b2[k]];
+        for (accr, xr) in acc.iter_mut().zip(x) {
+            for (a, zc) in accr.iter_mut().zip(z) {
+                *a += xr * zc;
+            }
+        }
     }
     acc
 }

@@ -299,9 +299,13 @@ impl ContactSolver {
         &self.lambda[..self.m]
     }
 
-    /// Constraint velocities `u = W lambda + b` of the last solve, m/s.
-    #[must_use]
-    pub fn velocity(&self) -> &[f64] {
+    /// Constraint velocities `u = W lambda + b` of the current `lambda` (after a solve: of its
+    /// solution), m/s. Computed on demand (`m^2` products), since the simulator step does not
+    /// need them.
+    pub fn velocity(&mut self) -> &[f64] {
+        for k in 0..self.m {
+            self.u[k] = self.row_dot(k);
+        }
         &self.u[..self.m]
     }
 
@@ -451,9 +455,6 @@ impl ContactSolver {
                     change: self.aa.best_change,
                 };
             }
-        }
-        for k in 0..m {
-            self.u[k] = self.row_dot(k);
         }
         status
     }
@@ -651,7 +652,7 @@ impl ContactSolver {
                     let a = self.block3(s);
                     let rho = 3.0 / a.trace().max(1e-300);
                     let l = Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
-                    let u = Vector3::new(self.u[s], self.u[s + 1], self.u[s + 2]);
+                    let u = Vector3::new(self.row_dot(s), self.row_dot(s + 1), self.row_dot(s + 2));
                     let ut = (u.x * u.x + u.y * u.y).sqrt();
                     let us = Vector3::new(u.x, u.y, u.z + mu * ut);
                     let p = project_cone(&(l - us * rho), mu);
@@ -661,7 +662,7 @@ impl ContactSolver {
                     let a = self.w[s * self.m + s].max(1e-300);
                     let rho = 1.0 / a;
                     let l = self.lambda[s];
-                    let p = (l - rho * self.u[s]).max(0.0);
+                    let p = (l - rho * self.row_dot(s)).max(0.0);
                     worst = worst.max((l - p).abs() / rho);
                 }
             }
