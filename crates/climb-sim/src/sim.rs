@@ -5,12 +5,15 @@
 //! With `M~ = M(q) + dt D` (`D` the URDF joint damping, applied implicitly),
 //!
 //! ```text
-//! v_free = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, v) - D v)
+//! v_pred = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, v) - D v)
+//! v_free = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, (v + v_pred)/2) - D v)   (midpoint_bias)
 //! v+     = v_free + M~^-1 J^T lambda          (lambda from the contact solver)
 //! q+     = integrate(q, dt v+)                (exponential map on the free-flyer)
 //! ```
 //!
-//! where `h = C(q, v) v + g(q)` (RNEA), and `J` stacks the contact-point Jacobians (3 rows per
+//! where `h = C(q, v) v + g(q)` (RNEA). With [`SimSettings::midpoint_bias`] (the default) the
+//! velocity-product forces are re-evaluated once at the midpoint velocity of the free motion
+//! (predictor-corrector); without it `v_free = v_pred` (plain semi-implicit Euler). `J` stacks the contact-point Jacobians (3 rows per
 //! touching rim point, in the panel's contact frame `C`) and the 1-row joint-limit Jacobians.
 //! The Delassus matrix `W = J M~^-1 J^T` is built with the tree-sparse `L^T L` factorisation
 //! ([`crate::ltl`]) and solved exactly by [`crate::solver`].
@@ -89,8 +92,11 @@ pub struct SimSettings {
     /// A step whose velocity exceeds this (any component) reports divergence (default 1e3).
     pub max_velocity: f64,
     /// Evaluate the velocity-product forces `h(q, v)` at the midpoint velocity of the free
-    /// motion (one predictor-corrector pass, one extra RNEA per step) instead of at the start
-    /// of the step (default `false`).
+    /// motion (one predictor-corrector pass: one extra RNEA on the step's joint placements and
+    /// one extra `M~` solve, about 1.3 us) instead of at the start of the step (default `true`:
+    /// on a free-floating Magneto it drifts 0.057 % in energy and 0.10 % in momentum over 10 s
+    /// at 1 kHz, within the issue's 0.4 % / 0.2 % for semi-implicit Euler, which the `false`
+    /// setting is and which drifts 0.46 % / 0.13 % on the same state; both are first order).
     pub midpoint_bias: bool,
     /// Sensor noise (default none).
     pub noise: SensorNoise,
@@ -116,7 +122,7 @@ impl Default for SimSettings {
             limit_margin: 0.02,
             contact_flag_distance: 0.005,
             max_velocity: 1e3,
-            midpoint_bias: false,
+            midpoint_bias: true,
             noise: SensorNoise::default(),
             seed: 0,
         }
@@ -207,6 +213,9 @@ pub struct Simulator {
     /// rigid pad correction twist fitted to the per-point gap biases (see
     /// `Simulator::pad_biases`).
     bias_C: Vec<Vector3<f64>>,
+    /// Pad-centre twist `(linear, angular)` of each foot under `v_free`, in `W`
+    /// (`LocalWorldAligned`), filled on demand by `fill_b`.
+    twist_F: Vec<Option<(Vector3<f64>, Vector3<f64>)>>,
     /// Signed gap (m) and own normal bias (m/s) of each active point.
     point_gap: Vec<f64>,
     point_own_bias: Vec<f64>,
@@ -441,6 +450,7 @@ impl Simulator {
             lcp,
             paths,
             bias_C: vec![Vector3::zeros(); nf * np],
+            twist_F: vec![None; nf],
             point_gap: vec![0.0; nf * np],
             point_own_bias: vec![0.0; nf * np],
             warm_points: vec![None; nf * np],
@@ -902,10 +912,18 @@ impl Simulator {
         for c in 0..nv {
             self.v_free[c] = self.v[c] + self.tmp[c];
         }
+        // Constraint rows, Y = L^-T J^T, W and the warm start (depend on q only, and on the
+        // free motion only through which joint-limit rows are active).
+        self.build_constraints();
         if self.settings.midpoint_bias {
-            // Predictor-corrector: re-evaluate h at the midpoint velocity of the free motion.
+            // Predictor-corrector: re-evaluate h at the midpoint velocity of the predicted
+            // motion, the free motion plus the warm-start contact impulses (the last step's:
+            // for a robot at rest the prediction is its constrained velocity, ~0, rather than
+            // the free fall), v_pred = v_free + M~^-1 J^T lambda_warm.
+            self.scatter_impulses();
+            self.chol.solve_l(self.tmp.as_mut_slice());
             for c in 0..nv {
-                self.v_mid[c] = 0.5 * (self.v[c] + self.v_free[c]);
+                self.v_mid[c] = self.v[c] + 0.5 * (self.v_free[c] - self.v[c] + self.tmp[c]);
             }
             // The placements are those of step1's q.
             nonlinear_effects_at_placements(&self.model, &mut self.data, &self.v_mid)
@@ -919,37 +937,10 @@ impl Simulator {
                 self.v_free[c] = self.v[c] + self.tmp[c];
             }
         }
-        self.build_constraints();
+        self.fill_b();
         self.last_status = self.solver.solve(&self.settings.solver);
         // v+ = v_free + L^-1 (Y lambda), Y scattered from its packed rows.
-        let m = self.solver.rows();
-        self.tmp.fill(0.0);
-        {
-            let lam = self.solver.lambda();
-            let pm = self.path_max;
-            for p in &self.points {
-                let l = [lam[p.row], lam[p.row + 1], lam[p.row + 2]];
-                if l != [0.0; 3] {
-                    let path = &self.paths[p.foot];
-                    let len = path.len();
-                    let y = &self.yp[p.row * pm..(p.row + 3) * pm];
-                    let (y0, y1, y2) = (&y[..len], &y[pm..pm + len], &y[2 * pm..2 * pm + len]);
-                    for (k, &c) in path.iter().enumerate() {
-                        self.tmp[c] += y0[k] * l[0] + y1[k] * l[1] + y2[k] * l[2];
-                    }
-                }
-            }
-            for r in 3 * self.points.len()..m {
-                let l = lam[r];
-                if l != 0.0 {
-                    let path = &self.paths[self.row_path[r]];
-                    let yr = &self.yp[r * pm..r * pm + path.len()];
-                    for (&c, &y) in path.iter().zip(yr) {
-                        self.tmp[c] += y * l;
-                    }
-                }
-            }
-        }
+        self.scatter_impulses();
         self.chol.solve_l(self.tmp.as_mut_slice());
         for c in 0..nv {
             self.v[c] = self.v_free[c] + self.tmp[c];
@@ -1004,9 +995,84 @@ impl Simulator {
         Ok(())
     }
 
-    fn build_constraints(&mut self) {
+    /// `tmp <- Y lambda` (`= L^-T J^T lambda`, `nv`) for the solver's current impulses.
+    fn scatter_impulses(&mut self) {
+        let m = self.solver.rows();
+        self.tmp.fill(0.0);
+        {
+            let lam = self.solver.lambda();
+            let pm = self.path_max;
+            for p in &self.points {
+                let l = [lam[p.row], lam[p.row + 1], lam[p.row + 2]];
+                if l != [0.0; 3] {
+                    let path = &self.paths[p.foot];
+                    let len = path.len();
+                    let y = &self.yp[p.row * pm..(p.row + 3) * pm];
+                    let (y0, y1, y2) = (&y[..len], &y[pm..pm + len], &y[2 * pm..2 * pm + len]);
+                    for (k, &c) in path.iter().enumerate() {
+                        self.tmp[c] += y0[k] * l[0] + y1[k] * l[1] + y2[k] * l[2];
+                    }
+                }
+            }
+            for r in 3 * self.points.len()..m {
+                let l = lam[r];
+                if l != 0.0 {
+                    let path = &self.paths[self.row_path[r]];
+                    let yr = &self.yp[r * pm..r * pm + path.len()];
+                    for (&c, &y) in path.iter().zip(yr) {
+                        self.tmp[c] += y * l;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Free constraint velocities `b = J v_free + bias` of the rows of
+    /// [`build_constraints`](Self::build_constraints): per foot the pad-centre twist
+    /// `J_F v_free` (`LocalWorldAligned`), per point its velocity in `C` plus the rigid pad
+    /// bias; per joint-limit row the joint velocity (signed) plus its gap bias.
+    fn fill_b(&mut self) {
         let dt = self.settings.dt;
         let beta = self.settings.baumgarte;
+        let nf = self.spec.feet.len();
+        for k in 0..nf {
+            self.twist_F[k] = None;
+        }
+        for pi in 0..self.points.len() {
+            let p = self.points[pi];
+            let (lin, ang) = match self.twist_F[p.foot] {
+                Some(t) => t,
+                None => {
+                    let j = self.jac_foot[p.foot].as_slice();
+                    let (mut lin, mut ang) = (Vector3::zeros(), Vector3::zeros());
+                    for &c in &self.paths[p.foot] {
+                        let col = &j[6 * c..6 * c + 6];
+                        let vc = self.v_free[c];
+                        lin += Vector3::new(col[0], col[1], col[2]) * vc;
+                        ang += Vector3::new(col[3], col[4], col[5]) * vc;
+                    }
+                    self.twist_F[p.foot] = Some((lin, ang));
+                    (lin, ang)
+                }
+            };
+            let b3 = p.R_WC.transpose() * (lin + ang.cross(&p.r_WFP)) + self.bias_C[pi];
+            self.solver.b_mut()[p.row..p.row + 3].copy_from_slice(b3.as_slice());
+        }
+        let base = 3 * self.points.len();
+        for k in 0..self.limit_rows.len() {
+            let (iq, iv, sign, limit) = self.limit_rows[k];
+            let gap = sign * (self.q[iq] - limit);
+            let bias = if gap >= 0.0 {
+                gap / dt
+            } else {
+                beta * gap / dt
+            };
+            self.solver.b_mut()[base + k] = sign * self.v_free[iv] + bias;
+        }
+    }
+
+    fn build_constraints(&mut self) {
+        let dt = self.settings.dt;
         let np = self.settings.rim_points;
         self.solver.clear();
         self.limit_rows.clear();
@@ -1061,22 +1127,18 @@ impl Simulator {
             }
             // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C.
             let r_C = p.R_WC.transpose() * p.r_WFP;
-            let mut b3 = self.bias_C[pi];
             let (y0, rest) = self.yp[p.row * pm..(p.row + 3) * pm].split_at_mut(pm);
             let (y1, y2) = rest.split_at_mut(pm);
             let lin = &self.jc_lin[p.foot * pm..p.foot * pm + len];
             let ang = &self.jc_ang[p.foot * pm..p.foot * pm + len];
             for (k, (l, a)) in lin.iter().zip(ang).enumerate() {
                 let col = l + a.cross(&r_C);
-                b3 += col * self.v_free[path[k]];
                 y0[k] = col.x;
                 y1[k] = col.y;
                 y2[k] = col.z;
             }
             self.chol
                 .solve_lt_path(path, &mut self.yp[p.row * pm..(p.row + 3) * pm], 3, pm);
-            let b = self.solver.b_mut();
-            b[p.row..p.row + 3].copy_from_slice(b3.as_slice());
             for _ in 0..3 {
                 self.row_path.push(p.foot);
             }
@@ -1089,15 +1151,8 @@ impl Simulator {
         }
         let base = 3 * self.points.len();
         for k in 0..self.limit_rows.len() {
-            let (iq, iv, sign, limit) = self.limit_rows[k];
+            let (_, iv, sign, _) = self.limit_rows[k];
             let row = base + k;
-            let gap = sign * (self.q[iq] - limit);
-            let bias = if gap >= 0.0 {
-                gap / dt
-            } else {
-                beta * gap / dt
-            };
-            self.solver.b_mut()[row] = sign * self.v_free[iv] + bias;
             let pid = nf + iv;
             let len = self.paths[pid].len();
             let yr = &mut self.yp[row * pm..(row + 1) * pm];

@@ -133,7 +133,8 @@ fn random_episodes_never_produce_nan() {
     assert_eq!(diverged, 0);
     // Measured: with per-point gap biases (part of b in the null space of the pads' Delassus
     // blocks) 305-320 solves hit the cap (worst residual 1.2e-2 m/s, 212 000 sweeps); with the
-    // rigid pad bias 1 of 6818 (6.9e-3 m/s), 52 669 sweeps in all, 1 solve above 1e-8 m/s.
+    // rigid pad bias 1 of 6808 (2.3e-3 m/s), 52 329 sweeps in all, 1 solve above 1e-8 m/s
+    // (with the midpoint bias; without it 1 of 6818, 6.9e-3 m/s, 52 669 sweeps).
     assert!(capped <= 5, "{capped} solves hit the sweep cap");
     assert!(loose <= 5, "{loose} solves with residual > 1e-8 m/s");
     assert!(worst_capped < 2e-2, "{worst_capped}");
