@@ -104,52 +104,86 @@ pub(crate) struct PhaseSet {
     pub kc: Vec<Vector3<f64>>,
 }
 
-/// One foot's terms of `M = A W^-1 A^T` (blocks `m11, m12, m22`) and of the magnet wrench,
-/// about a reference point `r`: `S = R diag(mu^2, mu^2, 1) R^T = mu^2 I + (1 - mu^2) n n^T`,
-/// `P = [p - r]x`, `[[P S P^T, P S], [S P^T, S]]`.
+/// Summed terms of `M = A W^-1 A^T` (blocks `m11, m12, m22`) and of the magnet wrench over the
+/// feet of a contact set, about a reference point `r`: per foot
+/// `S = R diag(mu^2, mu^2, 1) R^T = mu^2 I + (1 - mu^2) n n^T`, `P = [p - r]x`,
+/// `[[P S P^T, P S], [S P^T, S]]`. The symmetric blocks are kept as upper triangles
+/// `(00, 01, 02, 11, 12, 22)`, `m12` row-major.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct FootTerms {
-    m11: Matrix3<f64>,
-    m12: Matrix3<f64>,
-    m22: Matrix3<f64>,
-    mag_moment: Vector3<f64>,
-    mag_force: Vector3<f64>,
+    m11: [f64; 6],
+    m12: [f64; 9],
+    m22: [f64; 6],
+    mag_moment: [f64; 3],
+    mag_force: [f64; 3],
+}
+
+/// Index pairs of the upper triangle, in the order of [`FootTerms`].
+const UPPER: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+
+fn symmetric(u: &[f64; 6]) -> Matrix3<f64> {
+    Matrix3::new(u[0], u[1], u[2], u[1], u[3], u[4], u[2], u[4], u[5])
 }
 
 impl FootTerms {
     fn zero() -> Self {
         Self {
-            m11: Matrix3::zeros(),
-            m12: Matrix3::zeros(),
-            m22: Matrix3::zeros(),
-            mag_moment: Vector3::zeros(),
-            mag_force: Vector3::zeros(),
+            m11: [0.0; 6],
+            m12: [0.0; 9],
+            m22: [0.0; 6],
+            mag_moment: [0.0; 3],
+            mag_force: [0.0; 3],
         }
     }
 
-    fn of(p: &Vector3<f64>, r_wc: &Matrix3<f64>, mu: f64, f_m: f64, r: &Vector3<f64>) -> Self {
+    /// Adds one foot at `p` (contact frame `r_wc`, friction `mu`, magnet `f_m`) about `r`.
+    /// With `n` the normal (z of `C`), `w = 1 - mu^2`, `q = p - r`:
+    /// `S = mu^2 I + w n n^T`, `P S = mu^2 [q]x + w (q x n) n^T`,
+    /// `P S P^T = mu^2 (|q|^2 I - q q^T) + w (q x n)(q x n)^T`, and the magnet wrench
+    /// `R f_m,i = -f_m n`, moment `-f_m q x n`.
+    #[inline]
+    fn add_foot(
+        &mut self,
+        p: &Vector3<f64>,
+        r_wc: &Matrix3<f64>,
+        mu: f64,
+        f_m: f64,
+        r: &Vector3<f64>,
+    ) {
         let mu2 = mu * mu;
-        let nz = r_wc.column(2).into_owned();
-        let s = Matrix3::from_diagonal_element(mu2) + (nz * nz.transpose()) * (1.0 - mu2);
-        let q = p - r;
-        let ps = cross_mul(&q, &s);
-        // R_i f_m,i = -f_m n_i  (f_m,i = (0, 0, -f_m) in C)
-        let fm_w = nz * (-f_m);
-        Self {
-            m11: mul_cross_t(&ps, &q), // P S P^T
-            m12: ps,
-            m22: s,
-            mag_moment: q.cross(&fm_w),
-            mag_force: fm_w,
+        let w = 1.0 - mu2;
+        let n = [r_wc[(0, 2)], r_wc[(1, 2)], r_wc[(2, 2)]];
+        let q = [p[0] - r[0], p[1] - r[1], p[2] - r[2]];
+        let qn = [
+            q[1] * n[2] - q[2] * n[1],
+            q[2] * n[0] - q[0] * n[2],
+            q[0] * n[1] - q[1] * n[0],
+        ];
+        let wn = [w * n[0], w * n[1], w * n[2]];
+        let wqn = [w * qn[0], w * qn[1], w * qn[2]];
+        let mq = [mu2 * q[0], mu2 * q[1], mu2 * q[2]];
+        let qq = mq[0] * q[0] + mq[1] * q[1] + mq[2] * q[2];
+        for (e, &(k, c)) in UPPER.iter().enumerate() {
+            let d = if k == c { 1.0 } else { 0.0 };
+            self.m22[e] += wn[k] * n[c] + d * mu2;
+            self.m11[e] += wqn[k] * qn[c] - mq[k] * q[c] + d * qq;
         }
-    }
-
-    fn add(&mut self, o: &Self) {
-        self.m11 += o.m11;
-        self.m12 += o.m12;
-        self.m22 += o.m22;
-        self.mag_moment += o.mag_moment;
-        self.mag_force += o.mag_force;
+        for k in 0..3 {
+            for c in 0..3 {
+                self.m12[3 * k + c] += qn[k] * wn[c];
+            }
+        }
+        // + mu^2 [q]x
+        self.m12[1] -= mq[2];
+        self.m12[2] += mq[1];
+        self.m12[3] += mq[2];
+        self.m12[5] -= mq[0];
+        self.m12[6] -= mq[1];
+        self.m12[7] += mq[0];
+        for k in 0..3 {
+            self.mag_moment[k] -= qn[k] * f_m;
+            self.mag_force[k] -= n[k] * f_m;
+        }
     }
 }
 
@@ -185,22 +219,20 @@ pub(crate) fn compute_sets(
         let mut stance = FootTerms::zero();
         for (i, foot) in problem.feet.iter().enumerate() {
             if i != sw {
-                stance.add(&FootTerms::of(
-                    &foot.p_WC, &foot.R_WC, foot.mu, foot.f_m, &r,
-                ));
+                stance.add_foot(&foot.p_WC, &foot.R_WC, foot.mu, foot.f_m, &r);
             }
         }
         if !sets[1].finish(problem, &stance, r) {
             return Err(Phase::Swing);
         }
         let mut post = stance;
-        post.add(&FootTerms::of(&target, &f.R_WC, f.mu, f.f_m, &r));
+        post.add_foot(&target, &f.R_WC, f.mu, f.f_m, &r);
         if !sets[2].finish(problem, &post, r) {
             return Err(Phase::PostSwing);
         }
         if pre_swing {
             let mut pre = stance;
-            pre.add(&FootTerms::of(&f.p_WC, &f.R_WC, f.mu, f.f_m, &r));
+            pre.add_foot(&f.p_WC, &f.R_WC, f.mu, f.f_m, &r);
             if !sets[0].finish(problem, &pre, r) {
                 return Err(Phase::PreSwing);
             }
@@ -217,13 +249,7 @@ pub(crate) fn compute_sets(
             let set = &sets[k];
             let mut sum = FootTerms::zero();
             for j in 0..set.feet.len() {
-                sum.add(&FootTerms::of(
-                    &set.p[j],
-                    &set.r_wc[j],
-                    set.mu[j],
-                    set.f_m[j],
-                    &r,
-                ));
+                sum.add_foot(&set.p[j], &set.r_wc[j], set.mu[j], set.f_m[j], &r);
             }
             if !sets[k].finish(problem, &sum, r) {
                 return Err(phase);
@@ -266,19 +292,20 @@ impl PhaseSet {
         // M^-1 by blocks (M22 = sum S_i is SPD; Schur complement of M22):
         //   Ai = M22^-1, Si = (M11 - M12 Ai M12^T)^-1, X = -Si M12 Ai, Y = Ai - X^T M12 Ai
         //   M^-1 = [[Si, X], [X^T, Y]]
-        let Some(ai) = spd_inverse(&t.m22) else {
+        let m12 = Matrix3::from_row_slice(&t.m12);
+        let Some(ai) = spd_inverse(&symmetric(&t.m22)) else {
             return false;
         };
-        let bai = t.m12 * ai;
-        let schur = t.m11 - bai * t.m12.transpose();
+        let bai = m12 * ai;
+        let schur = symmetric(&t.m11) - bai * m12.transpose();
         let Some(si) = spd_inverse(&schur) else {
             return false;
         };
         let x = -(si * bai);
         let y = ai - x.transpose() * bai;
         let m = problem.mass;
-        let c_mom = problem.angular_momentum_rate - t.mag_moment;
-        let c_force = -problem.gravity * m - t.mag_force;
+        let c_mom = problem.angular_momentum_rate - Vector3::from(t.mag_moment);
+        let c_force = -problem.gravity * m - Vector3::from(t.mag_force);
         let mut c = Vector6::zeros();
         c.fixed_rows_mut::<3>(0).copy_from(&c_mom);
         c.fixed_rows_mut::<3>(3).copy_from(&c_force);
@@ -329,14 +356,24 @@ impl PhaseSet {
         out
     }
 
-    /// `N [a G ; b I]` as (moment, force) 3x3 blocks, for `G` any 3x3 matrix: the image of the
-    /// wrench map `x -> [a G x ; b x]` (eqs. 7 and 9 with `G = [g]x`).
+    /// `N [G ; 0]` as (moment, force) 3x3 blocks, `G = [g]x` (`M [g]x` row by row: row `i`
+    /// is `m_i x g`).
     #[inline]
-    pub fn n_times(&self, a_g: &Matrix3<f64>, b: f64) -> (Matrix3<f64>, Matrix3<f64>) {
-        (
-            self.si * a_g + self.xb * b,
-            self.xb.tr_mul(a_g) + self.yb * b,
-        )
+    pub fn n_times_gravity(&self, g: &Vector3<f64>) -> (Matrix3<f64>, Matrix3<f64>) {
+        let mut top = Matrix3::zeros();
+        let mut bot = Matrix3::zeros();
+        for i in 0..3 {
+            let (a, b, c) = (self.si[(i, 0)], self.si[(i, 1)], self.si[(i, 2)]);
+            top[(i, 0)] = b * g[2] - c * g[1];
+            top[(i, 1)] = c * g[0] - a * g[2];
+            top[(i, 2)] = a * g[1] - b * g[0];
+            // rows of xb^T are the columns of xb
+            let (a, b, c) = (self.xb[(0, i)], self.xb[(1, i)], self.xb[(2, i)]);
+            bot[(i, 0)] = b * g[2] - c * g[1];
+            bot[(i, 1)] = c * g[0] - a * g[2];
+            bot[(i, 2)] = a * g[1] - b * g[0];
+        }
+        (top, bot)
     }
 
     /// `K1_j`, `K2_j`: foot `j`'s rows of `A^-1_W = W^-1 A^T (A W^-1 A^T)^-1` (appendix 8.2),
@@ -387,20 +424,6 @@ fn cross_mul(q: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
         out[(0, k)] = q[1] * c - q[2] * b;
         out[(1, k)] = q[2] * a - q[0] * c;
         out[(2, k)] = q[0] * b - q[1] * a;
-    }
-    out
-}
-
-/// `M [q]x^T = -M [q]x`, row by row (`q x m_i` for row `m_i`).
-#[inline]
-fn mul_cross_t(m: &Matrix3<f64>, q: &Vector3<f64>) -> Matrix3<f64> {
-    let mut out = Matrix3::zeros();
-    for i in 0..3 {
-        let (a, b, c) = (m[(i, 0)], m[(i, 1)], m[(i, 2)]);
-        // row_i(M) [q]x^T = (q x row_i)^T
-        out[(i, 0)] = q[1] * c - q[2] * b;
-        out[(i, 1)] = q[2] * a - q[0] * c;
-        out[(i, 2)] = q[0] * b - q[1] * a;
     }
     out
 }

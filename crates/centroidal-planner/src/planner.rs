@@ -368,7 +368,6 @@ impl Planner {
         let (t1, t2, t3) = (dur.t1, dur.t2, dur.t3);
         let m = problem.mass;
         let g = problem.gravity;
-        let gmat = g.cross_matrix();
         let p_b = problem.com_goal;
         let gamma = gamma_star(t2, t3);
 
@@ -407,46 +406,65 @@ impl Planner {
         let fs_true = quadratic_bounds(ta, tb, tc, t2)?;
         let ff = [0.0, t3 * t3];
 
+        // eq. 14, in the paper's block order (swing samples, then post-swing samples; within a
+        // sample foot by foot): first the four friction rows of every block, then the
+        // normal-force rows of all blocks, which the QP does not need (row z is half the sum
+        // of rows +f_x and -f_x divided by mu~, so it holds whenever they do)
+        let n_blocks = plan.phases[1].feet.len() * n_fs + plan.phases[2].feet.len() * 2;
+        let total = 5 * n_blocks;
         self.rows.clear();
         self.offs.clear();
         self.tags.clear();
-        // eq. 14, in the paper's block order: swing samples, then post-swing samples
+        self.rows.resize(total, [0.0; 3]);
+        self.offs.resize(total, 0.0);
+        self.tags.resize(
+            total,
+            RowTag {
+                phase: Phase::Swing,
+                foot: 0,
+                sample: 0,
+                cone_row: 0,
+            },
+        );
+        let (fr, zr) = self.rows.split_at_mut(4 * n_blocks);
+        let (fo, zo) = self.offs.split_at_mut(4 * n_blocks);
+        let (ft, zt) = self.tags.split_at_mut(4 * n_blocks);
         let mut check = 0.0;
+        let mut k0 = 0;
         for (phase, samples, kappa) in [
             (Phase::Swing, &fs[..n_fs], gamma),
             (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
-            let first = self.rows.len();
-            let total = first + 5 * set.feet.len() * samples.len();
-            self.rows.resize(total, [0.0; 3]);
-            self.offs.resize(total, 0.0);
-            self.tags.resize(
-                total,
-                RowTag {
-                    phase,
-                    foot: 0,
-                    sample: 0,
-                    cone_row: 0,
-                },
-            );
+            let k1 = k0 + set.feet.len() * samples.len();
             check += pyramid_rows(
                 set,
+                phase,
                 samples,
                 (0.5 * m, m * kappa),
-                &gmat,
-                &mut self.rows[first..],
-                &mut self.offs[first..],
-                &mut self.tags[first..],
+                &g,
+                (
+                    &mut fr[4 * k0..4 * k1],
+                    &mut fo[4 * k0..4 * k1],
+                    &mut ft[4 * k0..4 * k1],
+                ),
+                (&mut zr[k0..k1], &mut zo[k0..k1], &mut zt[k0..k1]),
             );
+            k0 = k1;
         }
         if !check.is_finite() {
             return Err(PlannerError::NonFinite {
                 what: "D_x, d_x (overflow in the assembly of eq. 14)".into(),
             });
         }
+        let qp_rows = 4 * n_blocks;
 
-        let (mut x, qp_status, iters) = solve_qp(&mut self.qp, &s, &self.rows, &self.offs);
+        let (mut x, qp_status, iters) = solve_qp(
+            &mut self.qp,
+            &s,
+            &self.rows[..qp_rows],
+            &self.offs[..qp_rows],
+        );
         let plan = &mut self.plan;
         plan.qp_iterations = iters;
         // alpha, beta, d (section 3.4.4): beta <= 0 < alpha since gamma < 0
@@ -509,19 +527,21 @@ impl Planner {
         // true f ranges, evaluated at the final x): the phase's rows of D_x x + d_x when they
         // were built at the true range (the default), else rows built at it
         let swing_rows_exact = n_fs == 2 && fs[0] == fs_true.0 && fs[1] == fs_true.1;
-        let mut first = 0;
+        let mut k0 = 0;
         for (phase, samples, kappa) in [
             (Phase::Swing, &fs[..n_fs], gamma),
             (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
-            let len = 5 * set.feet.len() * samples.len();
+            let k1 = k0 + set.feet.len() * samples.len();
             if phase == Phase::PostSwing || swing_rows_exact {
+                let (fr, zr) = self.rows.split_at(4 * n_blocks);
+                let (fo, zo) = self.offs.split_at(4 * n_blocks);
                 block_margins(
                     set,
                     phase,
-                    &self.rows[first..first + len],
-                    &self.offs[first..first + len],
+                    (&fr[4 * k0..4 * k1], &fo[4 * k0..4 * k1]),
+                    (&zr[k0..k1], &zo[k0..k1]),
                     &x,
                     &mut plan.margins,
                 );
@@ -529,17 +549,22 @@ impl Planner {
                 for foot in &set.feet {
                     plan.margins[*foot][phase.index()] = None;
                 }
+                let (gt, gb) = set.n_times_gravity(&g);
+                let (xb, yb) = (set.xb * (m * kappa), set.yb * (m * kappa));
                 for f in [fs_true.0, fs_true.1] {
-                    let z = set.n_times(&(gmat * (0.5 * m * f)), m * kappa);
+                    let af = 0.5 * m * f;
+                    let z = (gt * af + xb, gb * af + yb);
                     for j in 0..set.feet.len() {
-                        let (rows, offs, _) = pyramid_rows_of_foot(set, j, &z);
+                        let mut rows = [[0.0; 3]; 5];
+                        let mut offs = [0.0; 5];
+                        pyramid_rows_of_foot(set, j, &z, &mut rows, &mut offs);
                         let v = min_value(&rows, &offs, &x);
                         let slot = &mut plan.margins[set.feet[j]][phase.index()];
                         *slot = Some(slot.map_or(v, |w: f64| w.min(v)));
                     }
                 }
             }
-            first += len;
+            k0 = k1;
         }
 
         if pre_swing {
@@ -776,107 +801,142 @@ fn solve_qp(
     (Vector3::from(x), out.status, out.iterations)
 }
 
-/// Fills `rows`, `offs`, `tags` (length `5 n_feet samples.len()`, laid out sample-major then
-/// foot then pyramid row; the tags' phase already set) with the rows of eq. 14 of one phase:
-/// for foot `j` and sample `f`, `U_f(mu_j) K_j [a f G ; b I]` and offsets `U_f(mu_j) K_j c`,
-/// where `(a, b) = (m / 2, m kappa)` and `G = [g]x`. Returns the sum of the entries (finite
-/// unless something overflowed).
+/// Fills the rows of eq. 14 of one phase: for foot `j` and sample `f`,
+/// `U_f(mu_j) K_j [a f G ; b I]` and offsets `U_f(mu_j) K_j c`, where `(a, b) = (m / 2,
+/// m kappa)` and `G = [g]x`, block by block (sample-major, then foot): the four friction rows
+/// (`+f_x`, `-f_x`, `+f_y`, `-f_y`) of block `k` into `fric[4 k..4 k + 4]`, its normal-force
+/// row (`f_z`) into `normal[k]`. Returns the sum of the entries (finite unless something
+/// overflowed).
+#[allow(clippy::type_complexity)]
 fn pyramid_rows(
     set: &PhaseSet,
+    phase: Phase,
     samples: &[f64],
-    ab: (f64, f64),
-    gmat: &Matrix3<f64>,
-    rows: &mut [[f64; 3]],
-    offs: &mut [f64],
-    tags: &mut [RowTag],
+    (a, b): (f64, f64),
+    g: &Vector3<f64>,
+    fric: (&mut [[f64; 3]], &mut [f64], &mut [RowTag]),
+    normal: (&mut [[f64; 3]], &mut [f64], &mut [RowTag]),
 ) -> f64 {
     let nf = set.feet.len();
     let mut check = 0.0;
-    let mut blocks = rows
-        .chunks_exact_mut(5)
-        .zip(offs.chunks_exact_mut(5))
-        .zip(tags.chunks_exact_mut(5));
+    // N [a f G ; b I] = a f N [G ; 0] + b [xb ; yb], N [G ; 0] shared by the samples
+    let (gt, gb) = set.n_times_gravity(g);
+    let (xb, yb) = (set.xb * b, set.yb * b);
+    let mut fblocks = fric
+        .0
+        .chunks_exact_mut(4)
+        .zip(fric.1.chunks_exact_mut(4))
+        .zip(fric.2.chunks_exact_mut(4));
+    let mut nblocks = normal.0.iter_mut().zip(normal.1.iter_mut()).zip(normal.2);
     for (si, &f) in samples.iter().enumerate() {
-        // N [a f G ; b I], shared by the feet of the set
-        let z = set.n_times(&(gmat * (ab.0 * f)), ab.1);
+        let af = a * f;
+        let z = (gt * af + xb, gb * af + yb);
         for j in 0..nf {
-            let Some(((r5, o5), t5)) = blocks.next() else {
+            let (Some(((r4, o4), t4)), Some(((rz, oz), tz))) = (fblocks.next(), nblocks.next())
+            else {
                 return f64::NAN;
             };
-            let (rows5, offs5, sum) = pyramid_rows_of_foot(set, j, &z);
-            r5.copy_from_slice(&rows5);
-            o5.copy_from_slice(&offs5);
+            let mut r5 = [[0.0; 3]; 5];
+            let mut o5 = [0.0; 5];
+            check += pyramid_rows_of_foot(set, j, &z, &mut r5, &mut o5);
+            r4.copy_from_slice(&r5[1..]);
+            o4.copy_from_slice(&o5[1..]);
+            *rz = r5[0];
+            *oz = o5[0];
             let foot = set.feet[j];
-            for (ci, t) in t5.iter_mut().enumerate() {
-                t.foot = foot;
-                t.sample = si as u8;
-                t.cone_row = ci as u8;
+            let tag = |cone_row| RowTag {
+                phase,
+                foot,
+                sample: si as u8,
+                cone_row,
+            };
+            *tz = tag(0);
+            for (c, t) in t4.iter_mut().enumerate() {
+                *t = tag(c as u8 + 1);
             }
-            check += sum;
         }
     }
     check
 }
 
-/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]),
-/// and the sum of their inputs.
+/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]);
+/// returns the sum of their inputs.
 #[inline]
 fn pyramid_rows_of_foot(
     set: &PhaseSet,
     j: usize,
     (zt, zb): &(Matrix3<f64>, Matrix3<f64>),
-) -> ([[f64; 3]; 5], [f64; 5], f64) {
+    r5: &mut [[f64; 3]; 5],
+    o5: &mut [f64; 5],
+) -> f64 {
     let bm = set.foot_map_mat(j, zt, zb);
     let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
     let kc = &set.kc[j];
-    let offs5 = [
-        kc[2],
-        kc[0] + mt * kc[2],
-        -kc[0] + mt * kc[2],
-        kc[1] + mt * kc[2],
-        -kc[1] + mt * kc[2],
-    ];
-    let mut rows5 = [[0.0; 3]; 5];
+    let kz = mt * kc[2];
+    *o5 = [kc[2], kc[0] + kz, -kc[0] + kz, kc[1] + kz, -kc[1] + kz];
     for cc in 0..3 {
         let (bx, by, bz) = (bm[(0, cc)], bm[(1, cc)], bm[(2, cc)]);
-        rows5[0][cc] = bz;
-        rows5[1][cc] = bx + mt * bz;
-        rows5[2][cc] = -bx + mt * bz;
-        rows5[3][cc] = by + mt * bz;
-        rows5[4][cc] = -by + mt * bz;
+        let mz = mt * bz;
+        r5[0][cc] = bz;
+        r5[1][cc] = bx + mz;
+        r5[2][cc] = -bx + mz;
+        r5[3][cc] = by + mz;
+        r5[4][cc] = -by + mz;
     }
-    (rows5, offs5, bm.sum() + kc.sum())
+    bm.sum() + kc.sum()
 }
 
 /// `min_i rows[i] . x + offs[i]`.
 fn min_value(rows: &[[f64; 3]], offs: &[f64], x: &Vector3<f64>) -> f64 {
-    rows.iter().zip(offs).fold(f64::INFINITY, |m, (r, o)| {
-        m.min(r[0] * x[0] + r[1] * x[1] + r[2] * x[2] + o)
-    })
+    let (x0, x1, x2) = (x[0], x[1], x[2]);
+    let mut best = f64::INFINITY;
+    for (r, o) in rows.iter().zip(offs) {
+        let v = r[0] * x0 + r[1] * x1 + r[2] * x2 + o;
+        if v < best {
+            best = v;
+        }
+    }
+    best
 }
 
-/// Per-foot minimum of `D_x x + d_x` over one phase's rows (laid out as by [`pyramid_rows`]).
+/// Per-foot minimum of `D_x x + d_x` over one phase's rows (laid out as by [`pyramid_rows`]:
+/// friction rows four per block, normal-force rows one per block).
 fn block_margins(
     set: &PhaseSet,
     phase: Phase,
-    rows: &[[f64; 3]],
-    offs: &[f64],
+    (fr, fo): (&[[f64; 3]], &[f64]),
+    (zr, zo): (&[[f64; 3]], &[f64]),
     x: &Vector3<f64>,
     margins: &mut [[Option<f64>; 3]],
 ) {
     let nf = set.feet.len();
-    let ns = rows.len() / (5 * nf);
+    let ns = zr.len() / nf.max(1);
     let zero = *x == Vector3::zeros();
     for (j, &foot) in set.feet.iter().enumerate() {
         let mut best = f64::INFINITY;
+        let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
         for si in 0..ns {
-            let base = 5 * (si * nf + j);
-            let o = &offs[base..base + 5];
-            best = if zero {
-                o.iter().fold(best, |m, v| m.min(*v))
+            let k = si * nf + j;
+            let (o, oz) = (&fo[4 * k..4 * k + 4], zo[k]);
+            let v = if zero {
+                o.iter().fold(oz, |m, &v| if v < m { v } else { m })
             } else {
-                best.min(min_value(&rows[base..base + 5], o, x))
+                // rows +f_x and -f_x (+f_y and -f_y) sum to 2 mu~ f_z: three dot products
+                let dot = |r: &[f64; 3]| r[0] * x[0] + r[1] * x[1] + r[2] * x[2];
+                let r = &fr[4 * k..4 * k + 4];
+                let vz = dot(&zr[k]) + oz;
+                let (vx, vy) = (dot(&r[0]) + o[0], dot(&r[2]) + o[2]);
+                let two = 2.0 * mt * vz;
+                let (ax, ay) = (if two - vx < vx { two - vx } else { vx }, {
+                    let w = two - vy;
+                    if w < vy { w } else { vy }
+                });
+                let vf = if ax < ay { ax } else { ay };
+                if vz < vf { vz } else { vf }
             };
+            if v < best {
+                best = v;
+            }
         }
         margins[foot][phase.index()] = Some(best);
     }

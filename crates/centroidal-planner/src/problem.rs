@@ -188,8 +188,12 @@ impl StepProblem {
         for (i, f) in self.feet.iter().enumerate() {
             sum += f.p_WC[0] + f.p_WC[1] + f.p_WC[2] + f.R_WC.sum();
             ok &= f.mu > 0.0 && f.mu.is_finite() && f.f_m >= 0.0 && f.f_m.is_finite();
-            ok &= orthonormality_error(&f.R_WC) <= 1e-6 && f.R_WC.determinant() > 0.0;
-            ok &= !self.feet[..i].iter().any(|g| g.name == f.name);
+            ok &= nearly_rotation(&f.R_WC);
+            let name = f.name.as_bytes();
+            ok &= !self.feet[..i].iter().any(|g| {
+                let other = g.name.as_bytes();
+                other.len() == name.len() && other.iter().zip(name).all(|(a, b)| a == b)
+            });
         }
         ok && sum.is_finite()
     }
@@ -335,6 +339,30 @@ impl StepProblem {
 }
 
 /// Largest entry of `|R^T R - I|` (unrolled: this runs in every plan).
+/// Quick sufficient test (the detailed check decides when it fails): the six entries of
+/// `R^T R - I` have a sum of squares `<= 1e-12` (so each is `<= 1e-6`) and
+/// `det R = c_2 . (c_0 x c_1) > 0`.
+fn nearly_rotation(r: &Matrix3<f64>) -> bool {
+    let c = |k: usize| [r[(0, k)], r[(1, k)], r[(2, k)]];
+    let (a, b, c2) = (c(0), c(1), c(2));
+    let dot = |u: &[f64; 3], v: &[f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let e = [
+        dot(&a, &a) - 1.0,
+        dot(&b, &b) - 1.0,
+        dot(&c2, &c2) - 1.0,
+        dot(&a, &b),
+        dot(&a, &c2),
+        dot(&b, &c2),
+    ];
+    let e2: f64 = e.iter().map(|v| v * v).sum();
+    let cross = [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ];
+    e2 <= 1e-12 && dot(&cross, &c2) > 0.0
+}
+
 fn orthonormality_error(r: &Matrix3<f64>) -> f64 {
     let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
     let e = [

@@ -7,7 +7,8 @@ mod planner_shape;
 
 use climb_core::CoreError;
 use climb_core::qp::{
-    ClarabelQpSolver, DenseQpSolver, QpProblem, QpSolver, QpStatus, SmallQpSolver, SmallQpStatus,
+    ClarabelQpSettings, ClarabelQpSolver, DenseQpSolver, QpProblem, QpSolver, QpStatus,
+    SmallQpSolver, SmallQpStatus,
 };
 use nalgebra::{DVector, SMatrix, SVector};
 use proptest::prelude::*;
@@ -196,12 +197,19 @@ proptest! {
             }
             let eye = SMatrix::<f64, 3, 3>::identity();
             check_kkt(&qp, &eye, &SVector::zeros(), &rows, &offs, &x)?;
+            // an interior point approaches a degenerate vertex slowly (objective gap eps leaves
+            // x off by about sqrt(eps)): a tight clarabel tolerance, a 1e-5 comparison; the
+            // exact check is the KKT one above
             let mut xc = DVector::zeros(3);
-            let oc = ClarabelQpSolver::new().solve(&p, &mut xc).unwrap();
-            if oc.status == QpStatus::Solved {
-                for k in 0..3 {
-                    prop_assert!((x[k] - xc[k]).abs() < 1e-6 * (1.0 + xd.amax()), "{x:?} vs {xc}");
-                }
+            let mut cl = ClarabelQpSolver::with_settings(ClarabelQpSettings {
+                tolerance: 1e-11,
+                max_iterations: 1000,
+                ..ClarabelQpSettings::default()
+            });
+            let oc = cl.solve(&p, &mut xc).unwrap();
+            prop_assert_eq!(oc.status, QpStatus::Solved);
+            for k in 0..3 {
+                prop_assert!((x[k] - xc[k]).abs() < 1e-5 * (1.0 + xd.amax()), "{x:?} vs {xc}");
             }
         }
         let mut plain = qp.clone();

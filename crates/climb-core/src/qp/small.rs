@@ -109,6 +109,8 @@ pub struct SmallQpSolver<const N: usize> {
     x0: [f64; N],
     /// `x0 == 0` (then the first scan reads the offsets directly).
     zero_start: bool,
+    /// `H = I` (then `|J0^T g| = |g|`).
+    identity: bool,
     /// Active rows and their multipliers after the last solve.
     active: [usize; N],
     u: [f64; N],
@@ -149,6 +151,7 @@ impl<const N: usize> SmallQpSolver<N> {
             lt: eye,
             x0: [0.0; N],
             zero_start: true,
+            identity: true,
             active: [0; N],
             u: [0.0; N],
             q: 0,
@@ -274,6 +277,7 @@ impl<const N: usize> SmallQpSolver<N> {
                 x0[k] -= w[c] * j0[c][k];
             }
         }
+        self.identity = (0..N).all(|c| (0..N).all(|k| j0[c][k] == f64::from(u8::from(c == k))));
         self.j0 = j0;
         self.lt = lt;
         self.zero_start = x0.iter().all(|v| *v == 0.0);
@@ -356,27 +360,40 @@ impl<const N: usize> SmallQpSolver<N> {
         let mut rm = [[0.0f64; N]; N]; // rm[r][c], upper triangular
         let mut iterations = 0usize;
         let max_iter = 4 * m + 20;
-        let dmax = offsets.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        let threshold = -self.tolerance * (1.0 + dmax);
-
-        // first scan at x0: most violated row; the pruning radii only if one is violated
+        // first scan at x0, fused with max |d| (the threshold's scale): the most violated row
+        // is the first row of smallest value if that value is below the threshold
+        let offsets = &offsets[..m];
+        let mut best = f64::INFINITY;
         let mut p = usize::MAX;
-        let mut worst = threshold;
         if self.zero_start {
-            for (i, &di) in offsets.iter().enumerate() {
-                if di < worst {
-                    worst = di;
+            for i in 0..m {
+                let di = offsets[i];
+                if di < best {
+                    best = di;
                     p = i;
                 }
             }
         } else {
-            for (i, (gi, di)) in rows.iter().zip(offsets).enumerate() {
-                let s = dot(gi, x) + di;
-                if s < worst {
-                    worst = s;
+            let xs = *x;
+            for i in 0..m {
+                let s = dot(&rows[i], &xs) + offsets[i];
+                if s < best {
+                    best = s;
                     p = i;
                 }
             }
+        }
+        // the threshold is negative: it is needed only when some row is
+        let dmax = if best < 0.0 {
+            offsets
+                .iter()
+                .fold(0.0f64, |a, &v| if v.abs() > a { v.abs() } else { a })
+        } else {
+            0.0
+        };
+        let threshold = -self.tolerance * (1.0 + dmax);
+        if !(best < threshold) {
+            p = usize::MAX;
         }
         if p == usize::MAX {
             return SmallQpOutput {
@@ -384,12 +401,35 @@ impl<const N: usize> SmallQpSolver<N> {
                 iterations,
             };
         }
-        if self.pruning {
+        // Pruning certificates. From x0 = 0 one bound for all rows: with gmax = max |J0^T g_i|,
+        // row i is satisfied while d_i > threshold + gmax |x|_H (a cut-off on the offsets,
+        // no per-row data). Otherwise per-row radii.
+        let cut_mode = self.pruning && self.zero_start;
+        let mut gmax = f64::INFINITY;
+        if cut_mode {
+            let mut g2 = 0.0f64;
+            for gi in rows {
+                let v = if self.identity {
+                    dot(gi, gi)
+                } else {
+                    let mut v = 0.0;
+                    for col in &self.j0 {
+                        let c = dot(col, gi);
+                        v += c * c;
+                    }
+                    v
+                };
+                if v > g2 {
+                    g2 = v;
+                }
+            }
+            gmax = g2.sqrt() * (1.0 + 1e-9);
+        } else if self.pruning {
             self.fill_radii(rows, offsets, threshold);
-        } else {
-            self.radius.clear();
-            self.radius.resize(m, f64::NEG_INFINITY);
         }
+        let no_prune = !self.pruning;
+        // rounding margin of the cut-off (|d_i| <= dmax)
+        let cut_base = threshold + 1e-11 * (1.0 + threshold.abs() + dmax);
 
         loop {
             let np = &rows[p];
@@ -510,14 +550,39 @@ impl<const N: usize> SmallQpSolver<N> {
             let rad = rad2.sqrt() * (1.0 + 1e-9);
             p = usize::MAX;
             let mut worst = threshold;
-            for (i, ((gi, di), &ri)) in rows.iter().zip(offsets).zip(&self.radius).enumerate() {
-                if ri > rad {
-                    continue;
+            let xs = *x;
+            if cut_mode {
+                let cut = cut_base + gmax * rad;
+                for i in 0..m {
+                    let di = offsets[i];
+                    if di > cut {
+                        continue;
+                    }
+                    let s = dot(&rows[i], &xs) + di;
+                    if s < worst {
+                        worst = s;
+                        p = i;
+                    }
                 }
-                let s = dot(gi, x) + di;
-                if s < worst {
-                    worst = s;
-                    p = i;
+            } else if no_prune {
+                for i in 0..m {
+                    let s = dot(&rows[i], &xs) + offsets[i];
+                    if s < worst {
+                        worst = s;
+                        p = i;
+                    }
+                }
+            } else {
+                let radius = &self.radius[..m];
+                for i in 0..m {
+                    if radius[i] > rad {
+                        continue;
+                    }
+                    let s = dot(&rows[i], &xs) + offsets[i];
+                    if s < worst {
+                        worst = s;
+                        p = i;
+                    }
                 }
             }
             if p == usize::MAX {
@@ -534,33 +599,39 @@ impl<const N: usize> SmallQpSolver<N> {
     /// `|g_i . (x - x0)| <= |J0^T g_i| |L^T (x - x0)|`.
     fn fill_radii(&mut self, rows: &[[f64; N]], offsets: &[f64], threshold: f64) {
         self.radius.clear();
-        let (x0, j0, zero) = (&self.x0, &self.j0, self.zero_start);
-        self.radius
-            .extend(rows.iter().zip(offsets).map(|(gi, &di)| {
-                let (s0, mag) = if zero {
-                    (di, di.abs())
-                } else {
-                    let mut mag = di.abs();
-                    for k in 0..N {
-                        mag += (gi[k] * x0[k]).abs();
-                    }
-                    (dot(gi, x0) + di, mag)
-                };
-                // margin over the rounding of s_i(x) = s_i(x0) + g_i . (x - x0)
-                let slack = s0 - threshold - 1e-12 * (1.0 + mag + threshold.abs());
+        let (x0, j0) = (&self.x0, &self.j0);
+        // margin over the rounding of s_i(x) = s_i(x0) + g_i . (x - x0)
+        let base = threshold + 1e-12 * (1.0 + threshold.abs());
+        let fill = |gi: &[f64; N], di: f64| {
+            let (s0, mag) = if self.zero_start {
+                (di, di.abs())
+            } else {
+                let mut mag = di.abs();
+                for k in 0..N {
+                    mag += (gi[k] * x0[k]).abs();
+                }
+                (dot(gi, x0) + di, mag)
+            };
+            let slack = s0 - base - 1e-12 * mag;
+            let gn2 = if self.identity {
+                dot(gi, gi)
+            } else {
                 let mut gn2 = 0.0;
                 for col in j0 {
                     let v = dot(col, gi);
                     gn2 += v * v;
                 }
-                let gn = gn2.sqrt() * (1.0 + 1e-9);
-                if slack > 0.0 {
-                    // gn = 0 gives +inf: a constant satisfied row
-                    slack / gn
-                } else {
-                    f64::NEG_INFINITY
-                }
-            }));
+                gn2
+            };
+            if slack > 0.0 {
+                // gn = 0 gives +inf: a constant satisfied row
+                slack / (gn2.sqrt() * (1.0 + 1e-9))
+            } else {
+                f64::NEG_INFINITY
+            }
+        };
+        self.radius
+            .extend(rows.iter().zip(offsets).map(|(gi, &di)| fill(gi, di)));
     }
 
     fn drop_active(&mut self, k: usize, jm: &mut [[f64; N]; N], rm: &mut [[f64; N]; N]) {
