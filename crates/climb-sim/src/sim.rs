@@ -67,7 +67,7 @@ pub struct SimSettings {
     pub pad_radius: f64,
     /// Rim points per pad (default 3: the fewest with which a seated pad resists tipping in
     /// every direction; their triangle's inradius is half the pad radius). 4 gives a square
-    /// support polygon at about 30 % more step time.
+    /// support polygon at about 20 % more step time.
     pub rim_points: usize,
     /// A rim point closer than this to a panel (m) is a contact candidate (default 0.002).
     pub contact_margin: f64,

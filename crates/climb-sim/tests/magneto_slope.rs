@@ -80,7 +80,9 @@ fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() 
     }
     assert!(max_slip < 1e-5, "creep {max_slip} m/s");
     // Statics: what the four F/T sensors measure (contact + magnet on each pad) carries the
-    // whole weight: sum_k R_WF f_F = -m g.
+    // whole weight: sum_k R_WF f_F = -m g. Measured 1e-13 relative; with the midpoint bias
+    // predicted from the free motion alone (a fall, whose velocity products are spurious) it
+    // was 1.2e-4.
     let mass = sim.model().total_mass();
     let mut total = Vector3::zeros();
     for (k, f) in sim.sensors().feet.iter().enumerate() {
@@ -88,7 +90,7 @@ fn standing_with_magnets_on_drifts_less_than_a_millimetre_and_slides_when_off() 
     }
     let weight = Vector3::new(0.0, 0.0, mass * 9.81);
     println!("sum of F/T forces {total:?} vs weight {weight:?}");
-    assert!((total - weight).norm() < 1e-6 * weight.norm());
+    assert!((total - weight).norm() < 1e-9 * weight.norm());
     // Net reactions: sum of F/T normal components balances gravity's normal part (plus pulls).
     // Switch all magnets off: it slides or falls.
     for k in 0..4 {
