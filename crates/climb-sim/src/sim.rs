@@ -91,12 +91,14 @@ pub struct SimSettings {
     pub contact_flag_distance: f64,
     /// A step whose velocity exceeds this (any component) reports divergence (default 1e3).
     pub max_velocity: f64,
-    /// Evaluate the velocity-product forces `h(q, v)` at the midpoint velocity of the free
-    /// motion (one predictor-corrector pass: one extra RNEA on the step's joint placements and
-    /// one extra `M~` solve, about 1.3 us) instead of at the start of the step (default `true`:
-    /// on a free-floating Magneto it drifts 0.057 % in energy and 0.10 % in momentum over 10 s
-    /// at 1 kHz, within the 0.4 % / 0.2 % for semi-implicit Euler, which the `false`
-    /// setting is and which drifts 0.46 % / 0.13 % on the same state; both are first order).
+    /// Evaluate the velocity-product forces `h(q, v)` at the midpoint velocity of the predicted
+    /// motion instead of at the start of the step (default `true`). One predictor-corrector
+    /// pass: the prediction is the free motion plus the last step's contact impulses (the warm
+    /// start), so a robot at rest predicts rest; it costs one extra RNEA on the step's joint
+    /// placements, one impulse scatter and 1.5 tree solves, about 1.8 us. On a free-floating
+    /// Magneto it drifts 0.057 % in energy and 0.10 % in momentum over 10 s at 1 kHz, within the
+    /// issue's 0.4 % / 0.2 % for semi-implicit Euler, which the `false` setting is and which
+    /// drifts 0.46 % / 0.13 % on the same state; both are first order.
     pub midpoint_bias: bool,
     /// Sensor noise (default none).
     pub noise: SensorNoise,
