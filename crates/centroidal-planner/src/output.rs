@@ -126,6 +126,15 @@ impl PlanOutput {
             })
             .collect();
         let c = planner.constraints();
+        // the documented row order (docs/step-input.md): phase, sample, foot, pyramid row; the
+        // planner stores the friction rows first (the QP's rows), then the normal-force rows
+        let mut order: Vec<usize> = (0..c.d_x.len()).collect();
+        if !matches!(plan.kind(), crate::PlanKind::SwingReplan { .. }) {
+            order.sort_by_key(|&i| {
+                let t = c.tags[i];
+                (t.phase.index(), t.sample, t.foot, t.cone_row)
+            });
+        }
         Self {
             status,
             worst_violation,
@@ -137,8 +146,8 @@ impl PlanOutput {
             alpha_clamped: plan.alpha_clamped(),
             knots,
             margins,
-            d_x_matrix: c.d_x_rows.to_vec(),
-            d_x: c.d_x.to_vec(),
+            d_x_matrix: order.iter().map(|&i| c.d_x_rows[i]).collect(),
+            d_x: order.iter().map(|&i| c.d_x[i]).collect(),
         }
     }
 

@@ -195,6 +195,13 @@ pub struct RowTag {
 }
 
 /// The assembled constraint `D_x x + d_x >= 0` of the last plan (eq. 14 or eq. 24).
+///
+/// Row order of a nominal (or pre-swing re-) plan: the four friction rows (`+f_x`, `-f_x`,
+/// `+f_y`, `-f_y`) of every block (swing samples, then post-swing samples; within a sample
+/// foot by foot), then the normal-force rows (`f_z`) of all blocks in the same order. QP 15
+/// is solved on the friction rows only: row `f_z` is implied (`(+f_x row) + (-f_x row) =
+/// 2 mu~ f_z`). [`RowTag`] names every row; [`crate::PlanOutput`] writes them in the paper's
+/// order.
 #[derive(Debug, Clone, Copy)]
 pub struct Constraints<'a> {
     /// Rows of `D_x` (N per m/s^2).

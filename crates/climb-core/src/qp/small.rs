@@ -18,16 +18,17 @@
 //!
 //! # Speed
 //! The solver is the general [`super::DenseQpSolver`] stripped to what a fixed small size
-//! allows, plus one exact shortcut. In the dual method the iterate's distance to the
-//! unconstrained minimum `x0 = -H^-1 g`, `|x - x0|_H`, never decreases (the dual objective
-//! increases at every step), so a row with slack `s_i(x0) = g_i . x0 + d_i` well above the
-//! violation threshold cannot be violated while `|g_i|_{H^-1} |x - x0|_H` stays below that
-//! slack (Cauchy-Schwarz). After the first scan the solver stores, per row, the radius below
-//! which the row is certainly satisfied, and later scans skip those rows without evaluating
-//! them. The skipped rows are never the most violated one, so the iterates, the active sets
-//! and the outcome are exactly those of the unpruned method (the bound keeps a relative safety
-//! margin of `1e-9` over rounding). A problem solved at `x0` (no violated row, the common case
-//! of a static plan) costs one pass over the rows.
+//! allows, plus one exact shortcut. A row `i` can only be the most violated one if it is
+//! violated, and by Cauchy-Schwarz `g_i . x + d_i >= s_i(x0) - |J0^T g_i| |x - x0|_H`
+//! (`s_i(x0) = g_i . x0 + d_i`, `J0 = L^-T`). So once a row is violated at `x0` the later scans
+//! skip the rows this bound certifies: from `x0 = 0` (the least-norm problem) with one
+//! cut-off on the offsets, `d_i > threshold + max_j |J0^T g_j| |x|_H`, which needs no per-row
+//! data; otherwise with a per-row radius `(s_i(x0) - threshold) / |J0^T g_i|` computed once.
+//! The skipped rows are never the most violated one, so the iterates, the active sets and the
+//! outcome are exactly those of the unpruned method (the bounds keep relative safety margins
+//! of `1e-9` and `1e-11` over rounding; tested bit for bit against [`SmallQpSolver::set_pruning`]
+//! `(false)`). A problem solved at `x0` (no violated row, the common case of a static plan)
+//! costs one pass over the offsets.
 //!
 //! # Checked and unchecked
 //! [`SmallQpSolver::solve`] validates its input (equal lengths, finite entries) and returns a
