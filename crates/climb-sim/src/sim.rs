@@ -5,16 +5,18 @@
 //! With `M~ = M(q) + dt D` (`D` the URDF joint damping, applied implicitly),
 //!
 //! ```text
-//! v_pred = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, v) - D v)
-//! v_free = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, (v + v_pred)/2) - D v)   (midpoint_bias)
+//! v_0    = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, v) - D v)
+//! v_pred = v_0 + M~^-1 J^T lambda_warm        (the last step's impulses)
+//! v_free = v + M~^-1 dt (tau + J_m^T f_magnet - h(q, (v + v_pred)/2) - D v)
 //! v+     = v_free + M~^-1 J^T lambda          (lambda from the contact solver)
 //! q+     = integrate(q, dt v+)                (exponential map on the free-flyer)
 //! ```
 //!
 //! where `h = C(q, v) v + g(q)` (RNEA). With [`SimSettings::midpoint_bias`] (the default) the
-//! velocity-product forces are re-evaluated once at the midpoint velocity of the free motion
-//! (predictor-corrector); without it `v_free = v_pred` (plain semi-implicit Euler). `J` stacks the contact-point Jacobians (3 rows per
-//! touching rim point, in the panel's contact frame `C`) and the 1-row joint-limit Jacobians.
+//! velocity-product forces are re-evaluated once at the midpoint velocity of the predicted
+//! motion (predictor-corrector); without it `v_free = v_0` (plain semi-implicit Euler). `J`
+//! stacks the contact-point Jacobians (3 rows per touching rim point, in the panel's contact
+//! frame `C`) and the 1-row joint-limit Jacobians.
 //! The Delassus matrix `W = J M~^-1 J^T` is built with the tree-sparse `L^T L` factorisation
 //! ([`crate::ltl`]) and solved exactly by [`crate::solver`].
 //!
