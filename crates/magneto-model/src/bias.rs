@@ -9,8 +9,7 @@
 use crate::data::Data;
 use crate::error::ModelError;
 use crate::model::{Model, check_vec};
-use climb_core::spatial::Motion;
-use nalgebra::{DVector, Vector3};
+use nalgebra::DVector;
 
 /// Nonlinear effects `C(q, v) v + g(q)` (RNEA with zero acceleration, Featherstone, *Rigid Body
 /// Dynamics Algorithms*, table 5.1), into `data.nle`, at the configuration `q` whose joint
@@ -32,38 +31,9 @@ pub fn nonlinear_effects_at_placements<'d>(
     v: &DVector<f64>,
 ) -> Result<&'d DVector<f64>, ModelError> {
     check_vec("v", v, model.nv)?;
-    let nj = model.njoints();
-    // Root body: free-flyer velocity in its own frame, acceleration -g expressed there.
-    let g0 = data.oMi[0].inv_act_motion(&model.gravity_motion());
-    let v0 = Motion::new(
-        Vector3::new(v[0], v[1], v[2]),
-        Vector3::new(v[3], v[4], v[5]),
-    );
-    data.v[0] = v0;
-    data.a_gf[0] = Motion::zero() - g0;
-    let y0 = &model.inertias[0];
-    data.f[0] = y0.mul_motion(&data.a_gf[0]) + v0.cross_force(&y0.mul_motion(&v0));
-    // Forward pass: v_i = X_i v_p + S_i qd_i, a_i = X_i a_p + v_i x S_i qd_i (qdd = 0).
-    for i in 1..nj {
-        let p = model.parents[i];
-        let x = &data.liMi[i];
-        let vj = model.subspaces[i] * v[model.joints[i].idx_v];
-        let vi = x.inv_act_motion(&data.v[p]) + vj;
-        let ai = x.inv_act_motion(&data.a_gf[p]) + vi.cross_motion(&vj);
-        let y = &model.inertias[i];
-        data.f[i] = y.mul_motion(&ai) + vi.cross_force(&y.mul_motion(&vi));
-        data.v[i] = vi;
-        data.a_gf[i] = ai;
-    }
-    // Backward pass: tau_i = S_i . f_i, f_p += X_i^* f_i.
-    for i in (1..nj).rev() {
-        let p = model.parents[i];
-        data.nle[model.joints[i].idx_v] = model.subspaces[i].dot(&data.f[i]);
-        let fp = data.liMi[i].act_force(&data.f[i]);
-        data.f[p] += fp;
-    }
-    let f0 = data.f[0].to_vector();
-    data.nle.fixed_rows_mut::<6>(0).copy_from(&f0);
+    let mut out = std::mem::replace(&mut data.nle, DVector::zeros(0));
+    crate::rnea::rnea_passes(model, data, Some(v), None, true, None, &mut out);
+    data.nle = out;
     Ok(&data.nle)
 }
 

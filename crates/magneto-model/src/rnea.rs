@@ -31,7 +31,7 @@ pub(crate) fn check_external_forces(
 }
 
 /// The RNEA passes over `liMi` (already computed); `v`/`a` `None` mean zero. Writes `out`.
-fn rnea_passes(
+pub(crate) fn rnea_passes(
     model: &Model,
     data: &mut Data,
     v: Option<&DVector<f64>>,
