@@ -409,8 +409,12 @@ impl Planner {
                 }
             }
         };
-        let (ta, tb, tc) = swing_quadratic(gamma, t2, t3, 2.0);
-        let fs_true = quadratic_bounds(ta, tb, tc, t2)?;
+        let fs_true = if k_arm == 2.0 && s.swing_bounds == SwingBounds::Exact {
+            (fs[0], fs[1])
+        } else {
+            let (ta, tb, tc) = swing_quadratic(gamma, t2, t3, 2.0);
+            quadratic_bounds(ta, tb, tc, t2)?
+        };
         let ff = [0.0, t3 * t3];
 
         // eq. 14, in the paper's block order (swing samples, then post-swing samples; within a
@@ -419,20 +423,16 @@ impl Planner {
         // of rows +f_x and -f_x divided by mu~, so it holds whenever they do)
         let n_blocks = plan.phases[1].feet.len() * n_fs + plan.phases[2].feet.len() * 2;
         let total = 5 * n_blocks;
-        self.rows.clear();
-        self.offs.clear();
-        self.tags.clear();
+        // every entry is written below: only the length matters
+        let tag0 = RowTag {
+            phase: Phase::Swing,
+            foot: 0,
+            sample: 0,
+            cone_row: 0,
+        };
         self.rows.resize(total, [0.0; 3]);
         self.offs.resize(total, 0.0);
-        self.tags.resize(
-            total,
-            RowTag {
-                phase: Phase::Swing,
-                foot: 0,
-                sample: 0,
-                cone_row: 0,
-            },
-        );
+        self.tags.resize(total, tag0);
         let (fr, zr) = self.rows.split_at_mut(4 * n_blocks);
         let (fo, zo) = self.offs.split_at_mut(4 * n_blocks);
         let (ft, zt) = self.tags.split_at_mut(4 * n_blocks);
