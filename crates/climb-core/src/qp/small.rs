@@ -21,12 +21,13 @@
 //! allows, plus one exact shortcut. A row `i` can only be the most violated one if it is
 //! violated, and by Cauchy-Schwarz `g_i . x + d_i >= s_i(x0) - |J0^T g_i| |x - x0|_H`
 //! (`s_i(x0) = g_i . x0 + d_i`, `J0 = L^-T`). So once a row is violated at `x0` the later scans
-//! skip the rows this bound certifies: from `x0 = 0` (the least-norm problem) with one
-//! cut-off on the offsets, `d_i > threshold + max_j |J0^T g_j| |x|_H`, which needs no per-row
-//! data; otherwise with a per-row radius `(s_i(x0) - threshold) / |J0^T g_i|` computed once.
+//! skip the rows this bound certifies, with the radius `(s_i(x0) - threshold) / |J0^T g_i|`
+//! of each row: from `x0 = 0` (the least-norm problem) the rows that may be violated within
+//! twice the current radius are listed once (and listed again if the radius outgrows it), and
+//! the scans visit only them; otherwise the per-row radii are stored and tested.
 //! The skipped rows are never the most violated one, so the iterates, the active sets and the
 //! outcome are exactly those of the unpruned method (the bounds keep relative safety margins
-//! of `1e-9` and `1e-11` over rounding; tested bit for bit against [`SmallQpSolver::set_pruning`]
+//! over rounding; tested bit for bit against [`SmallQpSolver::set_pruning`]
 //! `(false)`). A problem solved at `x0` (no violated row, the common case of a static plan)
 //! costs one pass over the offsets.
 //!
@@ -118,8 +119,11 @@ pub struct SmallQpSolver<const N: usize> {
     q: usize,
     /// Skip rows certified satisfied (see the module documentation).
     pruning: bool,
-    /// Per row: the radius `|x - x0|_H` below which the row is certainly not violated.
+    /// Pruning data: per row, the radius `|x - x0|_H` below which the row is certainly not
+    /// violated (from `x0 != 0`).
     radius: Vec<f64>,
+    /// Pruning data from `x0 = 0`: the rows that may be violated within the listed radius.
+    list: Vec<usize>,
 }
 
 impl<const N: usize> Default for SmallQpSolver<N> {
@@ -158,6 +162,7 @@ impl<const N: usize> SmallQpSolver<N> {
             q: 0,
             pruning: true,
             radius: Vec::new(),
+            list: Vec::new(),
         }
     }
 
@@ -167,6 +172,7 @@ impl<const N: usize> SmallQpSolver<N> {
     pub fn with_capacity(rows: usize) -> Self {
         let mut s = Self::new();
         s.radius.reserve(rows);
+        s.list.reserve(rows);
         s
     }
 
@@ -402,30 +408,13 @@ impl<const N: usize> SmallQpSolver<N> {
                 iterations,
             };
         }
-        // Pruning certificates. From x0 = 0 one bound for all rows: with gmax = max |J0^T g_i|,
-        // row i is satisfied while d_i > threshold + gmax |x|_H (a cut-off on the offsets,
-        // no per-row data). Otherwise per-row radii.
-        let cut_mode = self.pruning && self.zero_start;
-        let mut gmax = f64::INFINITY;
-        if cut_mode {
-            let mut g2 = 0.0f64;
-            for gi in rows {
-                let v = if self.identity {
-                    dot(gi, gi)
-                } else {
-                    let mut v = 0.0;
-                    for col in &self.j0 {
-                        let c = dot(col, gi);
-                        v += c * c;
-                    }
-                    v
-                };
-                if v > g2 {
-                    g2 = v;
-                }
-            }
-            gmax = g2.sqrt() * (1.0 + 1e-9);
-        } else if self.pruning {
+        // Pruning certificates: row i is satisfied while |x - x0|_H is below its radius
+        // (s_i(x0) - threshold) / |J0^T g_i|. From x0 = 0 the rows that may be violated
+        // within a radius R are listed once (R = twice the current radius, listed again when
+        // the radius exceeds it); otherwise per-row radii are stored.
+        let list_mode = self.pruning && self.zero_start;
+        let mut list_radius = f64::NEG_INFINITY;
+        if self.pruning && !list_mode {
             self.fill_radii(rows, offsets, threshold);
         }
         let no_prune = !self.pruning;
@@ -552,14 +541,13 @@ impl<const N: usize> SmallQpSolver<N> {
             p = usize::MAX;
             let mut worst = threshold;
             let xs = *x;
-            if cut_mode {
-                let cut = cut_base + gmax * rad;
-                for i in 0..m {
-                    let di = offsets[i];
-                    if di > cut {
-                        continue;
-                    }
-                    let s = dot(&rows[i], &xs) + di;
+            if list_mode {
+                if rad > list_radius {
+                    list_radius = 2.0 * rad;
+                    self.list_rows(rows, offsets, cut_base, list_radius);
+                }
+                for &i in &self.list {
+                    let s = dot(&rows[i], &xs) + offsets[i];
                     if s < worst {
                         worst = s;
                         p = i;
@@ -633,6 +621,32 @@ impl<const N: usize> SmallQpSolver<N> {
         };
         self.radius
             .extend(rows.iter().zip(offsets).map(|(gi, &di)| fill(gi, di)));
+    }
+
+    /// From `x0 = 0`: lists in `self.list` the rows not certified satisfied for
+    /// `|x|_H <= radius`, i.e. all but those with `d_i - base > |J0^T g_i| radius`.
+    fn list_rows(&mut self, rows: &[[f64; N]], offsets: &[f64], base: f64, radius: f64) {
+        self.list.clear();
+        let r2 = radius * radius * (1.0 + 1e-8);
+        for (i, (gi, &di)) in rows.iter().zip(offsets).enumerate() {
+            let slack = di - base;
+            if slack > 0.0 {
+                let gn2 = if self.identity {
+                    dot(gi, gi)
+                } else {
+                    let mut v = 0.0;
+                    for col in &self.j0 {
+                        let c = dot(col, gi);
+                        v += c * c;
+                    }
+                    v
+                };
+                if slack * slack > gn2 * r2 {
+                    continue;
+                }
+            }
+            self.list.push(i);
+        }
     }
 
     fn drop_active(&mut self, k: usize, jm: &mut [[f64; N]; N], rm: &mut [[f64; N]; N]) {
