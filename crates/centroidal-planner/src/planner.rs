@@ -562,10 +562,11 @@ impl Planner {
                     let af = 0.5 * m * f;
                     let z = (gt * af + xb, gb * af + yb);
                     for j in 0..set.feet.len() {
-                        let mut rows = [[0.0; 3]; 5];
-                        let mut offs = [0.0; 5];
-                        pyramid_rows_of_foot(set, j, &z, &mut rows, &mut offs);
-                        let v = min_value(&rows, &offs, &x);
+                        let (mut r4, mut o4, mut rz, mut oz) =
+                            ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
+                        pyramid_rows_of_foot(set, j, &z, (&mut r4, &mut o4), (&mut rz, &mut oz));
+                        let vz = rz[0] * x[0] + rz[1] * x[1] + rz[2] * x[2] + oz;
+                        let v = min_value(&r4, &o4, &x).min(vz);
                         let slot = &mut plan.margins[set.feet[j]][phase.index()];
                         *slot = Some(slot.map_or(v, |w: f64| w.min(v)));
                     }
@@ -812,8 +813,8 @@ fn solve_qp(
 /// `U_f(mu_j) K_j [a f G ; b I]` and offsets `U_f(mu_j) K_j c`, where `(a, b) = (m / 2,
 /// m kappa)` and `G = [g]x`, block by block (sample-major, then foot): the four friction rows
 /// (`+f_x`, `-f_x`, `+f_y`, `-f_y`) of block `k` into `fric[4 k..4 k + 4]`, its normal-force
-/// row (`f_z`) into `normal[k]`. Returns the sum of the entries (finite unless something
-/// overflowed).
+/// row (`f_z`) into `normal[k]`, with their tags. Returns the sum of the entries (finite
+/// unless something overflowed).
 #[allow(clippy::type_complexity)]
 fn pyramid_rows(
     set: &PhaseSet,
@@ -843,13 +844,13 @@ fn pyramid_rows(
             else {
                 return f64::NAN;
             };
-            let mut r5 = [[0.0; 3]; 5];
-            let mut o5 = [0.0; 5];
-            check += pyramid_rows_of_foot(set, j, &z, &mut r5, &mut o5);
-            r4.copy_from_slice(&r5[1..]);
-            o4.copy_from_slice(&o5[1..]);
-            *rz = r5[0];
-            *oz = o5[0];
+            let (Ok(r4), Ok(o4)) = (
+                <&mut [[f64; 3]; 4]>::try_from(r4),
+                <&mut [f64; 4]>::try_from(o4),
+            ) else {
+                return f64::NAN;
+            };
+            check += pyramid_rows_of_foot(set, j, &z, (r4, o4), (rz, oz));
             let foot = set.feet[j];
             let tag = |cone_row| RowTag {
                 phase,
@@ -866,29 +867,31 @@ fn pyramid_rows(
     check
 }
 
-/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]);
-/// returns the sum of their inputs.
+/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]):
+/// friction rows into `(r4, o4)`, the normal-force row into `(rz, oz)`; returns the sum of
+/// their inputs.
 #[inline]
 fn pyramid_rows_of_foot(
     set: &PhaseSet,
     j: usize,
     (zt, zb): &(Matrix3<f64>, Matrix3<f64>),
-    r5: &mut [[f64; 3]; 5],
-    o5: &mut [f64; 5],
+    (r4, o4): (&mut [[f64; 3]; 4], &mut [f64; 4]),
+    (rz, oz): (&mut [f64; 3], &mut f64),
 ) -> f64 {
     let bm = set.foot_map_mat(j, zt, zb);
     let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
     let kc = &set.kc[j];
     let kz = mt * kc[2];
-    *o5 = [kc[2], kc[0] + kz, -kc[0] + kz, kc[1] + kz, -kc[1] + kz];
+    *oz = kc[2];
+    *o4 = [kc[0] + kz, -kc[0] + kz, kc[1] + kz, -kc[1] + kz];
     for cc in 0..3 {
         let (bx, by, bz) = (bm[(0, cc)], bm[(1, cc)], bm[(2, cc)]);
         let mz = mt * bz;
-        r5[0][cc] = bz;
-        r5[1][cc] = bx + mz;
-        r5[2][cc] = -bx + mz;
-        r5[3][cc] = by + mz;
-        r5[4][cc] = -by + mz;
+        rz[cc] = bz;
+        r4[0][cc] = bx + mz;
+        r4[1][cc] = -bx + mz;
+        r4[2][cc] = by + mz;
+        r4[3][cc] = -by + mz;
     }
     bm.sum() + kc.sum()
 }
