@@ -23,8 +23,8 @@
 //! (`s_i(x0) = g_i . x0 + d_i`, `J0 = L^-T`). So once a row is violated at `x0` the later scans
 //! skip the rows this bound certifies, with the radius `(s_i(x0) - threshold) / |J0^T g_i|`
 //! of each row: from `x0 = 0` (the least-norm problem) the rows that may be violated within
-//! twice the current radius are listed once (and listed again if the radius outgrows it), and
-//! the scans visit only them; otherwise the per-row radii are stored and tested.
+//! 1.5 times the current radius are listed once (again if the radius outgrows that) and the
+//! scans visit only them; otherwise the per-row radii are stored and tested.
 //! The skipped rows are never the most violated one, so the iterates, the active sets and the
 //! outcome are exactly those of the unpruned method (the bounds keep relative safety margins
 //! over rounding; tested bit for bit against [`SmallQpSolver::set_pruning`]
@@ -410,7 +410,7 @@ impl<const N: usize> SmallQpSolver<N> {
         }
         // Pruning certificates: row i is satisfied while |x - x0|_H is below its radius
         // (s_i(x0) - threshold) / |J0^T g_i|. From x0 = 0 the rows that may be violated
-        // within a radius R are listed once (R = twice the current radius, listed again when
+        // within a radius R are listed once (R = 1.5 times the current radius, listed again when
         // the radius exceeds it); otherwise per-row radii are stored.
         let list_mode = self.pruning && self.zero_start;
         let mut list_radius = f64::NEG_INFINITY;
@@ -543,7 +543,7 @@ impl<const N: usize> SmallQpSolver<N> {
             let xs = *x;
             if list_mode {
                 if rad > list_radius {
-                    list_radius = 2.0 * rad;
+                    list_radius = 1.5 * rad;
                     self.list_rows(rows, offsets, cut_base, list_radius);
                 }
                 for &i in &self.list {
