@@ -6,7 +6,7 @@
 //! re-solve one problem whose right-hand side drifts (the re-planning pattern) with and without
 //! the warm start. `qp_small/3x70` is the fixed-size `SmallQpSolver<3>` (the planner's solver) on
 //! the same 64 problems, rows handed over as `&[[f64; 3]]`, checked (`solve`) and unchecked
-//! (`solve_unchecked`).
+//! (`solve_unchecked`), and unchecked without the row pruning (`3x70_unpruned`).
 
 #[path = "../tests/common/planner_shape.rs"]
 mod planner_shape;
@@ -107,6 +107,19 @@ fn bench_qp(c: &mut Criterion) {
             let (rows, offs) = &small[k];
             black_box(
                 solver
+                    .solve_unchecked(black_box(rows), black_box(offs), &mut xs)
+                    .iterations,
+            )
+        })
+    });
+    let mut plain = SmallQpSolver::<3>::with_capacity(70);
+    plain.set_pruning(false);
+    g.bench_function("3x70_unpruned", |b| {
+        b.iter(|| {
+            k = (k + 1) % small.len();
+            let (rows, offs) = &small[k];
+            black_box(
+                plain
                     .solve_unchecked(black_box(rows), black_box(offs), &mut xs)
                     .iterations,
             )
