@@ -141,6 +141,47 @@ fn dot<const N: usize>(a: &[f64; N], b: &[f64; N]) -> f64 {
     s
 }
 
+/// `min_i v_i` (`+inf` for no entries), in four lanes so that it vectorises; exact, the same
+/// value as a sequential scan for finite entries.
+#[inline]
+fn min_lanes(v: &[f64]) -> f64 {
+    let mut acc = [f64::INFINITY; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] = if c[k] < acc[k] { c[k] } else { acc[k] };
+        }
+    }
+    for (k, &r) in rest.iter().enumerate() {
+        acc[k] = if r < acc[k] { r } else { acc[k] };
+    }
+    let a = if acc[1] < acc[0] { acc[1] } else { acc[0] };
+    let b = if acc[3] < acc[2] { acc[3] } else { acc[2] };
+    if b < a { b } else { a }
+}
+
+/// `max(0, max_i |v_i|)`, in four lanes so that it vectorises; exact.
+#[inline]
+fn abs_max_lanes(v: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            let a = c[k].abs();
+            acc[k] = if a > acc[k] { a } else { acc[k] };
+        }
+    }
+    for (k, &r) in rest.iter().enumerate() {
+        let a = r.abs();
+        acc[k] = if a > acc[k] { a } else { acc[k] };
+    }
+    let a = if acc[1] > acc[0] { acc[1] } else { acc[0] };
+    let b = if acc[3] > acc[2] { acc[3] } else { acc[2] };
+    if b > a { b } else { a }
+}
+
 impl<const N: usize> SmallQpSolver<N> {
     /// The least-norm problem `min 1/2 |x|^2` (`H = I`, `g = 0`), tolerance `1e-10`.
     #[must_use]
@@ -373,12 +414,13 @@ impl<const N: usize> SmallQpSolver<N> {
         let mut best = f64::INFINITY;
         let mut p = usize::MAX;
         if self.zero_start {
-            for i in 0..m {
-                let di = offsets[i];
-                if di < best {
-                    best = di;
-                    p = i;
-                }
+            // smallest offset in lanes (vectorises), its first row only when it is negative
+            best = min_lanes(offsets);
+            if best < 0.0 {
+                p = offsets
+                    .iter()
+                    .position(|&d| d == best)
+                    .unwrap_or(usize::MAX);
             }
         } else {
             let xs = *x;
@@ -392,9 +434,7 @@ impl<const N: usize> SmallQpSolver<N> {
         }
         // the threshold is negative: it is needed only when some row is
         let dmax = if best < 0.0 {
-            offsets
-                .iter()
-                .fold(0.0f64, |a, &v| if v.abs() > a { v.abs() } else { a })
+            abs_max_lanes(offsets)
         } else {
             0.0
         };
