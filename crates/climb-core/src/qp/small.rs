@@ -724,3 +724,28 @@ impl<const N: usize> SmallQpSolver<N> {
         self.q = n - 1;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{abs_max_lanes, min_lanes};
+
+    /// The four-lane reductions equal the sequential scans (every length up to 13, so every
+    /// remainder, with repeated values and the extremum in every position).
+    #[test]
+    fn lane_reductions_equal_sequential_scans() {
+        let pool = [3.0, -1.5, 0.25, -7.0, 7.0, -1.5, 2.0, -0.0, 1e-300, -1e300];
+        for len in 0..=13 {
+            for shift in 0..pool.len() {
+                let v: Vec<f64> = (0..len)
+                    .map(|i| pool[(i * 7 + shift) % pool.len()])
+                    .collect();
+                let min = v
+                    .iter()
+                    .fold(f64::INFINITY, |a, &x| if x < a { x } else { a });
+                let amax = v.iter().fold(0.0f64, |a, &x| a.max(x.abs()));
+                assert_eq!(min_lanes(&v), min, "{v:?}");
+                assert_eq!(abs_max_lanes(&v), amax, "{v:?}");
+            }
+        }
+    }
+}
