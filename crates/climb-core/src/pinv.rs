@@ -120,18 +120,10 @@ impl PinvWorkspace {
 
     /// Thin SVD of `j` into the workspace.
     fn factor(&mut self, j: &DMatrix<f64>) -> Result<(), CoreError> {
-        for (what, expected, got) in [
+        check_dims([
             ("pinv: J rows", self.m, j.nrows()),
             ("pinv: J cols", self.n, j.ncols()),
-        ] {
-            if expected != got {
-                return Err(CoreError::DimensionMismatch {
-                    what,
-                    expected,
-                    got,
-                });
-            }
-        }
+        ])?;
         if let Some(index) = j.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::NonFinite {
                 what: "pinv.j",
@@ -173,6 +165,27 @@ fn check_settings(settings: &PinvSettings) -> Result<(), CoreError> {
     Ok(())
 }
 
+/// The first `(what, expected, got)` whose sizes differ, as a
+/// [`CoreError::DimensionMismatch`] naming that dimension.
+fn check_dims<const K: usize>(dims: [(&'static str, usize, usize); K]) -> Result<(), CoreError> {
+    match dims.into_iter().find(|&(_, expected, got)| expected != got) {
+        Some((what, expected, got)) => Err(CoreError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        }),
+        None => Ok(()),
+    }
+}
+
+/// `out` of the null-space projector must be `n x n`.
+fn check_projector_out(ws: &PinvWorkspace, out: &DMatrix<f64>) -> Result<(), CoreError> {
+    check_dims([
+        ("null-space projector: out rows (n)", ws.n, out.nrows()),
+        ("null-space projector: out cols (n)", ws.n, out.ncols()),
+    ])
+}
+
 /// Damped pseudo-inverse `J^+_lambda` (`n x m`) of `j` (`m x n`) into `out`, allocation-free.
 ///
 /// # Errors
@@ -186,13 +199,10 @@ pub fn damped_pinv_into(
     out: &mut DMatrix<f64>,
 ) -> Result<(), CoreError> {
     check_settings(settings)?;
-    if (out.nrows(), out.ncols()) != (ws.n, ws.m) {
-        return Err(CoreError::DimensionMismatch {
-            what: "pinv: out must be n x m (rows shown)",
-            expected: ws.n,
-            got: out.nrows(),
-        });
-    }
+    check_dims([
+        ("pinv: out rows (n)", ws.n, out.nrows()),
+        ("pinv: out cols (m)", ws.m, out.ncols()),
+    ])?;
     ws.factor(j)?;
     let k = ws.m.min(ws.n);
     let smax = if k > 0 { ws.s[(0, 0)] } else { 0.0 };
@@ -236,13 +246,7 @@ pub fn null_space_projector_into(
     out: &mut DMatrix<f64>,
 ) -> Result<(), CoreError> {
     check_settings(settings)?;
-    if (out.nrows(), out.ncols()) != (ws.n, ws.n) {
-        return Err(CoreError::DimensionMismatch {
-            what: "null-space projector: out must be n x n (rows shown)",
-            expected: ws.n,
-            got: out.nrows(),
-        });
-    }
+    check_projector_out(ws, out)?;
     ws.factor(j)?;
     projector_from_factors(ws, settings, out);
     Ok(())
@@ -286,13 +290,7 @@ pub fn damped_pinv_and_projector_into(
     pinv_out: &mut DMatrix<f64>,
     projector_out: &mut DMatrix<f64>,
 ) -> Result<(), CoreError> {
-    if (projector_out.nrows(), projector_out.ncols()) != (ws.n, ws.n) {
-        return Err(CoreError::DimensionMismatch {
-            what: "null-space projector: out must be n x n (rows shown)",
-            expected: ws.n,
-            got: projector_out.nrows(),
-        });
-    }
+    check_projector_out(ws, projector_out)?;
     damped_pinv_into(ws, j, settings, pinv_out)?;
     projector_from_factors(ws, settings, projector_out);
     Ok(())
@@ -318,5 +316,33 @@ mod tests {
         let j = DMatrix::from_row_slice(3, 3, &[2.0, 1.0, 0.0, 0.0, 3.0, 1.0, 1.0, 0.0, 4.0]);
         let p = damped_pinv(&j, &PinvSettings::default()).unwrap();
         assert!((&j * &p - DMatrix::identity(3, 3)).amax() < 1e-12);
+    }
+
+    #[test]
+    fn a_wrong_output_shape_names_the_wrong_dimension() {
+        let j = DMatrix::from_row_slice(2, 3, &[1.0, 0.0, 0.0, 0.0, 1.0, 0.0]);
+        let mut ws = PinvWorkspace::new(2, 3);
+        let settings = PinvSettings::default();
+        // pinv out is n x m = 3 x 2: right rows, wrong columns
+        let err = damped_pinv_into(&mut ws, &j, &settings, &mut DMatrix::zeros(3, 3)).unwrap_err();
+        assert_eq!(
+            err,
+            CoreError::DimensionMismatch {
+                what: "pinv: out cols (m)",
+                expected: 2,
+                got: 3
+            }
+        );
+        // projector out is n x n = 3 x 3: wrong rows
+        let err = null_space_projector_into(&mut ws, &j, &settings, &mut DMatrix::zeros(2, 3))
+            .unwrap_err();
+        assert_eq!(
+            err,
+            CoreError::DimensionMismatch {
+                what: "null-space projector: out rows (n)",
+                expected: 3,
+                got: 2
+            }
+        );
     }
 }
