@@ -112,19 +112,11 @@ pub fn friction_pyramid_stack_into(
 ) -> Result<(), CoreError> {
     let per = PYRAMID_ROWS + usize::from(max_normal.is_some());
     let n = mu.len();
-    for (what, expected, got) in [
+    crate::error::check_dims([
         ("pyramid stack rows", n * per, d.nrows()),
         ("pyramid stack cols", 3 * n, d.ncols()),
         ("pyramid stack rhs", n * per, rhs.len()),
-    ] {
-        if expected != got {
-            return Err(CoreError::DimensionMismatch {
-                what,
-                expected,
-                got,
-            });
-        }
-    }
+    ])?;
     if let Some(f) = max_normal
         && !(f.is_finite() && f > 0.0)
     {
@@ -339,18 +331,10 @@ where
     S2: StorageMut<f64, C, U6>,
 {
     let m = a.ncols();
-    for (what, expected, got) in [
+    crate::error::check_dims([
         ("weighted_inverse.w_inv", m, w_inv.len()),
         ("weighted_inverse.out rows", m, out.nrows()),
-    ] {
-        if expected != got {
-            return Err(CoreError::DimensionMismatch {
-                what,
-                expected,
-                got,
-            });
-        }
-    }
+    ])?;
     for &w in w_inv {
         if !(w.is_finite() && w > 0.0) {
             return Err(CoreError::InvalidParameter {

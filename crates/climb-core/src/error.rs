@@ -53,3 +53,18 @@ pub enum CoreError {
         what: &'static str,
     },
 }
+
+/// The first `(what, expected, got)` whose sizes differ, as a
+/// [`CoreError::DimensionMismatch`] naming that dimension.
+pub(crate) fn check_dims<const K: usize>(
+    dims: [(&'static str, usize, usize); K],
+) -> Result<(), CoreError> {
+    match dims.into_iter().find(|&(_, expected, got)| expected != got) {
+        Some((what, expected, got)) => Err(CoreError::DimensionMismatch {
+            what,
+            expected,
+            got,
+        }),
+        None => Ok(()),
+    }
+}

@@ -120,7 +120,7 @@ impl PinvWorkspace {
 
     /// Thin SVD of `j` into the workspace.
     fn factor(&mut self, j: &DMatrix<f64>) -> Result<(), CoreError> {
-        check_dims([
+        crate::error::check_dims([
             ("pinv: J rows", self.m, j.nrows()),
             ("pinv: J cols", self.n, j.ncols()),
         ])?;
@@ -165,22 +165,9 @@ fn check_settings(settings: &PinvSettings) -> Result<(), CoreError> {
     Ok(())
 }
 
-/// The first `(what, expected, got)` whose sizes differ, as a
-/// [`CoreError::DimensionMismatch`] naming that dimension.
-fn check_dims<const K: usize>(dims: [(&'static str, usize, usize); K]) -> Result<(), CoreError> {
-    match dims.into_iter().find(|&(_, expected, got)| expected != got) {
-        Some((what, expected, got)) => Err(CoreError::DimensionMismatch {
-            what,
-            expected,
-            got,
-        }),
-        None => Ok(()),
-    }
-}
-
 /// `out` of the null-space projector must be `n x n`.
 fn check_projector_out(ws: &PinvWorkspace, out: &DMatrix<f64>) -> Result<(), CoreError> {
-    check_dims([
+    crate::error::check_dims([
         ("null-space projector: out rows (n)", ws.n, out.nrows()),
         ("null-space projector: out cols (n)", ws.n, out.ncols()),
     ])
@@ -199,7 +186,7 @@ pub fn damped_pinv_into(
     out: &mut DMatrix<f64>,
 ) -> Result<(), CoreError> {
     check_settings(settings)?;
-    check_dims([
+    crate::error::check_dims([
         ("pinv: out rows (n)", ws.n, out.nrows()),
         ("pinv: out cols (m)", ws.m, out.ncols()),
     ])?;
