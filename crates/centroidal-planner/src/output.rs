@@ -131,8 +131,8 @@ impl PlanOutput {
         let mut order: Vec<usize> = (0..c.d_x.len()).collect();
         if !matches!(plan.kind(), crate::PlanKind::SwingReplan { .. }) {
             order.sort_by_key(|&i| {
-                let t = c.tags[i];
-                (t.phase.index(), t.sample, t.foot, t.cone_row)
+                c.tag(i)
+                    .map(|t| (t.phase.index(), t.sample, t.foot, t.cone_row))
             });
         }
         Self {

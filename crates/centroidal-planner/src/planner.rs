@@ -200,16 +200,91 @@ pub struct RowTag {
 /// `+f_y`, `-f_y`) of every block (swing samples, then post-swing samples; within a sample
 /// foot by foot), then the normal-force rows (`f_z`) of all blocks in the same order. QP 15
 /// is solved on the friction rows only: row `f_z` is implied (`(+f_x row) + (-f_x row) =
-/// 2 mu~ f_z`). [`RowTag`] names every row; [`crate::PlanOutput`] writes them in the paper's
-/// order.
+/// 2 mu~ f_z`). [`Constraints::tag`] names every row; [`crate::PlanOutput`] writes them in the
+/// paper's order.
 #[derive(Debug, Clone, Copy)]
 pub struct Constraints<'a> {
     /// Rows of `D_x` (N per m/s^2).
     pub d_x_rows: &'a [[f64; 3]],
     /// `d_x`, N.
     pub d_x: &'a [f64],
-    /// What each row constrains.
-    pub tags: &'a [RowTag],
+    layout: RowLayout<'a>,
+}
+
+impl Constraints<'_> {
+    /// Number of rows.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.d_x.len()
+    }
+
+    /// `true` when there is no row (before the first plan).
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.d_x.is_empty()
+    }
+
+    /// What row `i` constrains (`None` when `i >= len()`).
+    #[must_use]
+    pub fn tag(&self, i: usize) -> Option<RowTag> {
+        if i >= self.len() {
+            return None;
+        }
+        self.layout.tag(i)
+    }
+
+    /// The tags of all rows, in row order.
+    pub fn tags(&self) -> impl Iterator<Item = RowTag> + '_ {
+        (0..self.len()).filter_map(|i| self.layout.tag(i))
+    }
+}
+
+/// How the rows of the last plan are laid out, so that a row's [`RowTag`] is computed from its
+/// index on demand instead of being written for every row of every plan.
+#[derive(Debug, Clone, Copy)]
+enum RowLayout<'a> {
+    /// Tags stored row by row (swing re-plans).
+    Listed(&'a [RowTag]),
+    /// A nominal plan (see [`Constraints`]): `n_fs` swing samples of the swing feet, then two
+    /// post-swing samples of the post-swing feet.
+    Blocks {
+        n_fs: usize,
+        swing_feet: &'a [usize],
+        post_feet: &'a [usize],
+    },
+}
+
+impl RowLayout<'_> {
+    fn tag(&self, i: usize) -> Option<RowTag> {
+        match *self {
+            RowLayout::Listed(tags) => tags.get(i).copied(),
+            RowLayout::Blocks {
+                n_fs,
+                swing_feet,
+                post_feet,
+            } => {
+                let n_swing = swing_feet.len() * n_fs;
+                let n_blocks = n_swing + post_feet.len() * 2;
+                let (k, cone_row) = if i < 4 * n_blocks {
+                    (i / 4, (i % 4) as u8 + 1)
+                } else {
+                    (i - 4 * n_blocks, 0)
+                };
+                let (phase, feet, k) = if k < n_swing {
+                    (Phase::Swing, swing_feet, k)
+                } else {
+                    (Phase::PostSwing, post_feet, k - n_swing)
+                };
+                let foot = *feet.get(k % feet.len().max(1))?;
+                Some(RowTag {
+                    phase,
+                    foot,
+                    sample: (k / feet.len()) as u8,
+                    cone_row,
+                })
+            }
+        }
+    }
 }
 
 /// The one-step CoM planner of section 3 with the re-planning of section 4.2.
@@ -246,7 +321,10 @@ pub struct Planner {
     settings: PlannerSettings,
     rows: Vec<[f64; 3]>,
     offs: Vec<f64>,
+    /// Tags of a swing re-plan's rows (a nominal plan's are computed from the row index).
     tags: Vec<RowTag>,
+    /// Swing samples of the last nominal plan (0 after a swing re-plan).
+    n_fs: usize,
     qp: SmallQpSolver<3>,
     plan: ClimbPlan,
 }
@@ -311,10 +389,19 @@ impl Planner {
     /// The constraint `D_x x + d_x >= 0` assembled by the last plan.
     #[must_use]
     pub fn constraints(&self) -> Constraints<'_> {
+        let layout = if self.n_fs == 0 {
+            RowLayout::Listed(&self.tags)
+        } else {
+            RowLayout::Blocks {
+                n_fs: self.n_fs,
+                swing_feet: &self.plan.phases[1].feet,
+                post_feet: &self.plan.phases[2].feet,
+            }
+        };
         Constraints {
             d_x_rows: &self.rows,
             d_x: &self.offs,
-            tags: &self.tags,
+            layout,
         }
     }
 
@@ -380,7 +467,14 @@ impl Planner {
 
         let plan = &mut self.plan;
         let pre_swing = s.pre_swing != PreSwingCheck::Skip;
-        plan.reset_for(kind, problem, gamma, p_b, p_b, pre_swing)?;
+        if let Err(e) = plan.reset_for(kind, problem, gamma, p_b, p_b, pre_swing) {
+            // no constraints for a plan that failed before its assembly
+            self.rows.clear();
+            self.offs.clear();
+            self.tags.clear();
+            self.n_fs = 0;
+            return Err(e);
+        }
 
         // f_s samples (Proposition 1) and the true range for the margins
         let k_arm = match s.swing_moment_arm {
@@ -423,43 +517,35 @@ impl Planner {
         // of rows +f_x and -f_x divided by mu~, so it holds whenever they do)
         let n_blocks = plan.phases[1].feet.len() * n_fs + plan.phases[2].feet.len() * 2;
         let total = 5 * n_blocks;
-        // every entry is written below: only the length matters
-        let tag0 = RowTag {
-            phase: Phase::Swing,
-            foot: 0,
-            sample: 0,
-            cone_row: 0,
-        };
+        // every entry is written below: only the length matters; the tags follow from the
+        // layout (`RowLayout::Blocks`)
         self.rows.resize(total, [0.0; 3]);
         self.offs.resize(total, 0.0);
-        self.tags.resize(total, tag0);
+        self.n_fs = n_fs;
         let (fr, zr) = self.rows.split_at_mut(4 * n_blocks);
         let (fo, zo) = self.offs.split_at_mut(4 * n_blocks);
-        let (ft, zt) = self.tags.split_at_mut(4 * n_blocks);
-        let mut check = 0.0;
         let mut k0 = 0;
+        let mut laid_out = true;
+        let mut check = [0.0; 4];
         for (phase, samples, kappa) in [
             (Phase::Swing, &fs[..n_fs], gamma),
             (Phase::PostSwing, &ff[..], 1.0),
         ] {
             let set = &plan.phases[phase.index()];
             let k1 = k0 + set.feet.len() * samples.len();
-            check += pyramid_rows(
+            laid_out &= pyramid_rows(
                 set,
-                phase,
                 samples,
                 (0.5 * m, m * kappa),
                 &g,
-                (
-                    &mut fr[4 * k0..4 * k1],
-                    &mut fo[4 * k0..4 * k1],
-                    &mut ft[4 * k0..4 * k1],
-                ),
-                (&mut zr[k0..k1], &mut zo[k0..k1], &mut zt[k0..k1]),
+                (&mut fr[4 * k0..4 * k1], &mut fo[4 * k0..4 * k1]),
+                (&mut zr[k0..k1], &mut zo[k0..k1]),
+                &mut check,
             );
             k0 = k1;
         }
-        if !check.is_finite() {
+        debug_assert!(laid_out, "the row buffers are sized for the blocks");
+        if !(laid_out && ((check[0] + check[1]) + (check[2] + check[3])).is_finite()) {
             return Err(PlannerError::NonFinite {
                 what: "D_x, d_x (overflow in the assembly of eq. 14)".into(),
             });
@@ -564,7 +650,15 @@ impl Planner {
                     for j in 0..set.feet.len() {
                         let (mut r4, mut o4, mut rz, mut oz) =
                             ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
-                        pyramid_rows_of_foot(set, j, &z, (&mut r4, &mut o4), (&mut rz, &mut oz));
+                        let mut sums = [0.0; 4];
+                        pyramid_rows_of_foot(
+                            set,
+                            j,
+                            &z,
+                            (&mut r4, &mut o4),
+                            (&mut rz, &mut oz),
+                            &mut sums,
+                        );
                         let vz = rz[0] * x[0] + rz[1] * x[1] + rz[2] * x[2] + oz;
                         let v = min_value(&r4, &o4, &x).min(vz);
                         let slot = &mut plan.margins[set.feet[j]][phase.index()];
@@ -581,16 +675,20 @@ impl Planner {
         }
 
         let check_pre = s.pre_swing == PreSwingCheck::Enforce;
-        plan.status = final_status(
+        let layout = RowLayout::Blocks {
+            n_fs,
+            swing_feet: &plan.phases[1].feet,
+            post_feet: &plan.phases[2].feet,
+        };
+        let status = final_status(
             plan,
             qp_status,
-            &self.rows,
-            &self.offs,
-            &self.tags,
+            (&self.rows, &self.offs, layout),
             s.margin_tolerance,
             check_pre,
         );
-        Ok(plan.status)
+        plan.status = status;
+        Ok(status)
     }
 
     /// Re-plans after a slip in the swing phase (section 4.2.1, Table 2, eqs. 22-24).
@@ -644,6 +742,7 @@ impl Planner {
         self.rows.clear();
         self.offs.clear();
         self.tags.clear();
+        self.n_fs = 0;
         let z3 = Matrix3::zeros();
         let zv = Vector3::zeros();
         // eq. 22 generalised: moment about p_now of m (v tau + x tau^2 / 2) x (x - g)
@@ -752,9 +851,7 @@ impl Planner {
         plan.status = final_status(
             plan,
             qp_status,
-            &self.rows,
-            &self.offs,
-            &self.tags,
+            (&self.rows, &self.offs, RowLayout::Listed(&self.tags)),
             s.margin_tolerance,
             false,
         );
@@ -813,63 +910,49 @@ fn solve_qp(
 /// `U_f(mu_j) K_j [a f G ; b I]` and offsets `U_f(mu_j) K_j c`, where `(a, b) = (m / 2,
 /// m kappa)` and `G = [g]x`, block by block (sample-major, then foot): the four friction rows
 /// (`+f_x`, `-f_x`, `+f_y`, `-f_y`) of block `k` into `fric[4 k..4 k + 4]`, its normal-force
-/// row (`f_z`) into `normal[k]`, with their tags. Returns the sum of the entries (finite
-/// unless something overflowed).
-#[allow(clippy::type_complexity)]
+/// row (`f_z`) into `normal[k]` (the layout that `RowLayout::Blocks` names). Returns `false`
+/// when the buffers are shorter than the blocks (a bug; the rows are then incomplete).
 fn pyramid_rows(
     set: &PhaseSet,
-    phase: Phase,
     samples: &[f64],
     (a, b): (f64, f64),
     g: &Vector3<f64>,
-    fric: (&mut [[f64; 3]], &mut [f64], &mut [RowTag]),
-    normal: (&mut [[f64; 3]], &mut [f64], &mut [RowTag]),
-) -> f64 {
+    fric: (&mut [[f64; 3]], &mut [f64]),
+    normal: (&mut [[f64; 3]], &mut [f64]),
+    check: &mut [f64; 4],
+) -> bool {
     let nf = set.feet.len();
-    let mut check = 0.0;
     // N [a f G ; b I] = a f N [G ; 0] + b [xb ; yb], N [G ; 0] shared by the samples
     let (gt, gb) = set.n_times_gravity(g);
     let (xb, yb) = (set.xb * b, set.yb * b);
-    let mut fblocks = fric
-        .0
-        .chunks_exact_mut(4)
-        .zip(fric.1.chunks_exact_mut(4))
-        .zip(fric.2.chunks_exact_mut(4));
-    let mut nblocks = normal.0.iter_mut().zip(normal.1.iter_mut()).zip(normal.2);
-    for (si, &f) in samples.iter().enumerate() {
+    let mut fblocks = fric.0.chunks_exact_mut(4).zip(fric.1.chunks_exact_mut(4));
+    let mut nblocks = normal.0.iter_mut().zip(normal.1.iter_mut());
+    for &f in samples {
         let af = a * f;
         let z = (gt * af + xb, gb * af + yb);
         for j in 0..nf {
-            let (Some(((r4, o4), t4)), Some(((rz, oz), tz))) = (fblocks.next(), nblocks.next())
-            else {
-                return f64::NAN;
+            let (Some((r4, o4)), Some((rz, oz))) = (fblocks.next(), nblocks.next()) else {
+                return false;
             };
             let (Ok(r4), Ok(o4)) = (
                 <&mut [[f64; 3]; 4]>::try_from(r4),
                 <&mut [f64; 4]>::try_from(o4),
             ) else {
-                return f64::NAN;
+                return false;
             };
-            check += pyramid_rows_of_foot(set, j, &z, (r4, o4), (rz, oz));
-            let foot = set.feet[j];
-            let tag = |cone_row| RowTag {
-                phase,
-                foot,
-                sample: si as u8,
-                cone_row,
-            };
-            *tz = tag(0);
-            for (c, t) in t4.iter_mut().enumerate() {
-                *t = tag(c as u8 + 1);
-            }
+            pyramid_rows_of_foot(set, j, &z, (r4, o4), (rz, oz), check);
         }
     }
-    check
+    true
 }
 
 /// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]):
-/// friction rows into `(r4, o4)`, the normal-force row into `(rz, oz)`; returns the sum of
-/// their inputs.
+/// friction rows into `(r4, o4)`, the normal-force row into `(rz, oz)`.
+///
+/// Column by column of `z`: `B = W_j^-1 R_j^T (z_force - (p_j - r) x z_moment)` (the foot map
+/// of [`PhaseSet::foot_map_mat`], the same operations in the same order) and the pyramid rows
+/// `+-B_x + mu~ B_z`, `+-B_y + mu~ B_z`, `B_z`, all in registers: a 3x3 `B` returned through
+/// memory and read back in pairs stalled store forwarding (measured).
 #[inline]
 fn pyramid_rows_of_foot(
     set: &PhaseSet,
@@ -877,23 +960,38 @@ fn pyramid_rows_of_foot(
     (zt, zb): &(Matrix3<f64>, Matrix3<f64>),
     (r4, o4): (&mut [[f64; 3]; 4], &mut [f64; 4]),
     (rz, oz): (&mut [f64; 3], &mut f64),
-) -> f64 {
-    let bm = set.foot_map_mat(j, zt, zb);
-    let mt = set.mu[j] * std::f64::consts::FRAC_1_SQRT_2;
+    check: &mut [f64; 4],
+) {
+    let q = set.p[j] - set.r;
+    let rot = &set.r_wc[j];
+    let mu = set.mu[j];
+    let mu2 = mu * mu;
+    let mt = mu * std::f64::consts::FRAC_1_SQRT_2;
     let kc = &set.kc[j];
     let kz = mt * kc[2];
     *oz = kc[2];
     *o4 = [kc[0] + kz, -kc[0] + kz, kc[1] + kz, -kc[1] + kz];
     for cc in 0..3 {
-        let (bx, by, bz) = (bm[(0, cc)], bm[(1, cc)], bm[(2, cc)]);
+        let (t0, t1, t2) = (zt[(0, cc)], zt[(1, cc)], zt[(2, cc)]);
+        let v0 = zb[(0, cc)] - (q[1] * t2 - q[2] * t1);
+        let v1 = zb[(1, cc)] - (q[2] * t0 - q[0] * t2);
+        let v2 = zb[(2, cc)] - (q[0] * t1 - q[1] * t0);
+        let bx = (rot[(0, 0)] * v0 + rot[(1, 0)] * v1 + rot[(2, 0)] * v2) * mu2;
+        let by = (rot[(0, 1)] * v0 + rot[(1, 1)] * v1 + rot[(2, 1)] * v2) * mu2;
+        let bz = rot[(0, 2)] * v0 + rot[(1, 2)] * v1 + rot[(2, 2)] * v2;
         let mz = mt * bz;
         rz[cc] = bz;
         r4[0][cc] = bx + mz;
         r4[1][cc] = -bx + mz;
-        r4[2][cc] = by + mz;
-        r4[3][cc] = -by + mz;
+        let rows = [bx + mz, -bx + mz, by + mz, -by + mz];
+        r4[0][cc] = rows[0];
+        r4[1][cc] = rows[1];
+        r4[2][cc] = rows[2];
+        r4[3][cc] = rows[3];
+        // finite exactly when every entry is (short sums in four lanes, no long chain)
+        check[cc] += (rows[0] + rows[1]) + (rows[2] + rows[3]) + bz;
     }
-    bm.sum() + kc.sum()
+    check[3] += (o4[0] + o4[1]) + (o4[2] + o4[3]) + kc[2];
 }
 
 /// `min_i rows[i] . x + offs[i]`.
@@ -956,17 +1054,19 @@ fn block_margins(
 fn final_status(
     plan: &ClimbPlan,
     qp: SmallQpStatus,
-    rows: &[[f64; 3]],
-    offs: &[f64],
-    tags: &[RowTag],
+    (rows, offs, layout): (&[[f64; 3]], &[f64], RowLayout<'_>),
     tol: f64,
     check_pre: bool,
 ) -> PlanStatus {
     if let SmallQpStatus::Infeasible { row, violation } = qp {
-        let tag = tags[row];
+        // every QP row has a tag by construction; the fallback only avoids a panic
+        debug_assert!(layout.tag(row).is_some());
+        let (foot, phase) = layout
+            .tag(row)
+            .map_or((0, Phase::Swing), |t| (t.foot, t.phase));
         return PlanStatus::Infeasible(Infeasibility {
-            foot: tag.foot,
-            phase: tag.phase,
+            foot,
+            phase,
             violation,
         });
     }
@@ -999,8 +1099,7 @@ fn final_status(
                     best = (i, v);
                 }
             }
-            let tag = tags.get(best.0).copied();
-            match tag {
+            match layout.tag(best.0) {
                 Some(tag) => PlanStatus::Infeasible(Infeasibility {
                     foot: tag.foot,
                     phase: tag.phase,

@@ -217,7 +217,71 @@ proptest! {
         let mut xp = [0.0; 3];
         prop_assert_eq!(plain.solve(&rows, &offs, &mut xp).unwrap(), out);
         prop_assert_eq!(xp, x);
+        closed_form_matches_factored(&qp, &rows, &offs, &x, out)?;
     }
+
+    /// `N = 3`, `H = I` with a random linear term (so `x0 != 0` and the per-row radii of the
+    /// pruning): the closed-form directions against the factored method, feasible and not.
+    #[test]
+    fn identity_objective_closed_form_matches_factored(
+        seed in any::<u64>(), m in 0usize..80, f in any::<bool>(), linear in any::<bool>()
+    ) {
+        let r = random::<3>(seed, m, f);
+        let mut qp = SmallQpSolver::<3>::with_capacity(r.rows.len());
+        let g = if linear { r.g } else { SVector::zeros() };
+        qp.set_objective(&SMatrix::identity(), &g).unwrap();
+        let mut x = [0.0; 3];
+        let out = qp.solve(&r.rows, &r.offs, &mut x).unwrap();
+        prop_assert_eq!(out.status.is_solved(), f, "{:?}", out.status);
+        if f {
+            check_kkt(&qp, &SMatrix::identity(), &g, &r.rows, &r.offs, &x)?;
+        }
+        closed_form_matches_factored(&qp, &r.rows, &r.offs, &x, out)?;
+    }
+}
+
+/// The closed-form kernel of `qp` (`N = 3`, `H = I`) and the factored one take the same
+/// steps: the same outcome, iteration count, rows in the active set and (to rounding) `x`.
+fn closed_form_matches_factored(
+    qp: &SmallQpSolver<3>,
+    rows: &[[f64; 3]],
+    offs: &[f64],
+    x: &[f64; 3],
+    out: climb_core::qp::SmallQpOutput,
+) -> Result<(), TestCaseError> {
+    let mut factored = qp.clone();
+    factored.set_closed_form(false);
+    let mut xf = [0.0; 3];
+    let of = factored.solve(rows, offs, &mut xf).unwrap();
+    prop_assert_eq!(of.iterations, out.iterations);
+    match (of.status, out.status) {
+        (SmallQpStatus::Solved, SmallQpStatus::Solved)
+        | (SmallQpStatus::MaxIterations, SmallQpStatus::MaxIterations) => {}
+        (
+            SmallQpStatus::Infeasible {
+                row: a,
+                violation: va,
+            },
+            SmallQpStatus::Infeasible {
+                row: b,
+                violation: vb,
+            },
+        ) => {
+            prop_assert_eq!(a, b);
+            prop_assert!((va - vb).abs() < 1e-9 * (1.0 + va.abs()));
+        }
+        (a, b) => prop_assert!(false, "factored {a:?}, closed form {b:?}"),
+    }
+    let mut act_f: Vec<usize> = factored.active_set().map(|(r, _)| r).collect();
+    let mut act_c: Vec<usize> = qp.active_set().map(|(r, _)| r).collect();
+    act_f.sort_unstable();
+    act_c.sort_unstable();
+    prop_assert_eq!(act_f, act_c);
+    let scale = 1.0 + x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..3 {
+        prop_assert!((x[k] - xf[k]).abs() < 1e-10 * scale, "{x:?} vs {xf:?}");
+    }
+    Ok(())
 }
 
 #[test]

@@ -119,6 +119,8 @@ pub struct SmallQpSolver<const N: usize> {
     q: usize,
     /// Skip rows certified satisfied (see the module documentation).
     pruning: bool,
+    /// For `N = 3`, `H = I`: directions in closed form instead of the factor.
+    closed_form: bool,
     /// Pruning data: per row, the radius `|x - x0|_H` below which the row is certainly not
     /// violated (from `x0 != 0`).
     radius: Vec<f64>,
@@ -130,6 +132,12 @@ impl<const N: usize> Default for SmallQpSolver<N> {
     fn default() -> Self {
         Self::new()
     }
+}
+
+/// Outcome of one inner step: row `p` added, or active entry `k` dropped.
+enum Step {
+    Add,
+    Drop(usize),
 }
 
 #[inline]
@@ -202,6 +210,7 @@ impl<const N: usize> SmallQpSolver<N> {
             u: [0.0; N],
             q: 0,
             pruning: true,
+            closed_form: true,
             radius: Vec::new(),
             list: Vec::new(),
         }
@@ -243,6 +252,15 @@ impl<const N: usize> SmallQpSolver<N> {
     /// iterates and the iteration count are the same either way (tested); off only costs time.
     pub fn set_pruning(&mut self, on: bool) {
         self.pruning = on;
+    }
+
+    /// For `N = 3` and `H = I` (the default objective, or any `g` with `H = I`): compute the
+    /// search directions in closed form from the active rows (cross products, see
+    /// [`SmallQpSolver::add_row_closed_form`]) instead of updating the factor `J, R` by Givens
+    /// rotations (default on). The active sets and the outcome are the same either way, the
+    /// iterates equal to rounding (tested); off is the general method, slower.
+    pub fn set_closed_form(&mut self, on: bool) {
+        self.closed_form = on;
     }
 
     /// Sets the objective `1/2 x^T H x + g^T x` (Cholesky of `H`, once; the lower triangle of
@@ -453,7 +471,7 @@ impl<const N: usize> SmallQpSolver<N> {
         // within a radius R are listed once (R = 1.5 times the current radius, listed again when
         // the radius exceeds it); otherwise per-row radii are stored.
         let list_mode = self.pruning && self.zero_start;
-        let mut list_radius = f64::NEG_INFINITY;
+        let mut list_radius2 = f64::NEG_INFINITY;
         if self.pruning && !list_mode {
             self.fill_radii(rows, offsets, threshold);
         }
@@ -461,110 +479,15 @@ impl<const N: usize> SmallQpSolver<N> {
         // rounding margin of the cut-off (|d_i| <= dmax)
         let cut_base = threshold + 1e-11 * (1.0 + threshold.abs() + dmax);
 
+        let closed = N == 3 && self.identity && self.closed_form;
         loop {
-            let np = &rows[p];
-            let mut up = 0.0;
-            loop {
-                iterations += 1;
-                if iterations > max_iter {
-                    return SmallQpOutput {
-                        status: SmallQpStatus::MaxIterations,
-                        iterations,
-                    };
-                }
-                let q = self.q;
-                let mut dv = [0.0; N];
-                for j in 0..N {
-                    dv[j] = dot(&jm[j], np);
-                }
-                // primal direction z = sum_{j >= q} d_j J_j
-                let mut z = [0.0; N];
-                for j in q..N {
-                    for k in 0..N {
-                        z[k] += dv[j] * jm[j][k];
-                    }
-                }
-                // dual direction r = R^-1 d[0..q]
-                let mut r = [0.0; N];
-                for i in (0..q).rev() {
-                    let mut s = dv[i];
-                    for k in i + 1..q {
-                        s -= rm[i][k] * r[k];
-                    }
-                    r[i] = s / rm[i][i];
-                }
-                // partial (dual) step
-                let mut t1 = f64::INFINITY;
-                let mut kdrop = usize::MAX;
-                for j in 0..q {
-                    if r[j] > 1e-14 {
-                        let t = self.u[j] / r[j];
-                        if t < t1 {
-                            t1 = t;
-                            kdrop = j;
-                        }
-                    }
-                }
-                // full (primal) step
-                let zn = dot(&z, np);
-                let nn = dot(np, np);
-                let sp = dot(np, x) + offsets[p];
-                let t2 = if zn > 1e-14 * nn.max(1e-300) {
-                    -sp / zn
-                } else {
-                    f64::INFINITY
-                };
-                if t1.is_infinite() && t2.is_infinite() {
-                    return SmallQpOutput {
-                        status: SmallQpStatus::Infeasible {
-                            row: p,
-                            violation: sp,
-                        },
-                        iterations,
-                    };
-                }
-                if t2.is_infinite() {
-                    for j in 0..q {
-                        self.u[j] -= t1 * r[j];
-                    }
-                    up += t1;
-                    self.drop_active(kdrop, &mut jm, &mut rm);
-                    continue;
-                }
-                let t = t1.min(t2);
-                for k in 0..N {
-                    x[k] += t * z[k];
-                }
-                for j in 0..q {
-                    self.u[j] -= t * r[j];
-                }
-                up += t;
-                if t2 <= t1 {
-                    // add p: rotate d so that d[q+1..] = 0, apply to the columns of J
-                    for j in (q + 1..N).rev() {
-                        let (a, b) = (dv[j - 1], dv[j]);
-                        let h = (a * a + b * b).sqrt();
-                        if h == 0.0 {
-                            continue;
-                        }
-                        let (c, s) = (a / h, b / h);
-                        dv[j - 1] = h;
-                        dv[j] = 0.0;
-                        for k in 0..N {
-                            let (ja, jb) = (jm[j - 1][k], jm[j][k]);
-                            jm[j - 1][k] = c * ja + s * jb;
-                            jm[j][k] = -s * ja + c * jb;
-                        }
-                    }
-                    for i in 0..=q {
-                        rm[i][q] = dv[i];
-                    }
-                    self.active[q] = p;
-                    self.u[q] = up;
-                    self.q = q + 1;
-                    break;
-                }
-                self.drop_active(kdrop, &mut jm, &mut rm);
+            let added = if closed {
+                self.add_row_closed_form(rows, offsets, p, x, &mut iterations, max_iter)
+            } else {
+                self.add_row_factored(rows, offsets, p, x, (&mut jm, &mut rm), &mut iterations)
+            };
+            if let Err(status) = added {
+                return SmallQpOutput { status, iterations };
             }
 
             // next most violated row, skipping rows certified satisfied at this radius
@@ -572,19 +495,25 @@ impl<const N: usize> SmallQpSolver<N> {
             for k in 0..N {
                 dx[k] = x[k] - self.x0[k];
             }
-            let mut rad2 = 0.0;
-            for row in &self.lt {
-                let v = dot(row, &dx);
-                rad2 += v * v;
-            }
-            let rad = rad2.sqrt() * (1.0 + 1e-9);
+            let rad2 = if self.identity {
+                dot(&dx, &dx)
+            } else {
+                let mut rad2 = 0.0;
+                for row in &self.lt {
+                    let v = dot(row, &dx);
+                    rad2 += v * v;
+                }
+                rad2
+            };
+            // squared radius with a relative safety margin (no square root on the list path)
+            let rad2 = rad2 * (1.0 + 2e-9);
             p = usize::MAX;
             let mut worst = threshold;
             let xs = *x;
             if list_mode {
-                if rad > list_radius {
-                    list_radius = 1.5 * rad;
-                    self.list_rows(rows, offsets, cut_base, list_radius);
+                if rad2 > list_radius2 {
+                    list_radius2 = 2.25 * rad2;
+                    self.list_rows(rows, offsets, cut_base, list_radius2);
                 }
                 for &i in &self.list {
                     let s = dot(&rows[i], &xs) + offsets[i];
@@ -602,6 +531,7 @@ impl<const N: usize> SmallQpSolver<N> {
                     }
                 }
             } else {
+                let rad = rad2.sqrt();
                 let radius = &self.radius[..m];
                 for i in 0..m {
                     if radius[i] > rad {
@@ -621,6 +551,234 @@ impl<const N: usize> SmallQpSolver<N> {
                 };
             }
         }
+    }
+
+    /// The inner loop of Goldfarb-Idnani for the violated row `p`, with the factor
+    /// `J = L^-T Q` and the triangular `R` updated by Givens rotations (any `N`, any `H`):
+    /// partial steps drop active rows until `p` can be added (`Ok`), or the dual step is
+    /// unbounded (`Err(Infeasible)`), or the iteration cap is hit.
+    fn add_row_factored(
+        &mut self,
+        rows: &[[f64; N]],
+        offsets: &[f64],
+        p: usize,
+        x: &mut [f64; N],
+        (jm, rm): (&mut [[f64; N]; N], &mut [[f64; N]; N]),
+        iterations: &mut usize,
+    ) -> Result<(), SmallQpStatus> {
+        let max_iter = 4 * rows.len() + 20;
+        let np = &rows[p];
+        let mut up = 0.0;
+        loop {
+            *iterations += 1;
+            if *iterations > max_iter {
+                return Err(SmallQpStatus::MaxIterations);
+            }
+            let q = self.q;
+            let mut dv = [0.0; N];
+            for j in 0..N {
+                dv[j] = dot(&jm[j], np);
+            }
+            // primal direction z = sum_{j >= q} d_j J_j
+            let mut z = [0.0; N];
+            for j in q..N {
+                for k in 0..N {
+                    z[k] += dv[j] * jm[j][k];
+                }
+            }
+            // dual direction r = R^-1 d[0..q]
+            let mut r = [0.0; N];
+            for i in (0..q).rev() {
+                let mut s = dv[i];
+                for k in i + 1..q {
+                    s -= rm[i][k] * r[k];
+                }
+                r[i] = s / rm[i][i];
+            }
+            match self.step(p, np, offsets[p], &z, &r, x, &mut up)? {
+                Step::Add => {
+                    // rotate d so that d[q+1..] = 0, apply to the columns of J
+                    for j in (q + 1..N).rev() {
+                        let (a, b) = (dv[j - 1], dv[j]);
+                        let h = (a * a + b * b).sqrt();
+                        if h == 0.0 {
+                            continue;
+                        }
+                        let (c, s) = (a / h, b / h);
+                        dv[j - 1] = h;
+                        dv[j] = 0.0;
+                        for k in 0..N {
+                            let (ja, jb) = (jm[j - 1][k], jm[j][k]);
+                            jm[j - 1][k] = c * ja + s * jb;
+                            jm[j][k] = -s * ja + c * jb;
+                        }
+                    }
+                    for i in 0..=q {
+                        rm[i][q] = dv[i];
+                    }
+                    self.push_active(p, up);
+                    return Ok(());
+                }
+                Step::Drop(k) => self.drop_active(k, jm, rm),
+            }
+        }
+    }
+
+    /// [`SmallQpSolver::add_row_factored`] for `N = 3` and `H = I`, with the directions in
+    /// closed form from the (at most three, linearly independent) active rows instead of a
+    /// factor: with `a, b, c` the active rows and `g` row `p`,
+    /// - none active: `z = g`;
+    /// - `a`: `r = (a . g) / |a|^2`, `z = g - r a`;
+    /// - `a, b`, `n = a x b`: `z = n (n . g) / |n|^2`, `r = ((g x b) . n, (a x g) . n) / |n|^2`
+    ///   (Cramer's rule in the plane of `a, b`);
+    /// - `a, b, c`: `z = 0`, `r = (g . (b x c), g . (c x a), g . (a x b)) / (a . (b x c))`.
+    ///
+    /// A drop only shortens the active list (no factor to update). Same steps and choices as
+    /// the factored kernel, so the same active sets and outcome up to rounding (tested).
+    fn add_row_closed_form(
+        &mut self,
+        rows: &[[f64; N]],
+        offsets: &[f64],
+        p: usize,
+        x: &mut [f64; N],
+        iterations: &mut usize,
+        max_iter: usize,
+    ) -> Result<(), SmallQpStatus> {
+        debug_assert!(N == 3 && self.identity);
+        let g = &rows[p];
+        let mut up = 0.0;
+        let cross = |a: &[f64; N], b: &[f64; N]| {
+            let mut c = [0.0; N];
+            c[0] = a[1] * b[2] - a[2] * b[1];
+            c[1] = a[2] * b[0] - a[0] * b[2];
+            c[2] = a[0] * b[1] - a[1] * b[0];
+            c
+        };
+        loop {
+            *iterations += 1;
+            if *iterations > max_iter {
+                return Err(SmallQpStatus::MaxIterations);
+            }
+            let mut z = [0.0; N];
+            let mut r = [0.0; N];
+            match self.q {
+                0 => z = *g,
+                1 => {
+                    let a = &rows[self.active[0]];
+                    let ra = dot(a, g) / dot(a, a);
+                    for k in 0..N {
+                        z[k] = g[k] - ra * a[k];
+                    }
+                    r[0] = ra;
+                }
+                2 => {
+                    let (a, b) = (&rows[self.active[0]], &rows[self.active[1]]);
+                    let n = cross(a, b);
+                    let inv = 1.0 / dot(&n, &n);
+                    let w = dot(&n, g) * inv;
+                    for k in 0..N {
+                        z[k] = w * n[k];
+                    }
+                    r[0] = dot(&cross(g, b), &n) * inv;
+                    r[1] = dot(&cross(a, g), &n) * inv;
+                }
+                _ => {
+                    let (a, b, c) = (
+                        &rows[self.active[0]],
+                        &rows[self.active[1]],
+                        &rows[self.active[2]],
+                    );
+                    let bc = cross(b, c);
+                    let inv = 1.0 / dot(a, &bc);
+                    r[0] = dot(g, &bc) * inv;
+                    r[1] = dot(g, &cross(c, a)) * inv;
+                    r[2] = dot(g, &cross(a, b)) * inv;
+                }
+            }
+            match self.step(p, g, offsets[p], &z, &r, x, &mut up)? {
+                Step::Add => {
+                    self.push_active(p, up);
+                    return Ok(());
+                }
+                Step::Drop(k) => self.remove_active(k),
+            }
+        }
+    }
+
+    /// The step of one inner iteration for row `p` (`g . x + d >= 0`) along the primal
+    /// direction `z` and the dual direction `r` of the active multipliers: the partial
+    /// (dual) step length `t1` that zeroes a multiplier, the full (primal) step `t2` that
+    /// satisfies row `p`; takes the shorter one, updating `x`, the multipliers and `p`'s
+    /// multiplier `up`. `Err(Infeasible)` when neither step is bounded.
+    #[inline]
+    #[allow(clippy::too_many_arguments)]
+    fn step(
+        &mut self,
+        p: usize,
+        g: &[f64; N],
+        d: f64,
+        z: &[f64; N],
+        r: &[f64; N],
+        x: &mut [f64; N],
+        up: &mut f64,
+    ) -> Result<Step, SmallQpStatus> {
+        let q = self.q;
+        // t1 = min u_j / r_j over r_j > 0, compared as fractions (one division)
+        let (mut num, mut den) = (f64::INFINITY, 1.0);
+        let mut kdrop = usize::MAX;
+        for j in 0..q {
+            if r[j] > 1e-14 && self.u[j] * den < num * r[j] {
+                (num, den) = (self.u[j], r[j]);
+                kdrop = j;
+            }
+        }
+        let t1 = num / den;
+        let zn = dot(z, g);
+        let nn = dot(g, g);
+        let sp = dot(g, x) + d;
+        let t2 = if zn > 1e-14 * nn.max(1e-300) {
+            -sp / zn
+        } else {
+            f64::INFINITY
+        };
+        if t1.is_infinite() && t2.is_infinite() {
+            return Err(SmallQpStatus::Infeasible {
+                row: p,
+                violation: sp,
+            });
+        }
+        // a partial step only (no primal move) when t2 is unbounded
+        let t = t1.min(t2);
+        if t2.is_finite() {
+            for k in 0..N {
+                x[k] += t * z[k];
+            }
+        }
+        for j in 0..q {
+            self.u[j] -= t * r[j];
+        }
+        *up += t;
+        if t2 <= t1 {
+            Ok(Step::Add)
+        } else {
+            Ok(Step::Drop(kdrop))
+        }
+    }
+
+    fn push_active(&mut self, p: usize, up: f64) {
+        let q = self.q;
+        self.active[q] = p;
+        self.u[q] = up;
+        self.q = q + 1;
+    }
+
+    /// Removes entry `k` of the active set and of its multipliers.
+    fn remove_active(&mut self, k: usize) {
+        for c in k..self.q - 1 {
+            self.active[c] = self.active[c + 1];
+            self.u[c] = self.u[c + 1];
+        }
+        self.q -= 1;
     }
 
     /// `radius[i]`: the row is certainly satisfied while `|x - x0|_H <= radius[i]`, i.e.
@@ -664,10 +822,10 @@ impl<const N: usize> SmallQpSolver<N> {
     }
 
     /// From `x0 = 0`: lists in `self.list` the rows not certified satisfied for
-    /// `|x|_H <= radius`, i.e. all but those with `d_i - base > |J0^T g_i| radius`.
-    fn list_rows(&mut self, rows: &[[f64; N]], offsets: &[f64], base: f64, radius: f64) {
+    /// `|x|_H^2 <= radius2`, i.e. all but those with `d_i - base > |J0^T g_i| sqrt(radius2)`.
+    fn list_rows(&mut self, rows: &[[f64; N]], offsets: &[f64], base: f64, radius2: f64) {
         self.list.clear();
-        let r2 = radius * radius * (1.0 + 1e-8);
+        let r2 = radius2 * (1.0 + 1e-8);
         for (i, (gi, &di)) in rows.iter().zip(offsets).enumerate() {
             let slack = di - base;
             if slack > 0.0 {
