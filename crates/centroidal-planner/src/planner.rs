@@ -10,6 +10,7 @@ use crate::problem::StepProblem;
 use climb_core::qp::{SmallQpSolver, SmallQpStatus};
 use climb_core::quadratic::Quadratic;
 use climb_core::spline::HermitePiece3;
+use wide::f64x4;
 
 /// `gamma* = alpha / beta` of eq. 11: the negative root of
 /// `1/2 T2^2 g^2 + T3 (T2 + T3) g - 1/2 T3^2 = 0`, which minimises the largest distance between
@@ -526,7 +527,7 @@ impl Planner {
         let (fo, zo) = self.offs.split_at_mut(4 * n_blocks);
         let mut k0 = 0;
         let mut laid_out = true;
-        let mut check = [0.0; 4];
+        let mut check = f64x4::ZERO;
         for (phase, samples, kappa) in [
             (Phase::Swing, &fs[..n_fs], gamma),
             (Phase::PostSwing, &ff[..], 1.0),
@@ -545,6 +546,7 @@ impl Planner {
             k0 = k1;
         }
         debug_assert!(laid_out, "the row buffers are sized for the blocks");
+        let check = check.to_array();
         if !(laid_out && ((check[0] + check[1]) + (check[2] + check[3])).is_finite()) {
             return Err(PlannerError::NonFinite {
                 what: "D_x, d_x (overflow in the assembly of eq. 14)".into(),
@@ -646,11 +648,11 @@ impl Planner {
                 let (xb, yb) = (set.xb * (m * kappa), set.yb * (m * kappa));
                 for f in [fs_true.0, fs_true.1] {
                     let af = 0.5 * m * f;
-                    let z = (gt * af + xb, gb * af + yb);
+                    let z = ZRows::new(&(gt * af + xb), &(gb * af + yb));
                     for j in 0..set.feet.len() {
                         let (mut r4, mut o4, mut rz, mut oz) =
                             ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
-                        let mut sums = [0.0; 4];
+                        let mut sums = f64x4::ZERO;
                         pyramid_rows_of_foot(
                             set,
                             j,
@@ -919,7 +921,7 @@ fn pyramid_rows(
     g: &Vector3<f64>,
     fric: (&mut [[f64; 3]], &mut [f64]),
     normal: (&mut [[f64; 3]], &mut [f64]),
-    check: &mut [f64; 4],
+    check: &mut f64x4,
 ) -> bool {
     let nf = set.feet.len();
     // N [a f G ; b I] = a f N [G ; 0] + b [xb ; yb], N [G ; 0] shared by the samples
@@ -929,7 +931,7 @@ fn pyramid_rows(
     let mut nblocks = normal.0.iter_mut().zip(normal.1.iter_mut());
     for &f in samples {
         let af = a * f;
-        let z = (gt * af + xb, gb * af + yb);
+        let z = ZRows::new(&(gt * af + xb), &(gb * af + yb));
         for j in 0..nf {
             let (Some((r4, o4)), Some((rz, oz))) = (fblocks.next(), nblocks.next()) else {
                 return false;
@@ -946,52 +948,76 @@ fn pyramid_rows(
     true
 }
 
-/// The five rows and offsets of foot `j` for `z = N [a f G ; b I]` (see [`pyramid_rows`]):
-/// friction rows into `(r4, o4)`, the normal-force row into `(rz, oz)`.
+/// `z = N [a f G ; b I]` of one sample (6x3: moment rows `top`, force rows `bot`) stored by
+/// rows in four packed lanes (the three columns, one per component of `x`, and a zero), so that
+/// [`pyramid_rows_of_foot`] computes whole rows of a block at once.
+struct ZRows {
+    top: [f64x4; 3],
+    bot: [f64x4; 3],
+}
+
+impl ZRows {
+    fn new(zt: &Matrix3<f64>, zb: &Matrix3<f64>) -> Self {
+        let rows = |m: &Matrix3<f64>| {
+            std::array::from_fn(|i| f64x4::from([m[(i, 0)], m[(i, 1)], m[(i, 2)], 0.0]))
+        };
+        Self {
+            top: rows(zt),
+            bot: rows(zb),
+        }
+    }
+}
+
+/// The five rows and offsets of foot `j` for `z` (see [`pyramid_rows`]): friction rows into
+/// `(r4, o4)`, the normal-force row into `(rz, oz)`; adds short partial sums of the 20 entries
+/// to the four lanes of `check` (finite exactly when every entry is, barring an overflow of
+/// the sum).
 ///
-/// Column by column of `z`: `B = W_j^-1 R_j^T (z_force - (p_j - r) x z_moment)` (the foot map
-/// of [`PhaseSet::foot_map_mat`], the same operations in the same order) and the pyramid rows
-/// `+-B_x + mu~ B_z`, `+-B_y + mu~ B_z`, `B_z`, all in registers: a 3x3 `B` returned through
-/// memory and read back in pairs stalled store forwarding (measured).
+/// `B = W_j^-1 R_j^T (z_force - (p_j - r) x z_moment)` (the foot map of
+/// [`PhaseSet::foot_map_mat`], equal to rounding, tested) and
+/// the pyramid rows `+-B_x + mu~ B_z`, `+-B_y + mu~ B_z`, `B_z`, a row of `B` at a time over the
+/// three columns in packed lanes (`wide::f64x4`): about half the instructions of the
+/// column-by-column scalar form (measured), and no 3x3 `B` through memory (which stalled store
+/// forwarding).
 #[inline]
 fn pyramid_rows_of_foot(
     set: &PhaseSet,
     j: usize,
-    (zt, zb): &(Matrix3<f64>, Matrix3<f64>),
+    z: &ZRows,
     (r4, o4): (&mut [[f64; 3]; 4], &mut [f64; 4]),
     (rz, oz): (&mut [f64; 3], &mut f64),
-    check: &mut [f64; 4],
+    check: &mut f64x4,
 ) {
     let q = set.p[j] - set.r;
     let rot = &set.r_wc[j];
     let mu = set.mu[j];
-    let mu2 = mu * mu;
     let mt = mu * std::f64::consts::FRAC_1_SQRT_2;
     let kc = &set.kc[j];
     let kz = mt * kc[2];
     *oz = kc[2];
     *o4 = [kc[0] + kz, -kc[0] + kz, kc[1] + kz, -kc[1] + kz];
-    for cc in 0..3 {
-        let (t0, t1, t2) = (zt[(0, cc)], zt[(1, cc)], zt[(2, cc)]);
-        let v0 = zb[(0, cc)] - (q[1] * t2 - q[2] * t1);
-        let v1 = zb[(1, cc)] - (q[2] * t0 - q[0] * t2);
-        let v2 = zb[(2, cc)] - (q[0] * t1 - q[1] * t0);
-        let bx = (rot[(0, 0)] * v0 + rot[(1, 0)] * v1 + rot[(2, 0)] * v2) * mu2;
-        let by = (rot[(0, 1)] * v0 + rot[(1, 1)] * v1 + rot[(2, 1)] * v2) * mu2;
-        let bz = rot[(0, 2)] * v0 + rot[(1, 2)] * v1 + rot[(2, 2)] * v2;
-        let mz = mt * bz;
-        rz[cc] = bz;
-        r4[0][cc] = bx + mz;
-        r4[1][cc] = -bx + mz;
-        let rows = [bx + mz, -bx + mz, by + mz, -by + mz];
-        r4[0][cc] = rows[0];
-        r4[1][cc] = rows[1];
-        r4[2][cc] = rows[2];
-        r4[3][cc] = rows[3];
-        // finite exactly when every entry is (short sums in four lanes, no long chain)
-        check[cc] += (rows[0] + rows[1]) + (rows[2] + rows[3]) + bz;
+    let s = f64x4::splat;
+    let (t, w) = (&z.top, &z.bot);
+    let (q0, q1, q2) = (s(q[0]), s(q[1]), s(q[2]));
+    let v0 = w[0] - (q1 * t[2] - q2 * t[1]);
+    let v1 = w[1] - (q2 * t[0] - q0 * t[2]);
+    let v2 = w[2] - (q0 * t[1] - q1 * t[0]);
+    let col = |k: usize| s(rot[(0, k)]) * v0 + s(rot[(1, k)]) * v1 + s(rot[(2, k)]) * v2;
+    let mu2 = s(mu * mu);
+    let (bx, by, bz) = (col(0) * mu2, col(1) * mu2, col(2));
+    let mz = s(mt) * bz;
+    // -b + mz == mz - b exactly
+    let rows = [mz + bx, mz - bx, mz + by, mz - by];
+    for (out, row) in r4.iter_mut().zip(&rows) {
+        let a = row.to_array();
+        *out = [a[0], a[1], a[2]];
     }
-    check[3] += (o4[0] + o4[1]) + (o4[2] + o4[3]) + kc[2];
+    let a = bz.to_array();
+    *rz = [a[0], a[1], a[2]];
+    // finite exactly when every entry is (short sums, no long chain; the fourth lane is zero
+    // and carries the offsets)
+    let offs = f64x4::from([0.0, 0.0, 0.0, ((o4[0] + o4[1]) + (o4[2] + o4[3])) + kc[2]]);
+    *check += ((rows[0] + rows[1]) + (rows[2] + rows[3])) + bz + offs;
 }
 
 /// `min_i rows[i] . x + offs[i]`.
@@ -1187,6 +1213,80 @@ fn push_poly_rows(
                     });
                     sample = sample.saturating_add(1);
                 }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phase::compute_sets;
+    use crate::problem::{FootContact, PhaseDurations};
+    use nalgebra::Rotation3;
+
+    /// The packed-lane rows of a block equal the pyramid of eq. 6 applied, column by column, to
+    /// the nalgebra foot map `W^-1 R^T (z_force - (p - r) x z_moment)`.
+    #[test]
+    fn packed_block_rows_equal_the_pyramid_of_the_foot_map() {
+        let feet: Vec<FootContact> = (0..5)
+            .map(|i| {
+                let a = i as f64 * 1.7 + 0.3;
+                FootContact {
+                    name: format!("F{i}"),
+                    p_WC: Vector3::new(0.25 * a.cos(), 0.2 * a.sin(), 0.05 * (i as f64 - 2.0)),
+                    R_WC: Rotation3::from_euler_angles(0.4 * a.sin(), 0.3 * a.cos(), a)
+                        .into_inner(),
+                    mu: 0.2 + 0.15 * i as f64,
+                    f_m: 15.0 * i as f64,
+                }
+            })
+            .collect();
+        let problem = StepProblem::new(
+            4.0,
+            feet,
+            2,
+            Vector3::new(0.0, 0.05, 0.0),
+            Vector3::new(0.0, 0.0, 0.12),
+            Vector3::new(0.0, 0.02, 0.12),
+            PhaseDurations::new(0.2, 0.3, 0.1),
+        );
+        let mut sets: [PhaseSet; 3] = Default::default();
+        let r = problem.com_goal;
+        assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());
+        for (k, set) in sets.iter().enumerate() {
+            let zt = Matrix3::from_fn(|i, c| ((i * 3 + c + k) as f64 * 0.7).sin() * 30.0);
+            let zb = Matrix3::from_fn(|i, c| ((i * 5 + c * 2 + k) as f64 * 1.1).cos() * 20.0);
+            let z = ZRows::new(&zt, &zb);
+            for j in 0..set.feet.len() {
+                let (mut r4, mut o4, mut rz, mut oz) = ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
+                let mut check = f64x4::ZERO;
+                pyramid_rows_of_foot(
+                    set,
+                    j,
+                    &z,
+                    (&mut r4, &mut o4),
+                    (&mut rz, &mut oz),
+                    &mut check,
+                );
+                let bm = set.foot_map_mat(j, &zt, &zb);
+                let u = friction_pyramid(set.mu[j]);
+                let kc = set.kc[j];
+                let scale = 1.0 + bm.amax();
+                for c in 0..3 {
+                    let col = bm.column(c);
+                    assert!((rz[c] - col[2]).abs() < 1e-13 * scale);
+                    for (row, uc) in r4.iter().zip(&u[1..]) {
+                        let want = uc[0] * col[0] + uc[1] * col[1] + uc[2] * col[2];
+                        assert!((row[c] - want).abs() < 1e-13 * scale, "set {k} foot {j}");
+                    }
+                }
+                assert_eq!(oz, kc[2]);
+                for (o, uc) in o4.iter().zip(&u[1..]) {
+                    let want = uc[0] * kc[0] + uc[1] * kc[1] + uc[2] * kc[2];
+                    assert!((o - want).abs() < 1e-13 * (1.0 + kc.amax()));
+                }
+                assert!(check.to_array().iter().all(|v| v.is_finite()));
             }
         }
     }
