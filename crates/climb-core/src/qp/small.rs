@@ -635,6 +635,7 @@ impl<const N: usize> SmallQpSolver<N> {
     ///
     /// A drop only shortens the active list (no factor to update). Same steps and choices as
     /// the factored kernel, so the same active sets and outcome up to rounding (tested).
+    #[inline(always)]
     fn add_row_closed_form(
         &mut self,
         rows: &[[f64; N]],
@@ -710,7 +711,7 @@ impl<const N: usize> SmallQpSolver<N> {
     /// (dual) step length `t1` that zeroes a multiplier, the full (primal) step `t2` that
     /// satisfies row `p`; takes the shorter one, updating `x`, the multipliers and `p`'s
     /// multiplier `up`. `Err(Infeasible)` when neither step is bounded.
-    #[inline]
+    #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
