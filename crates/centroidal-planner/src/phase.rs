@@ -292,17 +292,24 @@ impl PhaseSet {
         // M^-1 by blocks (M22 = sum S_i is SPD; Schur complement of M22):
         //   Ai = M22^-1, Si = (M11 - M12 Ai M12^T)^-1, X = -Si M12 Ai, Y = Ai - X^T M12 Ai
         //   M^-1 = [[Si, X], [X^T, Y]]
+        // Each inverse as adjugate / determinant, the products taken on the adjugate while
+        // the division runs (two divisions off the dependency chain of the plan, measured)
         let m12 = Matrix3::from_row_slice(&t.m12);
-        let Some(ai) = spd_inverse(&symmetric(&t.m22)) else {
+        let Some((adj22, det22)) = spd_adjugate(&symmetric(&t.m22)) else {
             return false;
         };
-        let bai = m12 * ai;
-        let schur = symmetric(&t.m11) - bai * m12.transpose();
-        let Some(si) = spd_inverse(&schur) else {
+        let inv22 = 1.0 / det22;
+        let m12_adj = m12 * adj22;
+        let schur = symmetric(&t.m11) - (m12_adj * m12.transpose()) * inv22;
+        let Some((adj_s, det_s)) = spd_adjugate(&schur) else {
             return false;
         };
-        let x = -(si * bai);
-        let y = ai - x.transpose() * bai;
+        let inv_s = 1.0 / det_s;
+        let bai = m12_adj * inv22;
+        let adj_s_bai = adj_s * bai;
+        let si = adj_s * inv_s;
+        let x = -(adj_s_bai * inv_s);
+        let y = adj22 * inv22 - x.transpose() * bai;
         let m = problem.mass;
         let c_mom = problem.angular_momentum_rate - Vector3::from(t.mag_moment);
         let c_force = -problem.gravity * m - Vector3::from(t.mag_force);
@@ -428,10 +435,10 @@ fn cross_mul(q: &Vector3<f64>, m: &Matrix3<f64>) -> Matrix3<f64> {
     out
 }
 
-/// Inverse of a symmetric positive-definite 3x3 matrix (adjugate over determinant, one
-/// division); `None` unless Sylvester's criterion holds with a margin relative to the scale
+/// Adjugate and determinant of a symmetric positive-definite 3x3 matrix (its inverse is
+/// `adj / det`); `None` unless Sylvester's criterion holds with a margin relative to the scale
 /// (singular, indefinite or NaN).
-fn spd_inverse(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+fn spd_adjugate(a: &Matrix3<f64>) -> Option<(Matrix3<f64>, f64)> {
     let (a00, a01, a02) = (a[(0, 0)], a[(0, 1)], a[(0, 2)]);
     let (a11, a12, a22) = (a[(1, 1)], a[(1, 2)], a[(2, 2)]);
     let c00 = a11 * a22 - a12 * a12;
@@ -448,17 +455,9 @@ fn spd_inverse(a: &Matrix3<f64>) -> Option<Matrix3<f64>> {
     if !positive {
         return None;
     }
-    let inv = 1.0 / det;
-    Some(Matrix3::new(
-        c00 * inv,
-        c01 * inv,
-        c02 * inv,
-        c01 * inv,
-        c11 * inv,
-        c12 * inv,
-        c02 * inv,
-        c12 * inv,
-        c22 * inv,
+    Some((
+        Matrix3::new(c00, c01, c02, c01, c11, c12, c02, c12, c22),
+        det,
     ))
 }
 

@@ -979,7 +979,7 @@ impl ZRows {
 /// three columns in packed lanes (`wide::f64x4`): about half the instructions of the
 /// column-by-column scalar form (measured), and no 3x3 `B` through memory (which stalled store
 /// forwarding).
-#[inline]
+#[inline(always)]
 fn pyramid_rows_of_foot(
     set: &PhaseSet,
     j: usize,
