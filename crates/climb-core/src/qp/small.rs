@@ -31,6 +31,12 @@
 //! `(false)`). A problem solved at `x0` (no violated row, the common case of a static plan)
 //! costs one pass over the offsets.
 //!
+//! For `N = 3` and `H = I` (the planner's QP 15, any linear term) the inner iterations compute
+//! their directions in closed form from the at most three active rows (cross products, see
+//! `SmallQpSolver::add_row_closed_form`) instead of updating the factor `J`, `R` by Givens
+//! rotations: the same steps and active sets, the iterates equal to rounding (tested against the
+//! factored kernel, [`SmallQpSolver::set_closed_form`]).
+//!
 //! # Checked and unchecked
 //! [`SmallQpSolver::solve`] validates its input (equal lengths, finite entries) and returns a
 //! [`CoreError`]; [`SmallQpSolver::solve_unchecked`] skips the finiteness checks (they are
@@ -256,7 +262,7 @@ impl<const N: usize> SmallQpSolver<N> {
 
     /// For `N = 3` and `H = I` (the default objective, or any `g` with `H = I`): compute the
     /// search directions in closed form from the active rows (cross products, see
-    /// [`SmallQpSolver::add_row_closed_form`]) instead of updating the factor `J, R` by Givens
+    /// the module documentation) instead of updating the factor `J, R` by Givens
     /// rotations (default on). The active sets and the outcome are the same either way, the
     /// iterates equal to rounding (tested); off is the general method, slower.
     pub fn set_closed_form(&mut self, on: bool) {
