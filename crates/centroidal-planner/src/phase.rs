@@ -462,13 +462,14 @@ fn spd_adjugate(a: &Matrix3<f64>) -> Option<(Matrix3<f64>, f64)> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::problem::{FootContact, PhaseDurations};
     use nalgebra::{DMatrix, Rotation3};
 
-    #[test]
-    fn weighted_inverse_is_a_right_inverse_and_matches_the_formula() {
+    /// Five non-coplanar feet with different orientations, `mu` and `f_m` (foot 1 swings):
+    /// the unit tests' contact sets.
+    pub(crate) fn five_foot_problem() -> StepProblem {
         let feet: Vec<FootContact> = (0..5)
             .map(|i| {
                 let a = i as f64 * 1.3;
@@ -482,7 +483,7 @@ mod tests {
                 }
             })
             .collect();
-        let problem = StepProblem::new(
+        StepProblem::new(
             5.0,
             feet,
             1,
@@ -490,7 +491,12 @@ mod tests {
             Vector3::new(0.0, 0.0, 0.1),
             Vector3::new(0.01, 0.0, 0.1),
             PhaseDurations::new(0.2, 0.3, 0.1),
-        );
+        )
+    }
+
+    #[test]
+    fn weighted_inverse_is_a_right_inverse_and_matches_the_formula() {
+        let problem = five_foot_problem();
         let mut sets: [PhaseSet; 3] = Default::default();
         let r = problem.com_goal;
         assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());

@@ -1222,35 +1222,13 @@ fn push_poly_rows(
 mod tests {
     use super::*;
     use crate::phase::compute_sets;
-    use crate::problem::{FootContact, PhaseDurations};
-    use nalgebra::Rotation3;
+    use crate::phase::tests::five_foot_problem;
 
     /// The packed-lane rows of a block equal the pyramid of eq. 6 applied, column by column, to
     /// the nalgebra foot map `W^-1 R^T (z_force - (p - r) x z_moment)`.
     #[test]
     fn packed_block_rows_equal_the_pyramid_of_the_foot_map() {
-        let feet: Vec<FootContact> = (0..5)
-            .map(|i| {
-                let a = i as f64 * 1.7 + 0.3;
-                FootContact {
-                    name: format!("F{i}"),
-                    p_WC: Vector3::new(0.25 * a.cos(), 0.2 * a.sin(), 0.05 * (i as f64 - 2.0)),
-                    R_WC: Rotation3::from_euler_angles(0.4 * a.sin(), 0.3 * a.cos(), a)
-                        .into_inner(),
-                    mu: 0.2 + 0.15 * i as f64,
-                    f_m: 15.0 * i as f64,
-                }
-            })
-            .collect();
-        let problem = StepProblem::new(
-            4.0,
-            feet,
-            2,
-            Vector3::new(0.0, 0.05, 0.0),
-            Vector3::new(0.0, 0.0, 0.12),
-            Vector3::new(0.0, 0.02, 0.12),
-            PhaseDurations::new(0.2, 0.3, 0.1),
-        );
+        let problem = five_foot_problem();
         let mut sets: [PhaseSet; 3] = Default::default();
         let r = problem.com_goal;
         assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());
