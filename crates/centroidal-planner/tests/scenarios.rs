@@ -248,3 +248,84 @@ fn print_scenario_table() {
         }
     }
 }
+
+/// Every row of `D_x` of a nominal plan names its block through `Constraints::tag`: the five
+/// pyramid rows of each (phase, foot, sample) are those of one force, and that force is the
+/// planned contact force at the time the sample stands for (Proposition 1's extremes of `f_s`
+/// in swing: an end or the vertex; the post-swing samples `f_f = 0` and `T3^2`: the end and the
+/// start of the phase), read from the trajectory by `ClimbPlan::contact_force`.
+#[test]
+fn row_tags_name_the_blocks_of_the_planned_forces() {
+    use std::collections::BTreeMap;
+    for scenario in ["flat_slope", "hexagonal"] {
+        for foot in ORDER {
+            let problem = common::load_step(&format!("{scenario}_{foot}"));
+            let mut planner = Planner::new(PlannerSettings::default()).unwrap();
+            assert!(planner.plan(&problem).unwrap().is_solved());
+            let plan = planner.climb_plan().clone();
+            let c = planner.constraints();
+            let x = plan.x();
+            let mut blocks: BTreeMap<(usize, u8, usize), [Option<f64>; 5]> = BTreeMap::new();
+            assert_eq!(c.tags().count(), c.len());
+            for (i, (row, off)) in c.d_x_rows.iter().zip(c.d_x).enumerate() {
+                let t = c.tag(i).unwrap();
+                let v = row[0] * x[0] + row[1] * x[1] + row[2] * x[2] + off;
+                let slot = &mut blocks
+                    .entry((t.phase.index(), t.sample, t.foot))
+                    .or_insert([None; 5])[t.cone_row as usize];
+                assert!(slot.is_none(), "row {i}: tag {t:?} given twice");
+                *slot = Some(v);
+            }
+            assert!(c.tag(c.len()).is_none());
+            // swing: f_s(t) = gamma (T2 - t)^2 + T3 (T3 + 2 T2 - 2 t), its extremes on [0, T2]
+            let d = problem.durations;
+            let g = plan.gamma();
+            let fs = |t: f64| g * (d.t2 - t).powi(2) + d.t3 * (d.t3 + 2.0 * d.t2 - 2.0 * t);
+            let mut cand = vec![0.0, d.t2];
+            let vertex = d.t2 + d.t3 / g;
+            if vertex > 0.0 && vertex < d.t2 {
+                cand.push(vertex);
+            }
+            let by = |want_max: bool| {
+                *cand
+                    .iter()
+                    .max_by(|a, b| {
+                        let (fa, fb) = (fs(**a), fs(**b));
+                        if want_max {
+                            fa.total_cmp(&fb)
+                        } else {
+                            fb.total_cmp(&fa)
+                        }
+                    })
+                    .unwrap()
+            };
+            let times = |phase: usize, sample: u8| match (phase, sample) {
+                (1, 0) => d.t1 + by(false),
+                (1, _) => d.t1 + by(true),
+                (2, 0) => d.t1 + d.t2 + d.t3,
+                _ => d.t1 + d.t2,
+            };
+            assert_eq!(blocks.len(), 3 * 2 + 4 * 2, "{scenario} {foot}");
+            for (&(phase, sample, f), rows) in &blocks {
+                let v: Vec<f64> = rows.iter().map(|r| r.expect("all five rows")).collect();
+                let mt = problem.feet[f].mu * std::f64::consts::FRAC_1_SQRT_2;
+                let force = nalgebra::Vector3::new(0.5 * (v[1] - v[2]), 0.5 * (v[3] - v[4]), v[0]);
+                let scale = 1.0 + force.norm();
+                assert!((v[1] + v[2] - 2.0 * mt * v[0]).abs() < 1e-9 * scale);
+                assert!((v[3] + v[4] - 2.0 * mt * v[0]).abs() < 1e-9 * scale);
+                let t = times(phase, sample);
+                // the post-swing start is shared with the swing end: read it inside the phase
+                let t = if phase == 2 && sample == 1 {
+                    t + 1e-12
+                } else {
+                    t
+                };
+                let planned = plan.contact_force(t, f).expect("foot in contact");
+                assert!(
+                    (planned - force).norm() < 1e-7 * scale,
+                    "{scenario} {foot}: phase {phase} sample {sample} foot {f}: {force} vs {planned}"
+                );
+            }
+        }
+    }
+}
