@@ -494,12 +494,19 @@ pub(crate) mod tests {
         )
     }
 
-    #[test]
-    fn weighted_inverse_is_a_right_inverse_and_matches_the_formula() {
+    /// [`five_foot_problem`] and its three contact sets, moments about `p_b`.
+    pub(crate) fn five_foot_sets() -> (StepProblem, [PhaseSet; 3]) {
         let problem = five_foot_problem();
         let mut sets: [PhaseSet; 3] = Default::default();
         let r = problem.com_goal;
         assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());
+        (problem, sets)
+    }
+
+    #[test]
+    fn weighted_inverse_is_a_right_inverse_and_matches_the_formula() {
+        let (problem, sets) = five_foot_sets();
+        let r = problem.com_goal;
         // the shared computation equals the separate one (moments about two points)
         let mut other: [PhaseSet; 3] = Default::default();
         let r2 = r + Vector3::new(0.01, -0.02, 0.03);

@@ -650,17 +650,7 @@ impl Planner {
                     let af = 0.5 * m * f;
                     let z = ZRows::new(&(gt * af + xb), &(gb * af + yb));
                     for j in 0..set.feet.len() {
-                        let (mut r4, mut o4, mut rz, mut oz) =
-                            ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
-                        let mut sums = f64x4::ZERO;
-                        pyramid_rows_of_foot(
-                            set,
-                            j,
-                            &z,
-                            (&mut r4, &mut o4),
-                            (&mut rz, &mut oz),
-                            &mut sums,
-                        );
+                        let BlockRows { r4, o4, rz, oz, .. } = BlockRows::of(set, j, &z);
                         let vz = rz[0] * x[0] + rz[1] * x[1] + rz[2] * x[2] + oz;
                         let v = min_value(&r4, &o4, &x).min(vz);
                         let slot = &mut plan.margins[set.feet[j]][phase.index()];
@@ -968,6 +958,38 @@ impl ZRows {
     }
 }
 
+/// The five rows of one block as values (off the hot path: the margins of the non-default
+/// variants, the tests), from [`pyramid_rows_of_foot`].
+struct BlockRows {
+    r4: [[f64; 3]; 4],
+    o4: [f64; 4],
+    rz: [f64; 3],
+    oz: f64,
+    /// The finiteness lanes of the block.
+    check: f64x4,
+}
+
+impl BlockRows {
+    fn of(set: &PhaseSet, j: usize, z: &ZRows) -> Self {
+        let mut b = Self {
+            r4: [[0.0; 3]; 4],
+            o4: [0.0; 4],
+            rz: [0.0; 3],
+            oz: 0.0,
+            check: f64x4::ZERO,
+        };
+        pyramid_rows_of_foot(
+            set,
+            j,
+            z,
+            (&mut b.r4, &mut b.o4),
+            (&mut b.rz, &mut b.oz),
+            &mut b.check,
+        );
+        b
+    }
+}
+
 /// The five rows and offsets of foot `j` for `z` (see [`pyramid_rows`]): friction rows into
 /// `(r4, o4)`, the normal-force row into `(rz, oz)`; adds short partial sums of the 20 entries
 /// to the four lanes of `check` (finite exactly when every entry is, barring an overflow of
@@ -1221,32 +1243,25 @@ fn push_poly_rows(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::phase::compute_sets;
-    use crate::phase::tests::five_foot_problem;
+    use crate::phase::tests::five_foot_sets;
 
     /// The packed-lane rows of a block equal the pyramid of eq. 6 applied, column by column, to
     /// the nalgebra foot map `W^-1 R^T (z_force - (p - r) x z_moment)`.
     #[test]
     fn packed_block_rows_equal_the_pyramid_of_the_foot_map() {
-        let problem = five_foot_problem();
-        let mut sets: [PhaseSet; 3] = Default::default();
-        let r = problem.com_goal;
-        assert!(compute_sets(&mut sets, &problem, r, r, true).is_ok());
+        let (_, sets) = five_foot_sets();
         for (k, set) in sets.iter().enumerate() {
             let zt = Matrix3::from_fn(|i, c| ((i * 3 + c + k) as f64 * 0.7).sin() * 30.0);
             let zb = Matrix3::from_fn(|i, c| ((i * 5 + c * 2 + k) as f64 * 1.1).cos() * 20.0);
             let z = ZRows::new(&zt, &zb);
             for j in 0..set.feet.len() {
-                let (mut r4, mut o4, mut rz, mut oz) = ([[0.0; 3]; 4], [0.0; 4], [0.0; 3], 0.0);
-                let mut check = f64x4::ZERO;
-                pyramid_rows_of_foot(
-                    set,
-                    j,
-                    &z,
-                    (&mut r4, &mut o4),
-                    (&mut rz, &mut oz),
-                    &mut check,
-                );
+                let BlockRows {
+                    r4,
+                    o4,
+                    rz,
+                    oz,
+                    check,
+                } = BlockRows::of(set, j, &z);
                 let bm = set.foot_map_mat(j, &zt, &zb);
                 let u = friction_pyramid(set.mu[j]);
                 let kc = set.kc[j];

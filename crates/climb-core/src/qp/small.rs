@@ -488,9 +488,16 @@ impl<const N: usize> SmallQpSolver<N> {
         let closed = N == 3 && self.identity && self.closed_form;
         loop {
             let added = if closed {
-                self.add_row_closed_form(rows, offsets, p, x, &mut iterations, max_iter)
+                self.add_row_closed_form(rows, offsets, p, x, (&mut iterations, max_iter))
             } else {
-                self.add_row_factored(rows, offsets, p, x, (&mut jm, &mut rm), &mut iterations)
+                self.add_row_factored(
+                    rows,
+                    offsets,
+                    p,
+                    x,
+                    (&mut jm, &mut rm),
+                    (&mut iterations, max_iter),
+                )
             };
             if let Err(status) = added {
                 return SmallQpOutput { status, iterations };
@@ -570,9 +577,8 @@ impl<const N: usize> SmallQpSolver<N> {
         p: usize,
         x: &mut [f64; N],
         (jm, rm): (&mut [[f64; N]; N], &mut [[f64; N]; N]),
-        iterations: &mut usize,
+        (iterations, max_iter): (&mut usize, usize),
     ) -> Result<(), SmallQpStatus> {
-        let max_iter = 4 * rows.len() + 20;
         let np = &rows[p];
         let mut up = 0.0;
         loop {
@@ -648,8 +654,7 @@ impl<const N: usize> SmallQpSolver<N> {
         offsets: &[f64],
         p: usize,
         x: &mut [f64; N],
-        iterations: &mut usize,
-        max_iter: usize,
+        (iterations, max_iter): (&mut usize, usize),
     ) -> Result<(), SmallQpStatus> {
         debug_assert!(N == 3 && self.identity);
         let g = &rows[p];
@@ -861,9 +866,8 @@ impl<const N: usize> SmallQpSolver<N> {
             for row in rm.iter_mut().take(n) {
                 row[c] = row[c + 1];
             }
-            self.active[c] = self.active[c + 1];
-            self.u[c] = self.u[c + 1];
         }
+        self.remove_active(k);
         for row in rm.iter_mut() {
             row[n - 1] = 0.0;
         }
@@ -886,7 +890,6 @@ impl<const N: usize> SmallQpSolver<N> {
                 jm[j + 1][kk] = -s * ja + c * jb;
             }
         }
-        self.q = n - 1;
     }
 }
 
