@@ -219,8 +219,7 @@ pub fn contact_wrench_cone(
             reason: "maximum normal force must be finite and > 0",
         });
     }
-    let m = inscribed_mu(mu);
-    let (x, y) = (x_half, y_half);
+    let base = contact_wrench_cone_rows(mu, x_half, y_half);
     let rows = CWC_ROWS + usize::from(max_normal.is_some());
     let mut u = DMatrix::zeros(rows, 6);
     let mut rhs = DVector::zeros(rows);
@@ -229,35 +228,50 @@ pub fn contact_wrench_cone(
             u[(r, c)] = e;
         }
     };
-    set(0, [0.0, 0.0, 1.0, 0.0, 0.0, 0.0]);
-    set(1, [1.0, 0.0, m, 0.0, 0.0, 0.0]);
-    set(2, [-1.0, 0.0, m, 0.0, 0.0, 0.0]);
-    set(3, [0.0, 1.0, m, 0.0, 0.0, 0.0]);
-    set(4, [0.0, -1.0, m, 0.0, 0.0, 0.0]);
-    set(5, [0.0, 0.0, y, -1.0, 0.0, 0.0]);
-    set(6, [0.0, 0.0, y, 1.0, 0.0, 0.0]);
-    set(7, [0.0, 0.0, x, 0.0, -1.0, 0.0]);
-    set(8, [0.0, 0.0, x, 0.0, 1.0, 0.0]);
-    let mut r = 9;
-    // tau_z + mu~(X+Y) f_z - s1 (Y f_x - mu~ tau_x) - s2 (X f_y - mu~ tau_y) >= 0
-    for s1 in [1.0, -1.0] {
-        for s2 in [1.0, -1.0] {
-            set(r, [-s1 * y, -s2 * x, m * (x + y), s1 * m, s2 * m, 1.0]);
-            r += 1;
-        }
-    }
-    // -tau_z + mu~(X+Y) f_z - s1 (Y f_x + mu~ tau_x) - s2 (X f_y + mu~ tau_y) >= 0
-    for s1 in [1.0, -1.0] {
-        for s2 in [1.0, -1.0] {
-            set(r, [-s1 * y, -s2 * x, m * (x + y), -s1 * m, -s2 * m, -1.0]);
-            r += 1;
-        }
+    for (r, row) in base.iter().enumerate() {
+        set(r, *row);
     }
     if let Some(f) = max_normal {
         set(CWC_ROWS, [0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
         rhs[CWC_ROWS] = -f;
     }
     Ok((u, rhs))
+}
+
+/// The 17 rows of [`contact_wrench_cone`] as a fixed-size array (no allocation, no checks):
+/// row `i` is `U_i` with `U_i w >= 0`, in the order of that table. `mu >= 0` (with `mu = 0`
+/// the friction and yaw rows forbid any tangential force and yaw torque); the half-sizes must
+/// be positive. The whole-body controller writes these rows into its QP every tick.
+#[must_use]
+pub fn contact_wrench_cone_rows(mu: f64, x_half: f64, y_half: f64) -> [[f64; 6]; CWC_ROWS] {
+    let m = inscribed_mu(mu);
+    let (x, y) = (x_half, y_half);
+    let mut u = [[0.0; 6]; CWC_ROWS];
+    u[0] = [0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+    u[1] = [1.0, 0.0, m, 0.0, 0.0, 0.0];
+    u[2] = [-1.0, 0.0, m, 0.0, 0.0, 0.0];
+    u[3] = [0.0, 1.0, m, 0.0, 0.0, 0.0];
+    u[4] = [0.0, -1.0, m, 0.0, 0.0, 0.0];
+    u[5] = [0.0, 0.0, y, -1.0, 0.0, 0.0];
+    u[6] = [0.0, 0.0, y, 1.0, 0.0, 0.0];
+    u[7] = [0.0, 0.0, x, 0.0, -1.0, 0.0];
+    u[8] = [0.0, 0.0, x, 0.0, 1.0, 0.0];
+    let mut r = 9;
+    // tau_z + mu~(X+Y) f_z - s1 (Y f_x - mu~ tau_x) - s2 (X f_y - mu~ tau_y) >= 0
+    for s1 in [1.0, -1.0] {
+        for s2 in [1.0, -1.0] {
+            u[r] = [-s1 * y, -s2 * x, m * (x + y), s1 * m, s2 * m, 1.0];
+            r += 1;
+        }
+    }
+    // -tau_z + mu~(X+Y) f_z - s1 (Y f_x + mu~ tau_x) - s2 (X f_y + mu~ tau_y) >= 0
+    for s1 in [1.0, -1.0] {
+        for s2 in [1.0, -1.0] {
+            u[r] = [-s1 * y, -s2 * x, m * (x + y), -s1 * m, -s2 * m, -1.0];
+            r += 1;
+        }
+    }
+    u
 }
 
 /// Signed margin of a wrench in the contact wrench cone: `min_i (U w)_i / ||U_i||` over the 17

@@ -1,0 +1,369 @@
+//! Kinematic-level WBC: the prioritised task hierarchy of eqs. 2-3, by an orthonormal
+//! null-space basis and rank-revealing QR (no SVD).
+//!
+//! # The equations
+//! For tasks `k = 1..N` with Jacobians `J_k`, position errors `e_k = x_k^des - x_k`, desired
+//! velocities `xd_k` and accelerations `xdd_k`, eqs. 2-3 are
+//!
+//! ```text
+//! J_{k|k-1} = J_k N_{k-1},                          N_0 = I
+//! dq_k      = dq_{k-1}   + J_{k|k-1}^+ (e_k   - J_k dq_{k-1})
+//! qd_k      = qd_{k-1}   + J_{k|k-1}^+ (xd_k  - J_k qd_{k-1})
+//! qdd_k     = qdd_{k-1}  + J_{k|k-1}^+ (xdd_k - Jdot_k v - J_k qdd_{k-1})
+//! N_k       = N_{k-1} - J_{k|k-1}^+ J_{k|k-1}
+//! ```
+//!
+//! read, as in WBLC (Kim et al. 2020), with cumulative `dq_k`; the paper's
+//! `q^d = q + sum_k dq_k` is the same sum written with the increments. The outputs are
+//! `q^d = q (+) dq_N`, `qd^d = qd_N`, `qdd^d = qdd_N`.
+//!
+//! # How it is computed
+//! Instead of the `n x n` projectors, the hierarchy keeps an orthonormal basis `Z_{k-1}`
+//! (`n x r`) of the remaining null space, `N_{k-1} = Z Z^T`. Then
+//! `J_{k|k-1}^+ = Z (J_k Z)^+` exactly, and only the small `m_k x r` matrix `J_k Z` is
+//! decomposed: a Householder QR with column pivoting of `(J_k Z)^T = Q R P^T`. Its rank `p` is
+//! the number of pivots `|R_ii|` above [`TaskHierarchy::tolerance`] (the authors' pseudo-inverse
+//! threshold, 0.005 by default); the solve uses the `p` independent task rows
+//! (`(J_k Z)^+ b = Q_1 R_11^{-T} (P^T b)_{1..p}`, exact when the task has full rank) and the
+//! next basis is `Z_k = Z_{k-1} Q_2`, the last `r - p` columns of `Q`. A task whose dependent
+//! rows are dropped reports it ([`TaskOutcome::dropped`]).
+//!
+//! Because `Z_k` is orthonormal and `J_k Z_k = 0` to rounding, lower-priority tasks cannot
+//! change the errors of higher ones (tested to 1e-9), which a damped inverse with
+//! `N = I - J^+_lambda J` cannot promise. On full-rank tasks the result equals the damped-pinv
+//! formula of eqs. 2-3 with the authors' threshold (tested on random configurations).
+//!
+//! Cost for Magneto in full support: the contact task is a `30 x 24` QR, every later task works
+//! in the 6-dimensional null space. Nothing allocates after [`TaskHierarchy::new`].
+
+use nalgebra::DMatrix;
+
+/// Result of one [`TaskHierarchy::push`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct TaskOutcome {
+    /// Rank of the projected task Jacobian `J_k N_{k-1}` (numerical, at the tolerance).
+    pub rank: usize,
+    /// Task rows that could not be served (dependent on higher-priority tasks or singular).
+    pub dropped: usize,
+    /// Null-space dimension left for lower-priority tasks.
+    pub null_space: usize,
+}
+
+/// The prioritised task hierarchy of eqs. 2-3 on a preallocated workspace.
+#[derive(Debug, Clone)]
+pub struct TaskHierarchy {
+    n: usize,
+    max_m: usize,
+    tol: f64,
+    /// Null-space basis `Z` (`n x r`, column-major, leading dimension `n`).
+    z: Vec<f64>,
+    z_new: Vec<f64>,
+    r: usize,
+    z_identity: bool,
+    /// `(J Z)^T`, `r x m`, leading dimension `n`, overwritten by the QR factors.
+    a: Vec<f64>,
+    tau: Vec<f64>,
+    perm: Vec<usize>,
+    norms: Vec<f64>,
+    /// `Q_2`, `r x (r - p)`, leading dimension `n`.
+    q2: Vec<f64>,
+    rhs: Vec<f64>,
+    u: Vec<f64>,
+    y: Vec<f64>,
+    dq: Vec<f64>,
+    dqd: Vec<f64>,
+    dqdd: Vec<f64>,
+}
+
+impl TaskHierarchy {
+    /// A hierarchy for `n` velocity coordinates and tasks of at most `max_task_dim` rows,
+    /// with rank threshold `tolerance` (> 0).
+    #[must_use]
+    pub fn new(n: usize, max_task_dim: usize, tolerance: f64) -> Self {
+        let m = max_task_dim.max(1);
+        let mut h = Self {
+            n,
+            max_m: m,
+            tol: tolerance,
+            z: vec![0.0; n * n],
+            z_new: vec![0.0; n * n],
+            r: n,
+            z_identity: true,
+            a: vec![0.0; n * m],
+            tau: vec![0.0; m],
+            perm: vec![0; m],
+            norms: vec![0.0; m],
+            q2: vec![0.0; n * n],
+            rhs: vec![0.0; 3 * m],
+            u: vec![0.0; m],
+            y: vec![0.0; n],
+            dq: vec![0.0; n],
+            dqd: vec![0.0; n],
+            dqdd: vec![0.0; n],
+        };
+        h.reset();
+        h
+    }
+
+    /// The rank threshold.
+    #[must_use]
+    pub fn tolerance(&self) -> f64 {
+        self.tol
+    }
+
+    /// Starts a new hierarchy: `N_0 = I`, zero outputs.
+    pub fn reset(&mut self) {
+        self.r = self.n;
+        self.z_identity = true;
+        self.dq.fill(0.0);
+        self.dqd.fill(0.0);
+        self.dqdd.fill(0.0);
+    }
+
+    /// Dimension of the null space left by the tasks pushed so far.
+    #[must_use]
+    pub fn null_space_dim(&self) -> usize {
+        self.r
+    }
+
+    /// Accumulated position change `dq_N` (tangent space, `n`).
+    #[must_use]
+    pub fn dq(&self) -> &[f64] {
+        &self.dq
+    }
+
+    /// Accumulated desired velocity `qd_N` (`n`).
+    #[must_use]
+    pub fn qd(&self) -> &[f64] {
+        &self.dqd
+    }
+
+    /// Accumulated desired acceleration `qdd_N` (`n`).
+    #[must_use]
+    pub fn qdd(&self) -> &[f64] {
+        &self.dqdd
+    }
+
+    /// Pushes the next task: rows `row0 .. row0 + m` of `jac` (`? x n`) with position error
+    /// `e_pos`, desired velocity `xd` and acceleration term `xdd_minus_bias = xdd - Jdot v`
+    /// (all length `m`). Tasks must be pushed in priority order.
+    ///
+    /// # Panics
+    /// If `m` exceeds the task capacity, `jac` has not `n` columns or too few rows, or a
+    /// vector's length is not `m` (caller bugs).
+    pub fn push(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        m: usize,
+        e_pos: &[f64],
+        xd: &[f64],
+        xdd_minus_bias: &[f64],
+    ) -> TaskOutcome {
+        let n = self.n;
+        assert!(m <= self.max_m, "task of {m} rows exceeds the capacity {}", self.max_m);
+        assert!(jac.ncols() == n && jac.nrows() >= row0 + m, "task Jacobian shape");
+        assert!(
+            e_pos.len() == m && xd.len() == m && xdd_minus_bias.len() == m,
+            "task vectors must have m entries"
+        );
+        let r = self.r;
+        if m == 0 {
+            return TaskOutcome {
+                rank: 0,
+                dropped: 0,
+                null_space: r,
+            };
+        }
+        if r == 0 {
+            return TaskOutcome {
+                rank: 0,
+                dropped: m,
+                null_space: 0,
+            };
+        }
+        let js = jac.as_slice();
+        let ldj = jac.nrows();
+        // Right-hand sides b = target - J * accumulated, for the three levels.
+        for i in 0..m {
+            let row = row0 + i;
+            let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
+            for c in 0..n {
+                let jv = js[c * ldj + row];
+                s0 += jv * self.dq[c];
+                s1 += jv * self.dqd[c];
+                s2 += jv * self.dqdd[c];
+            }
+            self.rhs[i] = e_pos[i] - s0;
+            self.rhs[m + i] = xd[i] - s1;
+            self.rhs[2 * m + i] = xdd_minus_bias[i] - s2;
+        }
+        // a = (J Z)^T, r x m (leading dimension n).
+        if self.z_identity {
+            for j in 0..m {
+                for i in 0..n {
+                    self.a[j * n + i] = js[i * ldj + row0 + j];
+                }
+            }
+        } else {
+            for j in 0..m {
+                let row = row0 + j;
+                for i in 0..r {
+                    let zc = &self.z[i * n..i * n + n];
+                    let mut s = 0.0;
+                    for c in 0..n {
+                        s += js[c * ldj + row] * zc[c];
+                    }
+                    self.a[j * n + i] = s;
+                }
+            }
+        }
+        let p = self.pivoted_qr(r, m);
+        // Solve each level and accumulate Z y.
+        for level in 0..3 {
+            for i in 0..p {
+                // R_11^T u = (P^T b)_{1..p}, forward substitution (R stored in a's upper part).
+                let mut s = self.rhs[level * m + self.perm[i]];
+                for k in 0..i {
+                    s -= self.a[i * n + k] * self.u[k];
+                }
+                self.u[i] = s / self.a[i * n + i];
+            }
+            let y = &mut self.y[..r];
+            y.fill(0.0);
+            y[..p].copy_from_slice(&self.u[..p]);
+            apply_q(&self.a, &self.tau, n, r, p, y);
+            let acc = match level {
+                0 => &mut self.dq,
+                1 => &mut self.dqd,
+                _ => &mut self.dqdd,
+            };
+            if self.z_identity {
+                for i in 0..n {
+                    acc[i] += self.y[i];
+                }
+            } else {
+                for k in 0..r {
+                    let yk = self.y[k];
+                    if yk != 0.0 {
+                        let zc = &self.z[k * n..k * n + n];
+                        for i in 0..n {
+                            acc[i] += zc[i] * yk;
+                        }
+                    }
+                }
+            }
+        }
+        // Next basis Z Q_2.
+        let rn = r - p;
+        for c in 0..rn {
+            let col = &mut self.q2[c * n..c * n + r];
+            col.fill(0.0);
+            col[p + c] = 1.0;
+            apply_q(&self.a, &self.tau, n, r, p, col);
+        }
+        if self.z_identity {
+            self.z[..n * rn].copy_from_slice(&self.q2[..n * rn]);
+            // q2 has leading dimension n and r = n rows here, so the copy is the basis.
+        } else {
+            for c in 0..rn {
+                let (zn, qc) = (&mut self.z_new[c * n..c * n + n], &self.q2[c * n..c * n + r]);
+                zn.fill(0.0);
+                for k in 0..r {
+                    let qk = qc[k];
+                    if qk != 0.0 {
+                        let zc = &self.z[k * n..k * n + n];
+                        for i in 0..n {
+                            zn[i] += zc[i] * qk;
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut self.z, &mut self.z_new);
+        }
+        self.r = rn;
+        self.z_identity = false;
+        TaskOutcome {
+            rank: p,
+            dropped: m - p,
+            null_space: rn,
+        }
+    }
+
+    /// Householder QR with column pivoting of `a` (`r x m`, leading dimension `n`) in place;
+    /// returns the numerical rank. Reflector `k` is `I - tau_k v_k v_k^T` with `v_k = [1;
+    /// a[k+1.., k]]`; `R` is in the upper triangle; `perm[i]` is the task row of pivot `i`.
+    fn pivoted_qr(&mut self, r: usize, m: usize) -> usize {
+        let n = self.n;
+        for j in 0..m {
+            self.perm[j] = j;
+        }
+        let kmax = r.min(m);
+        for j in 0..kmax {
+            // Remaining column norms (recomputed: exact, and O(r m) per pivot).
+            let (mut best, mut best_norm) = (j, -1.0);
+            for k in j..m {
+                let col = &self.a[k * n + j..k * n + r];
+                let s: f64 = col.iter().map(|x| x * x).sum();
+                self.norms[k] = s;
+                if s > best_norm {
+                    best_norm = s;
+                    best = k;
+                }
+            }
+            if !(best_norm.sqrt() > self.tol) {
+                return j;
+            }
+            if best != j {
+                for i in 0..r {
+                    self.a.swap(j * n + i, best * n + i);
+                }
+                self.perm.swap(j, best);
+            }
+            // Householder vector of a[j..r, j].
+            let x0 = self.a[j * n + j];
+            let norm = best_norm.sqrt();
+            let beta = if x0 >= 0.0 { -norm } else { norm };
+            let tau = (beta - x0) / beta;
+            let scale = 1.0 / (x0 - beta);
+            for i in j + 1..r {
+                self.a[j * n + i] *= scale;
+            }
+            self.a[j * n + j] = beta;
+            self.tau[j] = tau;
+            // Apply to the remaining columns.
+            let (head, tail) = self.a.split_at_mut((j + 1) * n);
+            let v = &head[j * n..j * n + r];
+            for k in 0..(m - j - 1) {
+                let col = &mut tail[k * n..k * n + r];
+                let mut s = col[j];
+                for i in j + 1..r {
+                    s += v[i] * col[i];
+                }
+                s *= tau;
+                col[j] -= s;
+                for i in j + 1..r {
+                    col[i] -= s * v[i];
+                }
+            }
+        }
+        kmax
+    }
+}
+
+/// `y <- Q y` with `Q = H_0 H_1 ... H_{p-1}` from the factors in `a` (`r` rows, leading
+/// dimension `n`).
+fn apply_q(a: &[f64], tau: &[f64], n: usize, r: usize, p: usize, y: &mut [f64]) {
+    for k in (0..p).rev() {
+        let v = &a[k * n..k * n + r];
+        let mut s = y[k];
+        for i in k + 1..r {
+            s += v[i] * y[i];
+        }
+        s *= tau[k];
+        y[k] -= s;
+        for i in k + 1..r {
+            y[i] -= s * v[i];
+        }
+    }
+}

@@ -1,0 +1,362 @@
+//! The four-phase state machine of one climbing step (section 2.2.4; PAPER-NOTES 4.5).
+//!
+//! | phase | contacts | moving foot |
+//! | --- | --- | --- |
+//! | [`StepPhase::FullSupport`] | all | in contact, magnet on |
+//! | [`StepPhase::PreSwing`] | all | magnet **off** at the start; blend `1 -> 0` |
+//! | [`StepPhase::Swing`] | all but the moving foot | out of the contact set |
+//! | [`StepPhase::PostSwing`] | all | magnet on at touchdown; blend `0 -> 1` |
+//!
+//! The blend is the authors' `1/2 (1 - cos(pi s))` of the phase fraction `s`; it interpolates
+//! the moving foot's maximum normal force (250 -> 1 N), normal reaction weight (0.1 -> 0.5) and
+//! normal contact-acceleration weight (100 -> 0.001), see [`crate::FootContact::blend`].
+//! Durations come from the caller's motion script; the timer only counts.
+
+use crate::contact::FootContact;
+use crate::error::WbcError;
+
+/// One phase of a climbing step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum StepPhase {
+    /// All feet in contact, magnets on (the authors' BALANCE state).
+    FullSupport,
+    /// Pre-swing transition: the moving foot's magnet is off, its force limit ramps down.
+    PreSwing,
+    /// The moving foot swings; it is out of the contact set.
+    Swing,
+    /// Post-swing transition: magnet on, the moving foot's force limit ramps back up.
+    PostSwing,
+}
+
+impl StepPhase {
+    /// The four phases in order.
+    pub const ALL: [StepPhase; 4] = [
+        StepPhase::FullSupport,
+        StepPhase::PreSwing,
+        StepPhase::Swing,
+        StepPhase::PostSwing,
+    ];
+
+    /// Index in [`StepPhase::ALL`].
+    #[must_use]
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// Lower-case name (`full_support`, `pre_swing`, `swing`, `post_swing`).
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            StepPhase::FullSupport => "full_support",
+            StepPhase::PreSwing => "pre_swing",
+            StepPhase::Swing => "swing",
+            StepPhase::PostSwing => "post_swing",
+        }
+    }
+}
+
+impl std::fmt::Display for StepPhase {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Durations of the four phases `[T_f, T_t1, T_s, T_t2]`, s (PAPER-NOTES 2.2: the script's
+/// `durations`). The slope's default is `[0.25, 0.05, 0.25, 0.15]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseDurations {
+    /// Full support, s (> 0).
+    pub full_support: f64,
+    /// Pre-swing transition, s (> 0).
+    pub pre_swing: f64,
+    /// Swing, s (> 0).
+    pub swing: f64,
+    /// Post-swing transition, s (> 0).
+    pub post_swing: f64,
+}
+
+impl Default for PhaseDurations {
+    fn default() -> Self {
+        Self::from_array([0.25, 0.05, 0.25, 0.15])
+    }
+}
+
+impl PhaseDurations {
+    /// From `[T_f, T_t1, T_s, T_t2]` (unchecked; see [`PhaseDurations::validate`]).
+    #[must_use]
+    pub fn from_array(d: [f64; 4]) -> Self {
+        Self {
+            full_support: d[0],
+            pre_swing: d[1],
+            swing: d[2],
+            post_swing: d[3],
+        }
+    }
+
+    /// `[T_f, T_t1, T_s, T_t2]`.
+    #[must_use]
+    pub fn to_array(&self) -> [f64; 4] {
+        [self.full_support, self.pre_swing, self.swing, self.post_swing]
+    }
+
+    /// Duration of `phase`, s.
+    #[must_use]
+    pub fn of(&self, phase: StepPhase) -> f64 {
+        self.to_array()[phase.index()]
+    }
+
+    /// Sum of the four, s.
+    #[must_use]
+    pub fn total(&self) -> f64 {
+        self.to_array().iter().sum()
+    }
+
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] unless every duration is finite and > 0.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        for (phase, d) in StepPhase::ALL.iter().zip(self.to_array()) {
+            if !(d.is_finite() && d > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: format!("durations.{phase}"),
+                    value: d,
+                    reason: "phase durations must be finite and > 0 s",
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The authors' blend `1/2 (1 - cos(pi s))` of a phase fraction `s` (clamped to `[0, 1]`).
+#[must_use]
+pub fn cosine_blend(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    0.5 * (1.0 - (std::f64::consts::PI * s).cos())
+}
+
+/// What [`StepTimer::advance`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhaseEvent {
+    /// Still in the same phase.
+    None,
+    /// A new phase started.
+    Entered(StepPhase),
+    /// The post-swing transition ended: the step is complete.
+    StepDone,
+}
+
+/// Optional early touchdown: the swing ends when the moving foot's sensed normal force exceeds
+/// a threshold after a fraction of the swing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EarlyTouchdown {
+    /// Fraction of the swing duration before which contact is ignored, in `[0, 1]`.
+    pub after_fraction: f64,
+    /// Sensed normal force (foot frame `z`, N, pushing the pad away from the surface) that
+    /// counts as touchdown.
+    pub force_threshold: f64,
+}
+
+impl Default for EarlyTouchdown {
+    fn default() -> Self {
+        Self {
+            after_fraction: 0.5,
+            force_threshold: 5.0,
+        }
+    }
+}
+
+/// The phase timer of one step, driven by the loop: [`StepTimer::advance`] each tick,
+/// [`StepTimer::write_contacts`] to fill the phase-dependent fields of the controller's contact
+/// set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StepTimer {
+    durations: PhaseDurations,
+    moving_foot: usize,
+    phase: StepPhase,
+    /// Time in the current phase, s.
+    t: f64,
+    done: bool,
+    early_touchdown: Option<EarlyTouchdown>,
+    touched_down_early: bool,
+}
+
+impl StepTimer {
+    /// A step of `moving_foot` (spec foot index) starting in full support.
+    ///
+    /// # Errors
+    /// As [`PhaseDurations::validate`]; [`WbcError::InvalidParameter`] for bad early-touchdown
+    /// values.
+    pub fn new(
+        durations: PhaseDurations,
+        moving_foot: usize,
+        early_touchdown: Option<EarlyTouchdown>,
+    ) -> Result<Self, WbcError> {
+        durations.validate()?;
+        if let Some(e) = early_touchdown {
+            if !(e.after_fraction.is_finite() && (0.0..=1.0).contains(&e.after_fraction)) {
+                return Err(WbcError::InvalidParameter {
+                    name: "early_touchdown.after_fraction".into(),
+                    value: e.after_fraction,
+                    reason: "must lie in [0, 1]",
+                });
+            }
+            crate::error::check_at_least(
+                "early_touchdown.force_threshold",
+                e.force_threshold,
+                0.0,
+                "must be finite and >= 0 N",
+            )?;
+        }
+        Ok(Self {
+            durations,
+            moving_foot,
+            phase: StepPhase::FullSupport,
+            t: 0.0,
+            done: false,
+            early_touchdown,
+            touched_down_early: false,
+        })
+    }
+
+    /// The durations.
+    #[must_use]
+    pub fn durations(&self) -> &PhaseDurations {
+        &self.durations
+    }
+
+    /// The moving (swing) foot, spec index.
+    #[must_use]
+    pub fn moving_foot(&self) -> usize {
+        self.moving_foot
+    }
+
+    /// The current phase.
+    #[must_use]
+    pub fn phase(&self) -> StepPhase {
+        self.phase
+    }
+
+    /// Time spent in the current phase, s.
+    #[must_use]
+    pub fn time_in_phase(&self) -> f64 {
+        self.t
+    }
+
+    /// Time since the start of the step, s.
+    #[must_use]
+    pub fn time_in_step(&self) -> f64 {
+        let d = self.durations.to_array();
+        d[..self.phase.index()].iter().sum::<f64>() + self.t
+    }
+
+    /// Fraction of the current phase elapsed, in `[0, 1]`.
+    #[must_use]
+    pub fn phase_fraction(&self) -> f64 {
+        (self.t / self.durations.of(self.phase)).clamp(0.0, 1.0)
+    }
+
+    /// `true` once the post-swing transition has ended.
+    #[must_use]
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+
+    /// `true` if the swing was ended by the early-touchdown check.
+    #[must_use]
+    pub fn touched_down_early(&self) -> bool {
+        self.touched_down_early
+    }
+
+    /// The moving foot's contact blend: 1 in full support, `1 - cosine_blend(s)` in pre-swing,
+    /// 0 in swing, `cosine_blend(s)` in post-swing (1 once done).
+    #[must_use]
+    pub fn blend(&self) -> f64 {
+        if self.done {
+            return 1.0;
+        }
+        let s = self.phase_fraction();
+        match self.phase {
+            StepPhase::FullSupport => 1.0,
+            StepPhase::PreSwing => 1.0 - cosine_blend(s),
+            StepPhase::Swing => 0.0,
+            StepPhase::PostSwing => cosine_blend(s),
+        }
+    }
+
+    /// The moving foot's magnet command: off from the start of the pre-swing transition to the
+    /// start of the post-swing transition (touchdown), as the authors do.
+    #[must_use]
+    pub fn magnet_on(&self) -> bool {
+        self.done || matches!(self.phase, StepPhase::FullSupport | StepPhase::PostSwing)
+    }
+
+    /// Advances by `dt` (s). `sensed_normal_force` is the moving foot's sensed normal force
+    /// (N, foot frame `z`), used only by the early-touchdown option during the swing.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt`.
+    pub fn advance(&mut self, dt: f64, sensed_normal_force: f64) -> Result<PhaseEvent, WbcError> {
+        crate::error::check_at_least("dt", dt, 0.0, "time step must be finite and >= 0 s")?;
+        if self.done {
+            return Ok(PhaseEvent::None);
+        }
+        self.t += dt;
+        if self.phase == StepPhase::Swing
+            && let Some(e) = self.early_touchdown
+            && self.t >= e.after_fraction * self.durations.swing
+            && sensed_normal_force > e.force_threshold
+        {
+            self.touched_down_early = true;
+            self.phase = StepPhase::PostSwing;
+            self.t = 0.0;
+            return Ok(PhaseEvent::Entered(StepPhase::PostSwing));
+        }
+        // Half a tick of slack so that accumulated rounding does not add a tick to a phase.
+        let end = self.durations.of(self.phase) - 0.5 * dt;
+        if self.t < end {
+            return Ok(PhaseEvent::None);
+        }
+        self.t = (self.t - self.durations.of(self.phase)).max(0.0);
+        self.phase = match self.phase {
+            StepPhase::FullSupport => StepPhase::PreSwing,
+            StepPhase::PreSwing => StepPhase::Swing,
+            StepPhase::Swing => StepPhase::PostSwing,
+            StepPhase::PostSwing => {
+                self.done = true;
+                self.phase = StepPhase::PostSwing;
+                self.t = self.durations.post_swing;
+                return Ok(PhaseEvent::StepDone);
+            }
+        };
+        Ok(PhaseEvent::Entered(self.phase))
+    }
+
+    /// Writes the phase-dependent fields (`stance`, `magnet_on`, `blend`, `load_sharing`) of
+    /// every foot: the moving foot per the phase, every other foot a firm, load-sharing stance
+    /// foot. `mu`, `f_m` and `alpha_s` are left alone.
+    ///
+    /// # Errors
+    /// [`WbcError::UnknownFoot`] if the moving foot is not an index of `contacts`.
+    pub fn write_contacts(&self, contacts: &mut [FootContact]) -> Result<(), WbcError> {
+        if self.moving_foot >= contacts.len() {
+            return Err(WbcError::UnknownFoot {
+                name: format!("#{}", self.moving_foot),
+            });
+        }
+        let transition = !self.done && self.phase != StepPhase::FullSupport;
+        for (k, c) in contacts.iter_mut().enumerate() {
+            if k == self.moving_foot {
+                c.stance = self.done || self.phase != StepPhase::Swing;
+                c.magnet_on = self.magnet_on();
+                c.blend = self.blend();
+                c.load_sharing = !transition;
+            } else {
+                c.stance = true;
+                c.magnet_on = true;
+                c.blend = 1.0;
+                c.load_sharing = true;
+            }
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,185 @@
+//! Controller settings: QP weights, gains, limits, the friction model and the adaptation rule.
+//! Every field documents its default, which is the authors' `CLIMBING_PARAMS.yaml`
+//! (PAPER-NOTES 4.3) unless said otherwise.
+
+use crate::error::{WbcError, check_at_least};
+
+/// Nominal diagonal weights of the dynamic QP (eq. 4), before the phase blends and the slip
+/// adaptation of eq. 25. The cost is
+/// `1/2 (dqdd^T W_q dqdd + F_r^T W_f F_r + xdd_c^T W_x xdd_c)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QpWeights {
+    /// `W_q` on every joint-acceleration relaxation `dqdd` (base and joints). Default `1000`.
+    pub qddot: f64,
+    /// `W_x` on every component of a stance pad's contact acceleration `xdd_c` (foot frame,
+    /// `[linear; angular]`) while in contact. Default `100`.
+    pub xddot: f64,
+    /// `W_x` on the normal (`z`) contact acceleration of a foot in no-contact state (the end of
+    /// the pre-swing blend). Default `0.001`.
+    pub xddot_normal_released: f64,
+    /// `W_f` on the tangential reaction forces `F_r,x`, `F_r,y`. Default `1`.
+    pub rf_tangential: f64,
+    /// `W_f` on the reaction moments `F_r,tau`. Default `1`.
+    pub rf_moment: f64,
+    /// `W_f` on the normal reaction `F_r,z` in contact. Default `0.1`.
+    pub rf_normal: f64,
+    /// `W_f` on the normal reaction of a foot in no-contact state. Default `0.5`.
+    pub rf_normal_released: f64,
+}
+
+impl Default for QpWeights {
+    fn default() -> Self {
+        Self {
+            qddot: 1000.0,
+            xddot: 100.0,
+            xddot_normal_released: 0.001,
+            rf_tangential: 1.0,
+            rf_moment: 1.0,
+            rf_normal: 0.1,
+            rf_normal_released: 0.5,
+        }
+    }
+}
+
+/// Which friction constraint bounds the contact part `F_c = F_r - F_m` of each stance wrench.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionModel {
+    /// The paper's rectangular contact wrench cone (Caron et al. 2015, 17 rows with the
+    /// inscribed pyramid `mu~ = mu / sqrt 2`) plus the maximum normal force: linear rows, solved
+    /// by the dense Goldfarb-Idnani solver. Default.
+    #[default]
+    Pyramid,
+    /// The exact second-order friction cone `||(f_x, f_y)|| <= mu f_z` in place of the four
+    /// pyramid rows, with the centre-of-pressure, yaw-torque and maximum-force rows kept; solved
+    /// by clarabel (allocates per tick: a reference and study variant, not the fast path).
+    SecondOrderCone,
+}
+
+/// Online weight adaptation from the slippage rate (section 5, eq. 25).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum AdaptationRule {
+    /// No adaptation: the nominal (phase-blended) weights.
+    Off,
+    /// The paper's linear rule with `a = alpha_s`: the slipping foot's tangential reaction
+    /// weights times `a`, its normal weight divided by `a`; the other load-sharing stance
+    /// feet the inverse. Default.
+    #[default]
+    Paper,
+    /// The authors' implementation (PAPER-NOTES 4.4): `a = min(alpha_s^2, cap)`, and the
+    /// tangential contact-acceleration weights `W_x,xy` scaled like the tangential force
+    /// weights.
+    Authors {
+        /// Upper bound of `a` (the authors use `400`).
+        cap: f64,
+    },
+}
+
+impl AdaptationRule {
+    /// The authors' variant with their cap of 400.
+    #[must_use]
+    pub fn authors() -> Self {
+        Self::Authors { cap: 400.0 }
+    }
+}
+
+/// Settings of [`crate::Wbc`]. Every field documents its default.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WbcSettings {
+    /// Nominal QP weights (default [`QpWeights::default`]).
+    pub weights: QpWeights,
+    /// Acceleration feedback gain on the actuated joints in
+    /// `qdd_ref = qdd_des + kp (q_des - q) + kd (qd_des - qd)`, 1/s^2. Default `20`.
+    pub kp: f64,
+    /// Acceleration feedback gain on the actuated joints, 1/s. Default `3`.
+    pub kd: f64,
+    /// Torque limit of every actuated joint, N m (QP rows and output clamp). Default `5`.
+    pub torque_limit: f64,
+    /// Half-sizes of the rectangular pad area of the wrench cone (foot-frame x and y), m.
+    /// Default `[0.02, 0.02]`.
+    pub pad_half_size: [f64; 2],
+    /// Maximum normal contact force `F_c,z` of a pad in contact, N. Default `250`.
+    pub max_normal_force: f64,
+    /// Maximum normal contact force of a pad in no-contact state (end of the pre-swing blend),
+    /// N. Default `1`.
+    pub max_normal_force_released: f64,
+    /// Friction model (default [`FrictionModel::Pyramid`]).
+    pub friction: FrictionModel,
+    /// Weight adaptation rule (default [`AdaptationRule::Paper`]).
+    pub adaptation: AdaptationRule,
+    /// Rank threshold of the kinematic task hierarchy: a task direction whose pivot in the
+    /// rank-revealing QR of the projected Jacobian is below this is dropped (the authors'
+    /// pseudo-inverse threshold; units of the Jacobian). Default `0.005`.
+    pub task_rank_tolerance: f64,
+    /// A solved tick whose contact accelerations `xdd_c` exceed this on any stance pad (norm of
+    /// the linear part, m/s^2) does not hold its contacts under the believed parameters: the
+    /// tick falls back (see [`crate::FallbackReason::ContactsNotHeld`]). Default `2`.
+    pub max_contact_acceleration: f64,
+}
+
+impl Default for WbcSettings {
+    fn default() -> Self {
+        Self {
+            weights: QpWeights::default(),
+            kp: 20.0,
+            kd: 3.0,
+            torque_limit: 5.0,
+            pad_half_size: [0.02, 0.02],
+            max_normal_force: 250.0,
+            max_normal_force_released: 1.0,
+            friction: FrictionModel::Pyramid,
+            adaptation: AdaptationRule::Paper,
+            task_rank_tolerance: 0.005,
+            max_contact_acceleration: 2.0,
+        }
+    }
+}
+
+impl WbcSettings {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] naming the first bad field.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        let w = &self.weights;
+        for (name, v) in [
+            ("weights.qddot", w.qddot),
+            ("weights.xddot", w.xddot),
+            ("weights.xddot_normal_released", w.xddot_normal_released),
+            ("weights.rf_tangential", w.rf_tangential),
+            ("weights.rf_moment", w.rf_moment),
+            ("weights.rf_normal", w.rf_normal),
+            ("weights.rf_normal_released", w.rf_normal_released),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: name.into(),
+                    value: v,
+                    reason: "QP weights must be finite and > 0",
+                });
+            }
+        }
+        check_at_least("kp", self.kp, 0.0, "gain must be finite and >= 0")?;
+        check_at_least("kd", self.kd, 0.0, "gain must be finite and >= 0")?;
+        for (name, v) in [
+            ("torque_limit", self.torque_limit),
+            ("pad_half_size[0]", self.pad_half_size[0]),
+            ("pad_half_size[1]", self.pad_half_size[1]),
+            ("max_normal_force", self.max_normal_force),
+            ("max_normal_force_released", self.max_normal_force_released),
+            ("task_rank_tolerance", self.task_rank_tolerance),
+            ("max_contact_acceleration", self.max_contact_acceleration),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: name.into(),
+                    value: v,
+                    reason: "must be finite and > 0",
+                });
+            }
+        }
+        if let AdaptationRule::Authors { cap } = self.adaptation {
+            check_at_least("adaptation.cap", cap, 1.0, "cap must be finite and >= 1")?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,728 @@
+//! The composed controller: kinematic hierarchy (eqs. 2-3), then the reduced dynamic QP
+//! (eq. 4) with the phase blends and the slip-adapted weights (eq. 25), one call per tick.
+
+// Monogram names (`R_WB`, `X_WF`, `p_WG`), docs/conventions.md.
+#![allow(non_snake_case)]
+
+use climb_core::qp::{QpConstraint, QpProblem, QpStatus};
+use climb_core::spatial::log3;
+use magneto_model::{
+    Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias, crba, forward_kinematics_acceleration,
+    frame_acceleration, frame_jacobian, integrate, jacobian_center_of_mass, nonlinear_effects,
+};
+use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
+
+use crate::contact::{FootContact, FootWeights, foot_weights};
+use crate::dynamics::{DynFailure, DynamicLevel, PadData};
+use crate::error::{WbcError, check_slice};
+use crate::hierarchy::{TaskHierarchy, TaskOutcome};
+use crate::settings::{FrictionModel, WbcSettings};
+use crate::swing::SwingReference;
+
+/// The CoM reference of one tick (world frame `W`): the planner's trajectory at `t`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CoMReference {
+    /// Desired CoM position `p_WG`, m.
+    pub position: Vector3<f64>,
+    /// Desired CoM velocity, m/s.
+    pub velocity: Vector3<f64>,
+    /// Desired CoM acceleration, m/s^2.
+    pub acceleration: Vector3<f64>,
+}
+
+impl CoMReference {
+    /// A CoM held at rest at `position`.
+    #[must_use]
+    pub fn hold(position: Vector3<f64>) -> Self {
+        Self {
+            position,
+            velocity: Vector3::zeros(),
+            acceleration: Vector3::zeros(),
+        }
+    }
+}
+
+/// Everything the controller reads in one tick.
+#[derive(Debug, Clone, Copy)]
+pub struct WbcInput<'a> {
+    /// Configuration `q` (`nq`, free-flyer `[p_WB; quat_WB xyzw; joints]`).
+    pub q: &'a DVector<f64>,
+    /// Velocity `v` (`nv`, base twist in `B`, then joint rates).
+    pub v: &'a DVector<f64>,
+    /// One entry per spec foot, in spec order.
+    pub contacts: &'a [FootContact],
+    /// CoM task reference (task 2).
+    pub com: CoMReference,
+    /// Desired base orientation `R_WB` (task 3).
+    pub base_orientation: UnitQuaternion<f64>,
+    /// Swing-foot reference (task 4); its foot must not be in stance.
+    pub swing: Option<SwingReference>,
+    /// Joint posture goal of the actuated joints (task 5; spec actuated order, rad); `None`
+    /// holds the current posture.
+    pub posture: Option<&'a DVector<f64>>,
+}
+
+/// Why a tick fell back to the safe command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[non_exhaustive]
+pub enum FallbackReason {
+    /// The QP's constraints have no common point under the believed parameters.
+    Infeasible {
+        /// The constraint the dense solver could not satisfy.
+        constraint: QpConstraint,
+        /// By how much.
+        violation: f64,
+    },
+    /// The QP hit its iteration limit.
+    MaxIterations,
+    /// The solver or the passive mass block failed numerically.
+    NumericalError,
+    /// The QP's solution lets a stance pad accelerate: under the believed `mu` / `f_m` no
+    /// torque keeps every pad still (for example `mu = 0` everywhere on a slope, or a normal
+    /// force limit below what the magnets demand).
+    ContactsNotHeld {
+        /// The pad (spec foot index).
+        foot: usize,
+        /// Its linear contact acceleration, m/s^2.
+        acceleration: f64,
+    },
+}
+
+/// Outcome of a tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TickStatus {
+    /// The QP was solved and its torques are the command.
+    Solved,
+    /// The safe command: the last solved feed-forward torques (zero before the first solved
+    /// tick) with the low-level PD holding the last solved joint targets (the current joints
+    /// before the first solved tick) at zero desired velocity.
+    Fallback(FallbackReason),
+}
+
+/// Per-tick report, preallocated in [`WbcOutput`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickReport {
+    /// Solved or fallback.
+    pub status: TickStatus,
+    /// Active-set changes of the dense QP solver.
+    pub qp_iterations: usize,
+    /// Stance pads in the QP.
+    pub n_contacts: usize,
+    /// QP variables and inequality rows this tick.
+    pub qp_size: (usize, usize),
+    /// Actuated joints whose QP torque was clamped to the limit (rounding-level excess
+    /// included).
+    pub clamped: usize,
+    /// Largest residual of the passive-coordinate dynamics rows at the solution (N or N m).
+    pub dynamics_residual: f64,
+    /// Per foot: the QP reaction wrench `F_r` (foot frame, `[force N; torque N m]`); zero for
+    /// feet not in stance.
+    pub reaction: Vec<[f64; 6]>,
+    /// Per foot: the contact acceleration `xdd_c` of the solution (foot frame).
+    pub contact_acceleration: Vec<[f64; 6]>,
+    /// Per foot: the weights used (after blends and eq. 25).
+    pub weights: Vec<FootWeights>,
+    /// Per task of the hierarchy (contacts, CoM, base orientation, swing foot, posture): rank,
+    /// dropped rows and null space left; zero for tasks not pushed.
+    pub tasks: [TaskOutcome; 5],
+    /// Commanded generalized acceleration `qdd = qdd_ref + dqdd` (`nv`).
+    pub qdd: DVector<f64>,
+}
+
+/// The controller's command (actuated joints in spec order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct WbcOutput {
+    /// Feed-forward torques, N m, clamped to the torque limit.
+    pub tau_ff: DVector<f64>,
+    /// Desired joint positions for the low-level PD, rad.
+    pub q_des: DVector<f64>,
+    /// Desired joint velocities, rad/s.
+    pub qdot_des: DVector<f64>,
+    /// What happened.
+    pub report: TickReport,
+}
+
+impl WbcOutput {
+    /// The torque a joint-level PD applies on top of the feed-forward (the authors' simulator,
+    /// PAPER-NOTES 5): `tau = clamp(tau_ff + kp (q_des - q) + kd (qd_des - qd), +-limit)`, with
+    /// `q_act`, `v_act` the actuated joints' positions and rates (spec order). Returns the
+    /// number of clamped joints.
+    ///
+    /// # Panics
+    /// If a length differs from the number of actuated joints (a caller bug).
+    pub fn joint_torque(
+        &self,
+        q_act: &[f64],
+        v_act: &[f64],
+        kp: f64,
+        kd: f64,
+        limit: f64,
+        tau: &mut [f64],
+    ) -> usize {
+        let n = self.tau_ff.len();
+        assert!(q_act.len() == n && v_act.len() == n && tau.len() == n, "joint_torque sizes");
+        let mut clamped = 0;
+        for k in 0..n {
+            let t = self.tau_ff[k] + kp * (self.q_des[k] - q_act[k]) + kd * (self.qdot_des[k] - v_act[k]);
+            let c = t.clamp(-limit, limit);
+            if c != t {
+                clamped += 1;
+            }
+            tau[k] = if c.is_finite() { c } else { 0.0 };
+        }
+        clamped
+    }
+}
+
+/// The whole-body controller (see the crate documentation).
+#[derive(Debug, Clone)]
+pub struct Wbc {
+    model: Model,
+    spec: RobotSpec,
+    settings: WbcSettings,
+    data: Data,
+    nf: usize,
+    act_q: Vec<usize>,
+    act_v: Vec<usize>,
+    hierarchy: TaskHierarchy,
+    dynamic: DynamicLevel,
+    // Per-tick scratch.
+    foot_jac: Vec<Matrix6xX<f64>>,
+    foot_bias: Vec<[f64; 6]>,
+    jt: DMatrix<f64>,
+    e_pos: Vec<f64>,
+    e_vel: Vec<f64>,
+    e_acc: Vec<f64>,
+    dq: DVector<f64>,
+    q_des_full: DVector<f64>,
+    qdd_ref: DVector<f64>,
+    pads: Vec<PadData>,
+    stance_feet: Vec<usize>,
+    weights: Vec<FootWeights>,
+    last_tau: DVector<f64>,
+    last_q_des: DVector<f64>,
+    have_solution: bool,
+    last_nc: Option<usize>,
+    output: WbcOutput,
+}
+
+impl Wbc {
+    /// A controller for `model` (free-flyer root) and `spec`'s feet and actuated joints; every
+    /// buffer is allocated here.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] for bad settings; [`WbcError::InvalidSpec`] when the spec
+    /// has no feet or no actuated joints.
+    pub fn new(model: Model, spec: RobotSpec, settings: WbcSettings) -> Result<Self, WbcError> {
+        settings.validate()?;
+        if spec.feet.is_empty() {
+            return Err(WbcError::InvalidSpec {
+                reason: "the robot spec has no feet".into(),
+            });
+        }
+        if spec.actuated.is_empty() {
+            return Err(WbcError::InvalidSpec {
+                reason: "the robot spec has no actuated joints".into(),
+            });
+        }
+        if let Some(f) = spec.feet.iter().find(|f| f.frame >= model.frames.len()) {
+            return Err(WbcError::InvalidSpec {
+                reason: format!("foot `{}` names frame #{} the model lacks", f.name, f.frame),
+            });
+        }
+        let nv = model.nv;
+        let nf = spec.feet.len();
+        let act_v = spec.actuated_v_indices(&model);
+        let act_q = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect::<Vec<_>>();
+        let mut passive: Vec<usize> = (0..6).collect();
+        passive.extend(spec.passive_v_indices(&model));
+        let na = act_v.len();
+        let max_rows = (6 * nf).max(na).max(6);
+        let data = Data::new(&model);
+        let damping = model.damping.clone();
+        let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), damping, nf);
+        let output = WbcOutput {
+            tau_ff: DVector::zeros(na),
+            q_des: DVector::zeros(na),
+            qdot_des: DVector::zeros(na),
+            report: TickReport {
+                status: TickStatus::Solved,
+                qp_iterations: 0,
+                n_contacts: 0,
+                qp_size: (0, 0),
+                clamped: 0,
+                dynamics_residual: 0.0,
+                reaction: vec![[0.0; 6]; nf],
+                contact_acceleration: vec![[0.0; 6]; nf],
+                weights: vec![FootWeights::default(); nf],
+                tasks: [TaskOutcome::default(); 5],
+                qdd: DVector::zeros(nv),
+            },
+        };
+        Ok(Self {
+            hierarchy: TaskHierarchy::new(nv, max_rows, settings.task_rank_tolerance),
+            foot_jac: vec![Matrix6xX::zeros(nv); nf],
+            foot_bias: vec![[0.0; 6]; nf],
+            jt: DMatrix::zeros(max_rows, nv),
+            e_pos: vec![0.0; max_rows],
+            e_vel: vec![0.0; max_rows],
+            e_acc: vec![0.0; max_rows],
+            dq: DVector::zeros(nv),
+            q_des_full: DVector::zeros(model.nq),
+            qdd_ref: DVector::zeros(nv),
+            pads: Vec::with_capacity(nf),
+            stance_feet: Vec::with_capacity(nf),
+            weights: vec![FootWeights::default(); nf],
+            last_tau: DVector::zeros(na),
+            last_q_des: DVector::zeros(na),
+            have_solution: false,
+            last_nc: None,
+            output,
+            data,
+            nf,
+            act_q,
+            act_v,
+            dynamic,
+            model,
+            spec,
+            settings,
+        })
+    }
+
+    /// The model.
+    #[must_use]
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The robot spec.
+    #[must_use]
+    pub fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &WbcSettings {
+        &self.settings
+    }
+
+    /// Replaces the settings (weights, gains, adaptation rule...) at run time.
+    ///
+    /// # Errors
+    /// As [`WbcSettings::validate`]; a changed rank tolerance takes effect at once.
+    pub fn set_settings(&mut self, settings: WbcSettings) -> Result<(), WbcError> {
+        settings.validate()?;
+        if settings.task_rank_tolerance != self.settings.task_rank_tolerance {
+            let nv = self.model.nv;
+            let rows = self.jt.nrows();
+            self.hierarchy = TaskHierarchy::new(nv, rows, settings.task_rank_tolerance);
+        }
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Foot index by name.
+    ///
+    /// # Errors
+    /// [`WbcError::UnknownFoot`].
+    pub fn foot_index(&self, name: &str) -> Result<usize, WbcError> {
+        self.spec
+            .feet
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| WbcError::UnknownFoot { name: name.into() })
+    }
+
+    /// Number of feet.
+    #[must_use]
+    pub fn n_feet(&self) -> usize {
+        self.nf
+    }
+
+    /// The output of the last tick.
+    #[must_use]
+    pub fn output(&self) -> &WbcOutput {
+        &self.output
+    }
+
+    /// The reduced QP of the last tick with `n_c` stance pads and its solution `y =
+    /// [dqdd_A; F_r]` (for cross-checks against another solver).
+    #[must_use]
+    pub fn last_qp(&self, n_c: usize) -> Option<(&QpProblem, &DVector<f64>)> {
+        self.dynamic
+            .spaces
+            .get(n_c)
+            .map(|s| (&s.problem, &s.y))
+    }
+
+    /// Number of stance pads of the last tick.
+    #[must_use]
+    pub fn last_contact_count(&self) -> Option<usize> {
+        self.last_nc
+    }
+
+    /// Forgets the last solved command (the fallback then starts from zero torques) and the
+    /// QP warm starts.
+    pub fn reset(&mut self) {
+        self.have_solution = false;
+        self.last_tau.fill(0.0);
+        for s in &mut self.dynamic.spaces {
+            s.solver.reset();
+        }
+    }
+
+    fn validate_input(&self, input: &WbcInput<'_>) -> Result<(), WbcError> {
+        let m = &self.model;
+        check_slice("q", input.q.as_slice(), m.nq)?;
+        check_slice("v", input.v.as_slice(), m.nv)?;
+        if input.contacts.len() != self.nf {
+            return Err(WbcError::DimensionMismatch {
+                what: "contacts (one per foot)",
+                expected: self.nf,
+                got: input.contacts.len(),
+            });
+        }
+        for (k, c) in input.contacts.iter().enumerate() {
+            c.validate(k)?;
+        }
+        let c = &input.com;
+        for (what, v) in [
+            ("com.position", &c.position),
+            ("com.velocity", &c.velocity),
+            ("com.acceleration", &c.acceleration),
+        ] {
+            check_slice(what, v.as_slice(), 3)?;
+        }
+        let bq = input.base_orientation.coords;
+        check_slice("base_orientation", bq.as_slice(), 4)?;
+        if let Some(s) = &input.swing {
+            if s.foot >= self.nf {
+                return Err(WbcError::UnknownFoot {
+                    name: format!("#{}", s.foot),
+                });
+            }
+            if input.contacts[s.foot].stance {
+                return Err(WbcError::InvalidParameter {
+                    name: format!("swing.foot (#{})", s.foot),
+                    value: s.foot as f64,
+                    reason: "the swing foot must not be in stance",
+                });
+            }
+            if !s.pose.is_finite() {
+                return Err(WbcError::NonFinite {
+                    what: "swing.pose",
+                    index: 0,
+                });
+            }
+            for (what, v) in [
+                ("swing.linear_velocity", &s.linear_velocity),
+                ("swing.angular_velocity", &s.angular_velocity),
+                ("swing.linear_acceleration", &s.linear_acceleration),
+                ("swing.angular_acceleration", &s.angular_acceleration),
+            ] {
+                check_slice(what, v.as_slice(), 3)?;
+            }
+        }
+        if let Some(p) = input.posture {
+            check_slice("posture", p.as_slice(), self.act_v.len())?;
+        }
+        Ok(())
+    }
+
+    /// One controller tick (section 2.2): the kinematic hierarchy (contacts, CoM, base
+    /// orientation, swing foot, posture), `qdd_ref = qdd_des + kp (q_des - q) + kd (qd_des -
+    /// qd)` on the actuated joints, the weights of eq. 25, and the reduced QP of eq. 4. A QP
+    /// without usable solution gives the documented fallback ([`TickStatus::Fallback`]), never
+    /// an error and never NaN.
+    ///
+    /// Allocation-free with [`FrictionModel::Pyramid`].
+    ///
+    /// # Errors
+    /// Bad input only: [`WbcError::DimensionMismatch`], [`WbcError::NonFinite`],
+    /// [`WbcError::InvalidParameter`] (a contact value out of range, a stance swing foot),
+    /// [`WbcError::UnknownFoot`], [`WbcError::Model`].
+    pub fn compute(&mut self, input: &WbcInput<'_>) -> Result<&WbcOutput, WbcError> {
+        self.validate_input(input)?;
+        let (q, v) = (input.q, input.v);
+        let nv = self.model.nv;
+        let na = self.act_v.len();
+        let st = self.settings;
+        // --- Kinematics: bias accelerations (qdd = 0), foot Jacobians and biases.
+        self.qdd_ref.fill(0.0);
+        forward_kinematics_acceleration(&self.model, &mut self.data, q, v, &self.qdd_ref)?;
+        self.stance_feet.clear();
+        for k in 0..self.nf {
+            let frame = self.spec.feet[k].frame;
+            let stance = input.contacts[k].stance;
+            let swing = input.swing.is_some_and(|s| s.foot == k);
+            if stance {
+                self.stance_feet.push(k);
+                frame_jacobian(&self.model, &self.data, frame, ReferenceFrame::Local, &mut self.foot_jac[k])?;
+                let a = frame_acceleration(&self.model, &self.data, frame, ReferenceFrame::Local);
+                self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
+            } else if swing {
+                frame_jacobian(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut self.foot_jac[k],
+                )?;
+                let a = frame_acceleration(&self.model, &self.data, frame, ReferenceFrame::LocalWorldAligned);
+                self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
+            }
+        }
+        let X_WB = self.data.oMi[0];
+        let swing_pose = input.swing.map(|s| self.data.oMf[self.spec.feet[s.foot].frame]);
+        jacobian_center_of_mass(&self.model, &mut self.data, q)?;
+        let p_WG = self.data.com;
+        let com_bias = centroidal_map_bias(&self.model, &mut self.data, q, v)?.linear / self.data.mass;
+        // --- Kinematic level.
+        let h = &mut self.hierarchy;
+        h.reset();
+        let mut tasks = [TaskOutcome::default(); 5];
+        // 1. Contacts rigid (6-D per stance pad, foot frames): e = 0, xd = 0, xdd = 0.
+        let nc = self.stance_feet.len();
+        for (i, &k) in self.stance_feet.iter().enumerate() {
+            for r in 0..6 {
+                for c in 0..nv {
+                    self.jt[(6 * i + r, c)] = self.foot_jac[k][(r, c)];
+                }
+                self.e_pos[6 * i + r] = 0.0;
+                self.e_vel[6 * i + r] = 0.0;
+                self.e_acc[6 * i + r] = -self.foot_bias[k][r];
+            }
+        }
+        let m6 = 6 * nc;
+        tasks[0] = h.push(&self.jt, 0, m6, &self.e_pos[..m6], &self.e_vel[..m6], &self.e_acc[..m6]);
+        // 2. CoM (world).
+        for r in 0..3 {
+            for c in 0..nv {
+                self.jt[(r, c)] = self.data.Jcom[(r, c)];
+            }
+            self.e_pos[r] = input.com.position[r] - p_WG[r];
+            self.e_vel[r] = input.com.velocity[r];
+            self.e_acc[r] = input.com.acceleration[r] - com_bias[r];
+        }
+        tasks[1] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
+        // 3. Base orientation (world axes): omega_W = R_WB omega_B.
+        let R_WB = X_WB.rotation;
+        let e_ori = log3(&(input.base_orientation.to_rotation_matrix().into_inner() * R_WB.transpose()));
+        for r in 0..3 {
+            for c in 0..nv {
+                self.jt[(r, c)] = 0.0;
+            }
+            for c in 0..3 {
+                self.jt[(r, 3 + c)] = R_WB[(r, c)];
+            }
+            self.e_pos[r] = e_ori[r];
+            self.e_vel[r] = 0.0;
+            self.e_acc[r] = 0.0;
+        }
+        tasks[2] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
+        // 4. Swing foot: position and orientation (world axes at the pad centre).
+        if let (Some(s), Some(X_WF)) = (&input.swing, swing_pose) {
+            let k = s.foot;
+            let e_p = s.pose.translation - X_WF.translation;
+            let e_r = log3(&(s.pose.rotation * X_WF.rotation.transpose()));
+            for r in 0..6 {
+                for c in 0..nv {
+                    self.jt[(r, c)] = self.foot_jac[k][(r, c)];
+                }
+                let (e, vd, ad) = if r < 3 {
+                    (e_p[r], s.linear_velocity[r], s.linear_acceleration[r])
+                } else {
+                    (e_r[r - 3], s.angular_velocity[r - 3], s.angular_acceleration[r - 3])
+                };
+                self.e_pos[r] = e;
+                self.e_vel[r] = vd;
+                self.e_acc[r] = ad - self.foot_bias[k][r];
+            }
+            tasks[3] = h.push(&self.jt, 0, 6, &self.e_pos[..6], &self.e_vel[..6], &self.e_acc[..6]);
+        }
+        // 5. Joint posture of the actuated joints.
+        for (i, (&iv, &iq)) in self.act_v.iter().zip(&self.act_q).enumerate() {
+            for c in 0..nv {
+                self.jt[(i, c)] = 0.0;
+            }
+            self.jt[(i, iv)] = 1.0;
+            self.e_pos[i] = input.posture.map_or(0.0, |p| p[i] - q[iq]);
+            self.e_vel[i] = 0.0;
+            self.e_acc[i] = 0.0;
+        }
+        tasks[4] = h.push(&self.jt, 0, na, &self.e_pos[..na], &self.e_vel[..na], &self.e_acc[..na]);
+        // q_des = q (+) dq; qdd_ref = qdd_des + feedback on the actuated joints.
+        self.dq.as_mut_slice().copy_from_slice(h.dq());
+        integrate(&self.model, q, &self.dq, &mut self.q_des_full)?;
+        self.qdd_ref.as_mut_slice().copy_from_slice(h.qdd());
+        for &iv in &self.act_v {
+            self.qdd_ref[iv] += st.kp * self.dq[iv] + st.kd * (h.qd()[iv] - v[iv]);
+        }
+        // --- Dynamics.
+        crba(&self.model, &mut self.data, q)?;
+        let nle = nonlinear_effects(&self.model, &mut self.data, q, v)?;
+        for i in 0..nv {
+            self.dynamic.b[i] = nle[i] + self.dynamic.damping[i] * v[i];
+            self.dynamic.wq[i] = st.weights.qddot;
+        }
+        foot_weights(&st.weights, st.adaptation, input.contacts, &mut self.weights);
+        self.pads.clear();
+        {
+            let sp = &mut self.dynamic.spaces[nc];
+            for (i, &k) in self.stance_feet.iter().enumerate() {
+                let c = &input.contacts[k];
+                self.pads.push(PadData {
+                    mu: c.mu,
+                    pull: c.pull(),
+                    max_normal: c.max_normal_force(&st),
+                    weights: self.weights[k],
+                });
+                for r in 0..6 {
+                    for col in 0..nv {
+                        sp.jc[(6 * i + r, col)] = self.foot_jac[k][(r, col)];
+                    }
+                    sp.jdv[6 * i + r] = self.foot_bias[k][r];
+                }
+            }
+        }
+        let result = match st.friction {
+            FrictionModel::Pyramid => self.dynamic.solve(
+                &self.data.M,
+                &self.qdd_ref,
+                &self.pads,
+                st.pad_half_size,
+                st.torque_limit,
+            ),
+            FrictionModel::SecondOrderCone => crate::cone_qp::solve_cone(
+                &mut self.dynamic,
+                &self.data.M,
+                &self.qdd_ref,
+                &self.pads,
+                st.pad_half_size,
+                st.torque_limit,
+            ),
+        };
+        self.last_nc = Some(nc);
+        // --- Outputs.
+        let out = &mut self.output;
+        let rep = &mut out.report;
+        rep.tasks = tasks;
+        rep.n_contacts = nc;
+        let sp = &self.dynamic.spaces[nc];
+        rep.qp_size = (sp.ny, sp.problem.n_in());
+        rep.weights.copy_from_slice(&self.weights);
+        for k in 0..self.nf {
+            rep.reaction[k] = [0.0; 6];
+            rep.contact_acceleration[k] = [0.0; 6];
+        }
+        let mut status = match result {
+            Ok(it) => {
+                rep.qp_iterations = it;
+                TickStatus::Solved
+            }
+            Err(DynFailure::Singular) => TickStatus::Fallback(FallbackReason::NumericalError),
+            Err(DynFailure::Qp(QpStatus::Infeasible { constraint, violation })) => {
+                TickStatus::Fallback(FallbackReason::Infeasible { constraint, violation })
+            }
+            Err(DynFailure::Qp(QpStatus::MaxIterations)) => TickStatus::Fallback(FallbackReason::MaxIterations),
+            Err(DynFailure::Qp(_)) => TickStatus::Fallback(FallbackReason::NumericalError),
+        };
+        if status == TickStatus::Solved {
+            let y = &sp.y;
+            if y.iter().any(|x| !x.is_finite()) {
+                status = TickStatus::Fallback(FallbackReason::NumericalError);
+            }
+        }
+        if status == TickStatus::Solved {
+            let y = &sp.y;
+            let ny = sp.ny;
+            let np = self.dynamic.np;
+            // dqdd, qdd.
+            for (ii, &i) in self.dynamic.passive.iter().enumerate() {
+                let mut s = sp.rhs[(ii, ny)];
+                for j in 0..ny {
+                    s += sp.rhs[(ii, j)] * y[j];
+                }
+                rep.qdd[i] = self.qdd_ref[i] + s;
+            }
+            for (jj, &j) in self.act_v.iter().enumerate() {
+                rep.qdd[j] = self.qdd_ref[j] + y[jj];
+            }
+            let _ = np;
+            // Reactions and contact accelerations.
+            for (i, &k) in self.stance_feet.iter().enumerate() {
+                for r in 0..6 {
+                    rep.reaction[k][r] = y[na + 6 * i + r];
+                    let mut a = sp.k0[6 * i + r];
+                    for j in 0..ny {
+                        a += sp.k[(6 * i + r, j)] * y[j];
+                    }
+                    rep.contact_acceleration[k][r] = a;
+                }
+            }
+            // Passive dynamics residual M_P. qdd + b_P - J_cP^T F_r.
+            let m = &self.data.M;
+            let mut res: f64 = 0.0;
+            for &i in &self.dynamic.passive {
+                let mut s = self.dynamic.b[i];
+                for k in 0..nv {
+                    s += m[(i, k)] * rep.qdd[k];
+                }
+                for c in 0..6 * nc {
+                    s -= sp.jc[(c, i)] * y[na + c];
+                }
+                res = res.max(s.abs());
+            }
+            rep.dynamics_residual = res;
+            // Contacts held?
+            for &k in &self.stance_feet {
+                let a = rep.contact_acceleration[k];
+                let lin = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+                if !(lin <= st.max_contact_acceleration) {
+                    status = TickStatus::Fallback(FallbackReason::ContactsNotHeld {
+                        foot: k,
+                        acceleration: lin,
+                    });
+                    break;
+                }
+            }
+        }
+        rep.status = status;
+        if status == TickStatus::Solved {
+            let mut clamped = 0;
+            for aa in 0..na {
+                let mut t = sp.tau0[aa];
+                for j in 0..sp.ny {
+                    t += sp.g[(aa, j)] * sp.y[j];
+                }
+                let c = t.clamp(-st.torque_limit, st.torque_limit);
+                if c != t {
+                    clamped += 1;
+                }
+                out.tau_ff[aa] = c;
+                out.q_des[aa] = self.q_des_full[self.act_q[aa]];
+                out.qdot_des[aa] = self.hierarchy.qd()[self.act_v[aa]];
+            }
+            rep.clamped = clamped;
+            self.last_tau.copy_from(&out.tau_ff);
+            self.last_q_des.copy_from(&out.q_des);
+            self.have_solution = true;
+        } else {
+            rep.clamped = 0;
+            rep.qp_iterations = 0;
+            rep.dynamics_residual = 0.0;
+            rep.qdd.fill(0.0);
+            out.tau_ff.copy_from(&self.last_tau);
+            for aa in 0..na {
+                out.q_des[aa] = if self.have_solution {
+                    self.last_q_des[aa]
+                } else {
+                    q[self.act_q[aa]]
+                };
+                out.qdot_des[aa] = 0.0;
+            }
+        }
+        Ok(&self.output)
+    }
+}
