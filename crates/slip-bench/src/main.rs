@@ -4,7 +4,8 @@
 //! - `status`: what the bench can run today, crate by crate;
 //! - `model`: inspect a URDF model and dump reference quantities as JSON;
 //! - `plan`: solve one climbing step with the centroidal planner;
-//! - `steps`: write the paper's step problems from the simulator's settled state.
+//! - `steps`: write the paper's step problems from the simulator's settled state;
+//! - `table3`: the paper's Table 3 (planner computation time) and Figure 5.
 #![warn(missing_docs)]
 
 use clap::{Parser, Subcommand};
@@ -30,6 +31,9 @@ enum Command {
     /// Write the paper's step problems (section 6.1) from the state the robot settles into in
     /// the simulator.
     Steps(cmd::steps::StepsArgs),
+    /// Time the planner against the direct-transcription baseline on the paper's eight steps
+    /// (Table 3) and draw Figure 5.
+    Table3(cmd::table3::Table3Args),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -39,5 +43,6 @@ fn main() -> anyhow::Result<()> {
         Command::Model(args) => cmd::model::run(&args),
         Command::Plan(args) => cmd::plan::run(&args),
         Command::Steps(args) => cmd::steps::run(&args),
+        Command::Table3(args) => cmd::table3::run(&args),
     }
 }

@@ -4,3 +4,4 @@ pub mod model;
 pub mod plan;
 pub mod status;
 pub mod steps;
+pub mod table3;
