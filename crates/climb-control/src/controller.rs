@@ -1,0 +1,1011 @@
+//! The climbing controller: one [`ClimbController::tick`] per control period, from
+//! [`SensorReadings`] to [`Commands`].
+//!
+//! # The tick (issue 12, "The loop")
+//!
+//! 1. Validate the readings; forward kinematics and CoM of the measured `q`, `v`.
+//! 2. First tick only (the **first-tick rule**): latch the start configuration (the posture
+//!    reference of every goal IK), the base orientation and each foot's contact frame (its foot
+//!    frame: the pads are seated); command every magnet on, hold the measured joint angles and
+//!    the measured CoM. The run then waits [`ClimbSettings::initial_hold`] seconds before the
+//!    first step, so that the estimator's velocity filters (30 Hz) have data and the robot is
+//!    at rest when the first plan reads its state.
+//! 3. Estimator ([`contact_estimator`]) on every foot: slip detection, `alpha_s`, the
+//!    Kalman-like estimate and its acceptance; the steady-slide rule ([`crate::mode`]).
+//! 4. Planner: at the first tick of a step's full support, the goal configuration
+//!    ([`crate::goal`]), then the step plan ([`centroidal_planner::Planner::plan`], eq. 15).
+//!    When an accepted estimate requests it (modes `estimation`, `both`): re-plan with
+//!    eq. 15 in the planner's pre-swing (`T1` = full support) or eqs. 22-24 in its swing
+//!    (`T2` = pre-swing transition + swing), from the current CoM reference; none in the
+//!    post-swing transition (Table 2, PAPER-NOTES 2.9).
+//! 5. Body ([`crate::body`]): the phase's contact set, magnet switches and blends, the CoM and
+//!    swing references; the backend's torques through the low-level PD.
+//!
+//! Nothing in the tick allocates (`tests/allocation.rs`), including the ticks that plan.
+
+use std::collections::BTreeMap;
+
+use centroidal_planner::{
+    FootContact, PhaseDurations, PlanStatus, Planner, PlannerSettings, StepProblem,
+};
+use climb_core::spatial::Se3;
+use climb_core::spline::HermitePiece3;
+use contact_estimator::{
+    ContactEstimator, ContactMode, ContactParameters, Decision, EstimationStatus,
+    EstimatorSettings, KalmanStatus, SlipEvent,
+};
+use magneto_model::{
+    Data, Model, RobotSpec, center_of_mass, center_of_mass_velocity, forward_kinematics,
+    forward_kinematics_velocity,
+};
+use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
+
+use crate::body::{BodyBackend, BodyOutput, BodyRequest, FootWeights, SwingReference, low_level_pd};
+use crate::error::ControlError;
+use crate::goal::{GoalIk, GoalSettings, GoalStatus};
+use crate::mode::{ControllerMode, MuOnlyState, SteadySlide, mu_with_believed_adhesion};
+use crate::script::{MotionScript, StepPhase, known_feet};
+use crate::sensing::{PadMeasurement, PadSensing, SensorReadings};
+
+/// Settings of the climbing controller. Validated by [`ClimbController::new`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClimbSettings {
+    /// Adaptation mode. Default [`ControllerMode::Both`].
+    pub mode: ControllerMode,
+    /// The motion script. Default [`MotionScript::slope`].
+    pub script: MotionScript,
+    /// Number of steps to climb; afterwards the controller holds. Default 8.
+    pub steps: usize,
+    /// Contact parameters the controller assumes for every foot not in `assumed_feet`.
+    /// Default `mu = 0.5`, `f_m = 50 N` (section 6.4).
+    pub assumed: ContactParameters,
+    /// Per-foot assumed parameters by foot name.
+    pub assumed_feet: BTreeMap<String, ContactParameters>,
+    /// Estimator settings (the prior is replaced by the assumed parameters). Default
+    /// [`EstimatorSettings::default`].
+    pub estimator: EstimatorSettings,
+    /// Planner settings. Default [`PlannerSettings::default`] (the paper's method).
+    pub planner: PlannerSettings,
+    /// What to do with an unobservable steady slide. Default [`SteadySlide::MuOnly`].
+    pub steady_slide: SteadySlide,
+    /// Time between the first tick and the start of the first step, s (`>= 0`). Default 0.3.
+    pub initial_hold: f64,
+    /// Goal IK settings.
+    pub goal: GoalSettings,
+    /// The body backend. Default [`BodyBackend::JointPdHold`].
+    pub backend: BodyBackend,
+    /// Low-level joint PD gain, N m/rad. Default 20 (PAPER-NOTES 1).
+    pub kp: f64,
+    /// Low-level joint PD damping, N m s/rad. Default 3.
+    pub kd: f64,
+    /// Actuator torque limit, N m. Default 5.
+    pub torque_limit: f64,
+    /// Maximum normal reaction of a foot in contact, N. Default 250 (PAPER-NOTES 4.3).
+    pub max_normal_force: f64,
+    /// Maximum normal reaction of a lifted foot, N. Default 1.
+    pub lifted_normal_force: f64,
+    /// Depth below the surface of the swing target along the normal, m (the authors land 1 cm
+    /// "into" the panel so that the pad presses on it; PAPER-NOTES 2.10). Default 0.01.
+    pub touchdown_depth: f64,
+}
+
+impl Default for ClimbSettings {
+    fn default() -> Self {
+        Self {
+            mode: ControllerMode::Both,
+            script: MotionScript::slope(),
+            steps: 8,
+            assumed: ContactParameters { mu: 0.5, f_m: 50.0 },
+            assumed_feet: BTreeMap::new(),
+            estimator: EstimatorSettings::default(),
+            planner: PlannerSettings::default(),
+            steady_slide: SteadySlide::MuOnly,
+            initial_hold: 0.3,
+            goal: GoalSettings::default(),
+            backend: BodyBackend::JointPdHold,
+            kp: 20.0,
+            kd: 3.0,
+            torque_limit: 5.0,
+            max_normal_force: 250.0,
+            lifted_normal_force: 1.0,
+            touchdown_depth: 0.01,
+        }
+    }
+}
+
+/// What the controller commands each tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Commands {
+    /// Torques of the actuated joints in the spec's actuated order, N m (clamped to the
+    /// torque limit).
+    pub tau: DVector<f64>,
+    /// Magnet switch per foot (spec order).
+    pub magnet_on: Vec<bool>,
+}
+
+impl Commands {
+    /// Zero torques and magnets on, sized for `spec`.
+    #[must_use]
+    pub fn new(spec: &RobotSpec) -> Self {
+        Self {
+            tau: DVector::zeros(spec.actuated.len()),
+            magnet_on: vec![true; spec.feet.len()],
+        }
+    }
+}
+
+/// Where the run is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Before the first step (the first-tick rule's hold).
+    Settling,
+    /// Climbing: a step is under way.
+    Stepping,
+    /// Every scripted step is done; holding.
+    Done,
+}
+
+/// A re-plan made this tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Replan {
+    /// Eq. 15 with the pre-swing piece from the current reference.
+    PreSwing(PlanStatus),
+    /// Eqs. 22-24.
+    Swing(PlanStatus),
+    /// The re-plan failed with an error; the nominal plan with the new parameters was restored.
+    Failed,
+}
+
+/// One foot's part of the tick report.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootReport {
+    /// The estimator's measurement (pad velocity and force in `C`).
+    pub measurement: PadMeasurement,
+    /// The contact mode given to the estimator.
+    pub mode: ContactMode,
+    /// Filtered pad speed, m/s.
+    pub speed: f64,
+    /// Slippage rate `alpha_s` (section 5.1).
+    pub alpha_s: f64,
+    /// Whether the estimator's slip detector reports a slip.
+    pub slipping: bool,
+    /// The Kalman-like estimate `(mu, f_m)` this tick.
+    pub kalman: ContactParameters,
+    /// Whether the Kalman-like estimate was updated this tick.
+    pub kalman_updated: bool,
+    /// Whether the Kalman-like estimate has ever been updated.
+    pub ever_estimated: bool,
+    /// The least-squares fit of the window (eq. 19), when it ran and the window was regular.
+    pub least_squares: Option<ContactParameters>,
+    /// The steady-slide `mu` estimate with the believed `f_m`, when it ran.
+    pub mu_only: Option<f64>,
+    /// The parameters the controller believes (and gives the planner and the body).
+    pub believed: ContactParameters,
+    /// Whether an estimate was accepted this tick.
+    pub accepted: bool,
+    /// The body backend's adapted weights for this foot, if it has any.
+    pub weights: Option<FootWeights>,
+    /// Whether the foot is in the contact set.
+    pub stance: bool,
+    /// The commanded magnet state.
+    pub magnet_on: bool,
+}
+
+/// What the controller did in the last tick (filled in place).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickReport {
+    /// Time of the readings, s.
+    pub time: f64,
+    /// Stage of the run.
+    pub stage: Stage,
+    /// Index of the current (or last) step, from 0.
+    pub step: Option<usize>,
+    /// Phase of the current step.
+    pub phase: Option<StepPhase>,
+    /// The moving foot of the current step (spec index).
+    pub moving_foot: Option<usize>,
+    /// Whether this tick planned a new step.
+    pub planned: bool,
+    /// Status of the current plan (`None` before the first plan or when the planner failed).
+    pub plan_status: Option<PlanStatus>,
+    /// A re-plan made this tick.
+    pub replan: Option<Replan>,
+    /// Re-plans since the start.
+    pub replans: usize,
+    /// The current step's goal IK outcome.
+    pub goal: Option<GoalStatus>,
+    /// CoM reference position, velocity, acceleration (`W`).
+    pub com_reference: [Vector3<f64>; 3],
+    /// Measured CoM (from the model and the readings), m, `W`.
+    pub com: Vector3<f64>,
+    /// Measured CoM velocity, m/s, `W`.
+    pub com_velocity: Vector3<f64>,
+    /// The current step's CoM goal `p_b`, m, `W`.
+    pub com_goal: Vector3<f64>,
+    /// The current step's goal base position (from the goal configuration), m, `W`.
+    pub base_goal: Vector3<f64>,
+    /// The swing foot's reference (swing phase only).
+    pub swing: Option<SwingReference>,
+    /// Per foot (spec order).
+    pub feet: Vec<FootReport>,
+    /// Number of actuated joints whose torque was clamped.
+    pub torque_clamped: usize,
+    /// Whether the body backend fell back to a safe command.
+    pub fallback: bool,
+}
+
+/// State of the current step.
+#[derive(Debug, Clone)]
+struct StepState {
+    index: usize,
+    moving: usize,
+    t_start: f64,
+    plan_valid: bool,
+    goal: GoalStatus,
+    com_goal: Vector3<f64>,
+    base_goal: Vector3<f64>,
+    swing: [HermitePiece3; 2],
+    swing_rotation: Matrix3<f64>,
+    /// Actuated joints held during full support and pre-swing.
+    q_hold: DVector<f64>,
+    /// Actuated joints with the moving leg at the lifted mid point.
+    q_mid: DVector<f64>,
+    /// Actuated joints with the moving leg at the target.
+    q_land: DVector<f64>,
+    /// Actuated joints of the goal configuration.
+    q_goal: DVector<f64>,
+}
+
+/// The climbing controller (see the [module docs](self)).
+#[derive(Debug, Clone)]
+pub struct ClimbController {
+    model: Model,
+    spec: RobotSpec,
+    settings: ClimbSettings,
+    sequence: Vec<usize>,
+    act_q: Vec<usize>,
+    act_v: Vec<usize>,
+    /// `leg[a]`: the foot whose leg actuated joint `a` moves.
+    leg: Vec<Option<usize>>,
+    frames: Vec<usize>,
+    data: Data,
+    data_goal: Data,
+    sensing: PadSensing,
+    estimator: ContactEstimator,
+    /// Estimator foot index of each spec foot.
+    est_ids: Vec<usize>,
+    planner: Planner,
+    problem: StepProblem,
+    ik: GoalIk,
+    targets: Vec<Se3>,
+    poses: Vec<Se3>,
+    // run state
+    started: bool,
+    t0: f64,
+    q_start: DVector<f64>,
+    R_WB0: Matrix3<f64>,
+    com_hold: Vector3<f64>,
+    R_WC: Vec<Matrix3<f64>>,
+    believed: Vec<ContactParameters>,
+    mu_only: Vec<MuOnlyState>,
+    step: StepState,
+    request: BodyRequest,
+    body: BodyOutput,
+    report: TickReport,
+}
+
+/// `1/2 (1 - cos(pi s))` for `s` clamped to `[0, 1]`: the authors' blend (PAPER-NOTES 4.5).
+#[must_use]
+pub fn cosine_blend(s: f64) -> f64 {
+    0.5 * (1.0 - (std::f64::consts::PI * s.clamp(0.0, 1.0)).cos())
+}
+
+impl ClimbController {
+    /// A controller for `model` and `spec` (feet, actuated joints) with validated settings.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidSetting`] naming the setting, [`ControlError::UnknownFoot`] for
+    /// a script or assumed-parameter foot the robot lacks, estimator and planner setting
+    /// errors.
+    #[allow(non_snake_case)]
+    pub fn new(model: Model, spec: RobotSpec, settings: ClimbSettings) -> Result<Self, ControlError> {
+        let sequence = settings.script.validate(&spec)?;
+        if spec.feet.len() < 3 {
+            return Err(ControlError::invalid(
+                "spec.feet",
+                spec.feet.len() as f64,
+                "climbing needs at least three feet",
+            ));
+        }
+        for (name, v, lo) in [
+            ("settings.initial_hold", settings.initial_hold, 0.0),
+            ("settings.kp", settings.kp, 0.0),
+            ("settings.kd", settings.kd, 0.0),
+            ("settings.touchdown_depth", settings.touchdown_depth, 0.0),
+        ] {
+            if !(v.is_finite() && v >= lo) {
+                return Err(ControlError::invalid(name, v, "must be finite and >= 0"));
+            }
+        }
+        for (name, v) in [
+            ("settings.torque_limit", settings.torque_limit),
+            ("settings.max_normal_force", settings.max_normal_force),
+            ("settings.lifted_normal_force", settings.lifted_normal_force),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ControlError::invalid(name, v, "must be finite and > 0"));
+            }
+        }
+        let check = |name: String, p: ContactParameters| -> Result<(), ControlError> {
+            if !(p.mu.is_finite() && p.mu > 0.0) {
+                return Err(ControlError::invalid(format!("{name}.mu"), p.mu, "must be finite and > 0"));
+            }
+            if !(p.f_m.is_finite() && p.f_m >= 0.0) {
+                return Err(ControlError::invalid(format!("{name}.f_m"), p.f_m, "must be finite and >= 0 N"));
+            }
+            Ok(())
+        };
+        check("settings.assumed".into(), settings.assumed)?;
+        for (name, p) in &settings.assumed_feet {
+            if spec.foot(name).is_err() {
+                return Err(ControlError::UnknownFoot {
+                    name: name.clone(),
+                    context: "settings.assumed_feet".into(),
+                    known: known_feet(&spec),
+                });
+            }
+            check(format!("settings.assumed_feet.{name}"), *p)?;
+        }
+        let believed: Vec<ContactParameters> = spec
+            .feet
+            .iter()
+            .map(|f| settings.assumed_feet.get(&f.name).copied().unwrap_or(settings.assumed))
+            .collect();
+        let mut est_settings = settings.estimator;
+        est_settings.prior = settings.assumed;
+        let names: Vec<&str> = spec.feet.iter().map(|f| f.name.as_str()).collect();
+        let mut estimator = ContactEstimator::try_new(est_settings, &names)?;
+        let est_ids = names
+            .iter()
+            .map(|n| estimator.foot_id(n))
+            .collect::<Result<Vec<_>, _>>()?;
+        for (id, p) in est_ids.iter().zip(&believed) {
+            estimator.set_assumed(*id, *p)?;
+        }
+        let planner = Planner::with_capacity(settings.planner, spec.feet.len())?;
+        let ik = GoalIk::new(&model, settings.goal)?;
+        let act_q = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+        let act_v = spec.actuated_v_indices(&model);
+        let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
+        let leg = spec
+            .actuated
+            .iter()
+            .map(|&a| {
+                frames.iter().position(|&fr| {
+                    let mut j = model.frames[fr].parent;
+                    while j != 0 {
+                        if j == a {
+                            return true;
+                        }
+                        j = model.parents[j];
+                    }
+                    false
+                })
+            })
+            .collect();
+        let feet = spec
+            .feet
+            .iter()
+            .zip(&believed)
+            .map(|(f, p)| FootContact {
+                name: f.name.clone(),
+                p_WC: Vector3::zeros(),
+                R_WC: Matrix3::identity(),
+                mu: p.mu,
+                f_m: p.f_m,
+            })
+            .collect();
+        let d = settings.script.planner_durations();
+        let problem = StepProblem {
+            gravity: model.gravity,
+            ..StepProblem::new(
+                model.total_mass(),
+                feet,
+                0,
+                Vector3::zeros(),
+                Vector3::zeros(),
+                Vector3::zeros(),
+                PhaseDurations::new(d.t1, d.t2, d.t3),
+            )
+        };
+        let nf = spec.feet.len();
+        let na = spec.actuated.len();
+        let zero_piece = HermitePiece3::new(1.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros())?;
+        let foot_report = FootReport {
+            measurement: PadMeasurement {
+                v_C: Vector3::zeros(),
+                f_C: Vector3::zeros(),
+            },
+            mode: ContactMode::STANCE,
+            speed: 0.0,
+            alpha_s: 0.0,
+            slipping: false,
+            kalman: settings.assumed,
+            kalman_updated: false,
+            ever_estimated: false,
+            least_squares: None,
+            mu_only: None,
+            believed: settings.assumed,
+            accepted: false,
+            weights: None,
+            stance: true,
+            magnet_on: true,
+        };
+        let mut report = TickReport {
+            time: 0.0,
+            stage: Stage::Settling,
+            step: None,
+            phase: None,
+            moving_foot: None,
+            planned: false,
+            plan_status: None,
+            replan: None,
+            replans: 0,
+            goal: None,
+            com_reference: [Vector3::zeros(); 3],
+            com: Vector3::zeros(),
+            com_velocity: Vector3::zeros(),
+            com_goal: Vector3::zeros(),
+            base_goal: Vector3::zeros(),
+            swing: None,
+            feet: vec![foot_report; nf],
+            torque_clamped: 0,
+            fallback: false,
+        };
+        for (r, p) in report.feet.iter_mut().zip(&believed) {
+            r.believed = *p;
+            r.kalman = *p;
+        }
+        Ok(Self {
+            data: Data::new(&model),
+            data_goal: Data::new(&model),
+            sensing: PadSensing::new(&model),
+            request: BodyRequest::new(&spec),
+            body: BodyOutput::new(&spec),
+            q_start: DVector::zeros(model.nq),
+            step: StepState {
+                index: 0,
+                moving: 0,
+                t_start: 0.0,
+                plan_valid: false,
+                goal: GoalStatus {
+                    converged: false,
+                    iterations: 0,
+                    position_error: 0.0,
+                    orientation_error: 0.0,
+                    numerical_failure: false,
+                },
+                com_goal: Vector3::zeros(),
+                base_goal: Vector3::zeros(),
+                swing: [zero_piece, zero_piece],
+                swing_rotation: Matrix3::identity(),
+                q_hold: DVector::zeros(na),
+                q_mid: DVector::zeros(na),
+                q_land: DVector::zeros(na),
+                q_goal: DVector::zeros(na),
+            },
+            targets: vec![Se3::identity(); nf],
+            poses: vec![Se3::identity(); nf],
+            R_WC: vec![Matrix3::identity(); nf],
+            mu_only: vec![MuOnlyState::default(); nf],
+            believed,
+            model,
+            spec,
+            settings,
+            sequence,
+            act_q,
+            act_v,
+            leg,
+            frames,
+            estimator,
+            est_ids,
+            planner,
+            problem,
+            ik,
+            started: false,
+            t0: 0.0,
+            R_WB0: Matrix3::identity(),
+            com_hold: Vector3::zeros(),
+            report,
+        })
+    }
+
+    /// The robot model.
+    #[must_use]
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The robot spec.
+    #[must_use]
+    pub fn spec(&self) -> &RobotSpec {
+        &self.spec
+    }
+
+    /// The settings.
+    #[must_use]
+    pub fn settings(&self) -> &ClimbSettings {
+        &self.settings
+    }
+
+    /// The report of the last tick.
+    #[must_use]
+    pub fn report(&self) -> &TickReport {
+        &self.report
+    }
+
+    /// The planner (its last plan: [`Planner::climb_plan`]).
+    #[must_use]
+    pub fn planner(&self) -> &Planner {
+        &self.planner
+    }
+
+    /// The contact estimator.
+    #[must_use]
+    pub fn estimator(&self) -> &ContactEstimator {
+        &self.estimator
+    }
+
+    /// The body request of the last tick (what the whole-body controller was given).
+    #[must_use]
+    pub fn body_request(&self) -> &BodyRequest {
+        &self.request
+    }
+
+    /// Start time of step `index` relative to the first tick, s.
+    #[must_use]
+    pub fn step_start_time(&self, index: usize) -> f64 {
+        self.settings.initial_hold + index as f64 * self.settings.script.step_duration()
+    }
+
+    /// Total scripted duration from the first tick to the end of the last step, s.
+    #[must_use]
+    pub fn scripted_duration(&self) -> f64 {
+        self.step_start_time(self.settings.steps)
+    }
+
+    /// One control tick: reads `readings`, writes `commands` and returns the report.
+    /// Allocation-free.
+    ///
+    /// # Errors
+    /// Bad readings ([`ControlError::DimensionMismatch`], [`ControlError::NonFinite`]), a model
+    /// failure or an estimator input error. The commands are then unchanged.
+    #[allow(non_snake_case)]
+    pub fn tick(
+        &mut self,
+        readings: &SensorReadings,
+        commands: &mut Commands,
+    ) -> Result<&TickReport, ControlError> {
+        let nf = self.spec.feet.len();
+        readings.validate(&self.model, nf)?;
+        if commands.tau.len() != self.act_q.len() || commands.magnet_on.len() != nf {
+            return Err(ControlError::DimensionMismatch {
+                what: "commands",
+                expected: self.act_q.len(),
+                got: commands.tau.len(),
+            });
+        }
+        let q = &readings.q;
+        let v = &readings.v;
+        center_of_mass_velocity(&self.model, &mut self.data, q, v)?;
+        let com = self.data.com;
+        let vcom = self.data.vcom;
+        forward_kinematics_velocity(&self.model, &mut self.data, q, v)?;
+        let R_WB = base_rotation(q);
+
+        // 2. First-tick rule.
+        if !self.started {
+            self.started = true;
+            self.t0 = readings.time;
+            self.q_start.copy_from(q);
+            self.R_WB0 = R_WB;
+            self.com_hold = com;
+            for k in 0..nf {
+                self.R_WC[k] = self.data.oMf[self.frames[k]].rotation;
+            }
+            let st = &mut self.step;
+            for (a, &iq) in self.act_q.iter().enumerate() {
+                st.q_hold[a] = q[iq];
+                st.q_land[a] = q[iq];
+                st.q_goal[a] = q[iq];
+            }
+            st.com_goal = com;
+            st.base_goal = Vector3::new(q[0], q[1], q[2]);
+        }
+
+        // Schedule.
+        let t = readings.time - self.t0;
+        let s = &self.settings;
+        let step_dur = s.script.step_duration();
+        let (stage, index, t_step) = if t < s.initial_hold {
+            (Stage::Settling, None, 0.0)
+        } else {
+            let i = ((t - s.initial_hold) / step_dur).floor() as usize;
+            if i >= s.steps {
+                (Stage::Done, None, 0.0)
+            } else {
+                (Stage::Stepping, Some(i), t - s.initial_hold - i as f64 * step_dur)
+            }
+        };
+        let phase_info = index.map(|_| s.script.phase_at(t_step));
+        self.report.planned = false;
+        self.report.replan = None;
+
+        // 4a. A new step: goal configuration and plan (before the estimator, so that this
+        // tick's contact frames are the step's).
+        if let Some(i) = index {
+            if self.report.step != Some(i) {
+                self.start_step(i, readings.time - t_step, q, com, R_WB)?;
+                self.report.planned = true;
+            }
+        }
+        let moving = index.map(|_| self.step.moving);
+        let phase = phase_info.map(|(p, _)| p);
+
+        // 3. Estimator on every foot.
+        let mut replan_request = false;
+        let estimates = self.settings.mode.estimates();
+        let acc = self.settings.estimator.acceptance;
+        for k in 0..nf {
+            let is_moving = moving == Some(k);
+            let swinging = is_moving && phase == Some(StepPhase::Swing);
+            let mode = if swinging {
+                ContactMode::Swing
+            } else {
+                ContactMode::Stance {
+                    magnet_on: readings.feet[k].magnet_on,
+                }
+            };
+            let m = self.sensing.measure(
+                &self.model,
+                &self.data,
+                self.frames[k],
+                v,
+                &self.R_WC[k],
+                &readings.feet[k].wrench_F,
+            )?;
+            let out = self
+                .estimator
+                .update(self.est_ids[k], &m.to_estimator_input(mode))?;
+            let r = &mut self.report.feet[k];
+            r.measurement = m;
+            r.mode = mode;
+            r.speed = out.slip.speed;
+            r.alpha_s = out.slip.alpha_s;
+            r.slipping = out.slip.slipping;
+            r.kalman = out.estimate;
+            r.kalman_updated = matches!(
+                out.estimation,
+                EstimationStatus::Kalman(KalmanStatus::Updated { .. })
+            );
+            r.ever_estimated |= r.kalman_updated;
+            r.least_squares = match out.least_squares {
+                Some(Ok(ls)) => Some(ls.parameters),
+                _ => None,
+            };
+            r.accepted = false;
+            r.mu_only = None;
+            if out.slip.event != SlipEvent::None || !out.slip.slipping {
+                self.mu_only[k].reset();
+            }
+            if !estimates {
+                continue;
+            }
+            if let Some(Decision::Accepted { parameters, replan }) = out.decision {
+                self.believed[k] = parameters;
+                r.accepted = true;
+                replan_request |= replan;
+            } else if self.settings.steady_slide == SteadySlide::MuOnly
+                && matches!(
+                    out.estimation,
+                    EstimationStatus::Kalman(KalmanStatus::Unobservable { .. })
+                )
+            {
+                let stats = self.estimator.foot(self.est_ids[k])?.window().stats();
+                let b = self.believed[k];
+                if let (Some(mu), Some(a)) = (mu_with_believed_adhesion(&stats, b.f_m), acc) {
+                    r.mu_only = Some(mu);
+                    let run = self.mu_only[k].push(mu, a.consistency_tol_mu);
+                    if run >= a.consistency_updates
+                        && mu > a.mu_accept_min
+                        && mu < a.mu_accept_max
+                        && (mu - b.mu).abs() > a.min_change_mu
+                    {
+                        let p = ContactParameters { mu, f_m: b.f_m };
+                        self.believed[k] = p;
+                        self.estimator.set_assumed(self.est_ids[k], p)?;
+                        r.accepted = true;
+                        replan_request |= (mu - b.mu).abs() > a.replan_mu;
+                        self.mu_only[k].reset();
+                    }
+                }
+            }
+        }
+        for k in 0..nf {
+            self.report.feet[k].believed = self.believed[k];
+            self.problem.feet[k].mu = self.believed[k].mu;
+            self.problem.feet[k].f_m = self.believed[k].f_m;
+        }
+
+        // 4b. CoM reference and re-planning.
+        let mut com_ref = [self.com_hold, Vector3::zeros(), Vector3::zeros()];
+        let st = &self.step;
+        if index.is_some() {
+            if st.plan_valid {
+                let (p, vv, a) = self.planner.climb_plan().com(t_step);
+                com_ref = [p, vv, a];
+                if replan_request {
+                    let t1 = self.problem.durations.t1;
+                    let t2 = self.problem.durations.t2;
+                    let result = if t_step < t1 {
+                        Some(
+                            self.planner
+                                .replan_pre_swing(&self.problem, t_step, p, vv)
+                                .map(Replan::PreSwing),
+                        )
+                    } else if t_step < t1 + t2 {
+                        Some(
+                            self.planner
+                                .replan_swing(&self.problem, t_step - t1, p, vv)
+                                .map(Replan::Swing),
+                        )
+                    } else {
+                        None
+                    };
+                    if let Some(result) = result {
+                        let r = match result {
+                            Ok(r) => r,
+                            Err(_) => {
+                                // Restore a consistent plan with the new parameters.
+                                let _ = self.planner.plan(&self.problem);
+                                Replan::Failed
+                            }
+                        };
+                        self.report.replan = Some(r);
+                        self.report.replans += 1;
+                        let (p, vv, a) = self.planner.climb_plan().com(t_step);
+                        com_ref = [p, vv, a];
+                    }
+                }
+                self.report.plan_status = Some(self.planner.climb_plan().status());
+            } else {
+                com_ref[0] = st.com_goal;
+            }
+        } else if stage == Stage::Done && self.report.step.is_some() {
+            com_ref[0] = st.com_goal;
+        }
+
+        // 5. Body request.
+        let s = &self.settings;
+        let req = &mut self.request;
+        req.mode = s.mode;
+        req.com_position = com_ref[0];
+        req.com_velocity = com_ref[1];
+        req.com_acceleration = com_ref[2];
+        req.base_rotation = self.R_WB0;
+        req.swing = None;
+        let st = &self.step;
+        for k in 0..nf {
+            let is_moving = moving == Some(k);
+            let (stance, magnet, blend) = match (is_moving, phase_info) {
+                (true, Some((StepPhase::PreSwing, tp))) => {
+                    (true, false, 1.0 - cosine_blend(tp / s.script.durations[1]))
+                }
+                (true, Some((StepPhase::Swing, _))) => (false, false, 0.0),
+                (true, Some((StepPhase::PostSwing, tp))) => {
+                    (true, true, cosine_blend(tp / s.script.durations[3]))
+                }
+                _ => (true, true, 1.0),
+            };
+            let f = &mut req.feet[k];
+            f.stance = stance;
+            f.magnet_on = magnet;
+            f.contact_blend = blend;
+            f.max_normal_force =
+                s.lifted_normal_force + (s.max_normal_force - s.lifted_normal_force) * blend;
+            f.mu = self.believed[k].mu;
+            f.f_m = self.believed[k].f_m;
+            f.alpha_s = self.report.feet[k].alpha_s;
+            commands.magnet_on[k] = magnet;
+            self.report.feet[k].stance = stance;
+            self.report.feet[k].magnet_on = magnet;
+        }
+        {
+            req.posture_goal.copy_from(&st.q_goal);
+            // The joint PD hold's trajectory.
+            match (stage, phase_info) {
+                (Stage::Stepping, Some((StepPhase::Swing, tp))) => {
+                    let ts = s.script.durations[2];
+                    let (piece, tl, from, to) = if tp < 0.5 * ts {
+                        (&st.swing[0], tp, &st.q_hold, &st.q_mid)
+                    } else {
+                        (&st.swing[1], tp - 0.5 * ts, &st.q_mid, &st.q_land)
+                    };
+                    let b = cosine_blend(tl / (0.5 * ts));
+                    for a in 0..req.joint_hold.len() {
+                        req.joint_hold[a] = if self.leg[a] == moving {
+                            from[a] + (to[a] - from[a]) * b
+                        } else {
+                            st.q_hold[a]
+                        };
+                    }
+                    let h = piece.state(tl);
+                    req.swing = Some(SwingReference {
+                        foot: st.moving,
+                        position: h.position,
+                        rotation: st.swing_rotation,
+                        velocity: h.velocity,
+                        acceleration: h.acceleration,
+                    });
+                }
+                (Stage::Stepping, Some((StepPhase::PostSwing, tp))) => {
+                    let b = cosine_blend(tp / s.script.durations[3]);
+                    for a in 0..req.joint_hold.len() {
+                        req.joint_hold[a] = st.q_land[a] + (st.q_goal[a] - st.q_land[a]) * b;
+                    }
+                }
+                (Stage::Stepping, _) => req.joint_hold.copy_from(&st.q_hold),
+                (Stage::Settling, _) => req.joint_hold.copy_from(&st.q_hold),
+                (Stage::Done, _) => req.joint_hold.copy_from(&st.q_goal),
+            }
+        }
+        self.settings.backend.compute(req, &mut self.body);
+        let clamped = low_level_pd(
+            &self.body,
+            self.act_q.iter().map(|&i| q[i]),
+            self.act_v.iter().map(|&i| v[i]),
+            self.settings.kp,
+            self.settings.kd,
+            self.settings.torque_limit,
+            &mut commands.tau,
+        );
+
+        // Report.
+        let rep = &mut self.report;
+        rep.time = readings.time;
+        rep.stage = stage;
+        if index.is_some() {
+            rep.step = index;
+        }
+        rep.phase = phase;
+        rep.moving_foot = moving;
+        rep.com_reference = com_ref;
+        rep.com = com;
+        rep.com_velocity = vcom;
+        rep.swing = self.request.swing;
+        rep.torque_clamped = clamped;
+        rep.fallback = self.body.fallback;
+        rep.goal = rep.step.is_some().then_some(self.step.goal);
+        rep.com_goal = self.step.com_goal;
+        rep.base_goal = self.step.base_goal;
+        for k in 0..nf {
+            rep.feet[k].weights = self.body.weights[k];
+        }
+        Ok(&self.report)
+    }
+
+    /// Plans step `index` (started at absolute time `t_start`): contact frames from the foot
+    /// frames, goal IK, step problem, plan, and the joint PD hold's leg solutions.
+    #[allow(non_snake_case)]
+    fn start_step(
+        &mut self,
+        index: usize,
+        t_start: f64,
+        q: &DVector<f64>,
+        com: Vector3<f64>,
+        R_WB: Matrix3<f64>,
+    ) -> Result<(), ControlError> {
+        let nf = self.spec.feet.len();
+        let moving = self.sequence[index % self.sequence.len()];
+        for k in 0..nf {
+            let X = self.data.oMf[self.frames[k]];
+            self.poses[k] = X;
+            self.R_WC[k] = X.rotation;
+        }
+        let s = &self.settings;
+        let step_W = R_WB * Vector3::from(s.script.step_base);
+        let n = self.R_WC[moving].column(2).into_owned();
+        let dp = step_W - n * n.dot(&step_W);
+        let p0 = self.poses[moving].translation;
+        let p1 = p0 + dp;
+        // Goal configuration: every foot where it is, the moving one at its target.
+        self.targets.copy_from_slice(&self.poses);
+        self.targets[moving].translation = p1;
+        let goal = self.ik.solve(
+            &self.model,
+            &self.frames,
+            &self.targets,
+            &self.R_WB0,
+            q,
+            &self.q_start,
+            true,
+        )?;
+        let st = &mut self.step;
+        st.index = index;
+        st.moving = moving;
+        st.t_start = t_start;
+        st.goal = goal;
+        let usable = goal.converged && !goal.numerical_failure;
+        if usable {
+            let q_goal = self.ik.q();
+            st.com_goal = center_of_mass(&self.model, &mut self.data_goal, q_goal)?;
+            st.base_goal = Vector3::new(q_goal[0], q_goal[1], q_goal[2]);
+            for (a, &iq) in self.act_q.iter().enumerate() {
+                st.q_goal[a] = q_goal[iq];
+            }
+        } else {
+            // Fallback: the body follows the centroid of the feet.
+            st.com_goal = com + dp / nf as f64;
+            st.base_goal = Vector3::new(q[0], q[1], q[2]) + dp / nf as f64;
+            for (a, &iq) in self.act_q.iter().enumerate() {
+                st.q_goal[a] = q[iq];
+            }
+        }
+        for (a, &iq) in self.act_q.iter().enumerate() {
+            st.q_hold[a] = q[iq];
+        }
+        // The joint PD hold's swing-leg solutions (base fixed): lifted mid point and target.
+        let h = s.script.swing_height;
+        let p_mid = 0.5 * (p0 + p1) + n * h;
+        let p_land = p1 - n * s.touchdown_depth;
+        for (target, out) in [(p_mid, 0usize), (p_land, 1usize)] {
+            self.targets.copy_from_slice(&self.poses);
+            self.targets[moving].translation = target;
+            let r = self
+                .ik
+                .solve(&self.model, &self.frames, &self.targets, &R_WB, q, q, false)?;
+            let dst = if out == 0 { &mut st.q_mid } else { &mut st.q_land };
+            let ok = !r.numerical_failure;
+            for (a, &iq) in self.act_q.iter().enumerate() {
+                dst[a] = if ok { self.ik.q()[iq] } else { q[iq] };
+            }
+        }
+        // The swing reference: two Hermite pieces through the raised mid point
+        // (PAPER-NOTES 4.5), orientation held.
+        let ts = s.script.durations[2];
+        let v_mid = dp / ts;
+        st.swing = [
+            HermitePiece3::new(0.5 * ts, p0, Vector3::zeros(), p_mid, v_mid)?,
+            HermitePiece3::new(0.5 * ts, p_mid, v_mid, p_land, Vector3::zeros())?,
+        ];
+        st.swing_rotation = self.poses[moving].rotation;
+        // The step problem, from the readings.
+        for k in 0..nf {
+            let f = &mut self.problem.feet[k];
+            f.p_WC = self.poses[k].translation;
+            f.R_WC = self.R_WC[k];
+            f.mu = self.believed[k].mu;
+            f.f_m = self.believed[k].f_m;
+        }
+        self.problem.mass = self.data.mass;
+        self.problem.gravity = self.model.gravity;
+        self.problem.swing_foot = moving;
+        self.problem.swing_displacement = dp;
+        self.problem.com_initial = com;
+        self.problem.com_initial_velocity = Vector3::zeros();
+        self.problem.com_goal = st.com_goal;
+        st.plan_valid = self.planner.plan(&self.problem).is_ok();
+        self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
+        // Restore the controller's kinematics at the measured q (the IK used its own data).
+        forward_kinematics(&self.model, &mut self.data, q)?;
+        Ok(())
+    }
+}
+
+/// `R_WB` from the (normalised) quaternion of `q`.
+fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
+    let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
+    *UnitQuaternion::from_quaternion(quat)
+        .to_rotation_matrix()
+        .matrix()
+}

@@ -1,0 +1,386 @@
+//! The goal configuration of a step: inverse kinematics of the whole robot with the moved foot
+//! at its target (the authors' "goal planner", PAPER-NOTES 2.1 and 4.5). Its CoM is the
+//! planner's goal `p_b`, its actuated joints the posture goal.
+//!
+//! # Method
+//!
+//! Weighted damped least squares (Levenberg-Marquardt) on `magneto-model`'s Jacobians, iterated
+//! on the configuration manifold. Each iteration solves
+//!
+//! ```text
+//! (sum_k w_f J_k^T J_k + w_o J_o^T J_o + w_p S^T S + lambda I) dv
+//!     = sum_k w_f J_k^T e_k + w_o J_o^T e_o + w_p S^T e_p
+//! q <- q (+) dv                       (magneto_model::integrate; joints clamped to limits)
+//! ```
+//!
+//! - `J_k` (6 x nv): the `LocalWorldAligned` Jacobian of foot `k`'s frame, `e_k` its pose error
+//!   `[p_target - p; log3(R_target R^T)]` (m, rad, world axes). The stance feet's targets are
+//!   their current poses, the moved foot's its landing pose (same orientation, PAPER-NOTES 2.3).
+//! - `J_o = [0 R_WB 0]` (base angular velocity in world axes), `e_o = log3(R_goal R_WB^T)`.
+//! - `S` selects the joint rates, `e_p = q_ref - q` on the joints: the posture the robot keeps.
+//!
+//! The weights order the tasks (feet `1e4` >> base orientation `1e2` >> posture `1`), so the
+//! feet are met to within about `w_p / w_f` of the posture error (micrometres) and the base
+//! position, which only the posture task constrains, settles where the legs stay closest to
+//! their reference posture. With `base_free = false` the six base columns are removed (only the
+//! legs move): the swing-leg solutions of the joint PD hold.
+//!
+//! The normal matrix is SPD (`lambda > 0`) and factored in place by a Cholesky decomposition
+//! in a workspace sized once: a solve does not allocate, never panics, and reports NaN or a
+//! failed factorisation as a status instead of returning it.
+
+use climb_core::spatial::{Se3, log3};
+use magneto_model::{
+    Data, Model, ReferenceFrame, forward_kinematics, frame_jacobian, frame_placement, integrate,
+};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector6};
+
+use crate::error::ControlError;
+
+/// Settings of the goal IK. Validated by [`GoalSettings::validate`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalSettings {
+    /// Iteration cap, `>= 1`. Default 60.
+    pub max_iterations: usize,
+    /// Levenberg-Marquardt damping `lambda > 0` (same units as the weights). Default `1e-6`.
+    pub damping: f64,
+    /// Foot-task weight `w_f > 0`. Default `1e4`.
+    pub foot_weight: f64,
+    /// Base-orientation weight `w_o >= 0`. Default `1e2`.
+    pub orientation_weight: f64,
+    /// Posture weight `w_p > 0`. Default 1.
+    pub posture_weight: f64,
+    /// Largest step `|dv|_inf` per iteration (m or rad), `> 0`. Default 0.1.
+    pub max_step: f64,
+    /// Position tolerance of the feet for [`GoalStatus::converged`], m. Default `1e-4`.
+    pub position_tolerance: f64,
+    /// Orientation tolerance of the feet, rad. Default `1e-3`.
+    pub orientation_tolerance: f64,
+}
+
+impl Default for GoalSettings {
+    fn default() -> Self {
+        Self {
+            max_iterations: 60,
+            damping: 1e-6,
+            foot_weight: 1e4,
+            orientation_weight: 1e2,
+            posture_weight: 1.0,
+            max_step: 0.1,
+            position_tolerance: 1e-4,
+            orientation_tolerance: 1e-3,
+        }
+    }
+}
+
+impl GoalSettings {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`ControlError::InvalidSetting`] naming `goal.<field>`.
+    pub fn validate(&self) -> Result<(), ControlError> {
+        if self.max_iterations == 0 {
+            return Err(ControlError::invalid(
+                "goal.max_iterations",
+                0.0,
+                "must be >= 1",
+            ));
+        }
+        for (name, v, allow_zero) in [
+            ("goal.damping", self.damping, false),
+            ("goal.foot_weight", self.foot_weight, false),
+            ("goal.orientation_weight", self.orientation_weight, true),
+            ("goal.posture_weight", self.posture_weight, false),
+            ("goal.max_step", self.max_step, false),
+            ("goal.position_tolerance", self.position_tolerance, false),
+            ("goal.orientation_tolerance", self.orientation_tolerance, false),
+        ] {
+            let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
+            if !ok {
+                return Err(ControlError::invalid(
+                    name,
+                    v,
+                    "must be finite and > 0 (orientation_weight >= 0)",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Outcome of [`GoalIk::solve`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GoalStatus {
+    /// Every foot within the tolerances.
+    pub converged: bool,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Largest foot position error at the end, m.
+    pub position_error: f64,
+    /// Largest foot orientation error at the end, rad.
+    pub orientation_error: f64,
+    /// The factorisation failed or a value became non-finite: the configuration is the last
+    /// finite iterate (the start configuration at worst).
+    pub numerical_failure: bool,
+}
+
+/// The goal IK with its workspace (see the [module docs](self)).
+#[derive(Debug, Clone)]
+pub struct GoalIk {
+    settings: GoalSettings,
+    data: Data,
+    jac: Matrix6xX<f64>,
+    h: DMatrix<f64>,
+    g: DVector<f64>,
+    dv: DVector<f64>,
+    q: DVector<f64>,
+    q_next: DVector<f64>,
+    lower: DVector<f64>,
+    upper: DVector<f64>,
+}
+
+impl GoalIk {
+    /// A solver for `model` (free-flyer root, every other joint 1-dof).
+    ///
+    /// # Errors
+    /// Invalid settings; [`ControlError::InvalidSetting`] (`model`) if a joint is not 1-dof
+    /// (`nq != nv + 1`).
+    pub fn new(model: &Model, settings: GoalSettings) -> Result<Self, ControlError> {
+        settings.validate()?;
+        if model.nq != model.nv + 1 || model.nv < 6 {
+            return Err(ControlError::invalid(
+                "model",
+                model.nq as f64,
+                "the goal IK needs a free-flyer root and 1-dof joints (nq = nv + 1)",
+            ));
+        }
+        let nv = model.nv;
+        Ok(Self {
+            settings,
+            data: Data::new(model),
+            jac: Matrix6xX::zeros(nv),
+            h: DMatrix::zeros(nv, nv),
+            g: DVector::zeros(nv),
+            dv: DVector::zeros(nv),
+            q: DVector::zeros(model.nq),
+            q_next: DVector::zeros(model.nq),
+            lower: model.lower_position_limit.clone(),
+            upper: model.upper_position_limit.clone(),
+        })
+    }
+
+    /// The solution of the last [`GoalIk::solve`] (`nq`).
+    #[must_use]
+    pub fn q(&self) -> &DVector<f64> {
+        &self.q
+    }
+
+    /// The model data at the solution (placements of [`GoalIk::q`]).
+    #[must_use]
+    pub fn data(&self) -> &Data {
+        &self.data
+    }
+
+    /// Solves from `q0` for the feet `frames[k]` at `targets[k]` (`X_WF`, world), the base
+    /// orientation `R_WB_goal` and the joint posture of `q_ref` (`nq`; its base part is
+    /// ignored). With `base_free = false` only the joints move. Allocation-free.
+    ///
+    /// # Errors
+    /// [`ControlError::DimensionMismatch`] for `q0`, `q_ref` or `targets` of the wrong size;
+    /// [`ControlError::Model`] for a non-finite `q0` or a bad frame. Non-convergence is a status.
+    #[allow(non_snake_case)]
+    pub fn solve(
+        &mut self,
+        model: &Model,
+        frames: &[usize],
+        targets: &[Se3],
+        R_WB_goal: &Matrix3<f64>,
+        q0: &DVector<f64>,
+        q_ref: &DVector<f64>,
+        base_free: bool,
+    ) -> Result<GoalStatus, ControlError> {
+        for (what, len, expected) in [
+            ("q0", q0.len(), model.nq),
+            ("q_ref", q_ref.len(), model.nq),
+            ("targets", targets.len(), frames.len()),
+        ] {
+            if len != expected {
+                return Err(ControlError::DimensionMismatch {
+                    what,
+                    expected,
+                    got: len,
+                });
+            }
+        }
+        forward_kinematics(model, &mut self.data, q0)?;
+        self.q.copy_from(q0);
+        let s = self.settings;
+        let nv = model.nv;
+        let mut status = GoalStatus {
+            converged: false,
+            iterations: 0,
+            position_error: f64::INFINITY,
+            orientation_error: f64::INFINITY,
+            numerical_failure: false,
+        };
+        for it in 0..=s.max_iterations {
+            forward_kinematics(model, &mut self.data, &self.q)?;
+            self.h.fill(0.0);
+            self.g.fill(0.0);
+            let (mut pos_err, mut rot_err) = (0.0f64, 0.0f64);
+            for (&frame, target) in frames.iter().zip(targets) {
+                let X = frame_placement(&self.data, frame);
+                let e_p = target.translation - X.translation;
+                let e_r = log3(&(target.rotation * X.rotation.transpose()));
+                pos_err = pos_err.max(e_p.norm());
+                rot_err = rot_err.max(e_r.norm());
+                frame_jacobian(
+                    model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut self.jac,
+                )?;
+                let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
+                self.h.gemm_tr(s.foot_weight, &self.jac, &self.jac, 1.0);
+                self.g.gemv_tr(s.foot_weight, &self.jac, &e, 1.0);
+            }
+            status.position_error = pos_err;
+            status.orientation_error = rot_err;
+            status.iterations = it;
+            status.converged =
+                pos_err <= s.position_tolerance && rot_err <= s.orientation_tolerance;
+            if !(pos_err.is_finite() && rot_err.is_finite()) {
+                status.numerical_failure = true;
+                self.q.copy_from(q0);
+                return Ok(status);
+            }
+            if it == s.max_iterations {
+                break;
+            }
+            // Base orientation: J_o = [0 R_WB 0], e_o = log3(R_goal R_WB^T) (world axes).
+            let Some(R_WB) = base_rotation(&self.q) else {
+                status.numerical_failure = true;
+                return Ok(status);
+            };
+            let e_o = R_WB.tr_mul(&log3(&(R_WB_goal * R_WB.transpose())));
+            for i in 0..3 {
+                self.h[(3 + i, 3 + i)] += s.orientation_weight;
+                self.g[3 + i] += s.orientation_weight * e_o[i];
+            }
+            for j in 6..nv {
+                self.h[(j, j)] += s.posture_weight;
+                self.g[j] += s.posture_weight * (q_ref[j + 1] - self.q[j + 1]);
+            }
+            if !base_free {
+                for i in 0..6 {
+                    for j in 0..nv {
+                        self.h[(i, j)] = 0.0;
+                        self.h[(j, i)] = 0.0;
+                    }
+                    self.h[(i, i)] = 1.0;
+                    self.g[i] = 0.0;
+                }
+            }
+            for i in 0..nv {
+                self.h[(i, i)] += s.damping;
+            }
+            if !cholesky_solve_in_place(&mut self.h, &mut self.g, &mut self.dv) {
+                status.numerical_failure = true;
+                return Ok(status);
+            }
+            let step = self.dv.amax();
+            if step > s.max_step {
+                self.dv *= s.max_step / step;
+            }
+            integrate(model, &self.q, &self.dv, &mut self.q_next)?;
+            for i in 7..model.nq {
+                let (lo, hi) = (self.lower[i], self.upper[i]);
+                if lo.is_finite() && hi.is_finite() && lo < hi {
+                    self.q_next[i] = self.q_next[i].clamp(lo, hi);
+                }
+            }
+            std::mem::swap(&mut self.q, &mut self.q_next);
+            if step < 1e-10 {
+                forward_kinematics(model, &mut self.data, &self.q)?;
+                break;
+            }
+        }
+        // Final errors at the returned configuration.
+        forward_kinematics(model, &mut self.data, &self.q)?;
+        let (mut pos_err, mut rot_err) = (0.0f64, 0.0f64);
+        for (&frame, target) in frames.iter().zip(targets) {
+            let X = frame_placement(&self.data, frame);
+            pos_err = pos_err.max((target.translation - X.translation).norm());
+            rot_err = rot_err.max(log3(&(target.rotation * X.rotation.transpose())).norm());
+        }
+        status.position_error = pos_err;
+        status.orientation_error = rot_err;
+        status.converged = pos_err <= s.position_tolerance && rot_err <= s.orientation_tolerance;
+        Ok(status)
+    }
+}
+
+/// `R_WB` from the quaternion of `q` (`None` for a zero quaternion).
+fn base_rotation(q: &DVector<f64>) -> Option<Matrix3<f64>> {
+    let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
+    (quat.norm() > 0.0).then(|| *nalgebra::UnitQuaternion::from_quaternion(quat).to_rotation_matrix().matrix())
+}
+
+/// Solves `h x = g` for SPD `h` by an in-place Cholesky factorisation (`h` is overwritten by
+/// its lower factor); `false` if a pivot is not positive or a value not finite.
+fn cholesky_solve_in_place(h: &mut DMatrix<f64>, g: &DVector<f64>, x: &mut DVector<f64>) -> bool {
+    let n = h.nrows();
+    for j in 0..n {
+        let mut d = h[(j, j)];
+        for k in 0..j {
+            d -= h[(j, k)] * h[(j, k)];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return false;
+        }
+        let d = d.sqrt();
+        h[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = h[(i, j)];
+            for k in 0..j {
+                s -= h[(i, k)] * h[(j, k)];
+            }
+            h[(i, j)] = s / d;
+        }
+    }
+    // Forward substitution L y = g, then L^T x = y.
+    for i in 0..n {
+        let mut s = g[i];
+        for k in 0..i {
+            s -= h[(i, k)] * x[k];
+        }
+        x[i] = s / h[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= h[(k, i)] * x[k];
+        }
+        x[i] = s / h[(i, i)];
+    }
+    x.iter().all(|v| v.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cholesky_solves_an_spd_system() {
+        let a = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let b = DVector::from_vec(vec![1.0, -2.0, 0.5]);
+        let mut h = a.clone();
+        let mut x = DVector::zeros(3);
+        assert!(cholesky_solve_in_place(&mut h, &b, &mut x));
+        assert!((a * &x - b).amax() < 1e-12);
+        let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        let mut y = DVector::zeros(2);
+        assert!(!cholesky_solve_in_place(&mut bad, &DVector::from_vec(vec![1.0, 1.0]), &mut y));
+    }
+}
