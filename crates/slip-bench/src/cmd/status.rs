@@ -23,7 +23,7 @@ pub fn run() -> anyhow::Result<()> {
         ),
         (
             "slip-bench",
-            "section 6 reproduction - subcommands: status, model, plan, steps",
+            "section 6 reproduction - subcommands: status, model, plan, steps, table3",
         ),
     ];
     println!("climb pipeline status");
