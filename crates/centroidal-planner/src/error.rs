@@ -34,6 +34,22 @@ pub enum PlannerError {
         /// The feet of the problem, comma separated.
         known: String,
     },
+    /// No foot of the problem has this name (a lookup by name, [`crate::StepProblem::foot_index`]).
+    #[error("unknown foot {name:?} (feet are {known})")]
+    UnknownFoot {
+        /// The requested name.
+        name: String,
+        /// The feet of the problem, comma separated.
+        known: String,
+    },
+    /// A step file cannot be read ([`crate::StepProblem::from_file`]).
+    #[error("cannot read step file {path}: {message}")]
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating-system message.
+        message: String,
+    },
     /// Two feet share a name.
     #[error("duplicate foot name {name:?}")]
     DuplicateFoot {

@@ -138,10 +138,18 @@ impl StepProblem {
         }
     }
 
-    /// Index of the foot called `name`.
-    #[must_use]
-    pub fn foot_index(&self, name: &str) -> Option<usize> {
-        self.feet.iter().position(|f| f.name == name)
+    /// Index (into [`StepProblem::feet`]) of the foot called `name`.
+    ///
+    /// # Errors
+    /// [`PlannerError::UnknownFoot`] naming `name` and the problem's feet.
+    pub fn foot_index(&self, name: &str) -> Result<usize, PlannerError> {
+        self.feet
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| PlannerError::UnknownFoot {
+                name: name.to_owned(),
+                known: self.foot_names(),
+            })
     }
 
     /// Landing position of the swing foot, `p_WC + swing_displacement`, in `W`, m.

@@ -54,6 +54,20 @@ fn non_physical_inputs_are_rejected_with_the_name() {
     assert!(matches!(err(&p), PlannerError::DuplicateFoot { .. }));
 }
 
+#[test]
+fn foot_lookup_by_name_returns_an_index_or_names_the_foot() {
+    let p = common::load_step("flat_slope_AR");
+    for (k, f) in p.feet.iter().enumerate() {
+        assert_eq!(p.foot_index(&f.name), Ok(k));
+    }
+    let e = p.foot_index("CR").unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::UnknownFoot { name, known } if name == "CR" && known.contains("AR")),
+        "{e}"
+    );
+    assert!(e.to_string().contains("\"CR\""), "{e}");
+}
+
 type Edit = Box<dyn Fn(&mut StepProblem)>;
 
 #[test]

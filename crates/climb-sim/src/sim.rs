@@ -341,7 +341,7 @@ impl Simulator {
             feet.push(p);
         }
         for name in scene.spec.feet.keys() {
-            if spec.foot(name).is_none() {
+            if spec.foot(name).is_err() {
                 return Err(SimError::UnknownFoot { name: name.clone() });
             }
         }
@@ -619,7 +619,7 @@ impl Simulator {
     /// # Errors
     /// [`SimError::UnknownFoot`].
     pub fn foot_index(&self, name: &str) -> Result<usize, SimError> {
-        self.spec.foot(name).ok_or_else(|| SimError::UnknownFoot {
+        self.spec.foot(name).map_err(|_| SimError::UnknownFoot {
             name: name.to_string(),
         })
     }

@@ -9,7 +9,7 @@
 use std::hint::black_box;
 
 use contact_estimator::{
-    ContactEstimator, ContactMode, EstimatorSettings, FootId, FootInput, ForceSample, ForceWindow,
+    ContactEstimator, ContactMode, EstimatorSettings, FootInput, ForceSample, ForceWindow,
     KalmanEstimator, KalmanSettings, ParameterBounds, SlipDetector, SlipSettings, least_squares,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -100,7 +100,7 @@ fn benches(c: &mut Criterion) {
             k = (k + 1) % N;
             for f in 0..4 {
                 black_box(
-                    est.update(FootId(f), black_box(&inputs[(k + 31 * f) % N]))
+                    est.update(f, black_box(&inputs[(k + 31 * f) % N]))
                         .unwrap(),
                 );
             }

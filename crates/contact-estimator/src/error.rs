@@ -69,10 +69,10 @@ pub enum EstimatorError {
         /// The name that was asked for.
         name: String,
     },
-    /// A foot id does not belong to this estimator.
-    #[error("foot id {index} out of range (estimator has {count} feet)")]
+    /// A foot index does not belong to this estimator.
+    #[error("foot index {index} out of range (estimator has {count} feet)")]
     InvalidFootId {
-        /// The id's index.
+        /// The index given.
         index: usize,
         /// Number of feet in the estimator.
         count: usize,

@@ -167,11 +167,6 @@ impl EstimatorSettings {
     }
 }
 
-/// Index of a foot in a [`ContactEstimator`], obtained by name with
-/// [`ContactEstimator::foot_id`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct FootId(pub usize);
-
 /// One foot's measurements for one tick.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FootInput {
@@ -322,15 +317,17 @@ impl ContactEstimator {
         self.feet.len()
     }
 
-    /// Id of the foot called `name`.
+    /// Index of the foot called `name`: its position in the names given to
+    /// [`ContactEstimator::try_new`], the `foot` argument of [`ContactEstimator::update`].
+    /// Foot indices are plain `usize` in every crate of the workspace
+    /// (`docs/conventions.md`, "Name lookups").
     ///
     /// # Errors
-    /// [`EstimatorError::UnknownFoot`].
-    pub fn foot_id(&self, name: &str) -> Result<FootId, EstimatorError> {
+    /// [`EstimatorError::UnknownFoot`] naming `name`.
+    pub fn foot_id(&self, name: &str) -> Result<usize, EstimatorError> {
         self.feet
             .iter()
             .position(|f| f.name == name)
-            .map(FootId)
             .ok_or_else(|| EstimatorError::UnknownFoot {
                 name: name.to_owned(),
             })
@@ -340,9 +337,9 @@ impl ContactEstimator {
     ///
     /// # Errors
     /// [`EstimatorError::InvalidFootId`].
-    pub fn foot(&self, id: FootId) -> Result<&FootState, EstimatorError> {
-        self.feet.get(id.0).ok_or(EstimatorError::InvalidFootId {
-            index: id.0,
+    pub fn foot(&self, foot: usize) -> Result<&FootState, EstimatorError> {
+        self.feet.get(foot).ok_or(EstimatorError::InvalidFootId {
+            index: foot,
             count: self.feet.len(),
         })
     }
@@ -355,16 +352,16 @@ impl ContactEstimator {
     /// non-physical parameters.
     pub fn set_assumed(
         &mut self,
-        id: FootId,
+        foot: usize,
         parameters: ContactParameters,
     ) -> Result<(), EstimatorError> {
         let p = ContactParameters::try_new(parameters.mu, parameters.f_m)?;
         let count = self.feet.len();
-        let foot = self
+        let state = self
             .feet
-            .get_mut(id.0)
-            .ok_or(EstimatorError::InvalidFootId { index: id.0, count })?;
-        foot.assumed = p;
+            .get_mut(foot)
+            .ok_or(EstimatorError::InvalidFootId { index: foot, count })?;
+        state.assumed = p;
         Ok(())
     }
 
@@ -373,13 +370,18 @@ impl ContactEstimator {
     /// # Errors
     /// [`EstimatorError::InvalidFootId`]; [`EstimatorError::NonFinite`] or
     /// [`EstimatorError::OutOfRange`] for a bad input (the foot's state is then unchanged).
-    pub fn update(&mut self, id: FootId, input: &FootInput) -> Result<FootOutput, EstimatorError> {
+    pub fn update(
+        &mut self,
+        foot: usize,
+        input: &FootInput,
+    ) -> Result<FootOutput, EstimatorError> {
         let s = &self.settings;
         let count = self.feet.len();
+        let index = foot;
         let foot = self
             .feet
-            .get_mut(id.0)
-            .ok_or(EstimatorError::InvalidFootId { index: id.0, count })?;
+            .get_mut(index)
+            .ok_or(EstimatorError::InvalidFootId { index, count })?;
         for (what, v) in [("v_C", &input.v_C), ("f_C", &input.f_C)] {
             if let Some(index) = v.iter().position(|x| !x.is_finite()) {
                 return Err(EstimatorError::NonFinite {

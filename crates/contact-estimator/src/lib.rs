@@ -67,7 +67,7 @@ pub mod window;
 pub use acceptance::{AcceptanceGate, AcceptanceSettings, Decision, ReplanRule};
 pub use error::EstimatorError;
 pub use estimator::{
-    ContactEstimator, EstimationStatus, EstimatorSettings, FootId, FootInput, FootOutput, FootState,
+    ContactEstimator, EstimationStatus, EstimatorSettings, FootInput, FootOutput, FootState,
 };
 pub use kalman::{KalmanEstimator, KalmanSettings, KalmanStatus};
 pub use least_squares::{LeastSquaresEstimate, least_squares};

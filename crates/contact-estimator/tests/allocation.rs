@@ -2,7 +2,7 @@
 //! and the full per-foot pipeline.
 
 use contact_estimator::{
-    ContactEstimator, ContactMode, EstimatorSettings, FootId, FootInput, ForceSample, ForceWindow,
+    ContactEstimator, ContactMode, EstimatorSettings, FootInput, ForceSample, ForceWindow,
     KalmanEstimator, KalmanSettings, ParameterBounds, SlipDetector, SlipSettings, least_squares,
 };
 use nalgebra::Vector3;
@@ -39,13 +39,13 @@ fn pipeline_does_not_allocate() {
         ContactEstimator::try_new(EstimatorSettings::default(), &["AL", "AR", "BL", "BR"]).unwrap();
     // Warm up once outside the measurement.
     for f in 0..4 {
-        est.update(FootId(f), &input(0, f)).unwrap();
+        est.update(f, &input(0, f)).unwrap();
     }
     let mut updates = 0;
     let info = allocation_counter::measure(|| {
         for k in 1..2000 {
             for f in 0..4 {
-                let out = est.update(FootId(f), &input(k, f)).unwrap();
+                let out = est.update(f, &input(k, f)).unwrap();
                 updates += usize::from(out.decision.is_some());
             }
         }

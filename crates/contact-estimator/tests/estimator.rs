@@ -3,7 +3,7 @@
 
 use contact_estimator::{
     AcceptanceSettings, ContactEstimator, ContactMode, ContactParameters, Decision,
-    EstimationStatus, EstimatorError, EstimatorSettings, FootId, FootInput, KalmanStatus,
+    EstimationStatus, EstimatorError, EstimatorSettings, FootInput, KalmanStatus,
     SlipEndReason, SlipEvent,
 };
 use nalgebra::Vector3;
@@ -35,12 +35,12 @@ fn feet_by_name_any_number() {
     let est = ContactEstimator::try_new(EstimatorSettings::default(), &names).unwrap();
     assert_eq!(est.num_feet(), 4);
     for (i, n) in names.iter().enumerate() {
-        assert_eq!(est.foot_id(n).unwrap(), FootId(i));
-        assert_eq!(est.foot(FootId(i)).unwrap().name(), *n);
+        assert_eq!(est.foot_id(n).unwrap(), i);
+        assert_eq!(est.foot(i).unwrap().name(), *n);
     }
     assert!(matches!(est.foot_id("CL"), Err(EstimatorError::UnknownFoot { name }) if name == "CL"));
     assert!(matches!(
-        est.foot(FootId(4)),
+        est.foot(4),
         Err(EstimatorError::InvalidFootId { index: 4, count: 4 })
     ));
     for n in [
@@ -82,7 +82,7 @@ fn slip_episode_estimates_accepts_and_requests_replan() {
     let mut est =
         ContactEstimator::try_new(EstimatorSettings::default(), &["AL", "AR", "BL", "BR"]).unwrap();
     let ar = est.foot_id("AR").unwrap();
-    let others: Vec<FootId> = ["AL", "BL", "BR"]
+    let others: Vec<usize> = ["AL", "BL", "BR"]
         .iter()
         .map(|n| est.foot_id(n).unwrap())
         .collect();
@@ -278,7 +278,7 @@ fn bad_input_changes_nothing_and_names_the_foot() {
         Err(EstimatorError::OutOfRange { what: "f_C", .. })
     ));
     assert!(matches!(
-        est.update(FootId(9), &still()),
+        est.update(9, &still()),
         Err(EstimatorError::InvalidFootId { index: 9, count: 2 })
     ));
     assert_eq!(est, before);
@@ -376,7 +376,7 @@ fn authors_preset_converges_but_its_gate_accepts_early() {
     assert_eq!(s.window_len, 10);
     assert_eq!(s.kalman.p0, s.kalman.q);
     let mut est = ContactEstimator::try_new(s, &["AR"]).unwrap();
-    let f = FootId(0);
+    let f = 0;
     let mut accepts = Vec::new();
     for k in 0..2000 {
         let out = est.update(f, &sliding(k, 0.02)).unwrap();
@@ -416,7 +416,7 @@ fn early_updates_and_ungated_option() {
         ..Default::default()
     };
     let mut est = ContactEstimator::try_new(s, &["f"]).unwrap();
-    let f = FootId(0);
+    let f = 0;
     for k in 0..100 {
         let out = est.update(f, &sliding(k, 0.02)).unwrap();
         if k >= 2 {
@@ -457,7 +457,7 @@ mod arbitrary_input {
                 };
                 // Scale the velocity so that slips are frequent.
                 let input = FootInput { v_C: Vector3::from(v) * 0.05, f_C: Vector3::from(f), mode };
-                match est.update(FootId(i % 2), &input) {
+                match est.update(i % 2, &input) {
                     Ok(out) => {
                         prop_assert!(out.slip.speed.is_finite() && out.slip.alpha_s >= 1.0);
                         for p in [out.estimate, out.assumed] {
@@ -467,7 +467,7 @@ mod arbitrary_input {
                         if let Some(Ok(ls)) = out.least_squares {
                             prop_assert!(ls.theta.0.iter().all(|x| x.is_finite()));
                         }
-                        let c = est.foot(FootId(i % 2)).unwrap().kalman().covariance();
+                        let c = est.foot(i % 2).unwrap().kalman().covariance();
                         prop_assert!(c.iter().all(|x| x.is_finite()) && c[(0, 0)] > 0.0 && c[(1, 1)] > 0.0);
                     }
                     Err(e) => prop_assert!(matches!(e, EstimatorError::OutOfRange { .. }), "{e:?}"),
@@ -492,7 +492,7 @@ fn pipeline_matches_the_bare_estimator() {
     for k in 0..300 {
         let mut input = sliding(k, 0.03);
         input.f_C.x += 0.2 * ((k * 37 % 11) as f64 - 5.0) / 5.0; // some noise
-        let out = est.update(FootId(0), &input).unwrap();
+        let out = est.update(0, &input).unwrap();
         w.push(ForceSample::from_force(&input.f_C)).unwrap();
         if w.is_full() {
             let _ = kf.update(&w.stats(), s.min_f_z_std, &s.bounds);

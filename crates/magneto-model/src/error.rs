@@ -100,6 +100,14 @@ pub enum ModelError {
         /// The requested name.
         name: String,
     },
+    /// No foot of the [`crate::RobotSpec`] has this name.
+    #[error("unknown foot `{name}` (feet are {known})")]
+    UnknownFoot {
+        /// The requested name.
+        name: String,
+        /// The spec's foot names, comma separated.
+        known: String,
+    },
     /// A value that must be finite is NaN or infinite.
     #[error("non-finite value in {what} at index {index}")]
     NonFinite {

@@ -128,9 +128,26 @@ impl RobotSpec {
             .collect()
     }
 
-    /// Foot index by foot name.
-    #[must_use]
-    pub fn foot(&self, name: &str) -> Option<usize> {
-        self.feet.iter().position(|f| f.name == name)
+    /// Foot index (into [`RobotSpec::feet`]) by foot name.
+    ///
+    /// Like every name lookup of the workspace ([`Model::joint_id`], [`Model::frame_id`],
+    /// `Simulator::foot_index`, `StepProblem::foot_index`, `ContactEstimator::foot_id`), it
+    /// returns a plain `usize` index or an error naming the unknown name.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownFoot`] naming `name` and the known feet.
+    pub fn foot(&self, name: &str) -> Result<usize, ModelError> {
+        self.feet
+            .iter()
+            .position(|f| f.name == name)
+            .ok_or_else(|| ModelError::UnknownFoot {
+                name: name.to_owned(),
+                known: self
+                    .feet
+                    .iter()
+                    .map(|f| f.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
     }
 }

@@ -278,6 +278,17 @@ fn bad_inputs_are_typed_errors() {
         m.joint_id("nope"),
         Err(ModelError::UnknownJoint { .. })
     ));
+    // Foot lookups follow the workspace convention: an index, or an error naming the name.
+    let spec = RobotSpec::magneto(&m).unwrap();
+    for (k, foot) in spec.feet.iter().enumerate() {
+        assert_eq!(spec.foot(&foot.name), Ok(k));
+    }
+    let e = spec.foot("CR").unwrap_err();
+    assert!(
+        matches!(&e, ModelError::UnknownFoot { name, known } if name == "CR" && known == "AL, AR, BL, BR"),
+        "{e}"
+    );
+    assert!(e.to_string().contains("`CR`"), "{e}");
     // Several roots.
     let t = robot(&format!("{LINK_A}{LINK_B}"));
     assert!(matches!(
