@@ -40,7 +40,9 @@ use magneto_model::{
 };
 use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
 
-use crate::body::{BodyBackend, BodyOutput, BodyRequest, FootWeights, SwingReference, low_level_pd};
+use crate::body::{
+    BodyBackend, BodyOutput, BodyRequest, FootWeights, SwingReference, low_level_pd,
+};
 use crate::error::ControlError;
 use crate::goal::{GoalIk, GoalSettings, GoalStatus};
 use crate::mode::{ControllerMode, MuOnlyState, SteadySlide, mu_with_believed_adhesion};
@@ -308,7 +310,11 @@ impl ClimbController {
     /// a script or assumed-parameter foot the robot lacks, estimator and planner setting
     /// errors.
     #[allow(non_snake_case)]
-    pub fn new(model: Model, spec: RobotSpec, settings: ClimbSettings) -> Result<Self, ControlError> {
+    pub fn new(
+        model: Model,
+        spec: RobotSpec,
+        settings: ClimbSettings,
+    ) -> Result<Self, ControlError> {
         let sequence = settings.script.validate(&spec)?;
         if spec.feet.len() < 3 {
             return Err(ControlError::invalid(
@@ -338,10 +344,18 @@ impl ClimbController {
         }
         let check = |name: String, p: ContactParameters| -> Result<(), ControlError> {
             if !(p.mu.is_finite() && p.mu > 0.0) {
-                return Err(ControlError::invalid(format!("{name}.mu"), p.mu, "must be finite and > 0"));
+                return Err(ControlError::invalid(
+                    format!("{name}.mu"),
+                    p.mu,
+                    "must be finite and > 0",
+                ));
             }
             if !(p.f_m.is_finite() && p.f_m >= 0.0) {
-                return Err(ControlError::invalid(format!("{name}.f_m"), p.f_m, "must be finite and >= 0 N"));
+                return Err(ControlError::invalid(
+                    format!("{name}.f_m"),
+                    p.f_m,
+                    "must be finite and >= 0 N",
+                ));
             }
             Ok(())
         };
@@ -359,7 +373,13 @@ impl ClimbController {
         let believed: Vec<ContactParameters> = spec
             .feet
             .iter()
-            .map(|f| settings.assumed_feet.get(&f.name).copied().unwrap_or(settings.assumed))
+            .map(|f| {
+                settings
+                    .assumed_feet
+                    .get(&f.name)
+                    .copied()
+                    .unwrap_or(settings.assumed)
+            })
             .collect();
         let mut est_settings = settings.estimator;
         est_settings.prior = settings.assumed;
@@ -374,7 +394,11 @@ impl ClimbController {
         }
         let planner = Planner::with_capacity(settings.planner, spec.feet.len())?;
         let ik = GoalIk::new(&model, settings.goal)?;
-        let act_q = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+        let act_q = spec
+            .actuated
+            .iter()
+            .map(|&j| model.joints[j].idx_q)
+            .collect();
         let act_v = spec.actuated_v_indices(&model);
         let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
         let leg = spec
@@ -420,7 +444,13 @@ impl ClimbController {
         };
         let nf = spec.feet.len();
         let na = spec.actuated.len();
-        let zero_piece = HermitePiece3::new(1.0, Vector3::zeros(), Vector3::zeros(), Vector3::zeros(), Vector3::zeros())?;
+        let zero_piece = HermitePiece3::new(
+            1.0,
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+            Vector3::zeros(),
+        )?;
         let foot_report = FootReport {
             measurement: PadMeasurement {
                 v_C: Vector3::zeros(),
@@ -634,7 +664,11 @@ impl ClimbController {
             if i >= s.steps {
                 (Stage::Done, None, 0.0)
             } else {
-                (Stage::Stepping, Some(i), t - s.initial_hold - i as f64 * step_dur)
+                (
+                    Stage::Stepping,
+                    Some(i),
+                    t - s.initial_hold - i as f64 * step_dur,
+                )
             }
         };
         let phase_info = index.map(|_| s.script.phase_at(t_step));
@@ -666,12 +700,15 @@ impl ClimbController {
                     magnet_on: readings.feet[k].magnet_on,
                 }
             };
+            // The contact frame is the foot frame now: the passive gimbal keeps the pad flat
+            // on its surface (docs/climbing.md, "From sensors to the estimator").
+            let R_WF = self.data.oMf[self.frames[k]].rotation;
             let m = self.sensing.measure(
                 &self.model,
                 &self.data,
                 self.frames[k],
                 v,
-                &self.R_WC[k],
+                &R_WF,
                 &readings.feet[k].wrench_F,
             )?;
             let out = self
@@ -964,7 +1001,11 @@ impl ClimbController {
             let r = self
                 .ik
                 .solve(&self.model, &self.frames, &self.targets, &R_WB, q, q, false)?;
-            let dst = if out == 0 { &mut st.q_mid } else { &mut st.q_land };
+            let dst = if out == 0 {
+                &mut st.q_mid
+            } else {
+                &mut st.q_land
+            };
             let ok = !r.numerical_failure;
             for (a, &iq) in self.act_q.iter().enumerate() {
                 dst[a] = if ok { self.ik.q()[iq] } else { q[iq] };

@@ -19,7 +19,7 @@
 //! - `J_o = [0 R_WB 0]` (base angular velocity in world axes), `e_o = log3(R_goal R_WB^T)`.
 //! - `S` selects the joint rates, `e_p = q_ref - q` on the joints: the posture the robot keeps.
 //!
-//! The weights order the tasks (feet `1e4` >> base orientation `1e2` >> posture `1`), so the
+//! The weights order the tasks (feet `1e6` >> base orientation `1e3` >> posture `1`), so the
 //! feet are met to within about `w_p / w_f` of the posture error (micrometres) and the base
 //! position, which only the posture task constrains, settles where the legs stay closest to
 //! their reference posture. With `base_free = false` the six base columns are removed (only the
@@ -40,13 +40,13 @@ use crate::error::ControlError;
 /// Settings of the goal IK. Validated by [`GoalSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GoalSettings {
-    /// Iteration cap, `>= 1`. Default 60.
+    /// Iteration cap, `>= 1`. Default 100.
     pub max_iterations: usize,
     /// Levenberg-Marquardt damping `lambda > 0` (same units as the weights). Default `1e-6`.
     pub damping: f64,
-    /// Foot-task weight `w_f > 0`. Default `1e4`.
+    /// Foot-task weight `w_f > 0`. Default `1e6`.
     pub foot_weight: f64,
-    /// Base-orientation weight `w_o >= 0`. Default `1e2`.
+    /// Base-orientation weight `w_o >= 0`. Default `1e3`.
     pub orientation_weight: f64,
     /// Posture weight `w_p > 0`. Default 1.
     pub posture_weight: f64,
@@ -61,10 +61,10 @@ pub struct GoalSettings {
 impl Default for GoalSettings {
     fn default() -> Self {
         Self {
-            max_iterations: 60,
+            max_iterations: 100,
             damping: 1e-6,
-            foot_weight: 1e4,
-            orientation_weight: 1e2,
+            foot_weight: 1e6,
+            orientation_weight: 1e3,
             posture_weight: 1.0,
             max_step: 0.1,
             position_tolerance: 1e-4,
@@ -93,7 +93,11 @@ impl GoalSettings {
             ("goal.posture_weight", self.posture_weight, false),
             ("goal.max_step", self.max_step, false),
             ("goal.position_tolerance", self.position_tolerance, false),
-            ("goal.orientation_tolerance", self.orientation_tolerance, false),
+            (
+                "goal.orientation_tolerance",
+                self.orientation_tolerance,
+                false,
+            ),
         ] {
             let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
             if !ok {
@@ -324,7 +328,11 @@ impl GoalIk {
 /// `R_WB` from the quaternion of `q` (`None` for a zero quaternion).
 fn base_rotation(q: &DVector<f64>) -> Option<Matrix3<f64>> {
     let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
-    (quat.norm() > 0.0).then(|| *nalgebra::UnitQuaternion::from_quaternion(quat).to_rotation_matrix().matrix())
+    (quat.norm() > 0.0).then(|| {
+        *nalgebra::UnitQuaternion::from_quaternion(quat)
+            .to_rotation_matrix()
+            .matrix()
+    })
 }
 
 /// Solves `h x = g` for SPD `h` by an in-place Cholesky factorisation (`h` is overwritten by
@@ -381,6 +389,10 @@ mod tests {
         assert!((a * &x - b).amax() < 1e-12);
         let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         let mut y = DVector::zeros(2);
-        assert!(!cholesky_solve_in_place(&mut bad, &DVector::from_vec(vec![1.0, 1.0]), &mut y));
+        assert!(!cholesky_solve_in_place(
+            &mut bad,
+            &DVector::from_vec(vec![1.0, 1.0]),
+            &mut y
+        ));
     }
 }

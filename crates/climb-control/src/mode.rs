@@ -206,7 +206,10 @@ mod tests {
     #[test]
     fn mu_only_refuses_degenerate_windows() {
         assert!(mu_with_believed_adhesion(&WindowStats::default(), 20.0).is_none());
-        let pulled = [ForceSample { f_t: 1.0, f_z: -30.0 }; 5];
+        let pulled = [ForceSample {
+            f_t: 1.0,
+            f_z: -30.0,
+        }; 5];
         assert!(mu_with_believed_adhesion(&WindowStats::from_samples(&pulled), 20.0).is_none());
         let s = [ForceSample { f_t: 1.0, f_z: 5.0 }; 5];
         assert!(mu_with_believed_adhesion(&WindowStats::from_samples(&s), f64::NAN).is_none());

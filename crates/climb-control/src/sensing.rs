@@ -17,9 +17,9 @@
 //! f_C = R_WC^T R_WF(q) f_F        (N)
 //! ```
 //!
-//! `R_WC` is the controller's belief of the contact orientation (the foot frame at the start of
-//! the step, when the seated pad's `z` is the surface normal; the robot has no map of the
-//! structure). The simulator's ground truth (`slip_velocity_C`, `contact_wrench_C`,
+//! `R_WC` is the controller's belief of the contact orientation. The climbing controller passes
+//! the current foot frame (`R_WC = R_WF`, so `f_C = f_F`): the passive gimbal keeps a seated
+//! pad flat on its surface, and the robot has no map of the structure. The simulator's ground truth (`slip_velocity_C`, `contact_wrench_C`,
 //! `magnet_pull`) is never read: it is for evaluation only.
 
 use climb_core::spatial::Force;

@@ -1,0 +1,128 @@
+//! The controller in closed loop with `climb-sim` (a dev-dependency only): the sensor-to-
+//! estimator conversion against the simulator's ground truth, the first-tick rule, the phase
+//! sequence and the magnet switches, with the joint PD hold as the body backend.
+
+mod common;
+
+use climb_control::{ClimbSettings, ControllerMode, Stage, StepPhase};
+use common::{Loop, slope_sim};
+
+#[test]
+fn pad_measurement_matches_the_simulators_ground_truth() {
+    // A poor AR foot slides under the PD hold: compare the controller's J v and rotated F/T
+    // reading with the simulator's true slip velocity and contact force (never read by it).
+    // Settle with the paper's values first (the pads seat on the panel), then make AR poor.
+    let sim = slope_sim(&[]);
+    let settings = ClimbSettings {
+        mode: ControllerMode::None,
+        steps: 0,
+        ..ClimbSettings::default()
+    };
+    let mut l = Loop::new(sim, settings);
+    let ar = l.sim.foot_index("AR").unwrap();
+    for _ in 0..300 {
+        l.step();
+    }
+    l.sim.set_foot_params(ar, 0.08, 5.0).unwrap();
+    let mut compared = 0;
+    let mut max_speed = 0.0f64;
+    for _ in 0..400 {
+        l.sense_and_control();
+        let s = &l.sim.sensors().feet[ar];
+        let m = l.ctl.report().feet[ar].measurement;
+        if s.in_contact {
+            let v_true = s.slip_velocity_C.norm();
+            max_speed = max_speed.max(v_true);
+            let v_xy = m.v_C.xy().norm();
+            assert!(
+                (v_xy - v_true).abs() <= 1e-6 + 1e-3 * v_true,
+                "tangential speed {v_xy} vs true {v_true}"
+            );
+            let f_true = s.contact_wrench_C.linear;
+            let f_z_true = f_true.z - s.magnet_pull;
+            assert!((m.f_C.z - f_z_true).abs() <= 1e-6 + 1e-3 * f_z_true.abs());
+            let ft = m.f_C.xy().norm();
+            assert!((ft - f_true.xy().norm()).abs() <= 1e-6 + 1e-3 * ft);
+            compared += 1;
+        }
+        l.integrate();
+    }
+    assert!(
+        compared > 300,
+        "the foot stayed in contact: {compared} ticks"
+    );
+    assert!(max_speed > 0.005, "the poor foot slid ({max_speed} m/s)");
+}
+
+#[test]
+fn first_ticks_hold_with_every_magnet_on() {
+    let settings = ClimbSettings {
+        initial_hold: 0.2,
+        ..ClimbSettings::default()
+    };
+    let mut l = Loop::new(slope_sim(&[]), settings);
+    for _ in 0..150 {
+        l.step();
+        let r = l.ctl.report();
+        assert_eq!(r.stage, Stage::Settling);
+        assert!(r.step.is_none() && r.phase.is_none());
+        assert!(l.commands.magnet_on.iter().all(|&on| on));
+        assert!(
+            l.commands
+                .tau
+                .iter()
+                .all(|t| t.is_finite() && t.abs() <= 5.0)
+        );
+        // The CoM reference is the CoM latched at the first tick.
+        assert!((r.com_reference[0] - r.com).norm() < 5e-3);
+    }
+}
+
+#[test]
+fn one_step_runs_the_four_phases_and_switches_the_moving_magnet() {
+    let settings = ClimbSettings {
+        initial_hold: 0.1,
+        steps: 1,
+        mode: ControllerMode::None,
+        ..ClimbSettings::default()
+    };
+    let mut l = Loop::new(slope_sim(&[]), settings);
+    let ar = l.sim.foot_index("AR").unwrap();
+    let mut phases = Vec::new();
+    let mut planned = 0;
+    let mut com_at_plan = None;
+    let total = (l.ctl.scripted_duration() / 0.001).round() as usize + 20;
+    for _ in 0..total {
+        l.step();
+        let r = l.ctl.report();
+        planned += usize::from(r.planned);
+        if r.planned {
+            com_at_plan = Some((r.com, r.com_goal));
+        }
+        if let Some(p) = r.phase {
+            if phases.last() != Some(&p) {
+                phases.push(p);
+            }
+            assert_eq!(r.moving_foot, Some(ar), "the script starts with AR");
+            let magnet_off = matches!(p, StepPhase::PreSwing | StepPhase::Swing);
+            assert_eq!(l.commands.magnet_on[ar], !magnet_off, "AR magnet in {p:?}");
+            assert_eq!(r.feet[ar].stance, p != StepPhase::Swing);
+            assert_eq!(r.swing.is_some(), p == StepPhase::Swing);
+            assert!(r.plan_status.is_some(), "the step was planned");
+            assert!(r.goal.is_some_and(|g| g.converged), "goal IK converged");
+        }
+        for (k, &on) in l.commands.magnet_on.iter().enumerate() {
+            if k != ar {
+                assert!(on, "stance magnets stay on");
+            }
+        }
+    }
+    assert_eq!(phases, StepPhase::ALL);
+    assert_eq!(planned, 1);
+    assert_eq!(l.ctl.report().stage, Stage::Done);
+    // The goal configuration moves the CoM up the 1 rad slope: a 0.1 m step of one foot of
+    // four moves it by roughly a quarter step, 0.1 sin(1) / 4 = 0.021 m in height.
+    let (com0, goal) = com_at_plan.expect("planned");
+    let dz = goal.z - com0.z;
+    assert!((0.01..0.04).contains(&dz), "goal CoM rises by {dz} m");
+}

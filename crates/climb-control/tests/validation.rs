@@ -1,0 +1,122 @@
+//! Bad settings and bad readings are typed errors naming the item; nothing panics.
+
+mod common;
+
+use climb_control::{
+    ClimbController, ClimbSettings, Commands, ControlError, MotionScript, SensorReadings,
+};
+use contact_estimator::ContactParameters;
+
+fn build(settings: ClimbSettings) -> Result<ClimbController, ControlError> {
+    let (model, spec) = common::model();
+    ClimbController::new(model, spec, settings)
+}
+
+fn err_text(settings: ClimbSettings) -> String {
+    build(settings).expect_err("must be rejected").to_string()
+}
+
+#[test]
+fn script_errors_name_the_key() {
+    let mut s = ClimbSettings::default();
+    s.script.sequence = vec!["AR".into(), "XX".into()];
+    let e = err_text(s);
+    assert!(e.contains("XX") && e.contains("script.sequence[1]"), "{e}");
+
+    let mut s = ClimbSettings::default();
+    s.script.durations[2] = -0.25;
+    assert!(err_text(s).contains("script.durations[2]"));
+
+    let mut s = ClimbSettings::default();
+    s.script.swing_height = f64::NAN;
+    assert!(err_text(s).contains("script.swing_height"));
+
+    let mut s = ClimbSettings::default();
+    s.script.step_base[0] = f64::INFINITY;
+    assert!(err_text(s).contains("script.step_base[0]"));
+
+    let s = ClimbSettings {
+        script: MotionScript {
+            sequence: vec![],
+            ..MotionScript::slope()
+        },
+        ..ClimbSettings::default()
+    };
+    assert!(err_text(s).contains("script.sequence"));
+}
+
+#[test]
+fn assumed_parameter_errors_name_the_foot() {
+    let mut s = ClimbSettings::default();
+    s.assumed_feet
+        .insert("ZZ".into(), ContactParameters { mu: 0.5, f_m: 50.0 });
+    assert!(err_text(s).contains("ZZ"));
+
+    let mut s = ClimbSettings::default();
+    s.assumed_feet.insert(
+        "AR".into(),
+        ContactParameters {
+            mu: -0.1,
+            f_m: 50.0,
+        },
+    );
+    assert!(err_text(s).contains("assumed_feet.AR.mu"));
+
+    let s = ClimbSettings {
+        assumed: ContactParameters {
+            mu: 0.5,
+            f_m: f64::NAN,
+        },
+        ..ClimbSettings::default()
+    };
+    assert!(err_text(s).contains("settings.assumed.f_m"));
+
+    let s = ClimbSettings {
+        initial_hold: -1.0,
+        ..ClimbSettings::default()
+    };
+    assert!(err_text(s).contains("initial_hold"));
+}
+
+#[test]
+fn bad_readings_are_errors_and_leave_the_commands_alone() {
+    let (model, spec) = common::model();
+    let mut ctl = ClimbController::new(model.clone(), spec.clone(), ClimbSettings::default())
+        .expect("default settings are valid");
+    let mut commands = Commands::new(&spec);
+    commands.tau.fill(1.25);
+
+    let mut r = SensorReadings::new(&model, &spec);
+    r.v[7] = f64::NAN;
+    let e = ctl.tick(&r, &mut commands).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            ControlError::NonFinite {
+                what: "v",
+                index: 7
+            }
+        ),
+        "{e}"
+    );
+
+    let mut r = SensorReadings::new(&model, &spec);
+    r.feet.pop();
+    let e = ctl.tick(&r, &mut commands).unwrap_err();
+    assert!(
+        matches!(e, ControlError::DimensionMismatch { what: "feet", .. }),
+        "{e}"
+    );
+
+    let mut r = SensorReadings::new(&model, &spec);
+    r.feet[2].wrench_F.linear.y = f64::INFINITY;
+    assert!(ctl.tick(&r, &mut commands).is_err());
+
+    let mut r = SensorReadings::new(&model, &spec);
+    r.time = f64::NAN;
+    assert!(ctl.tick(&r, &mut commands).is_err());
+    assert!(
+        commands.tau.iter().all(|&t| t == 1.25),
+        "commands unchanged"
+    );
+}
