@@ -68,7 +68,8 @@ impl FootContact {
         if self.magnet_on { self.f_m } else { 0.0 }
     }
 
-    /// Maximum normal contact force `F_c,z` for this blend, N.
+    /// Maximum net normal reaction `F_r,z = F_c,z - f_m` for this blend, N (see
+    /// `docs/wbc.md`, "maximum normal force").
     #[must_use]
     pub fn max_normal_force(&self, settings: &WbcSettings) -> f64 {
         lerp(settings.max_normal_force_released, settings.max_normal_force, self.blend)

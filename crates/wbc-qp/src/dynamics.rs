@@ -318,9 +318,12 @@ impl DynamicLevel {
                 // U (F_r - F_m) >= 0 with F_m = (0, 0, -pull, 0, 0, 0): U F_r >= -pull U[:, 2].
                 pr.b_in[r0 + r] = -pad.pull * row[2];
             }
-            // -(F_r,z + pull) >= -max_normal.
+            // The ramped limit bounds the net normal reaction the pad passes to the leg,
+            // -F_r,z >= -max_normal (docs/wbc.md: the magnet's pull is balanced by the wall at
+            // the pad; bounding F_c,z instead, as the authors' code, makes the leg carry the
+            // whole pull at touchdown).
             pr.a_in[(r0 + CWC_ROWS, c0 + 2)] = -1.0;
-            pr.b_in[r0 + CWC_ROWS] = -pad.max_normal + pad.pull;
+            pr.b_in[r0 + CWC_ROWS] = -pad.max_normal;
         }
         let t0 = ROWS_PER_PAD * nc;
         for aa in 0..na {

@@ -11,6 +11,13 @@ use crate::error::{WbcError, check_at_least};
 pub struct QpWeights {
     /// `W_q` on every joint-acceleration relaxation `dqdd` (base and joints). Default `1000`.
     pub qddot: f64,
+    /// `W_q` on the relaxation of a passive joint that no stance pad supports (the gimbals of
+    /// the swing leg). Such a joint is neither actuated nor held by a contact: its motion is
+    /// whatever its own dynamics (inertia, damping) make it, so the QP must not fight it with
+    /// the other joints. With the nominal `1000` the swing leg's heavily damped, light gimbals
+    /// demand contact accelerations of 20 m/s^2 from the stance pads (measured, slope, AR
+    /// swing). Ours; the authors weight every coordinate alike. Default `0.01`.
+    pub qddot_unsupported_passive: f64,
     /// `W_x` on every component of a stance pad's contact acceleration `xdd_c` (foot frame,
     /// `[linear; angular]`) while in contact. Default `100`.
     pub xddot: f64,
@@ -31,6 +38,7 @@ impl Default for QpWeights {
     fn default() -> Self {
         Self {
             qddot: 1000.0,
+            qddot_unsupported_passive: 0.01,
             xddot: 100.0,
             xddot_normal_released: 0.001,
             rf_tangential: 1.0,
@@ -110,6 +118,10 @@ pub struct WbcSettings {
     /// rank-revealing QR of the projected Jacobian is below this is dropped (the authors'
     /// pseudo-inverse threshold; units of the Jacobian). Default `0.005`.
     pub task_rank_tolerance: f64,
+    /// Spring of every passive 1-dof joint towards 0, N m/rad, modelled in the dynamics
+    /// (`b += k q` on those rows). The authors' simulator has 5 on Magneto's gimbals and their
+    /// controller ignores it; set it to the simulator's `passive_stiffness`. Default `0`.
+    pub passive_stiffness: f64,
     /// A solved tick whose contact accelerations `xdd_c` exceed this on any stance pad (norm of
     /// the linear part, m/s^2) does not hold its contacts under the believed parameters: the
     /// tick falls back (see [`crate::FallbackReason::ContactsNotHeld`]). Default `2`.
@@ -129,6 +141,7 @@ impl Default for WbcSettings {
             friction: FrictionModel::Pyramid,
             adaptation: AdaptationRule::Paper,
             task_rank_tolerance: 0.005,
+            passive_stiffness: 0.0,
             max_contact_acceleration: 2.0,
         }
     }
@@ -143,6 +156,7 @@ impl WbcSettings {
         let w = &self.weights;
         for (name, v) in [
             ("weights.qddot", w.qddot),
+            ("weights.qddot_unsupported_passive", w.qddot_unsupported_passive),
             ("weights.xddot", w.xddot),
             ("weights.xddot_normal_released", w.xddot_normal_released),
             ("weights.rf_tangential", w.rf_tangential),
@@ -160,6 +174,12 @@ impl WbcSettings {
         }
         check_at_least("kp", self.kp, 0.0, "gain must be finite and >= 0")?;
         check_at_least("kd", self.kd, 0.0, "gain must be finite and >= 0")?;
+        check_at_least(
+            "passive_stiffness",
+            self.passive_stiffness,
+            0.0,
+            "stiffness must be finite and >= 0 N m/rad",
+        )?;
         for (name, v) in [
             ("torque_limit", self.torque_limit),
             ("pad_half_size[0]", self.pad_half_size[0]),

@@ -122,9 +122,10 @@ pub struct TickReport {
     pub contact_acceleration: Vec<[f64; 6]>,
     /// Per foot: the weights used (after blends and eq. 25).
     pub weights: Vec<FootWeights>,
-    /// Per task of the hierarchy (contacts, CoM, base orientation, swing foot, posture): rank,
-    /// dropped rows and null space left; zero for tasks not pushed.
-    pub tasks: [TaskOutcome; 5],
+    /// Per task of the hierarchy (contacts, CoM, base orientation, swing-foot position,
+    /// swing-foot orientation, posture): rank, dropped rows and null space left; zero for tasks
+    /// not pushed.
+    pub tasks: [TaskOutcome; 6],
     /// Commanded generalized acceleration `qdd = qdd_ref + dqdd` (`nv`).
     pub qdd: DVector<f64>,
 }
@@ -198,6 +199,8 @@ pub struct Wbc {
     qdd_ref: DVector<f64>,
     pads: Vec<PadData>,
     stance_feet: Vec<usize>,
+    /// Velocity indices of the passive joints no stance pad supports (this tick).
+    unsupported: Vec<usize>,
     weights: Vec<FootWeights>,
     last_tau: DVector<f64>,
     last_q_des: DVector<f64>,
@@ -255,7 +258,7 @@ impl Wbc {
                 reaction: vec![[0.0; 6]; nf],
                 contact_acceleration: vec![[0.0; 6]; nf],
                 weights: vec![FootWeights::default(); nf],
-                tasks: [TaskOutcome::default(); 5],
+                tasks: [TaskOutcome::default(); 6],
                 qdd: DVector::zeros(nv),
             },
         };
@@ -272,6 +275,7 @@ impl Wbc {
             qdd_ref: DVector::zeros(nv),
             pads: Vec::with_capacity(nf),
             stance_feet: Vec::with_capacity(nf),
+            unsupported: Vec::with_capacity(nv),
             weights: vec![FootWeights::default(); nf],
             last_tau: DVector::zeros(na),
             last_q_des: DVector::zeros(na),
@@ -473,6 +477,19 @@ impl Wbc {
                 self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
             }
         }
+        // Passive joints that no stance pad supports (the swing leg's gimbals): neither actuated
+        // nor held by a contact, so no task may command them (their Jacobian columns are
+        // zeroed) and the QP weights their relaxation low.
+        self.unsupported.clear();
+        for &j in &self.spec.passive {
+            let supported = self.stance_feet.iter().any(|&k| {
+                let parent = self.model.frames[self.spec.feet[k].frame].parent;
+                j <= parent && parent < self.model.subtree_end[j]
+            });
+            if !supported {
+                self.unsupported.push(self.model.joints[j].idx_v);
+            }
+        }
         let X_WB = self.data.oMi[0];
         let swing_pose = input.swing.map(|s| self.data.oMf[self.spec.feet[s.foot].frame]);
         jacobian_center_of_mass(&self.model, &mut self.data, q)?;
@@ -481,7 +498,7 @@ impl Wbc {
         // --- Kinematic level.
         let h = &mut self.hierarchy;
         h.reset();
-        let mut tasks = [TaskOutcome::default(); 5];
+        let mut tasks = [TaskOutcome::default(); 6];
         // 1. Contacts rigid (6-D per stance pad, foot frames): e = 0, xd = 0, xdd = 0.
         let nc = self.stance_feet.len();
         for (i, &k) in self.stance_feet.iter().enumerate() {
@@ -504,6 +521,9 @@ impl Wbc {
             self.e_pos[r] = input.com.position[r] - p_WG[r];
             self.e_vel[r] = input.com.velocity[r];
             self.e_acc[r] = input.com.acceleration[r] - com_bias[r];
+            for &c in &self.unsupported {
+                self.jt[(r, c)] = 0.0;
+            }
         }
         tasks[1] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
         // 3. Base orientation (world axes): omega_W = R_WB omega_B.
@@ -538,8 +558,14 @@ impl Wbc {
                 self.e_pos[r] = e;
                 self.e_vel[r] = vd;
                 self.e_acc[r] = ad - self.foot_bias[k][r];
+                for &c in &self.unsupported {
+                    self.jt[(r, c)] = 0.0;
+                }
             }
-            tasks[3] = h.push(&self.jt, 0, 6, &self.e_pos[..6], &self.e_vel[..6], &self.e_acc[..6]);
+            // Position first, then orientation, as the authors (a pivoted 6-D task could serve
+            // orientation rows before position ones when the wrist is passive).
+            tasks[3] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
+            tasks[4] = h.push(&self.jt, 3, 3, &self.e_pos[3..6], &self.e_vel[3..6], &self.e_acc[3..6]);
         }
         // 5. Joint posture of the actuated joints.
         for (i, (&iv, &iq)) in self.act_v.iter().zip(&self.act_q).enumerate() {
@@ -551,7 +577,7 @@ impl Wbc {
             self.e_vel[i] = 0.0;
             self.e_acc[i] = 0.0;
         }
-        tasks[4] = h.push(&self.jt, 0, na, &self.e_pos[..na], &self.e_vel[..na], &self.e_acc[..na]);
+        tasks[5] = h.push(&self.jt, 0, na, &self.e_pos[..na], &self.e_vel[..na], &self.e_acc[..na]);
         // q_des = q (+) dq; qdd_ref = qdd_des + feedback on the actuated joints.
         self.dq.as_mut_slice().copy_from_slice(h.dq());
         integrate(&self.model, q, &self.dq, &mut self.q_des_full)?;
@@ -565,6 +591,14 @@ impl Wbc {
         for i in 0..nv {
             self.dynamic.b[i] = nle[i] + self.dynamic.damping[i] * v[i];
             self.dynamic.wq[i] = st.weights.qddot;
+        }
+        // Passive joints: the modelled spring; the unsupported ones get the low weight.
+        for &j in &self.spec.passive {
+            let jm = &self.model.joints[j];
+            self.dynamic.b[jm.idx_v] += st.passive_stiffness * q[jm.idx_q];
+        }
+        for &iv in &self.unsupported {
+            self.dynamic.wq[iv] = st.weights.qddot_unsupported_passive;
         }
         foot_weights(&st.weights, st.adaptation, input.contacts, &mut self.weights);
         self.pads.clear();

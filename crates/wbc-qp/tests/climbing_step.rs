@@ -1,0 +1,72 @@
+//! One climbing step of each foot under the WBC with the planner's CoM trajectory and known
+//! contact parameters (the Table 3 setting), on the slope and on the hexagonal column.
+
+mod common;
+
+use climb_sim::Scene;
+use common::{WbcDriver, climb_step, sim};
+use wbc_qp::WbcSettings;
+
+const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
+
+fn run(scene: climb_sim::SceneSpec, params_by_name: &[(&str, f64, f64)], step: f64, height: f64, durations: [f64; 4]) {
+    let mut sim = sim(scene);
+    let spec = sim.spec().clone();
+    let mut params = vec![(0.0, 0.0); spec.feet.len()];
+    for &(name, mu, fm) in params_by_name {
+        let k = sim.foot_index(name).unwrap();
+        sim.set_foot_params(k, mu, fm).unwrap();
+        params[k] = (mu, fm);
+    }
+    let mut driver = WbcDriver::new(&sim, common::settings(), 0.5, 70.0);
+    for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
+        c.mu = params[k].0;
+        c.f_m = params[k].1;
+    }
+    // Settle the scene's initial transient under the controller.
+    for _ in 0..500 {
+        sim.step_with(&mut driver).unwrap();
+    }
+    for name in ORDER {
+        let k = sim.foot_index(name).unwrap();
+        let s = climb_step(&mut sim, &mut driver, k, &params, step, height, durations, 0.1);
+        println!(
+            "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s, residual {:.1e}, cone violation {:.1e} N, solved {} fallback {}",
+            s.landing_error * 1e3,
+            s.normal_error.to_degrees(),
+            s.max_stance_speed * 1e3,
+            s.max_residual,
+            s.max_cone_violation,
+            s.solved,
+            s.fallbacks
+        );
+        assert_eq!(s.fallbacks, 0, "{name}: fallback ticks");
+        assert!(s.landing_error < 5e-3, "{name}: landed {} m off", s.landing_error);
+        assert!(s.normal_error < 2f64.to_radians(), "{name}: normal off by {} rad", s.normal_error);
+        assert!(s.max_stance_speed < 5e-3, "{name}: stance pad slid at {} m/s", s.max_stance_speed);
+        assert!(s.max_residual < 1e-8, "{name}: dynamics residual {}", s.max_residual);
+        assert!(s.max_cone_violation < 1e-6, "{name}: cone violated by {} N", s.max_cone_violation);
+    }
+}
+
+#[test]
+fn four_steps_on_the_slope() {
+    run(
+        Scene::slope(),
+        &[("AL", 0.5, 70.0), ("AR", 0.3, 30.0), ("BL", 0.5, 70.0), ("BR", 0.5, 70.0)],
+        0.1,
+        0.05,
+        [0.25, 0.05, 0.25, 0.10],
+    );
+}
+
+#[test]
+fn four_steps_on_the_hexagonal_column() {
+    run(
+        Scene::hexagonal_column(),
+        &[("AL", 0.5, 70.0), ("AR", 0.5, 70.0), ("BL", 0.5, 70.0), ("BR", 0.5, 70.0)],
+        0.07,
+        0.03,
+        [0.30, 0.05, 0.30, 0.15],
+    );
+}

@@ -1,0 +1,314 @@
+//! Closed-loop fixtures: Magneto in `climb-sim` under the WBC.
+#![allow(dead_code, non_snake_case)]
+
+use climb_sim::{Command, Controller, Scene, SceneSpec, SimError, SimSettings, Simulator, Sensors};
+use magneto_model::{Model, RobotSpec, center_of_mass, Data};
+use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
+use wbc_qp::{CoMReference, FootContact, SwingReference, TickReport, Wbc, WbcInput, WbcSettings};
+
+/// The authors' gimbal spring (PAPER-NOTES 5), N m/rad, in the simulator and the controller.
+pub const GIMBAL_SPRING: f64 = 5.0;
+
+/// Default controller settings with the gimbal spring modelled.
+pub fn settings() -> WbcSettings {
+    WbcSettings {
+        passive_stiffness: GIMBAL_SPRING,
+        ..WbcSettings::default()
+    }
+}
+
+pub fn model() -> Model {
+    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf")).unwrap()
+}
+
+pub fn sim(scene: SceneSpec) -> Simulator {
+    let model = model();
+    let spec = RobotSpec::magneto(&model).unwrap();
+    let settings = SimSettings {
+        passive_stiffness: GIMBAL_SPRING,
+        ..SimSettings::default()
+    };
+    Simulator::new(model, spec, Scene::try_from_spec(scene).unwrap(), settings).unwrap()
+}
+
+/// Base orientation of a configuration.
+pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// Per-tick references the test drives.
+pub struct Refs {
+    pub contacts: Vec<FootContact>,
+    pub com: CoMReference,
+    pub base: UnitQuaternion<f64>,
+    pub swing: Option<SwingReference>,
+    pub posture: DVector<f64>,
+}
+
+/// The WBC as a simulator controller: references from `refs`, low-level PD kp 20, kd 3.
+pub struct WbcDriver {
+    pub wbc: Wbc,
+    pub refs: Refs,
+    pub act_q: Vec<usize>,
+    pub act_v: Vec<usize>,
+    q_act: Vec<f64>,
+    v_act: Vec<f64>,
+    tau: Vec<f64>,
+    pub last: Option<TickReport>,
+    pub keep_report: bool,
+    pub fallbacks: usize,
+}
+
+impl WbcDriver {
+    pub fn new(sim: &Simulator, settings: WbcSettings, mu: f64, f_m: f64) -> Self {
+        let model = sim.model().clone();
+        let spec = sim.spec().clone();
+        let act_v = spec.actuated_v_indices(&model);
+        let act_q: Vec<usize> = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+        let q = sim.q().clone();
+        let mut data = Data::new(&model);
+        let com = center_of_mass(&model, &mut data, &q).unwrap();
+        let posture = DVector::from_iterator(act_q.len(), act_q.iter().map(|&i| q[i]));
+        let nf = spec.feet.len();
+        let n = act_q.len();
+        Self {
+            wbc: Wbc::new(model, spec, settings).unwrap(),
+            refs: Refs {
+                contacts: vec![FootContact::stance(mu, f_m); nf],
+                com: CoMReference::hold(com),
+                base: base_rotation(&q),
+                swing: None,
+                posture,
+            },
+            act_q,
+            act_v,
+            q_act: vec![0.0; n],
+            v_act: vec![0.0; n],
+            tau: vec![0.0; n],
+            last: None,
+            keep_report: false,
+            fallbacks: 0,
+        }
+    }
+}
+
+impl Controller for WbcDriver {
+    fn control(&mut self, s: &Sensors, command: &mut Command) -> Result<(), SimError> {
+        let input = WbcInput {
+            q: &s.q,
+            v: &s.v,
+            contacts: &self.refs.contacts,
+            com: self.refs.com,
+            base_orientation: self.refs.base,
+            swing: self.refs.swing,
+            posture: Some(&self.refs.posture),
+        };
+        let out = self.wbc.compute(&input).map_err(|e| SimError::InvalidParameter {
+            name: "wbc",
+            value: f64::NAN,
+            reason: Box::leak(e.to_string().into_boxed_str()),
+        })?;
+        if !matches!(out.report.status, wbc_qp::TickStatus::Solved) {
+            self.fallbacks += 1;
+        }
+        for (k, (&iq, &iv)) in self.act_q.iter().zip(&self.act_v).enumerate() {
+            self.q_act[k] = s.q[iq];
+            self.v_act[k] = s.v[iv];
+        }
+        out.joint_torque(&self.q_act, &self.v_act, 20.0, 3.0, 5.0, &mut self.tau);
+        command.tau.as_mut_slice().copy_from_slice(&self.tau);
+        for (k, c) in self.refs.contacts.iter().enumerate() {
+            command.magnet_on[k] = c.magnet_on;
+        }
+        if self.keep_report {
+            self.last = Some(out.report.clone());
+        }
+        Ok(())
+    }
+}
+
+/// CoM of the simulator's current state.
+pub fn com_of(sim: &Simulator) -> Vector3<f64> {
+    let mut data = Data::new(sim.model());
+    center_of_mass(sim.model(), &mut data, sim.q()).unwrap()
+}
+
+use centroidal_planner::{PhaseDurations as PlanDurations, Planner, PlannerSettings, StepProblem};
+use climb_core::spatial::Se3;
+use climb_core::filter::{SecondOrderLowPass, SecondOrderSettings};
+use nalgebra::{Matrix3, Rotation3, Vector2};
+use wbc_qp::{PhaseDurations, StepPhase, StepTimer, SwingTrajectory, PhaseEvent};
+
+/// The smallest rotation taking unit `a` onto unit `b`.
+pub fn smallest_turn(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
+    let axis = a.cross(b);
+    let s = axis.norm();
+    if s < 1e-12 {
+        return Matrix3::identity();
+    }
+    Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis / s), s.atan2(a.dot(b))).into_inner()
+}
+
+/// The panel normal under foot `k` (must be in contact).
+pub fn panel_normal(sim: &Simulator, k: usize) -> Vector3<f64> {
+    let p = sim.sensors().feet[k].panel.expect("foot on a panel");
+    sim.scene().panels[p].normal()
+}
+
+/// What one step did.
+#[derive(Debug, Default)]
+pub struct StepStats {
+    /// Landing position error of the swing pad, m.
+    pub landing_error: f64,
+    /// Angle between the landed pad normal and the panel normal, rad.
+    pub normal_error: f64,
+    /// Largest filtered stance-pad speed, m/s.
+    pub max_stance_speed: f64,
+    /// Largest passive dynamics residual of the QP.
+    pub max_residual: f64,
+    /// Largest violation of a wrench-cone row by the QP solution (N).
+    pub max_cone_violation: f64,
+    /// Solved ticks, fallback ticks.
+    pub solved: usize,
+    pub fallbacks: usize,
+    /// Ticks per phase.
+    pub ticks: [usize; 4],
+}
+
+/// Runs one planned climbing step of `foot` (spec index): plan from the current state, then the
+/// four phases under the WBC, then `hold` s of full support. `mu`, `f_m` per foot are believed
+/// exactly; `step` is the step length along `-x_B`; `height` the swing height.
+pub fn climb_step(
+    sim: &mut Simulator,
+    driver: &mut WbcDriver,
+    foot: usize,
+    params: &[(f64, f64)],
+    step: f64,
+    height: f64,
+    durations: [f64; 4],
+    hold: f64,
+) -> StepStats {
+    let model = sim.model().clone();
+    let spec = sim.spec().clone();
+    let nf = spec.feet.len();
+    let dt = sim.settings().dt;
+    sim.step1().unwrap();
+    let q = sim.q().clone();
+    let mut data = Data::new(&model);
+    let p_a = center_of_mass(&model, &mut data, &q).unwrap();
+    let R_WB = base_rotation(&q);
+    // Contact set from the current state.
+    let mut feet = Vec::with_capacity(nf);
+    for k in 0..nf {
+        let X = sim.foot_pose(k);
+        let n = panel_normal(sim, k);
+        let R_WC = smallest_turn(&X.rotation.column(2).into_owned(), &n) * X.rotation;
+        feet.push(centroidal_planner::FootContact {
+            name: spec.feet[k].name.clone(),
+            p_WC: X.translation,
+            R_WC,
+            mu: params[k].0,
+            f_m: params[k].1,
+        });
+    }
+    let n_swing = panel_normal(sim, foot);
+    let dpos = R_WB * Vector3::new(-step, 0.0, 0.0);
+    let dp = dpos - n_swing * dpos.dot(&n_swing);
+    let p_b = p_a + dp / nf as f64;
+    let plan_d = PlanDurations::from_state_machine(durations[0], durations[1], durations[2], durations[3]);
+    let problem = StepProblem::new(data.mass, feet.clone(), foot, dp, p_a, p_b, plan_d);
+    let mut planner = Planner::new(PlannerSettings::default()).unwrap();
+    let status = planner.plan(&problem).unwrap();
+    assert!(status.is_solved(), "plan of foot {foot}: {status:?}");
+    let plan = planner.climb_plan().clone();
+    let target = Se3::new(feet[foot].R_WC, feet[foot].p_WC + dp);
+    let mut timer = StepTimer::new(PhaseDurations::from_array(durations), foot, None).unwrap();
+    for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
+        c.mu = params[k].0;
+        c.f_m = params[k].1;
+    }
+    driver.refs.base = R_WB;
+    driver.keep_report = true;
+    let mut swing: Option<SwingTrajectory> = None;
+    let mut filters: Vec<SecondOrderLowPass<nalgebra::SVector<f64, 2>>> = (0..nf)
+        .map(|_| SecondOrderLowPass::try_new(SecondOrderSettings::default()).unwrap())
+        .collect();
+    let mut stats = StepStats::default();
+    let total = ((durations.iter().sum::<f64>() + hold) / dt).round() as usize;
+    for _ in 0..total {
+        timer.write_contacts(&mut driver.refs.contacts).unwrap();
+        let (p, v, a) = plan.com(timer.time_in_step());
+        driver.refs.com = CoMReference { position: p, velocity: v, acceleration: a };
+        if timer.phase() == StepPhase::Swing && !timer.is_done() && timer.time_in_phase() + 1.5 * dt > durations[2] {
+            let e = sim.foot_pose(foot).translation - target.translation;
+            println!("end of swing: foot error {:?} mm", (e * 1e3).as_slice());
+        }
+        if timer.phase() == StepPhase::Swing && !timer.is_done() {
+            let traj = swing.get_or_insert_with(|| {
+                SwingTrajectory::new(foot, sim.foot_pose(foot), target, height, durations[2]).unwrap()
+            });
+            driver.refs.swing = Some(traj.sample(timer.time_in_phase()));
+        } else {
+            driver.refs.swing = None;
+        }
+        if !timer.is_done() {
+            stats.ticks[timer.phase().index()] += 1;
+        }
+        sim.step_with(driver).unwrap();
+        let rep = driver.last.as_ref().unwrap();
+        if timer.phase() == StepPhase::PreSwing && timer.time_in_phase() < 0.0035 || timer.phase() == StepPhase::FullSupport && timer.time_in_phase() > durations[0] - 0.0015 {
+            if let Some((pr, y)) = driver.wbc.last_qp(4) {
+                use climb_core::qp::QpSolver;
+                let mut cl = climb_core::qp::ClarabelQpSolver::new();
+                let mut yc = nalgebra::DVector::zeros(pr.n());
+                let o = cl.solve(pr, &mut yc).unwrap();
+                println!("   dense obj {:.6e} clarabel obj {:.6e} {:?} |dy| {:.3e} maxviol dense {:?}", pr.objective(y), o.objective, o.status, (y - &yc).amax(), pr.max_violation(y));
+            }
+            println!("{} {:.4}: status {:?} xdd {:?}\n   tau {:?}\n   Fr {:?}", timer.phase(), timer.time_in_phase(), rep.status,
+                rep.contact_acceleration.iter().map(|a| (a[0].hypot(a[1]).hypot(a[2]) * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                driver.wbc.output().tau_ff.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
+                rep.reaction.iter().map(|a| [(a[0]*10.0).round()/10.0, (a[1]*10.0).round()/10.0, (a[2]*10.0).round()/10.0]).collect::<Vec<_>>());
+        }
+        if rep.status == wbc_qp::TickStatus::Solved {
+            stats.solved += 1;
+            stats.max_residual = stats.max_residual.max(rep.dynamics_residual);
+            for k in 0..nf {
+                let c = &driver.refs.contacts[k];
+                if !c.stance {
+                    continue;
+                }
+                let mut w = rep.reaction[k];
+                w[2] += c.pull();
+                let rows = climb_core::cone::contact_wrench_cone_rows(c.mu, 0.02, 0.02);
+                for row in rows.iter() {
+                    let s: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
+                    stats.max_cone_violation = stats.max_cone_violation.max(-s);
+                }
+                stats.max_cone_violation = stats.max_cone_violation.max(rep.reaction[k][2] - c.max_normal_force(driver.wbc.settings()));
+            }
+        } else {
+            if stats.fallbacks % 25 == 0 {
+                println!("fallback in {} at {:.3}: {:?}", timer.phase(), timer.time_in_phase(), rep.status);
+            }
+            stats.fallbacks += 1;
+        }
+        for k in 0..nf {
+            let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
+            let f = filters[k].update(vs).unwrap();
+            let stance_now = k != foot || timer.is_done();
+            if stance_now && driver.refs.contacts[k].stance && (k != foot || timer.is_done()) {
+                stats.max_stance_speed = stats.max_stance_speed.max(f.norm());
+            }
+        }
+        if timer.advance(dt, 0.0).unwrap() == PhaseEvent::StepDone {
+            // Keep holding at the goal.
+        }
+    }
+    sim.step1().unwrap();
+    let X = sim.foot_pose(foot);
+    stats.landing_error = (X.translation - target.translation).norm();
+    let n = panel_normal(sim, foot);
+    stats.normal_error = X.rotation.column(2).into_owned().angle(&n);
+    driver.refs.com = CoMReference::hold(plan.com(plan.end_time()).0);
+    stats
+}
