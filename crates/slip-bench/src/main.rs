@@ -5,11 +5,13 @@
 //! - `model`: inspect a URDF model and dump reference quantities as JSON;
 //! - `plan`: solve one climbing step with the centroidal planner;
 //! - `steps`: write the paper's step problems from the simulator's settled state;
-//! - `table3`: the paper's Table 3 (planner computation time) and Figure 5.
+//! - `table3`: the paper's Table 3 (planner computation time) and Figure 5;
+//! - `climb`, `estimate`, `weights`: closed-loop climbing runs (Figures 8, 6, 7).
 #![warn(missing_docs)]
 
 use clap::{Parser, Subcommand};
 
+mod climb;
 mod cmd;
 
 /// Benchmark and scenario runner for legged climbing robots with magnetic feet.
@@ -34,6 +36,12 @@ enum Command {
     /// Time the planner against the direct-transcription baseline on the paper's eight steps
     /// (Table 3) and draw Figure 5.
     Table3(cmd::table3::Table3Args),
+    /// Closed-loop climbing runs of the paper's controllers (section 6.4, Figure 8).
+    Climb(cmd::climb::ClimbArgs),
+    /// The estimation of one slip of the poor foot (section 6.2, Figure 6).
+    Estimate(cmd::climb::ClimbArgs),
+    /// Weight adaptation on the slipping foot (section 6.3, Figure 7).
+    Weights(cmd::climb::ClimbArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -44,5 +52,8 @@ fn main() -> anyhow::Result<()> {
         Command::Plan(args) => cmd::plan::run(&args),
         Command::Steps(args) => cmd::steps::run(&args),
         Command::Table3(args) => cmd::table3::run(&args),
+        Command::Climb(args) => cmd::climb::run_study(&args, cmd::climb::Study::Climb),
+        Command::Estimate(args) => cmd::climb::run_study(&args, cmd::climb::Study::Estimate),
+        Command::Weights(args) => cmd::climb::run_study(&args, cmd::climb::Study::Weights),
     }
 }

@@ -1,5 +1,6 @@
 //! One module per subcommand.
 
+pub mod climb;
 pub mod model;
 pub mod plan;
 pub mod status;

@@ -1,0 +1,391 @@
+//! One closed-loop climbing run: simulator + adapter + controller, the events, the per-tick
+//! record and the summary statistics.
+
+// Monogram names (`f_C`), docs/conventions.md.
+#![allow(non_snake_case)]
+
+use std::time::Instant;
+
+use anyhow::{Context, anyhow};
+use climb_control::{ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase};
+use climb_sim::panel::nearest_panel;
+use climb_sim::{SimSettings, Simulator};
+use contact_estimator::ContactParameters;
+use indicatif::ProgressBar;
+
+use super::adapter::ClimbAdapter;
+use super::scenario::{ContactSpec, Scenario};
+
+/// Slip threshold of the statistics (the estimator's and the paper's), m/s.
+pub const SLIP_THRESHOLD: f64 = 0.005;
+
+/// Everything a run needs besides the scenario.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Controller mode.
+    pub mode: ControllerMode,
+    /// Number of steps.
+    pub steps: usize,
+    /// Seed of the simulator's sensor noise.
+    pub seed: u64,
+    /// True parameters per foot (spec order), after command-line overrides.
+    pub true_contact: Vec<ContactSpec>,
+    /// Assumed parameters for every foot (command-line override), if any.
+    pub assumed_override: Option<ContactSpec>,
+}
+
+/// One foot's state in one tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FootSample {
+    /// In the controller's contact set.
+    pub stance: bool,
+    /// Commanded magnet.
+    pub magnet_on: bool,
+    /// The simulator's contact flag.
+    pub in_contact: bool,
+    /// Gap of the pad centre to its panel, m (`inf` off every panel).
+    pub gap: f64,
+    /// True tangential pad speed (ground truth), m/s.
+    pub slip_speed: f64,
+    /// The estimator's filtered pad speed, m/s.
+    pub speed_estimate: f64,
+    /// Slippage rate.
+    pub alpha_s: f64,
+    /// The estimator's slip flag.
+    pub slipping: bool,
+    /// Measured force in `C`, N.
+    pub f_C: [f64; 3],
+    /// Kalman-like estimate.
+    pub kalman: ContactParameters,
+    /// Whether the Kalman estimate was ever updated.
+    pub ever_estimated: bool,
+    /// Least-squares estimate.
+    pub least_squares: Option<ContactParameters>,
+    /// Steady-slide `mu` estimate.
+    pub mu_only: Option<f64>,
+    /// Believed parameters.
+    pub believed: ContactParameters,
+    /// Adapted weights `(tangential, normal)`.
+    pub weights: Option<(f64, f64)>,
+}
+
+/// One tick.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TickSample {
+    /// Time since the start, s.
+    pub t: f64,
+    /// Step index.
+    pub step: Option<usize>,
+    /// Phase.
+    pub phase: Option<StepPhase>,
+    /// Moving foot.
+    pub moving: Option<usize>,
+    /// CoM reference (planned) and measured, m (`W`).
+    pub com_ref: [f64; 3],
+    /// Measured CoM, m.
+    pub com: [f64; 3],
+    /// The step's CoM goal, m.
+    pub com_goal: [f64; 3],
+    /// Base position, m.
+    pub base: [f64; 3],
+    /// The step's goal base position, m.
+    pub base_goal: [f64; 3],
+    /// True configuration (for the replay), `nq`.
+    pub q: Vec<f64>,
+    /// Per foot.
+    pub feet: Vec<FootSample>,
+    /// A re-plan happened this tick.
+    pub replanned: bool,
+}
+
+/// A run's event.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Event {
+    /// Time, s.
+    pub t: f64,
+    /// `contact-loss`, `fall`, `step-completed`, `replan`, `accepted-estimate`.
+    pub kind: &'static str,
+    /// Foot name, if any.
+    pub foot: Option<String>,
+    /// Free text.
+    pub detail: String,
+}
+
+/// Per-foot summary.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FootStats {
+    /// Largest true slip speed in stance, m/s.
+    pub max_slip_speed: f64,
+    /// Distance slid in stance above the threshold, m.
+    pub slip_distance: f64,
+    /// Time slipping in stance above the threshold, s.
+    pub slip_time: f64,
+}
+
+/// The outcome of one run.
+#[derive(Debug, Clone)]
+pub struct RunResult {
+    /// Mode.
+    pub mode: ControllerMode,
+    /// Foot names (spec order).
+    pub feet: Vec<String>,
+    /// Joint names in `q` order after the base (`nq - 7`).
+    pub joints: Vec<String>,
+    /// True parameters (spec order).
+    pub true_contact: Vec<ContactSpec>,
+    /// Per tick.
+    pub ticks: Vec<TickSample>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// Steps planned.
+    pub steps_planned: usize,
+    /// Steps completed (post-swing ended with the moving pad in contact, no loss, no fall).
+    pub steps_completed: usize,
+    /// Contact losses `(foot, time)`.
+    pub contact_loss: Vec<(String, f64)>,
+    /// Whether the robot fell.
+    pub fell: bool,
+    /// Per-foot statistics.
+    pub stats: Vec<FootStats>,
+    /// Simulated time, s.
+    pub sim_time: f64,
+    /// Wall time, s.
+    pub wall_time: f64,
+}
+
+/// Runs one controller on the scenario.
+///
+/// # Errors
+/// Simulator or controller construction errors, a controller error during the run, a
+/// diverged simulation.
+pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::Result<RunResult> {
+    let spec = scenario.spec.clone();
+    let model = scenario.model.clone();
+    let f = &scenario.file;
+    let sim_settings = SimSettings {
+        seed: cfg.seed,
+        noise: f.sim.noise.to_sensor_noise(),
+        ..SimSettings::default()
+    };
+    let mut sim = Simulator::new(
+        model.clone(),
+        spec.clone(),
+        scenario.scene.clone(),
+        sim_settings,
+    )
+    .context("building the simulator")?;
+    for (k, c) in cfg.true_contact.iter().enumerate() {
+        sim.set_foot_params(k, c.mu, c.f_m)
+            .with_context(|| format!("true contact of foot {}", spec.feet[k].name))?;
+    }
+    let assumed = |c: ContactSpec| ContactParameters {
+        mu: c.mu,
+        f_m: c.f_m,
+    };
+    let mut settings = ClimbSettings {
+        mode: cfg.mode,
+        script: f.motion.clone(),
+        steps: cfg.steps,
+        assumed: assumed(cfg.assumed_override.unwrap_or(f.contact.assumed)),
+        steady_slide: f.controller.steady_slide,
+        initial_hold: f.controller.initial_hold,
+        ..ClimbSettings::default()
+    };
+    if cfg.assumed_override.is_none() {
+        for (name, c) in &f.contact.assumed_feet {
+            settings.assumed_feet.insert(name.clone(), assumed(*c));
+        }
+    }
+    let controller = ClimbController::new(model.clone(), spec.clone(), settings)
+        .map_err(|e| anyhow!("{}: controller settings: {e}", scenario.path.display()))?;
+    let scripted = controller.scripted_duration();
+    let total = scripted + f.sim.tail;
+    let dt = sim.settings().dt;
+    let n_ticks = (total / dt).round() as u64;
+    let mut adapter = ClimbAdapter::new(controller);
+
+    let feet: Vec<String> = spec.feet.iter().map(|x| x.name.clone()).collect();
+    let mut joints = vec![String::new(); model.nq - 7];
+    for j in &model.joints[1..] {
+        if j.idx_q >= 7 && j.idx_q < model.nq {
+            joints[j.idx_q - 7] = j.name.clone();
+        }
+    }
+    let nf = feet.len();
+    let mut result = RunResult {
+        mode: cfg.mode,
+        feet: feet.clone(),
+        joints,
+        true_contact: cfg.true_contact.clone(),
+        ticks: Vec::with_capacity(n_ticks as usize),
+        events: Vec::new(),
+        steps_planned: cfg.steps,
+        steps_completed: 0,
+        contact_loss: Vec::new(),
+        fell: false,
+        stats: vec![FootStats::default(); nf],
+        sim_time: 0.0,
+        wall_time: 0.0,
+    };
+    let t_start = sim.time();
+    let wall = Instant::now();
+    let mut last_step: Option<(usize, StepPhase)> = None;
+    bar.set_length(n_ticks);
+    for _ in 0..n_ticks {
+        if let Err(e) = sim.step_with(&mut adapter) {
+            if let Some(ce) = adapter.error.take() {
+                return Err(anyhow!(
+                    "the controller failed at t = {:.3} s: {ce}",
+                    sim.time()
+                ));
+            }
+            // A diverged simulation is a fall of the model, reported as an error: it is not
+            // a physical outcome.
+            return Err(anyhow!(
+                "the simulation failed at t = {:.3} s: {e}",
+                sim.time()
+            ));
+        }
+        bar.inc(1);
+        let rep = adapter.controller.report();
+        let sensors = sim.sensors();
+        let t = (sensors.step as f64) * dt;
+        // The previous step finished?
+        let now = rep.step.zip(rep.phase);
+        if let Some((i, StepPhase::PostSwing)) = last_step {
+            let finished = now.is_none_or(|(j, _)| j != i);
+            if finished {
+                let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
+                let k = spec.foot(&m).unwrap_or(0);
+                if sensors.feet[k].in_contact {
+                    result.steps_completed += 1;
+                    result.events.push(Event {
+                        t,
+                        kind: "step-completed",
+                        foot: Some(m),
+                        detail: format!("step {i}"),
+                    });
+                }
+            }
+        }
+        last_step = now.or(if rep.stage == Stage::Done {
+            None
+        } else {
+            last_step
+        });
+        if let Some(r) = rep.replan {
+            result.events.push(Event {
+                t,
+                kind: "replan",
+                foot: None,
+                detail: format!("{r:?}"),
+            });
+        }
+        let mut sample = TickSample {
+            t,
+            step: rep.step.filter(|_| rep.stage == Stage::Stepping),
+            phase: rep.phase,
+            moving: rep.moving_foot,
+            com_ref: rep.com_reference[0].into(),
+            com: rep.com.into(),
+            com_goal: rep.com_goal.into(),
+            base: [sensors.q[0], sensors.q[1], sensors.q[2]],
+            base_goal: rep.base_goal.into(),
+            q: sim.q().iter().copied().collect(),
+            feet: Vec::with_capacity(nf),
+            replanned: rep.replan.is_some(),
+        };
+        let mut lost = None;
+        for k in 0..nf {
+            let fr = &rep.feet[k];
+            let s = &sensors.feet[k];
+            let speed = s.slip_velocity_C.norm();
+            let touching = fr.stance && s.in_contact;
+            if touching {
+                let st = &mut result.stats[k];
+                st.max_slip_speed = st.max_slip_speed.max(speed);
+                if speed > SLIP_THRESHOLD {
+                    st.slip_distance += speed * dt;
+                    st.slip_time += dt;
+                }
+            }
+            if fr.accepted {
+                result.events.push(Event {
+                    t,
+                    kind: "accepted-estimate",
+                    foot: Some(feet[k].clone()),
+                    detail: format!("mu {:.4}, f_m {:.2} N", fr.believed.mu, fr.believed.f_m),
+                });
+            }
+            // Should be in stance: in the contact set, and not the moving foot landing in
+            // its post-swing transition.
+            let landing = rep.moving_foot == Some(k) && rep.phase == Some(StepPhase::PostSwing);
+            if fr.stance && !landing && !(s.gap <= f.sim.contact_loss_distance) && lost.is_none() {
+                lost = Some(k);
+            }
+            sample.feet.push(FootSample {
+                stance: fr.stance,
+                magnet_on: fr.magnet_on,
+                in_contact: s.in_contact,
+                gap: s.gap,
+                slip_speed: speed,
+                speed_estimate: fr.speed,
+                alpha_s: fr.alpha_s,
+                slipping: fr.slipping,
+                f_C: fr.measurement.f_C.into(),
+                kalman: fr.kalman,
+                ever_estimated: fr.ever_estimated,
+                least_squares: fr.least_squares,
+                mu_only: fr.mu_only,
+                believed: fr.believed,
+                weights: fr.weights.map(|w| (w.tangential, w.normal)),
+            });
+        }
+        result.ticks.push(sample);
+        if let Some(k) = lost {
+            result.contact_loss.push((feet[k].clone(), t));
+            result.events.push(Event {
+                t,
+                kind: "contact-loss",
+                foot: Some(feet[k].clone()),
+                detail: format!(
+                    "gap {:.4} m > {} m while in stance",
+                    sensors.feet[k].gap, f.sim.contact_loss_distance
+                ),
+            });
+        }
+        let base = nalgebra::Vector3::new(sensors.q[0], sensors.q[1], sensors.q[2]);
+        let near = nearest_panel(
+            &sim.scene().panels,
+            &base,
+            f.sim.fall_distance,
+            f.sim.fall_distance,
+        );
+        let all_lost = sensors
+            .feet
+            .iter()
+            .all(|s| !(s.gap <= f.sim.contact_loss_distance));
+        if near.is_none() || all_lost {
+            result.fell = true;
+            result.events.push(Event {
+                t,
+                kind: "fall",
+                foot: None,
+                detail: if all_lost {
+                    "every pad left its panel".into()
+                } else {
+                    format!(
+                        "the base is farther than {} m from every panel",
+                        f.sim.fall_distance
+                    )
+                },
+            });
+        }
+        if lost.is_some() || result.fell {
+            break;
+        }
+    }
+    result.sim_time = sim.time() - t_start;
+    result.wall_time = wall.elapsed().as_secs_f64();
+    Ok(result)
+}

@@ -1,0 +1,400 @@
+//! Scenario files (`assets/scenarios/*.toml`): the robot, the structure, the true and assumed
+//! contact parameters, the motion script, the number of steps and the controller settings of
+//! one climbing run. The format is documented in `docs/climbing.md`.
+//!
+//! Parsed with serde + `toml` (`deny_unknown_fields`: an unknown or missing key is an error
+//! naming the key and its line), then validated: every error names the file, the key and the
+//! problem, and nothing panics.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, anyhow, bail};
+use climb_control::{ControllerMode, MotionScript, SteadySlide};
+use climb_sim::{Scene, SensorNoise};
+use magneto_model::{Model, RobotSpec};
+use serde::{Deserialize, Serialize};
+
+/// `mu` and `f_m` of one contact.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    /// Friction coefficient, `> 0`.
+    pub mu: f64,
+    /// Magnetic adhesion, N, `>= 0`.
+    pub f_m: f64,
+}
+
+/// `[robot]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSection {
+    /// URDF path, relative to the scenario file.
+    pub urdf: PathBuf,
+    /// Robot spec builder: `"magneto"` (feet `*_foot_link`, actuated coxa/femur/tibia).
+    #[serde(default = "default_spec")]
+    pub spec: String,
+}
+
+fn default_spec() -> String {
+    "magneto".into()
+}
+
+/// `[structure]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StructureSection {
+    /// Label of the structure in the summaries (`slope`, `hexagonal`, `overhang`).
+    pub kind: String,
+    /// Scene file in the `assets/scenes` JSON format, relative to the scenario file.
+    pub scene: PathBuf,
+}
+
+/// `[contact]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSection {
+    /// True parameters of every foot not in `true_feet` (the simulator's).
+    pub true_default: ContactSpec,
+    /// True parameters by foot name.
+    #[serde(default)]
+    pub true_feet: BTreeMap<String, ContactSpec>,
+    /// Parameters the controller assumes for every foot not in `assumed_feet`.
+    pub assumed: ContactSpec,
+    /// Assumed parameters by foot name.
+    #[serde(default)]
+    pub assumed_feet: BTreeMap<String, ContactSpec>,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// Mode when the command line does not choose one. Default `both`.
+    #[serde(default = "default_mode")]
+    pub mode: ControllerMode,
+    /// Steady-slide rule (`mu-only` or `excite`). Default `mu-only`.
+    #[serde(default)]
+    pub steady_slide: SteadySlide,
+    /// Hold before the first step, s. Default 0.3.
+    #[serde(default = "default_hold")]
+    pub initial_hold: f64,
+}
+
+fn default_mode() -> ControllerMode {
+    ControllerMode::Both
+}
+
+fn default_hold() -> f64 {
+    0.3
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            mode: default_mode(),
+            steady_slide: SteadySlide::default(),
+            initial_hold: default_hold(),
+        }
+    }
+}
+
+/// `[sim]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimSection {
+    /// Seed of the sensor noise (overridden by `--seed`). Default 0.
+    #[serde(default)]
+    pub seed: u64,
+    /// Sensor noise standard deviations (`climb_sim::SensorNoise` fields). Default none.
+    #[serde(default)]
+    pub noise: NoiseSpec,
+    /// Contact loss: a pad farther than this from its panel (m, along the normal) while it
+    /// should be in stance. Default 0.01.
+    #[serde(default = "default_loss")]
+    pub contact_loss_distance: f64,
+    /// Fall: the base farther than this from every panel (m). Default 0.3.
+    #[serde(default = "default_fall")]
+    pub fall_distance: f64,
+    /// Extra simulated time after the last step, s. Default 0.2.
+    #[serde(default = "default_tail")]
+    pub tail: f64,
+}
+
+fn default_loss() -> f64 {
+    0.01
+}
+fn default_fall() -> f64 {
+    0.3
+}
+fn default_tail() -> f64 {
+    0.2
+}
+
+impl Default for SimSection {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            noise: NoiseSpec::default(),
+            contact_loss_distance: default_loss(),
+            fall_distance: default_fall(),
+            tail: default_tail(),
+        }
+    }
+}
+
+/// Sensor noise (standard deviations, SI units), `[sim.noise]`.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NoiseSpec {
+    /// Joint positions, rad.
+    pub joint_position: f64,
+    /// Joint velocities, rad/s.
+    pub joint_velocity: f64,
+    /// Base position, m.
+    pub base_position: f64,
+    /// Base orientation, rad.
+    pub base_orientation: f64,
+    /// Base twist, m/s and rad/s.
+    pub base_twist: f64,
+    /// F/T forces, N.
+    pub force: f64,
+    /// F/T torques, N m.
+    pub torque: f64,
+}
+
+impl NoiseSpec {
+    /// The simulator's noise settings.
+    pub fn to_sensor_noise(self) -> SensorNoise {
+        SensorNoise {
+            joint_position: self.joint_position,
+            joint_velocity: self.joint_velocity,
+            base_position: self.base_position,
+            base_orientation: self.base_orientation,
+            base_twist: self.base_twist,
+            force: self.force,
+            torque: self.torque,
+        }
+    }
+}
+
+/// A scenario file as written.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name (the default output directory is `results/<name>-<controller>`).
+    pub name: String,
+    /// Number of steps. Default 8.
+    #[serde(default = "default_steps")]
+    pub steps: usize,
+    /// The robot.
+    pub robot: RobotSection,
+    /// The structure.
+    pub structure: StructureSection,
+    /// True and assumed contact parameters.
+    pub contact: ContactSection,
+    /// The motion script (`climb_control::MotionScript`).
+    pub motion: MotionScript,
+    /// Controller settings.
+    #[serde(default)]
+    pub controller: ControllerSection,
+    /// Simulation settings.
+    #[serde(default)]
+    pub sim: SimSection,
+}
+
+fn default_steps() -> usize {
+    8
+}
+
+/// A loaded and validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The file it came from.
+    pub path: PathBuf,
+    /// Its content.
+    pub file: ScenarioFile,
+    /// The robot model.
+    pub model: Model,
+    /// The robot spec.
+    pub spec: RobotSpec,
+    /// The structure.
+    pub scene: Scene,
+}
+
+fn check_contact(path: &Path, key: &str, c: ContactSpec) -> anyhow::Result<()> {
+    if !(c.mu.is_finite() && c.mu > 0.0) {
+        bail!(
+            "{}: {key}.mu = {}: must be a finite number > 0",
+            path.display(),
+            c.mu
+        );
+    }
+    if !(c.f_m.is_finite() && c.f_m >= 0.0) {
+        bail!(
+            "{}: {key}.f_m = {}: must be a finite number >= 0 N",
+            path.display(),
+            c.f_m
+        );
+    }
+    Ok(())
+}
+
+impl Scenario {
+    /// Reads, parses and validates a scenario file.
+    ///
+    /// # Errors
+    /// A message naming the file, the key and the problem: unreadable file, TOML syntax,
+    /// unknown or missing key, a negative or NaN value, an unknown foot (in the contact
+    /// tables or the swing sequence), a missing URDF or scene.
+    pub fn load(path: impl AsRef<Path>) -> anyhow::Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("{}: cannot read the scenario file", path.display()))?;
+        let file: ScenarioFile =
+            toml::from_str(&text).map_err(|e| anyhow!("{}: {e}", path.display()))?;
+        Self::from_file(path, file)
+    }
+
+    /// Validates a parsed scenario (`path` locates the relative paths and names errors).
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn from_file(path: &Path, file: ScenarioFile) -> anyhow::Result<Self> {
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let urdf = dir.join(&file.robot.urdf);
+        if !urdf.is_file() {
+            bail!(
+                "{}: robot.urdf = {:?}: no such file ({})",
+                path.display(),
+                file.robot.urdf.display().to_string(),
+                urdf.display()
+            );
+        }
+        let model = Model::from_urdf_file(&urdf)
+            .with_context(|| format!("{}: robot.urdf = {}", path.display(), urdf.display()))?;
+        let spec = match file.robot.spec.as_str() {
+            "magneto" => RobotSpec::magneto(&model)
+                .with_context(|| format!("{}: robot.spec = \"magneto\"", path.display()))?,
+            other => bail!(
+                "{}: robot.spec = {other:?}: unknown spec (known: \"magneto\")",
+                path.display()
+            ),
+        };
+        let scene_path = dir.join(&file.structure.scene);
+        if !scene_path.is_file() {
+            bail!(
+                "{}: structure.scene = {:?}: no such file ({})",
+                path.display(),
+                file.structure.scene.display().to_string(),
+                scene_path.display()
+            );
+        }
+        let scene = Scene::from_json_file(&scene_path).with_context(|| {
+            format!(
+                "{}: structure.scene = {}",
+                path.display(),
+                scene_path.display()
+            )
+        })?;
+        let known = spec
+            .feet
+            .iter()
+            .map(|f| f.name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ");
+        check_contact(path, "contact.true_default", file.contact.true_default)?;
+        check_contact(path, "contact.assumed", file.contact.assumed)?;
+        for (table, map) in [
+            ("contact.true_feet", &file.contact.true_feet),
+            ("contact.assumed_feet", &file.contact.assumed_feet),
+        ] {
+            for (foot, c) in map {
+                if spec.foot(foot).is_err() {
+                    bail!(
+                        "{}: {table}.{foot}: unknown foot (the robot's feet are {known})",
+                        path.display()
+                    );
+                }
+                check_contact(path, &format!("{table}.{foot}"), *c)?;
+            }
+        }
+        for (i, foot) in file.motion.sequence.iter().enumerate() {
+            if spec.foot(foot).is_err() {
+                bail!(
+                    "{}: motion.sequence[{i}] = {foot:?}: unknown foot (the robot's feet are {known})",
+                    path.display()
+                );
+            }
+        }
+        file.motion
+            .validate(&spec)
+            .map_err(|e| anyhow!("{}: motion: {e}", path.display()))?;
+        let h = file.controller.initial_hold;
+        if !(h.is_finite() && h >= 0.0) {
+            bail!(
+                "{}: controller.initial_hold = {h}: must be a finite time >= 0 s",
+                path.display()
+            );
+        }
+        for (key, v) in [
+            ("sim.contact_loss_distance", file.sim.contact_loss_distance),
+            ("sim.fall_distance", file.sim.fall_distance),
+            ("sim.tail", file.sim.tail),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!("{}: {key} = {v}: must be finite and >= 0", path.display());
+            }
+        }
+        let n = file.sim.noise;
+        for (key, v) in [
+            ("joint_position", n.joint_position),
+            ("joint_velocity", n.joint_velocity),
+            ("base_position", n.base_position),
+            ("base_orientation", n.base_orientation),
+            ("base_twist", n.base_twist),
+            ("force", n.force),
+            ("torque", n.torque),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!(
+                    "{}: sim.noise.{key} = {v}: must be finite and >= 0",
+                    path.display()
+                );
+            }
+        }
+        if file.steps == 0 {
+            bail!("{}: steps = 0: must be at least 1", path.display());
+        }
+        Ok(Self {
+            path: path.to_path_buf(),
+            file,
+            model,
+            spec,
+            scene,
+        })
+    }
+
+    /// True parameters of foot `name`.
+    pub fn true_contact(&self, name: &str) -> ContactSpec {
+        self.file
+            .contact
+            .true_feet
+            .get(name)
+            .copied()
+            .unwrap_or(self.file.contact.true_default)
+    }
+
+    /// The poor foot: the foot with the smallest true `mu` (ties: smallest `f_m`, then the
+    /// first in the swing sequence); the one whose slip the figures show.
+    pub fn poor_foot(&self) -> String {
+        let mut best: Option<(f64, f64, &str)> = None;
+        for f in &self.spec.feet {
+            let c = self.true_contact(&f.name);
+            if best.is_none_or(|(mu, fm, _)| (c.mu, c.f_m) < (mu, fm)) {
+                best = Some((c.mu, c.f_m, &f.name));
+            }
+        }
+        best.map_or_else(|| "AR".into(), |(_, _, n)| n.to_string())
+    }
+}
