@@ -320,7 +320,13 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             // Should be in stance: in the contact set, and not the moving foot landing in
             // its post-swing transition.
             let landing = rep.moving_foot == Some(k) && rep.phase == Some(StepPhase::PostSwing);
-            if fr.stance && !landing && !(s.gap <= f.sim.contact_loss_distance) && lost.is_none() {
+            let climbing = rep.stage != Stage::Settling;
+            if climbing
+                && fr.stance
+                && !landing
+                && !(s.gap <= f.sim.contact_loss_distance)
+                && lost.is_none()
+            {
                 lost = Some(k);
             }
             sample.feet.push(FootSample {
@@ -361,10 +367,13 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             f.sim.fall_distance,
             f.sim.fall_distance,
         );
-        let all_lost = sensors
-            .feet
-            .iter()
-            .all(|s| !(s.gap <= f.sim.contact_loss_distance));
+        // During the initial hold the pads may still be seating (the column's start pose
+        // is not seated): losses and detachment count from the first step on.
+        let all_lost = rep.stage != Stage::Settling
+            && sensors
+                .feet
+                .iter()
+                .all(|s| !(s.gap <= f.sim.contact_loss_distance));
         if near.is_none() || all_lost {
             result.fell = true;
             result.events.push(Event {

@@ -138,6 +138,9 @@ pub struct ClimbArgs {
     /// Write the summaries (a JSON array, one object per run) to this file, `-` for stdout.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Load and validate the scenario and the flags, print what would run, and stop.
+    #[arg(long)]
+    pub validate_only: bool,
 }
 
 /// Which subcommand runs.
@@ -199,6 +202,29 @@ pub fn run_study(args: &ClimbArgs, study: Study) -> anyhow::Result<()> {
         true_contact[k] = tc.contact;
     }
     let seed = args.seed.unwrap_or(f.sim.seed);
+    if args.validate_only {
+        println!(
+            "{}: scenario {:?} ({}), {} steps, controllers {}, seed {seed}, feet {}",
+            scenario.path.display(),
+            f.name,
+            f.structure.kind,
+            steps,
+            modes
+                .iter()
+                .map(|m| m.name())
+                .collect::<Vec<_>>()
+                .join(", "),
+            scenario
+                .spec
+                .feet
+                .iter()
+                .zip(&true_contact)
+                .map(|(x, c)| format!("{} {}/{} N", x.name, c.mu, c.f_m))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        return Ok(());
+    }
     let ctl_name = match controller {
         ControllerArg::All => "all".to_string(),
         _ => modes[0].name().to_string(),

@@ -1,0 +1,399 @@
+//! `slip-bench climb`, `estimate`, `weights` as a user runs them: the shipped scenarios load,
+//! every bad input of issue 12 is a clean error naming the file, key and problem, the JSON
+//! summary has exactly the issue's fields, and the same seed writes byte-identical CSV files.
+//!
+//! The outcome tests of issue 12 (8 steps on `slope-known`, the four controllers on
+//! `slope-unknown`, the estimate within 20 %) need the whole-body controller of `wbc-qp`; they
+//! are written below and `#[ignore]`d until it is wired in as the body backend (run them with
+//! `cargo test -p slip-bench --test climb -- --ignored`).
+
+use std::path::{Path, PathBuf};
+
+use assert_cmd::Command;
+use serde_json::Value;
+
+fn asset(rel: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(rel)
+}
+
+fn bench() -> Command {
+    let mut cmd = Command::cargo_bin("slip-bench").expect("the slip-bench binary is built");
+    cmd.env_remove("RUST_BACKTRACE");
+    cmd
+}
+
+/// Runs and expects failure; returns stderr, checked to be a clean error (no panic).
+fn fails(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("slip-bench runs");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!out.status.success(), "should have failed; stderr: {err}");
+    assert!(
+        !err.contains("panicked"),
+        "a panic is not an error message: {err}"
+    );
+    err
+}
+
+fn succeeds(cmd: &mut Command) -> String {
+    let out = cmd.output().expect("slip-bench runs");
+    assert!(
+        out.status.success(),
+        "slip-bench failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).expect("utf-8")
+}
+
+/// A scenario file in `dir` from the shipped slope-unknown with `edit` applied; the relative
+/// paths become absolute so the file can live anywhere.
+fn scenario_with(dir: &Path, name: &str, edit: impl Fn(String) -> String) -> PathBuf {
+    let text = std::fs::read_to_string(asset("assets/scenarios/slope-unknown.toml")).unwrap();
+    let urdf = asset("assets/magneto.urdf");
+    let scene = asset("assets/scenes/slope.json");
+    let text = text
+        .replace(
+            "\"../magneto.urdf\"",
+            &format!("{:?}", urdf.display().to_string()),
+        )
+        .replace(
+            "\"../scenes/slope.json\"",
+            &format!("{:?}", scene.display().to_string()),
+        );
+    let path = dir.join(name);
+    std::fs::write(&path, edit(text)).unwrap();
+    path
+}
+
+#[test]
+fn shipped_scenarios_load_and_validate() {
+    for name in [
+        "slope-known",
+        "slope-unknown",
+        "hexagonal-unknown",
+        "overhang",
+    ] {
+        let path = asset(&format!("assets/scenarios/{name}.toml"));
+        let text = succeeds(
+            bench()
+                .args(["climb", "--validate-only", "--scenario"])
+                .arg(&path),
+        );
+        assert!(text.contains(name), "{text}");
+    }
+    // The defaults: no scenario = slope-unknown with the paper's four controllers.
+    let text = succeeds(bench().args(["climb", "--validate-only"]));
+    assert!(text.contains("slope-unknown") && text.contains("none, estimation, weights, both"));
+    assert!(
+        text.contains("AR 0.3/20 N") && text.contains("BL 0.5/70 N"),
+        "{text}"
+    );
+    let text = succeeds(bench().args(["climb", "--validate-only", "--structure", "hexagonal"]));
+    assert!(text.contains("hexagonal-unknown"));
+    // Overrides.
+    let text = succeeds(bench().args([
+        "estimate",
+        "--validate-only",
+        "--true-contact",
+        "BL=0.2,10",
+        "--steps",
+        "3",
+    ]));
+    assert!(
+        text.contains("BL 0.2/10 N") && text.contains("3 steps") && text.contains("estimation")
+    );
+}
+
+#[test]
+fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+        (
+            "syntax.toml",
+            Box::new(|t| t.replace("steps = 8", "steps = = 8")),
+            vec!["syntax.toml"],
+        ),
+        (
+            "unknown_key.toml",
+            Box::new(|t| t.replace("steps = 8", "steps = 8\nstepz = 3")),
+            vec!["unknown_key.toml", "stepz"],
+        ),
+        (
+            "missing_key.toml",
+            Box::new(|t| t.replace("swing_height = 0.05\n", "")),
+            vec!["missing_key.toml", "swing_height"],
+        ),
+        (
+            "unknown_foot.toml",
+            Box::new(|t| t.replace("AR = { mu = 0.3", "XR = { mu = 0.3")),
+            vec!["unknown_foot.toml", "contact.true_feet.XR", "unknown foot"],
+        ),
+        (
+            "negative.toml",
+            Box::new(|t| t.replace("AR = { mu = 0.3", "AR = { mu = -0.3")),
+            vec!["negative.toml", "contact.true_feet.AR.mu", "-0.3"],
+        ),
+        (
+            "nan.toml",
+            Box::new(|t| {
+                t.replace(
+                    "assumed = { mu = 0.5, f_m = 50.0 }",
+                    "assumed = { mu = 0.5, f_m = nan }",
+                )
+            }),
+            vec!["nan.toml", "contact.assumed.f_m", "NaN"],
+        ),
+        (
+            "sequence.toml",
+            Box::new(|t| {
+                t.replace(
+                    "sequence = [\"AR\", \"BL\", \"BR\", \"AL\"]",
+                    "sequence = [\"AR\", \"CL\"]",
+                )
+            }),
+            vec!["sequence.toml", "motion.sequence[1]", "CL"],
+        ),
+        (
+            "no_urdf.toml",
+            Box::new(|t| {
+                let start = t.find("urdf = ").unwrap();
+                let end = start + t[start..].find('\n').unwrap();
+                format!("{}urdf = \"missing/robot.urdf\"{}", &t[..start], &t[end..])
+            }),
+            vec![
+                "no_urdf.toml",
+                "robot.urdf",
+                "missing/robot.urdf",
+                "no such file",
+            ],
+        ),
+        (
+            "negative_duration.toml",
+            Box::new(|t| {
+                t.replace(
+                    "durations = [0.25, 0.05, 0.25, 0.15]",
+                    "durations = [0.25, -0.05, 0.25, 0.15]",
+                )
+            }),
+            vec!["negative_duration.toml", "durations[1]"],
+        ),
+    ];
+    for (name, edit, needles) in cases {
+        let path = scenario_with(dir.path(), name, edit);
+        let err = fails(
+            bench()
+                .args(["climb", "--validate-only", "--scenario"])
+                .arg(&path),
+        );
+        for n in needles {
+            assert!(err.contains(n), "{name}: {n:?} not in {err}");
+        }
+    }
+    let err = fails(bench().args(["climb", "--scenario", "does/not/exist.toml"]));
+    assert!(err.contains("does/not/exist.toml"), "{err}");
+}
+
+#[test]
+fn bad_flags_are_clean_errors() {
+    let err = fails(bench().args(["climb", "--validate-only", "--true-contact", "ZZ=0.3,20"]));
+    assert!(err.contains("ZZ"), "{err}");
+    let err = fails(bench().args(["climb", "--validate-only", "--true-contact", "AR=-0.3,20"]));
+    assert!(err.contains("MU") && err.contains("-0.3"), "{err}");
+    let err = fails(bench().args(["climb", "--validate-only", "--true-contact", "AR=0.3,nan"]));
+    assert!(err.contains("FM"), "{err}");
+    let err = fails(bench().args(["climb", "--validate-only", "--assumed-contact", "0.5"]));
+    assert!(err.contains("MU,FM"), "{err}");
+    let err = fails(bench().args(["climb", "--validate-only", "--controller", "bogus"]));
+    assert!(err.contains("bogus"), "{err}");
+    let err = fails(bench().args(["climb", "--validate-only", "--steps", "0"]));
+    assert!(err.contains("steps"), "{err}");
+}
+
+/// A short noisy run (so that the seed matters) into `out`.
+fn short_run(scenario: &Path, out: &Path, seed: &str) -> Value {
+    let text = succeeds(
+        bench()
+            .args([
+                "climb",
+                "--controller",
+                "none",
+                "--steps",
+                "1",
+                "--seed",
+                seed,
+                "--json",
+                "-",
+            ])
+            .arg("--scenario")
+            .arg(scenario)
+            .arg("--out")
+            .arg(out),
+    );
+    serde_json::from_str(&text).expect("--json - prints the JSON array only")
+}
+
+#[test]
+fn same_seed_same_csv_bytes_and_the_summary_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let noisy = scenario_with(dir.path(), "noisy.toml", |t| {
+        format!("{t}\n[sim]\nnoise = {{ joint_velocity = 0.002, force = 0.05 }}\n")
+            .replace("initial_hold = 0.3", "initial_hold = 0.05")
+    });
+    let (a, b, c) = (
+        dir.path().join("a"),
+        dir.path().join("b"),
+        dir.path().join("c"),
+    );
+    let sa = short_run(&noisy, &a, "7");
+    short_run(&noisy, &b, "7");
+    short_run(&noisy, &c, "8");
+    for file in ["timeseries.csv", "feet.csv", "replay.csv", "events.csv"] {
+        let x = std::fs::read(a.join(file)).unwrap();
+        let y = std::fs::read(b.join(file)).unwrap();
+        assert!(!x.is_empty());
+        assert!(x == y, "{file} differs between two runs with seed 7");
+    }
+    let x = std::fs::read(a.join("feet.csv")).unwrap();
+    let z = std::fs::read(c.join("feet.csv")).unwrap();
+    assert!(x != z, "another seed gives other noise");
+
+    // The summary: one object per run with exactly the issue's fields.
+    let runs = sa.as_array().expect("a top-level array");
+    assert_eq!(runs.len(), 1);
+    let o = runs[0].as_object().unwrap();
+    let mut keys: Vec<&str> = o.keys().map(String::as_str).collect();
+    keys.sort_unstable();
+    assert_eq!(
+        keys,
+        [
+            "contact_loss",
+            "controller",
+            "feet",
+            "fell",
+            "realtime_factor",
+            "seed",
+            "sim_time_s",
+            "steps_completed",
+            "steps_planned",
+            "structure",
+            "wall_time_s"
+        ]
+    );
+    assert_eq!(o["controller"], "none");
+    assert_eq!(o["structure"], "slope");
+    assert_eq!(o["seed"], 7);
+    assert_eq!(o["steps_planned"], 1);
+    let feet = o["feet"].as_object().unwrap();
+    assert_eq!(feet.len(), 4);
+    let ar = feet["AR"].as_object().unwrap();
+    let mut fk: Vec<&str> = ar.keys().map(String::as_str).collect();
+    fk.sort_unstable();
+    assert_eq!(
+        fk,
+        [
+            "final_fm_estimate_n",
+            "final_mu_estimate",
+            "max_slip_speed_mps",
+            "slip_distance_m",
+            "slip_time_s",
+            "true_fm_n",
+            "true_mu"
+        ]
+    );
+    assert_eq!(ar["true_mu"], 0.3);
+    assert_eq!(ar["true_fm_n"], 20.0);
+    let sim_time = o["sim_time_s"].as_f64().unwrap();
+    let rtf = o["realtime_factor"].as_f64().unwrap();
+    let wall = o["wall_time_s"].as_f64().unwrap();
+    assert!((rtf - sim_time / wall).abs() <= 1e-9 * rtf.max(1.0));
+    // Units in every CSV header, and the run directory's files.
+    let header = std::fs::read_to_string(a.join("feet.csv")).unwrap();
+    let header = header.lines().next().unwrap();
+    assert!(header.contains("slip_speed_true_mps") && header.contains("f_z_N"));
+    for file in ["summary.json", "report.md", "slip.svg"] {
+        assert!(a.join(file).is_file(), "{file}");
+    }
+    assert!(dir.path().join("a/report.md").is_file());
+}
+
+#[test]
+fn estimate_and_weights_write_their_figures() {
+    let dir = tempfile::tempdir().unwrap();
+    let short = scenario_with(dir.path(), "short.toml", |t| {
+        t.replace("initial_hold = 0.3", "initial_hold = 0.05")
+    });
+    for (cmd, fig) in [("estimate", "figure6.svg"), ("weights", "figure7.svg")] {
+        let out = dir.path().join(cmd);
+        succeeds(
+            bench()
+                .args([cmd, "--steps", "1", "--scenario"])
+                .arg(&short)
+                .arg("--out")
+                .arg(&out),
+        );
+        let svg = std::fs::read_to_string(out.join(fig)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("Figure"),
+            "{cmd}: {fig}"
+        );
+        let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+        assert!(report.contains(fig), "the report links {fig}");
+    }
+}
+
+// ---- Outcomes (need the whole-body controller; switch on when wbc-qp is the backend) ----
+
+fn full_run(args: &[&str]) -> Vec<Value> {
+    let dir = tempfile::tempdir().unwrap();
+    let text = succeeds(
+        bench()
+            .args(args)
+            .arg("--out")
+            .arg(dir.path())
+            .args(["--json", "-"]),
+    );
+    serde_json::from_str::<Value>(&text)
+        .unwrap()
+        .as_array()
+        .unwrap()
+        .clone()
+}
+
+#[test]
+#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
+fn known_parameters_complete_eight_steps() {
+    let scenario = asset("assets/scenarios/slope-known.toml");
+    let runs = full_run(&[
+        "climb",
+        "--controller",
+        "none",
+        "--scenario",
+        scenario.to_str().unwrap(),
+    ]);
+    let r = &runs[0];
+    assert_eq!(r["steps_completed"], 8);
+    assert!(r["contact_loss"].as_array().unwrap().is_empty());
+    assert_eq!(r["fell"], false);
+}
+
+#[test]
+#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
+fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
+    let runs = full_run(&["climb"]);
+    let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
+    assert_eq!(runs.len(), 4);
+    // none, estimation, weights, both: each method alone reduces the slip, both least.
+    assert!(slip(1) < slip(0) && slip(2) < slip(0));
+    assert!(slip(3) <= slip(1).min(slip(2)));
+}
+
+#[test]
+#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
+fn first_accepted_mu_estimate_is_within_20_percent() {
+    let runs = full_run(&["estimate"]);
+    let mu = runs[0]["feet"]["AR"]["final_mu_estimate"]
+        .as_f64()
+        .expect("estimated");
+    assert!((mu - 0.3).abs() <= 0.2 * 0.3, "mu estimate {mu}");
+}
