@@ -216,7 +216,7 @@ fn tangential_and_limit(f: &Vector3<f64>, mu: f64) -> (f64, f64) {
 }
 
 fn sample_ours(plan: &ClimbPlan, problem: &StepProblem) -> Sampled {
-    let n = 260;
+    let n = 160;
     let end = plan.end_time();
     let t: Vec<f64> = (0..=n).map(|k| end * k as f64 / n as f64).collect();
     let com_mm = t
