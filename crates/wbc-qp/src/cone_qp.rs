@@ -27,35 +27,44 @@ pub(crate) fn solve_cone(
     half: [f64; 2],
     torque_limit: f64,
 ) -> Result<usize, DynFailure> {
-    dynamic.assemble(m, qdd_ref, pads, half, torque_limit)?;
+    dynamic.assemble(m, qdd_ref, pads, half, torque_limit);
     let nc = pads.len();
     let sp = &mut dynamic.spaces[nc];
     let p = &sp.problem;
-    let (ny, n_in) = (sp.ny, p.n_in());
-    let na = ny - 6 * nc;
+    let (ny, n_eq, n_in) = (sp.ny, p.n_eq(), p.n_in());
+    let nf0 = ny - 6 * nc;
     // Linear rows (A y >= b becomes -A y + s = -b, s >= 0), then one SOC3 per pad.
     let linear: Vec<usize> = (0..n_in)
         .filter(|&i| i >= ROWS_PER_PAD * nc || !is_pyramid_row(i % ROWS_PER_PAD))
         .collect();
-    let rows = linear.len() + 3 * nc;
+    let rows = n_eq + linear.len() + 3 * nc;
     let mut a = DMatrix::zeros(rows, ny);
     let mut b = vec![0.0; rows];
+    for r in 0..n_eq {
+        for j in 0..ny {
+            a[(r, j)] = p.a_eq[(r, j)];
+        }
+        b[r] = p.b_eq[r];
+    }
     for (r, &i) in linear.iter().enumerate() {
         for j in 0..ny {
-            a[(r, j)] = -p.a_in[(i, j)];
+            a[(n_eq + r, j)] = -p.a_in[(i, j)];
         }
-        b[r] = -p.b_in[i];
+        b[n_eq + r] = -p.b_in[i];
     }
     for (f, pad) in pads.iter().enumerate() {
-        let r0 = linear.len() + 3 * f;
-        let c0 = na + 6 * f;
+        let r0 = n_eq + linear.len() + 3 * f;
+        let c0 = nf0 + 6 * f;
         // s = (mu (F_r,z + pull), F_r,x, F_r,y) = b - A y.
         a[(r0, c0 + 2)] = -pad.mu;
         b[r0] = pad.mu * pad.pull;
         a[(r0 + 1, c0)] = -1.0;
         a[(r0 + 2, c0 + 1)] = -1.0;
     }
-    let mut cones = vec![SupportedConeT::NonnegativeConeT(linear.len())];
+    let mut cones = vec![
+        SupportedConeT::ZeroConeT(n_eq),
+        SupportedConeT::NonnegativeConeT(linear.len()),
+    ];
     cones.extend((0..nc).map(|_| SupportedConeT::SecondOrderConeT(3)));
     let pm: CscMatrix<f64> = to_csc_upper(&p.h);
     let am = to_csc(&a);

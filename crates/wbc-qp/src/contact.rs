@@ -137,7 +137,10 @@ pub fn foot_weights(
             weights.rf_moment,
             weights.rf_moment,
         ];
-        w.w_x = [weights.xddot, weights.xddot, xz, weights.xddot, weights.xddot, weights.xddot];
+        // The pad's normal and angular accelerations are released together: a pad that can
+        // only take its ramped normal force cannot take the moments of its (modelled) gimbal
+        // spring either, so holding its orientation would contort the rest of the robot.
+        w.w_x = [weights.xddot, weights.xddot, xz, xz, xz, xz];
     }
     if rule == AdaptationRule::Off {
         return;

@@ -15,25 +15,28 @@
 //! constraints, not outputs.
 //!
 //! # Reduction
-//! 1. `xdd_c` is substituted (its definition is an equality): its cost becomes a quadratic in
-//!    `dqdd`.
-//! 2. The passive rows are solved for the passive part of `dqdd` (`M_PP` is a principal block of
-//!    the SPD mass matrix, so it is SPD; one Cholesky of `n_p x n_p`):
-//!    `dqdd_P = M_PP^-1 (J_cP^T F_r - M_PA dqdd_A - M_P. qdd_ref - b_P) = X y + x0`.
+//! `xdd_c` is substituted (its definition is an equality): its cost becomes a quadratic in
+//! `dqdd`. What is left has `y = [dqdd; F_r]`, `n_v + 6 n_c` variables, the `n_p` passive rows
+//! as equalities and `18 n_c + 2 n_a` inequality rows (17 cone rows and the ramped normal-force
+//! limit per pad, and the torque limits). For Magneto that is 54 variables, 18 equalities and
+//! 96 inequalities in full support, and 48 / 18 / 78 in swing, against the authors' 78
+//! variables with 42 equalities (66 / 36 in swing). The Hessian is
+//! `blockdiag(W_q + J_c^T W_x J_c, W_f)`, so the QP is strictly convex.
 //!
-//! What is left has `y = [dqdd_A; F_r]`, `n_a + 6 n_c` variables, **no equality** and
-//! `18 n_c + 2 n_a` inequality rows (17 cone rows and the maximum normal force per pad, and the
-//! torque limits). For Magneto that is 36 variables and 96 rows in full support and 30 / 78 in
-//! swing, against the authors' 78 variables with 42 equalities (66 / 36 in swing). The Hessian
-//! is `S^T S + diag(W_qA, W_f)` with `S = [W_qP^1/2 X; W_x^1/2 K]`, `K = J_c T` the
-//! contact-acceleration map; the QP is strictly convex.
+//! The passive rows stay equalities on purpose. Solving them for the passive accelerations
+//! (`dqdd_P = M_PP^-1 (...)`, 36 variables and no equality) divides by the gimbals' inertia
+//! (about 1e-4 kg m^2): the Hessian's entries reached 1e11 against the force weights' 0.1, the
+//! dense solver and clarabel agreed on the objective to seven digits and disagreed on the
+//! solution by 1 (in N and rad/s^2), and a tick demanded 2.7 m/s^2 of contact acceleration
+//! where its neighbours demanded 0.09. The Goldfarb-Idnani solver adds equalities by
+//! orthogonal updates, which stay accurate however small the inertia rows are.
 //!
 //! The problem's dimensions depend on the number of stance pads, so one preallocated workspace
 //! and solver exists per contact count (`0..=n_feet`); the warm start of the dense solver lives
 //! within a phase and restarts at contact switches, where the active set changes anyway.
 
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
-use climb_core::convert::{as_faer, as_faer_mut};
+use climb_core::convert::as_faer;
 use climb_core::qp::{DenseQpSolver, QpProblem, QpSolver, QpStatus};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Par};
@@ -61,16 +64,10 @@ pub(crate) struct QpSpace {
     pub jc: DMatrix<f64>,
     /// Stacked `Jdot_c v` (`6 n_c`).
     pub jdv: DVector<f64>,
-    /// `[-M_PA | J_cP^T | r_P]`, solved in place into `[X | x0]` (`n_p x (n_y + 1)`).
-    pub rhs: DMatrix<f64>,
-    jcp: DMatrix<f64>,
-    /// `S` and `s0` of the cost.
-    s: DMatrix<f64>,
-    s0: DVector<f64>,
-    /// Contact-acceleration map `K` and offset `k0`.
-    pub k: DMatrix<f64>,
-    pub k0: DVector<f64>,
-    /// Torque map `G` (`n_a x n_y`) and offset `tau0`.
+    /// `W_x^1/2 J_c` (`6 n_c x n_v`) and `W_x^1/2 (J_c qdd_ref + Jdot_c v)`.
+    wj: DMatrix<f64>,
+    wk: DVector<f64>,
+    /// Torque map `G = [M_A., -J_cA^T]` (`n_a x n_y`) and offset `tau0 = M_A. qdd_ref + b_A`.
     pub g: DMatrix<f64>,
     pub tau0: DVector<f64>,
     pub problem: QpProblem,
@@ -80,28 +77,24 @@ pub(crate) struct QpSpace {
 
 impl QpSpace {
     fn new(nc: usize, np: usize, na: usize, nv: usize) -> Self {
-        let ny = na + 6 * nc;
+        let ny = nv + 6 * nc;
         let n_in = ROWS_PER_PAD * nc + 2 * na;
         Self {
             ny,
             jc: DMatrix::zeros(6 * nc, nv),
             jdv: DVector::zeros(6 * nc),
-            rhs: DMatrix::zeros(np, ny + 1),
-            jcp: DMatrix::zeros(6 * nc, np),
-            s: DMatrix::zeros(np + 6 * nc, ny),
-            s0: DVector::zeros(np + 6 * nc),
-            k: DMatrix::zeros(6 * nc, ny),
-            k0: DVector::zeros(6 * nc),
+            wj: DMatrix::zeros(6 * nc, nv),
+            wk: DVector::zeros(6 * nc),
             g: DMatrix::zeros(na, ny),
             tau0: DVector::zeros(na),
-            problem: QpProblem::new(ny, 0, n_in),
-            solver: DenseQpSolver::new(ny, 0, n_in),
+            problem: QpProblem::new(ny, np, n_in),
+            solver: DenseQpSolver::new(ny, np, n_in),
             y: DVector::zeros(ny),
         }
     }
 }
 
-/// The reduced dynamic QP for every contact count.
+/// The dynamic QP for every contact count.
 #[derive(Debug, Clone)]
 pub(crate) struct DynamicLevel {
     pub nv: usize,
@@ -114,9 +107,7 @@ pub(crate) struct DynamicLevel {
     /// Joint-space damping `D` diagonal (N m s/rad), from the model.
     pub damping: DVector<f64>,
     pub spaces: Vec<QpSpace>,
-    /// Cholesky factor of `M_PP`.
-    lpp: DMatrix<f64>,
-    /// Full `b = nle + D v`.
+    /// Full `b = nle + D v (+ passive springs)`.
     pub b: DVector<f64>,
     /// `W_q` diagonal (`n_v`).
     pub wq: DVector<f64>,
@@ -125,8 +116,6 @@ pub(crate) struct DynamicLevel {
 /// Why the dynamic level produced no usable solution.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum DynFailure {
-    /// `M_PP` is not numerically positive definite.
-    Singular,
     /// The solver's status.
     Qp(QpStatus),
 }
@@ -144,15 +133,14 @@ impl DynamicLevel {
             actuated,
             damping,
             spaces,
-            lpp: DMatrix::zeros(np, np),
             b: DVector::zeros(nv),
             wq: DVector::zeros(nv),
         }
     }
 
-    /// Assembles and solves (dense Goldfarb-Idnani) the reduced QP of `nc = pads.len()` stance
-    /// pads; see [`DynamicLevel::assemble`]. On success `spaces[nc].y` holds the solution and
-    /// the solver's iteration count is returned.
+    /// Assembles and solves (dense Goldfarb-Idnani) the QP of `nc = pads.len()` stance pads;
+    /// see [`DynamicLevel::assemble`]. On success `spaces[nc].y` holds the solution and the
+    /// solver's iteration count is returned.
     pub fn solve(
         &mut self,
         m: &DMatrix<f64>,
@@ -161,7 +149,7 @@ impl DynamicLevel {
         half: [f64; 2],
         torque_limit: f64,
     ) -> Result<usize, DynFailure> {
-        self.assemble(m, qdd_ref, pads, half, torque_limit)?;
+        self.assemble(m, qdd_ref, pads, half, torque_limit);
         let sp = &mut self.spaces[pads.len()];
         match sp.solver.solve(&sp.problem, &mut sp.y) {
             Ok(out) if out.status.is_solved() => Ok(out.iterations),
@@ -170,9 +158,9 @@ impl DynamicLevel {
         }
     }
 
-    /// Assembles the reduced QP of `nc = pads.len()` stance pads into `spaces[nc].problem`.
-    /// Inputs: `m` (`M`), `self.b` and `self.wq` (filled by the caller), `spaces[nc].jc` /
-    /// `.jdv` (filled by the caller), `qdd_ref`, the pads (in stacking order).
+    /// Assembles the QP of `nc = pads.len()` stance pads into `spaces[nc].problem`. Inputs:
+    /// `m` (`M`), `self.b` and `self.wq` (filled by the caller), `spaces[nc].jc` / `.jdv`
+    /// (filled by the caller), `qdd_ref`, the pads (in stacking order).
     pub fn assemble(
         &mut self,
         m: &DMatrix<f64>,
@@ -180,137 +168,87 @@ impl DynamicLevel {
         pads: &[PadData],
         half: [f64; 2],
         torque_limit: f64,
-    ) -> Result<(), DynFailure> {
+    ) {
         let nc = pads.len();
-        let (np, na, nv) = (self.np, self.na, self.nv);
+        let (na, nv) = (self.na, self.nv);
         let sp = &mut self.spaces[nc];
         let ny = sp.ny;
-        // 1. Cholesky of M_PP.
-        for (jj, &j) in self.passive.iter().enumerate() {
-            for (ii, &i) in self.passive.iter().enumerate() {
-                self.lpp[(ii, jj)] = m[(i, j)];
-            }
-        }
-        if !cholesky_in_place(&mut self.lpp) {
-            return Err(DynFailure::Singular);
-        }
-        // 2. Right-hand sides [-M_PA | J_cP^T | r_P].
-        for (ii, &i) in self.passive.iter().enumerate() {
-            for (jj, &j) in self.actuated.iter().enumerate() {
-                sp.rhs[(ii, jj)] = -m[(i, j)];
-            }
-            for c in 0..6 * nc {
-                let v = sp.jc[(c, i)];
-                sp.rhs[(ii, na + c)] = v;
-                sp.jcp[(c, ii)] = v;
-            }
-            let mut r = -self.b[i];
-            for k in 0..nv {
-                r -= m[(i, k)] * qdd_ref[k];
-            }
-            sp.rhs[(ii, ny)] = r;
-        }
-        // 3. Solve in place: [X | x0].
-        cholesky_solve_in_place(&self.lpp, &mut sp.rhs);
-        let x = sp.rhs.columns(0, ny);
-        // 4. K = J_cP X + [J_cA, 0], k0 = J_cP x0 + J_c qdd_ref + Jdot v.
-        matmul(
-            as_faer_mut(&mut sp.k),
-            Accum::Replace,
-            as_faer(&sp.jcp),
-            faer::MatRef::from_column_major_slice(&sp.rhs.as_slice()[..np * ny], np, ny),
-            1.0,
-            Par::Seq,
-        );
-        for c in 0..6 * nc {
-            for (jj, &j) in self.actuated.iter().enumerate() {
-                sp.k[(c, jj)] += sp.jc[(c, j)];
-            }
-            let mut s = sp.jdv[c];
-            for k in 0..nv {
-                s += sp.jc[(c, k)] * qdd_ref[k];
-            }
-            for ii in 0..np {
-                s += sp.jcp[(c, ii)] * sp.rhs[(ii, ny)];
-            }
-            sp.k0[c] = s;
-        }
-        // S = [W_qP^1/2 X; W_x^1/2 K], s0 likewise.
-        for (ii, &i) in self.passive.iter().enumerate() {
-            let w = self.wq[i].sqrt();
-            for j in 0..ny {
-                sp.s[(ii, j)] = w * x[(ii, j)];
-            }
-            sp.s0[ii] = w * sp.rhs[(ii, ny)];
-        }
+        // Contact-acceleration cost: W_x^1/2 (J_c (qdd_ref + dqdd) + Jdot_c v).
         for (f, pad) in pads.iter().enumerate() {
             for d in 0..6 {
                 let c = 6 * f + d;
                 let w = pad.weights.w_x[d].sqrt();
-                for j in 0..ny {
-                    sp.s[(np + c, j)] = w * sp.k[(c, j)];
+                let mut k0 = sp.jdv[c];
+                for j in 0..nv {
+                    let v = sp.jc[(c, j)];
+                    sp.wj[(c, j)] = w * v;
+                    k0 += v * qdd_ref[j];
                 }
-                sp.s0[np + c] = w * sp.k0[c];
+                sp.wk[c] = w * k0;
             }
         }
-        // 5. H = S^T S + diag(W_qA, W_f), g = S^T s0.
         let pr = &mut sp.problem;
-        matmul(
-            as_faer_mut(&mut pr.h),
-            Accum::Replace,
-            as_faer(&sp.s).transpose(),
-            as_faer(&sp.s),
-            1.0,
-            Par::Seq,
-        );
-        for (jj, &j) in self.actuated.iter().enumerate() {
-            pr.h[(jj, jj)] += self.wq[j];
+        // H = blockdiag(W_q + (W_x^1/2 J_c)^T (W_x^1/2 J_c), W_f), g = [(W_x^1/2 J_c)^T wk; 0].
+        pr.h.fill(0.0);
+        {
+            // The top-left n_v x n_v block of the column-major n_y x n_y Hessian.
+            let hv = faer::MatMut::from_column_major_slice_with_stride_mut(pr.h.as_mut_slice(), nv, nv, ny);
+            matmul(hv, Accum::Replace, as_faer(&sp.wj).transpose(), as_faer(&sp.wj), 1.0, Par::Seq);
         }
-        for (f, pad) in pads.iter().enumerate() {
-            for d in 0..6 {
-                let c = na + 6 * f + d;
-                pr.h[(c, c)] += pad.weights.w_f[d];
-            }
-        }
-        // Symmetrise against rounding in the product.
-        for j in 0..ny {
+        for j in 0..nv {
+            pr.h[(j, j)] += self.wq[j];
             for i in 0..j {
                 let a = 0.5 * (pr.h[(i, j)] + pr.h[(j, i)]);
                 pr.h[(i, j)] = a;
                 pr.h[(j, i)] = a;
             }
         }
-        pr.g.gemv_tr(1.0, &sp.s, &sp.s0, 0.0);
-        // 6. Torque map G = M_AP X + [M_AA, -J_cA^T], tau0 = M_AP x0 + M_A. qdd_ref + b_A.
-        for (aa, &a) in self.actuated.iter().enumerate() {
-            for j in 0..ny {
-                let mut s = 0.0;
-                for (ii, &i) in self.passive.iter().enumerate() {
-                    s += m[(a, i)] * x[(ii, j)];
-                }
-                sp.g[(aa, j)] = s;
+        for (f, pad) in pads.iter().enumerate() {
+            for d in 0..6 {
+                let c = nv + 6 * f + d;
+                pr.h[(c, c)] = pad.weights.w_f[d];
             }
-            for (jj, &j) in self.actuated.iter().enumerate() {
-                sp.g[(aa, jj)] += m[(a, j)];
+        }
+        pr.g.fill(0.0);
+        for j in 0..nv {
+            let mut s = 0.0;
+            for c in 0..6 * nc {
+                s += sp.wj[(c, j)] * sp.wk[c];
+            }
+            pr.g[j] = s;
+        }
+        // Equalities: M_P. dqdd - J_cP^T F_r = -(M_P. qdd_ref + b_P).
+        for (r, &i) in self.passive.iter().enumerate() {
+            let mut rhs = -self.b[i];
+            for j in 0..nv {
+                let mij = m[(i, j)];
+                pr.a_eq[(r, j)] = mij;
+                rhs -= mij * qdd_ref[j];
             }
             for c in 0..6 * nc {
-                sp.g[(aa, na + c)] -= sp.jc[(c, a)];
+                pr.a_eq[(r, nv + c)] = -sp.jc[(c, i)];
             }
+            pr.b_eq[r] = rhs;
+        }
+        // Torque map.
+        for (aa, &a) in self.actuated.iter().enumerate() {
             let mut t = self.b[a];
-            for k in 0..nv {
-                t += m[(a, k)] * qdd_ref[k];
+            for j in 0..nv {
+                let maj = m[(a, j)];
+                sp.g[(aa, j)] = maj;
+                t += maj * qdd_ref[j];
             }
-            for (ii, &i) in self.passive.iter().enumerate() {
-                t += m[(a, i)] * sp.rhs[(ii, ny)];
+            for c in 0..6 * nc {
+                sp.g[(aa, nv + c)] = -sp.jc[(c, a)];
             }
             sp.tau0[aa] = t;
         }
-        // 7. Inequalities.
+        // Inequalities.
         pr.a_in.fill(0.0);
         for (f, pad) in pads.iter().enumerate() {
             let u = contact_wrench_cone_rows(pad.mu, half[0], half[1]);
             let r0 = ROWS_PER_PAD * f;
-            let c0 = na + 6 * f;
+            let c0 = nv + 6 * f;
             for (r, row) in u.iter().enumerate() {
                 for d in 0..6 {
                     pr.a_in[(r0 + r, c0 + d)] = row[d];
@@ -335,7 +273,6 @@ impl DynamicLevel {
             pr.b_in[t0 + aa] = -torque_limit - sp.tau0[aa];
             pr.b_in[t0 + na + aa] = -torque_limit + sp.tau0[aa];
         }
-        Ok(())
     }
 }
 

@@ -82,6 +82,6 @@ pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
 pub use hierarchy::{TaskHierarchy, TaskOutcome};
 pub use phase::{EarlyTouchdown, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend};
-pub use settings::{AdaptationRule, FrictionModel, QpWeights, WbcSettings};
+pub use settings::{AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, WbcSettings};
 pub use swing::{SwingReference, SwingTrajectory};
 pub use wbc::{CoMReference, FallbackReason, TickReport, TickStatus, Wbc, WbcInput, WbcOutput};

@@ -12,7 +12,8 @@ pub struct QpWeights {
     /// `W_q` on every joint-acceleration relaxation `dqdd` (base and joints). Default `1000`.
     pub qddot: f64,
     /// `W_q` on the relaxation of a passive joint that no stance pad supports (the gimbals of
-    /// the swing leg). Such a joint is neither actuated nor held by a contact: its motion is
+    /// the swing leg); a joint that carries a pad in transition gets the geometric blend
+    /// `qddot_unsupported_passive^(1 - blend) qddot^blend`. Such a joint is neither actuated nor held by a contact: its motion is
     /// whatever its own dynamics (inertia, damping) make it, so the QP must not fight it with
     /// the other joints. With the nominal `1000` the swing leg's heavily damped, light gimbals
     /// demand contact accelerations of 20 m/s^2 from the stance pads (measured, slope, AR
@@ -21,8 +22,9 @@ pub struct QpWeights {
     /// `W_x` on every component of a stance pad's contact acceleration `xdd_c` (foot frame,
     /// `[linear; angular]`) while in contact. Default `100`.
     pub xddot: f64,
-    /// `W_x` on the normal (`z`) contact acceleration of a foot in no-contact state (the end of
-    /// the pre-swing blend). Default `0.001`.
+    /// `W_x` on the normal (`z`) and angular contact accelerations of a foot in no-contact
+    /// state (the end of the pre-swing blend; the authors blend the normal one only, see
+    /// `docs/wbc.md`). Default `0.001`.
     pub xddot_normal_released: f64,
     /// `W_f` on the tangential reaction forces `F_r,x`, `F_r,y`. Default `1`.
     pub rf_tangential: f64,
@@ -90,6 +92,22 @@ impl AdaptationRule {
     }
 }
 
+/// What a tick does when its QP solution lets a stance pad accelerate
+/// ([`WbcSettings::max_contact_acceleration`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ContactsNotHeldPolicy {
+    /// Apply the QP's torques (the best the limits allow) and report
+    /// [`crate::TickStatus::ContactsNotHeld`]. Default: with soft contacts the QP always has a
+    /// solution, and the last solved torques are no safer than the current best effort (on
+    /// the slope a one-tick spike at a phase boundary turned into 20 fallback ticks and a
+    /// 5 cm/s slide).
+    #[default]
+    BestEffort,
+    /// Fall back to the safe command ([`crate::TickStatus::Fallback`] with
+    /// [`crate::FallbackReason::ContactsNotHeld`]).
+    Fallback,
+}
+
 /// Settings of [`crate::Wbc`]. Every field documents its default.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WbcSettings {
@@ -123,9 +141,13 @@ pub struct WbcSettings {
     /// controller ignores it; set it to the simulator's `passive_stiffness`. Default `0`.
     pub passive_stiffness: f64,
     /// A solved tick whose contact accelerations `xdd_c` exceed this on any stance pad (norm of
-    /// the linear part, m/s^2) does not hold its contacts under the believed parameters: the
-    /// tick falls back (see [`crate::FallbackReason::ContactsNotHeld`]). Default `2`.
+    /// the linear part, m/s^2) does not hold its contacts under the believed parameters (see
+    /// [`WbcSettings::contacts_not_held`]). The acceleration references are
+    /// only C1 at phase boundaries (the CoM pieces of Table 1), where a single tick measured
+    /// 2.7 m/s^2 on a slope step that held; `mu = 0` on the slope demands about 8. Default `5`.
     pub max_contact_acceleration: f64,
+    /// What to do then (default [`ContactsNotHeldPolicy::BestEffort`]).
+    pub contacts_not_held: ContactsNotHeldPolicy,
 }
 
 impl Default for WbcSettings {
@@ -142,7 +164,8 @@ impl Default for WbcSettings {
             adaptation: AdaptationRule::Paper,
             task_rank_tolerance: 0.005,
             passive_stiffness: 0.0,
-            max_contact_acceleration: 2.0,
+            max_contact_acceleration: 5.0,
+            contacts_not_held: ContactsNotHeldPolicy::BestEffort,
         }
     }
 }

@@ -16,7 +16,7 @@ use crate::contact::{FootContact, FootWeights, foot_weights};
 use crate::dynamics::{DynFailure, DynamicLevel, PadData};
 use crate::error::{WbcError, check_slice};
 use crate::hierarchy::{TaskHierarchy, TaskOutcome};
-use crate::settings::{FrictionModel, WbcSettings};
+use crate::settings::{ContactsNotHeldPolicy, FrictionModel, WbcSettings};
 use crate::swing::SwingReference;
 
 /// The CoM reference of one tick (world frame `W`): the planner's trajectory at `t`.
@@ -93,10 +93,28 @@ pub enum FallbackReason {
 pub enum TickStatus {
     /// The QP was solved and its torques are the command.
     Solved,
+    /// The QP was solved and its torques are the command, but its solution lets a stance pad
+    /// accelerate by more than [`WbcSettings::max_contact_acceleration`]
+    /// ([`crate::ContactsNotHeldPolicy::BestEffort`]).
+    ContactsNotHeld {
+        /// The pad (spec foot index).
+        foot: usize,
+        /// Its linear contact acceleration, m/s^2.
+        acceleration: f64,
+    },
     /// The safe command: the last solved feed-forward torques (zero before the first solved
     /// tick) with the low-level PD holding the last solved joint targets (the current joints
     /// before the first solved tick) at zero desired velocity.
     Fallback(FallbackReason),
+}
+
+impl TickStatus {
+    /// `true` when the QP's torques are the command ([`TickStatus::Solved`] or
+    /// [`TickStatus::ContactsNotHeld`]).
+    #[must_use]
+    pub fn is_applied(&self) -> bool {
+        !matches!(self, TickStatus::Fallback(_))
+    }
 }
 
 /// Per-tick report, preallocated in [`WbcOutput`].
@@ -108,8 +126,8 @@ pub struct TickReport {
     pub qp_iterations: usize,
     /// Stance pads in the QP.
     pub n_contacts: usize,
-    /// QP variables and inequality rows this tick.
-    pub qp_size: (usize, usize),
+    /// QP variables, equality rows and inequality rows this tick.
+    pub qp_size: (usize, usize, usize),
     /// Actuated joints whose QP torque was clamped to the limit (rounding-level excess
     /// included).
     pub clamped: usize,
@@ -201,6 +219,9 @@ pub struct Wbc {
     stance_feet: Vec<usize>,
     /// Velocity indices of the passive joints no stance pad supports (this tick).
     unsupported: Vec<usize>,
+    /// Per velocity index: the largest contact blend of the stance pads a passive joint
+    /// carries (0 when none).
+    passive_blend: Vec<f64>,
     weights: Vec<FootWeights>,
     last_tau: DVector<f64>,
     last_q_des: DVector<f64>,
@@ -252,7 +273,7 @@ impl Wbc {
                 status: TickStatus::Solved,
                 qp_iterations: 0,
                 n_contacts: 0,
-                qp_size: (0, 0),
+                qp_size: (0, 0, 0),
                 clamped: 0,
                 dynamics_residual: 0.0,
                 reaction: vec![[0.0; 6]; nf],
@@ -276,6 +297,7 @@ impl Wbc {
             pads: Vec::with_capacity(nf),
             stance_feet: Vec::with_capacity(nf),
             unsupported: Vec::with_capacity(nv),
+            passive_blend: vec![0.0; nv],
             weights: vec![FootWeights::default(); nf],
             last_tau: DVector::zeros(na),
             last_q_des: DVector::zeros(na),
@@ -350,8 +372,8 @@ impl Wbc {
         &self.output
     }
 
-    /// The reduced QP of the last tick with `n_c` stance pads and its solution `y =
-    /// [dqdd_A; F_r]` (for cross-checks against another solver).
+    /// The QP of the last tick with `n_c` stance pads and its solution `y = [dqdd; F_r]` (for
+    /// cross-checks against another solver).
     #[must_use]
     pub fn last_qp(&self, n_c: usize) -> Option<(&QpProblem, &DVector<f64>)> {
         self.dynamic
@@ -477,17 +499,25 @@ impl Wbc {
                 self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
             }
         }
-        // Passive joints that no stance pad supports (the swing leg's gimbals): neither actuated
-        // nor held by a contact, so no task may command them (their Jacobian columns are
-        // zeroed) and the QP weights their relaxation low.
+        // Passive joints that no firm stance pad supports (the swing leg's gimbals): neither
+        // actuated nor held by a contact, so no task may command them (their Jacobian columns
+        // are zeroed when no stance pad supports them at all) and the QP weights their
+        // relaxation by the largest contact blend of the pads they carry (low when released).
         self.unsupported.clear();
         for &j in &self.spec.passive {
-            let supported = self.stance_feet.iter().any(|&k| {
+            let mut blend: f64 = 0.0;
+            let mut supported = false;
+            for &k in &self.stance_feet {
                 let parent = self.model.frames[self.spec.feet[k].frame].parent;
-                j <= parent && parent < self.model.subtree_end[j]
-            });
+                if j <= parent && parent < self.model.subtree_end[j] {
+                    supported = true;
+                    blend = blend.max(input.contacts[k].blend);
+                }
+            }
+            let iv = self.model.joints[j].idx_v;
+            self.passive_blend[iv] = blend;
             if !supported {
-                self.unsupported.push(self.model.joints[j].idx_v);
+                self.unsupported.push(iv);
             }
         }
         let X_WB = self.data.oMi[0];
@@ -597,8 +627,12 @@ impl Wbc {
             let jm = &self.model.joints[j];
             self.dynamic.b[jm.idx_v] += st.passive_stiffness * q[jm.idx_q];
         }
-        for &iv in &self.unsupported {
-            self.dynamic.wq[iv] = st.weights.qddot_unsupported_passive;
+        for &j in &self.spec.passive {
+            let iv = self.model.joints[j].idx_v;
+            let w = &st.weights;
+            // Geometric blend: the weight falls by decades as the pad is released.
+            let b = self.passive_blend[iv];
+            self.dynamic.wq[iv] = w.qddot_unsupported_passive.powf(1.0 - b) * w.qddot.powf(b);
         }
         foot_weights(&st.weights, st.adaptation, input.contacts, &mut self.weights);
         self.pads.clear();
@@ -644,7 +678,7 @@ impl Wbc {
         rep.tasks = tasks;
         rep.n_contacts = nc;
         let sp = &self.dynamic.spaces[nc];
-        rep.qp_size = (sp.ny, sp.problem.n_in());
+        rep.qp_size = (sp.ny, sp.problem.n_eq(), sp.problem.n_in());
         rep.weights.copy_from_slice(&self.weights);
         for k in 0..self.nf {
             rep.reaction[k] = [0.0; 6];
@@ -655,42 +689,29 @@ impl Wbc {
                 rep.qp_iterations = it;
                 TickStatus::Solved
             }
-            Err(DynFailure::Singular) => TickStatus::Fallback(FallbackReason::NumericalError),
             Err(DynFailure::Qp(QpStatus::Infeasible { constraint, violation })) => {
                 TickStatus::Fallback(FallbackReason::Infeasible { constraint, violation })
             }
             Err(DynFailure::Qp(QpStatus::MaxIterations)) => TickStatus::Fallback(FallbackReason::MaxIterations),
             Err(DynFailure::Qp(_)) => TickStatus::Fallback(FallbackReason::NumericalError),
         };
-        if status == TickStatus::Solved {
-            let y = &sp.y;
-            if y.iter().any(|x| !x.is_finite()) {
-                status = TickStatus::Fallback(FallbackReason::NumericalError);
-            }
+        if status == TickStatus::Solved && sp.y.iter().any(|x| !x.is_finite()) {
+            status = TickStatus::Fallback(FallbackReason::NumericalError);
         }
         if status == TickStatus::Solved {
             let y = &sp.y;
-            let ny = sp.ny;
-            let np = self.dynamic.np;
-            // dqdd, qdd.
-            for (ii, &i) in self.dynamic.passive.iter().enumerate() {
-                let mut s = sp.rhs[(ii, ny)];
-                for j in 0..ny {
-                    s += sp.rhs[(ii, j)] * y[j];
-                }
-                rep.qdd[i] = self.qdd_ref[i] + s;
+            // qdd = qdd_ref + dqdd.
+            for i in 0..nv {
+                rep.qdd[i] = self.qdd_ref[i] + y[i];
             }
-            for (jj, &j) in self.act_v.iter().enumerate() {
-                rep.qdd[j] = self.qdd_ref[j] + y[jj];
-            }
-            let _ = np;
-            // Reactions and contact accelerations.
+            // Reactions and contact accelerations xdd_c = J_c qdd + Jdot_c v.
             for (i, &k) in self.stance_feet.iter().enumerate() {
                 for r in 0..6 {
-                    rep.reaction[k][r] = y[na + 6 * i + r];
-                    let mut a = sp.k0[6 * i + r];
-                    for j in 0..ny {
-                        a += sp.k[(6 * i + r, j)] * y[j];
+                    let c = 6 * i + r;
+                    rep.reaction[k][r] = y[nv + c];
+                    let mut a = sp.jdv[c];
+                    for j in 0..nv {
+                        a += sp.jc[(c, j)] * rep.qdd[j];
                     }
                     rep.contact_acceleration[k][r] = a;
                 }
@@ -704,7 +725,7 @@ impl Wbc {
                     s += m[(i, k)] * rep.qdd[k];
                 }
                 for c in 0..6 * nc {
-                    s -= sp.jc[(c, i)] * y[na + c];
+                    s -= sp.jc[(c, i)] * y[nv + c];
                 }
                 res = res.max(s.abs());
             }
@@ -714,16 +735,22 @@ impl Wbc {
                 let a = rep.contact_acceleration[k];
                 let lin = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
                 if !(lin <= st.max_contact_acceleration) {
-                    status = TickStatus::Fallback(FallbackReason::ContactsNotHeld {
-                        foot: k,
-                        acceleration: lin,
-                    });
+                    status = match st.contacts_not_held {
+                        ContactsNotHeldPolicy::BestEffort => TickStatus::ContactsNotHeld {
+                            foot: k,
+                            acceleration: lin,
+                        },
+                        ContactsNotHeldPolicy::Fallback => TickStatus::Fallback(FallbackReason::ContactsNotHeld {
+                            foot: k,
+                            acceleration: lin,
+                        }),
+                    };
                     break;
                 }
             }
         }
         rep.status = status;
-        if status == TickStatus::Solved {
+        if status.is_applied() {
             let mut clamped = 0;
             for aa in 0..na {
                 let mut t = sp.tau0[aa];

@@ -31,13 +31,15 @@ fn run(scene: climb_sim::SceneSpec, params_by_name: &[(&str, f64, f64)], step: f
         let k = sim.foot_index(name).unwrap();
         let s = climb_step(&mut sim, &mut driver, k, &params, step, height, durations, 0.1);
         println!(
-            "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s, residual {:.1e}, cone violation {:.1e} N, solved {} fallback {}",
+            "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
             s.landing_error * 1e3,
             s.normal_error.to_degrees(),
             s.max_stance_speed * 1e3,
+            s.worst,
             s.max_residual,
             s.max_cone_violation,
             s.solved,
+            s.not_held,
             s.fallbacks
         );
         assert_eq!(s.fallbacks, 0, "{name}: fallback ticks");

@@ -12,7 +12,7 @@ pub const GIMBAL_SPRING: f64 = 5.0;
 /// Default controller settings with the gimbal spring modelled.
 pub fn settings() -> WbcSettings {
     WbcSettings {
-        passive_stiffness: GIMBAL_SPRING,
+        passive_stiffness: std::env::var("WBC_SPRING").ok().and_then(|s| s.parse().ok()).unwrap_or(GIMBAL_SPRING),
         ..WbcSettings::default()
     }
 }
@@ -171,6 +171,9 @@ pub struct StepStats {
     /// Solved ticks, fallback ticks.
     pub solved: usize,
     pub fallbacks: usize,
+    pub not_held: usize,
+    /// Where the largest stance speed happened (foot, phase, time in phase).
+    pub worst: (usize, usize, f64),
     /// Ticks per phase.
     pub ticks: [usize; 4],
 }
@@ -222,7 +225,13 @@ pub fn climb_step(
     assert!(status.is_solved(), "plan of foot {foot}: {status:?}");
     let plan = planner.climb_plan().clone();
     let target = Se3::new(feet[foot].R_WC, feet[foot].p_WC + dp);
-    let mut timer = StepTimer::new(PhaseDurations::from_array(durations), foot, None).unwrap();
+    let early = std::env::var("WBC_EARLY").map(|v| v != "0").unwrap_or(true);
+    let mut timer = StepTimer::new(
+        PhaseDurations::from_array(durations),
+        foot,
+        early.then(wbc_qp::EarlyTouchdown::default),
+    )
+    .unwrap();
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -245,7 +254,10 @@ pub fn climb_step(
         }
         if timer.phase() == StepPhase::Swing && !timer.is_done() {
             let traj = swing.get_or_insert_with(|| {
-                SwingTrajectory::new(foot, sim.foot_pose(foot), target, height, durations[2]).unwrap()
+                // The authors aim 1 cm into the surface so that the pad touches before the swing ends.
+                let press = std::env::var("WBC_PRESS").ok().and_then(|s| s.parse().ok()).unwrap_or(0.01);
+                let aim = Se3::new(target.rotation, target.translation - press * n_swing);
+                SwingTrajectory::new(foot, sim.foot_pose(foot), aim, height, durations[2]).unwrap()
             });
             driver.refs.swing = Some(traj.sample(timer.time_in_phase()));
         } else {
@@ -256,20 +268,13 @@ pub fn climb_step(
         }
         sim.step_with(driver).unwrap();
         let rep = driver.last.as_ref().unwrap();
-        if timer.phase() == StepPhase::PreSwing && timer.time_in_phase() < 0.0035 || timer.phase() == StepPhase::FullSupport && timer.time_in_phase() > durations[0] - 0.0015 {
-            if let Some((pr, y)) = driver.wbc.last_qp(4) {
-                use climb_core::qp::QpSolver;
-                let mut cl = climb_core::qp::ClarabelQpSolver::new();
-                let mut yc = nalgebra::DVector::zeros(pr.n());
-                let o = cl.solve(pr, &mut yc).unwrap();
-                println!("   dense obj {:.6e} clarabel obj {:.6e} {:?} |dy| {:.3e} maxviol dense {:?}", pr.objective(y), o.objective, o.status, (y - &yc).amax(), pr.max_violation(y));
+        if rep.status.is_applied() {
+            if rep.status != wbc_qp::TickStatus::Solved {
+                stats.not_held += 1;
+                if stats.not_held < 4 {
+                    println!("not held in {} at {:.3}: {:?}", timer.phase(), timer.time_in_phase(), rep.status);
+                }
             }
-            println!("{} {:.4}: status {:?} xdd {:?}\n   tau {:?}\n   Fr {:?}", timer.phase(), timer.time_in_phase(), rep.status,
-                rep.contact_acceleration.iter().map(|a| (a[0].hypot(a[1]).hypot(a[2]) * 100.0).round() / 100.0).collect::<Vec<_>>(),
-                driver.wbc.output().tau_ff.iter().map(|x| (x * 100.0).round() / 100.0).collect::<Vec<_>>(),
-                rep.reaction.iter().map(|a| [(a[0]*10.0).round()/10.0, (a[1]*10.0).round()/10.0, (a[2]*10.0).round()/10.0]).collect::<Vec<_>>());
-        }
-        if rep.status == wbc_qp::TickStatus::Solved {
             stats.solved += 1;
             stats.max_residual = stats.max_residual.max(rep.dynamics_residual);
             for k in 0..nf {
@@ -287,6 +292,19 @@ pub fn climb_step(
                 stats.max_cone_violation = stats.max_cone_violation.max(rep.reaction[k][2] - c.max_normal_force(driver.wbc.settings()));
             }
         } else {
+            if stats.fallbacks < 3 {
+                let nc = driver.wbc.last_contact_count().unwrap();
+                let (pr, y) = driver.wbc.last_qp(nc).unwrap();
+                let mut act = Vec::new();
+                for i in 0..pr.n_in() {
+                    let r = pr.residual(climb_core::qp::QpConstraint::Ineq(i), y);
+                    if r.abs() < 1e-7 { act.push(i); }
+                }
+                println!("  nc {nc} active rows {:?} (torque rows start at {})", act, 18 * nc);
+                println!("  xdd {:?}", rep.contact_acceleration.iter().map(|a| a.iter().map(|x| (x*10.0).round()/10.0).collect::<Vec<_>>()).collect::<Vec<_>>());
+                println!("  Fr {:?}", rep.reaction.iter().map(|a| a.iter().map(|x| (x*10.0).round()/10.0).collect::<Vec<_>>()).collect::<Vec<_>>());
+                println!("  contacts {:?}", driver.refs.contacts.iter().map(|c| (c.stance, c.magnet_on, (c.blend*1000.0).round()/1000.0)).collect::<Vec<_>>());
+            }
             if stats.fallbacks % 25 == 0 {
                 println!("fallback in {} at {:.3}: {:?}", timer.phase(), timer.time_in_phase(), rep.status);
             }
@@ -296,11 +314,12 @@ pub fn climb_step(
             let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
             let f = filters[k].update(vs).unwrap();
             let stance_now = k != foot || timer.is_done();
-            if stance_now && driver.refs.contacts[k].stance && (k != foot || timer.is_done()) {
-                stats.max_stance_speed = stats.max_stance_speed.max(f.norm());
+            if stance_now && f.norm() > stats.max_stance_speed {
+                stats.max_stance_speed = f.norm();
+                stats.worst = (k, timer.phase().index(), timer.time_in_phase());
             }
         }
-        if timer.advance(dt, 0.0).unwrap() == PhaseEvent::StepDone {
+        if timer.advance(dt, sim.sensors().feet[foot].wrench_F.linear.z).unwrap() == PhaseEvent::StepDone {
             // Keep holding at the goal.
         }
     }
