@@ -289,7 +289,7 @@ impl GoalIk {
             for i in 0..nv {
                 self.h[(i, i)] += s.damping;
             }
-            if !cholesky_solve_in_place(&mut self.h, &mut self.g, &mut self.dv) {
+            if !cholesky_solve_in_place(&mut self.h, &self.g, &mut self.dv) {
                 status.numerical_failure = true;
                 return Ok(status);
             }

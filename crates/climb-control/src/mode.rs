@@ -126,7 +126,7 @@ pub fn mu_with_believed_adhesion(stats: &WindowStats, f_m: f64) -> Option<f64> {
     }
     let n = stats.n as f64;
     let mean_x = stats.mean_f_z + f_m;
-    if !(mean_x > 0.0) {
+    if mean_x.is_nan() || mean_x <= 0.0 {
         return None;
     }
     let num = n * stats.mean_f_t * mean_x + stats.s_zt;

@@ -108,7 +108,8 @@ fn shipped_scenarios_load_and_validate() {
 #[test]
 fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: Vec<(&str, Box<dyn Fn(String) -> String>, Vec<&str>)> = vec![
+    type Edit = Box<dyn Fn(String) -> String>;
+    let cases: Vec<(&str, Edit, Vec<&str>)> = vec![
         (
             "syntax.toml",
             Box::new(|t| t.replace("steps = 8", "steps = = 8")),

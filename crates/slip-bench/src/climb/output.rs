@@ -182,7 +182,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         for (k, f) in t.feet.iter().enumerate() {
             let state = if !f.stance {
                 "swing"
-            } else if !(f.gap <= 0.01) {
+            } else if f.gap.is_nan() || f.gap > 0.01 {
                 "lost"
             } else if f.slip_speed > super::run::SLIP_THRESHOLD {
                 "slipping"

@@ -153,6 +153,11 @@ pub struct RunResult {
     pub wall_time: f64,
 }
 
+/// Whether a pad with this gap (m, `inf` over no panel) is off its panel.
+fn off_panel(gap: f64, distance: f64) -> bool {
+    gap.is_nan() || gap > distance
+}
+
 /// Runs one controller on the scenario.
 ///
 /// # Errors
@@ -324,7 +329,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             if climbing
                 && fr.stance
                 && !landing
-                && !(s.gap <= f.sim.contact_loss_distance)
+                && off_panel(s.gap, f.sim.contact_loss_distance)
                 && lost.is_none()
             {
                 lost = Some(k);
@@ -373,7 +378,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             && sensors
                 .feet
                 .iter()
-                .all(|s| !(s.gap <= f.sim.contact_loss_distance));
+                .all(|s| off_panel(s.gap, f.sim.contact_loss_distance));
         if near.is_none() || all_lost {
             result.fell = true;
             result.events.push(Event {
