@@ -23,10 +23,13 @@
 //! `J_{k|k-1}^+ = Z (J_k Z)^+` exactly, and only the small `m_k x r` matrix `J_k Z` is
 //! decomposed: a Householder QR with column pivoting of `(J_k Z)^T = Q R P^T`. Its rank `p` is
 //! the number of pivots `|R_ii|` above [`TaskHierarchy::tolerance`] (the authors' pseudo-inverse
-//! threshold, 0.005 by default); the solve uses the `p` independent task rows
-//! (`(J_k Z)^+ b = Q_1 R_11^{-T} (P^T b)_{1..p}`, exact when the task has full rank) and the
-//! next basis is `Z_k = Z_{k-1} Q_2`, the last `r - p` columns of `Q`. A task whose dependent
-//! rows are dropped reports it ([`TaskOutcome::dropped`]).
+//! threshold, 0.005 by default). A full-rank task is solved exactly,
+//! `(J_k Z)^+ b = Q_1 R^{-T} P^T b`; a rank-deficient one (`p < m_k`, for example the posture
+//! task when the null space is nearly used up) by the minimum-norm least-squares solution of
+//! its rank-`p` part, `Q_1 (R R^T)^{-1} R P^T b`, which is the truncated pseudo-inverse of
+//! eqs. 2-3 up to the difference between the QR's and the SVD's rank-`p` approximations. The
+//! next basis is `Z_k = Z_{k-1} Q_2`, the last `r - p` columns of `Q`. A task with dependent
+//! rows reports them ([`TaskOutcome::dropped`]).
 //!
 //! Because `Z_k` is orthonormal and `J_k Z_k = 0` to rounding, lower-priority tasks cannot
 //! change the errors of higher ones (tested to 1e-9), which a damped inverse with
@@ -69,6 +72,8 @@ pub struct TaskHierarchy {
     q2: Vec<f64>,
     rhs: Vec<f64>,
     u: Vec<f64>,
+    /// Cholesky factor of `R R^T` for rank-deficient tasks (`max_m x max_m`).
+    gram: Vec<f64>,
     y: Vec<f64>,
     dq: Vec<f64>,
     dqd: Vec<f64>,
@@ -96,6 +101,7 @@ impl TaskHierarchy {
             q2: vec![0.0; n * n],
             rhs: vec![0.0; 3 * m],
             u: vec![0.0; m],
+            gram: vec![0.0; m * m],
             y: vec![0.0; n],
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
@@ -219,15 +225,71 @@ impl TaskHierarchy {
             }
         }
         let p = self.pivoted_qr(r, m);
+        // Rank-deficient task: the least-squares solution over its rank-p part needs the Gram
+        // matrix R R^T (p x p, R = the first p rows of the trapezoidal factor), Cholesky in place.
+        if p < m {
+            for i in 0..p {
+                for j in 0..=i {
+                    let mut s = 0.0;
+                    for c in i.max(j)..m {
+                        s += self.r_entry(i, c) * self.r_entry(j, c);
+                    }
+                    self.gram[j * self.max_m + i] = s;
+                }
+            }
+            let ld = self.max_m;
+            for j in 0..p {
+                let mut d = self.gram[j * ld + j];
+                for k in 0..j {
+                    d -= self.gram[k * ld + j] * self.gram[k * ld + j];
+                }
+                let d = d.max(f64::MIN_POSITIVE).sqrt();
+                self.gram[j * ld + j] = d;
+                for i in j + 1..p {
+                    let mut v = self.gram[j * ld + i];
+                    for k in 0..j {
+                        v -= self.gram[k * ld + i] * self.gram[k * ld + j];
+                    }
+                    self.gram[j * ld + i] = v / d;
+                }
+            }
+        }
         // Solve each level and accumulate Z y.
         for level in 0..3 {
-            for i in 0..p {
-                // R_11^T u = (P^T b)_{1..p}, forward substitution (R stored in a's upper part).
-                let mut s = self.rhs[level * m + self.perm[i]];
-                for k in 0..i {
-                    s -= self.a[i * n + k] * self.u[k];
+            if p == m {
+                for i in 0..p {
+                    // R_11^T u = P^T b, forward substitution (R stored in a's upper part).
+                    let mut s = self.rhs[level * m + self.perm[i]];
+                    for k in 0..i {
+                        s -= self.a[i * n + k] * self.u[k];
+                    }
+                    self.u[i] = s / self.a[i * n + i];
                 }
-                self.u[i] = s / self.a[i * n + i];
+            } else {
+                // u = (R R^T)^-1 R P^T b: the minimum-norm least-squares solution of the
+                // rank-p part (the pseudo-inverse of eqs. 2-3 with the dropped directions zeroed).
+                let ld = self.max_m;
+                for i in 0..p {
+                    let mut s = 0.0;
+                    for c in i..m {
+                        s += self.r_entry(i, c) * self.rhs[level * m + self.perm[c]];
+                    }
+                    self.u[i] = s;
+                }
+                for i in 0..p {
+                    let mut v = self.u[i];
+                    for k in 0..i {
+                        v -= self.gram[k * ld + i] * self.u[k];
+                    }
+                    self.u[i] = v / self.gram[i * ld + i];
+                }
+                for i in (0..p).rev() {
+                    let mut v = self.u[i];
+                    for k in i + 1..p {
+                        v -= self.gram[i * ld + k] * self.u[k];
+                    }
+                    self.u[i] = v / self.gram[i * ld + i];
+                }
             }
             let y = &mut self.y[..r];
             y.fill(0.0);
@@ -288,6 +350,12 @@ impl TaskHierarchy {
             dropped: m - p,
             null_space: rn,
         }
+    }
+
+    /// Entry `(i, c)` of the upper-trapezoidal factor `R` (`i <= c`; zero below).
+    #[inline]
+    fn r_entry(&self, i: usize, c: usize) -> f64 {
+        if i <= c { self.a[c * self.n + i] } else { 0.0 }
     }
 
     /// Householder QR with column pivoting of `a` (`r x m`, leading dimension `n`) in place;
