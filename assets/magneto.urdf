@@ -2,7 +2,12 @@
 <!-- climb: Magneto (four legs), rooted at base_link (the floating base is the model's free-flyer).
      Physical data (masses, inertias, joint frames, limits, damping) copied unchanged from
      shared/reference/magneto-reference.urdf; the six virtual base joints (basePosX/Y/Z, baseRotZ/Y,
-     _base_joint) and their 1e-8 kg links were removed. Materials are kept for viewers. -->
+     _base_joint) and their 1e-8 kg links were removed. Materials are kept for viewers.
+     One change to the physical data: the reference's *_foot_link bodies (1e-6 kg) have the
+     rank-one inertia ixx = iyy = izz = ixy = ixz = iyz = 1e-9 kg m^2, which is not physical
+     (principal moments 0, 0, 3e-9); here their products of inertia are 0 (principal moments
+     1e-9 each), so the file loads with no warning (issue 15, point 8). The effect on the
+     dynamics is of the order of 1e-9 kg m^2. -->
 <robot name="magneto">
 <!-- Setup material colours for viewing in RViz -->
 <material name="white">
@@ -128,7 +133,7 @@
     <inertial>
       <origin rpy="0 0 0" xyz="0 0 0" />
       <mass value="0.000001" />
-      <inertia ixx="1E-9" ixy="1E-9" ixz="1E-9" iyy="1E-9" iyz="1E-9" izz="1E-9" />
+      <inertia ixx="1E-9" ixy="0" ixz="0" iyy="1E-9" iyz="0" izz="1E-9" />
     </inertial>
   </link>
   <joint name="AR_foot_joint" type="fixed">
@@ -229,7 +234,7 @@
     <inertial>
       <origin rpy="0 0 0" xyz="0 0 0" />
       <mass value="0.000001" />
-      <inertia ixx="1E-9" ixy="1E-9" ixz="1E-9" iyy="1E-9" iyz="1E-9" izz="1E-9" />
+      <inertia ixx="1E-9" ixy="0" ixz="0" iyy="1E-9" iyz="0" izz="1E-9" />
     </inertial>
   </link>
   <joint name="BR_foot_joint" type="fixed">
@@ -330,7 +335,7 @@
     <inertial>
       <origin rpy="0 0 0" xyz="0 0 0" />
       <mass value="0.000001" />
-      <inertia ixx="1E-9" ixy="1E-9" ixz="1E-9" iyy="1E-9" iyz="1E-9" izz="1E-9" />
+      <inertia ixx="1E-9" ixy="0" ixz="0" iyy="1E-9" iyz="0" izz="1E-9" />
     </inertial>
   </link>
   <joint name="BL_foot_joint" type="fixed">
@@ -431,7 +436,7 @@
     <inertial>
       <origin rpy="0 0 0" xyz="0 0 0" />
       <mass value="0.000001" />
-      <inertia ixx="1E-9" ixy="1E-9" ixz="1E-9" iyy="1E-9" iyz="1E-9" izz="1E-9" />
+      <inertia ixx="1E-9" ixy="0" ixz="0" iyy="1E-9" iyz="0" izz="1E-9" />
     </inertial>
   </link>
   <joint name="AL_foot_joint" type="fixed">

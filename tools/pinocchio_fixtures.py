@@ -9,6 +9,15 @@ and compares to 1e-9 relative. Run from the repository root:
     pip install -r tools/requirements.txt
     python3 tools/pinocchio_fixtures.py
     python3 tools/pinocchio_fixtures.py --time   # time Pinocchio's algorithms on Magneto instead
+    python3 tools/pinocchio_fixtures.py --vendor-anymal   # re-copy ANYmal C (see below), then exit
+
+ANYmal C (issue 15, point 9) is a real-world description with a slightly non-physical inertia
+(the link `depth_camera_front_camera` violates the triangle inequality). Its URDF comes from the
+PyPI package `example-robot-data` (`robots/anymal_c_simple_description/urdf/anymal.urdf`,
+BSD-3-Clause, Copyright 2020 ANYbotics AG); `--vendor-anymal` copies it with its LICENSE into
+crates/magneto-model/tests/data/anymal_c/ so that tests need no network. Its fixture records
+`"inertia": "warn"`: the Rust test loads it with `InertiaPolicy::Warn` (as written, as
+Pinocchio does) and compares to 1e-9.
 
 Conventions at the boundary (docs/conventions.md): q = [p_WB, quat_WB (x, y, z, w), joints],
 v = [v_B, w_B in B, joint rates], spatial vectors [linear; angular]: all as in Pinocchio,
@@ -26,6 +35,8 @@ import pinocchio as pin
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 OUT = os.path.join(ROOT, "crates", "magneto-model", "tests", "fixtures")
+ANYMAL_DIR = "crates/magneto-model/tests/data/anymal_c"
+ANYMAL_URDF = ANYMAL_DIR + "/anymal.urdf"
 
 ROBOTS = [
     # (fixture name, urdf path relative to the root, frames for Jacobians, samples)
@@ -34,7 +45,11 @@ ROBOTS = [
     ("pendulum", "assets/test/pendulum.urdf", ["rod", "tip"], 4),
     ("branched_prismatic", "assets/test/branched_prismatic.urdf", ["a_sole", "b_disc", "c_head", "c_mast_link"], 6),
     ("public_style_arm", "assets/test/public_style_arm.urdf", ["tool0", "finger_right", "base_link"], 3),
+    ("anymal_c", ANYMAL_URDF, ["LF_FOOT", "RH_FOOT", "base"], 4),
 ]
+
+# The loader option each fixture needs (default: the loader's defaults).
+INERTIA = {"anymal_c": "warn"}
 
 RF = {"local": pin.LOCAL, "world": pin.WORLD, "local_world_aligned": pin.LOCAL_WORLD_ALIGNED}
 
@@ -130,7 +145,7 @@ def sample(model, data, frames, rng):
     s["placements"] = {}
     for f in model.frames:
         if f.type == pin.FrameType.BODY:
-            s["placements"][f.name] = se3_json(data.oMf[model.getFrameId(f.name)])
+            s["placements"][f.name] = se3_json(data.oMf[model.getFrameId(f.name, pin.FrameType.BODY)])
     s["jacobians"] = {}
     s["jdot_v"] = {}
     s["frame_velocity"] = {}
@@ -139,7 +154,7 @@ def sample(model, data, frames, rng):
     pin.forwardKinematics(model, data, qp, v, np.zeros(nv))
     pin.updateFramePlacements(model, data)
     for name in frames:
-        fid = model.getFrameId(name)
+        fid = model.getFrameId(name, pin.FrameType.BODY)
         s["jacobians"][name] = {}
         s["jdot_v"][name] = {}
         s["frame_velocity"][name] = {}
@@ -202,9 +217,32 @@ def time_pinocchio():
         print(f"{name:28s} median {np.median(ts):7.3f} us")
 
 
+def vendor_anymal():
+    """Copy ANYmal C's URDF and licence from the installed example-robot-data."""
+    import shutil
+
+    import importlib.metadata as md
+
+    share = None
+    for f in md.files("example-robot-data") or []:
+        if str(f).endswith("anymal_c_simple_description/urdf/anymal.urdf"):
+            share = os.path.dirname(os.path.dirname(str(f.locate())))
+    if share is None:
+        sys.exit("example-robot-data is not installed: pip install -r tools/requirements.txt")
+    dst = os.path.join(ROOT, ANYMAL_DIR)
+    os.makedirs(dst, exist_ok=True)
+    shutil.copy(os.path.join(share, "urdf", "anymal.urdf"), os.path.join(dst, "anymal.urdf"))
+    shutil.copy(os.path.join(share, "LICENSE"), os.path.join(dst, "LICENSE"))
+    version = md.version("example-robot-data")
+    print(f"copied ANYmal C from example-robot-data {version} to {dst}", file=sys.stderr)
+
+
 def main():
     if "--time" in sys.argv:
         time_pinocchio()
+        return
+    if "--vendor-anymal" in sys.argv:
+        vendor_anymal()
         return
     os.makedirs(OUT, exist_ok=True)
     for name, path, frames, n in ROBOTS:
@@ -219,6 +257,7 @@ def main():
             "nv": model.nv,
             "joint_names": list(model.names[2:]),
             "total_mass": float(sum(i.mass for i in model.inertias)),
+            "inertia": INERTIA.get(name, "reject"),
             "gravity": model.gravity.linear.tolist(),
             "samples": [sample(model, data, frames, rng) for _ in range(n)],
         }

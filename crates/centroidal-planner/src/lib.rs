@@ -34,7 +34,15 @@
 //! Frames and units follow `docs/conventions.md`: positions in `W` (m), contact forces in each
 //! foot's contact frame `C` (z out of the surface, into the robot), magnet pull `(0, 0, -f_m)`
 //! in `C`. The decisions on the paper's ambiguities are in `docs/planner.md`.
+//!
+//! ## Dependencies re-exported
+//! Positions, forces and rotations are [`nalgebra`] types and the plan's pieces are
+//! [`climb_core`] splines; both crates are re-exported (`centroidal_planner::nalgebra`,
+//! `centroidal_planner::climb_core`). `examples/plan_step.rs` plans a step file.
 #![warn(missing_docs)]
+
+pub use climb_core;
+pub use nalgebra;
 
 pub mod baseline;
 mod clarabel_qp;

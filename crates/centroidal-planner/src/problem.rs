@@ -304,7 +304,36 @@ impl StepProblem {
             .join(", ")
     }
 
+    /// Reads, parses and validates a JSON step file (`docs/step-input.md`; any path type:
+    /// `&str`, `String`, `&Path`, `PathBuf`).
+    ///
+    /// ```
+    /// use centroidal_planner::{PlannerError, StepProblem};
+    /// let e = StepProblem::from_file("no/such/step.json").unwrap_err();
+    /// assert!(matches!(&e, PlannerError::Io { path, .. } if path == "no/such/step.json"));
+    /// ```
+    ///
+    /// # Errors
+    /// [`PlannerError::Io`] naming the path if the file cannot be read,
+    /// [`PlannerError::Json`] prefixed with the path if it is not a valid step description,
+    /// then as [`StepProblem::validate`].
+    pub fn from_file(path: impl AsRef<std::path::Path>) -> Result<Self, PlannerError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| PlannerError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_json(&text).map_err(|e| match e {
+            PlannerError::Json(m) => PlannerError::Json(format!("{}: {m}", path.display())),
+            other => other,
+        })
+    }
+
     /// Parses and validates a JSON step description (see [`StepInput`]).
+    ///
+    /// # Errors
+    /// [`PlannerError::Json`] for malformed JSON (serde names the key), then as
+    /// [`StepProblem::validate`].
     pub fn from_json(text: &str) -> Result<Self, PlannerError> {
         let input: StepInput =
             serde_json::from_str(text).map_err(|e| PlannerError::Json(e.to_string()))?;

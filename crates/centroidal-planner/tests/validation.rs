@@ -204,3 +204,36 @@ fn invalid_settings_are_rejected() {
         assert!(Planner::new(s).is_err());
     }
 }
+
+#[test]
+fn step_files_load_from_any_path_type_and_errors_name_the_path() {
+    let path = format!(
+        "{}/../../assets/steps/flat_slope_BR.json",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let from_text = StepProblem::from_json(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(StepProblem::from_file(&path).unwrap(), from_text);
+    assert_eq!(
+        StepProblem::from_file(std::path::PathBuf::from(&path)).unwrap(),
+        from_text
+    );
+    let missing = "no/such/dir/step.json";
+    let e = StepProblem::from_file(missing).unwrap_err();
+    assert!(
+        matches!(&e, PlannerError::Io { path, .. } if path == missing),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains(missing), "{e}");
+    // A file that is not a step description: the JSON error names the file and the key.
+    let dir = std::env::temp_dir().join(format!("climb-step-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.json");
+    std::fs::write(&bad, r#"{"masss": 1}"#).unwrap();
+    let e = StepProblem::from_file(&bad).unwrap_err();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let msg = e.to_string();
+    assert!(
+        matches!(e, PlannerError::Json(_)) && msg.contains("bad.json") && msg.contains("masss"),
+        "{msg}"
+    );
+}

@@ -19,7 +19,15 @@
 //! - [`convert`]: the single place where nalgebra, faer and clarabel matrices are converted.
 //!
 //! Conventions (frames, units, orderings) are documented once in `docs/conventions.md`.
+//!
+//! The crates whose types the API takes and returns are re-exported: [`nalgebra`] (everywhere),
+//! [`faer`] and [`clarabel`] (the [`convert`] and [`qp`] modules), so a dependent crate needs
+//! no version-matched dependency of its own.
 #![warn(missing_docs)]
+
+pub use clarabel;
+pub use faer;
+pub use nalgebra;
 
 pub mod cone;
 pub mod convert;

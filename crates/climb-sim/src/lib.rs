@@ -42,6 +42,16 @@
 //! assert!(foot.in_contact && foot.slip_velocity_C.norm() < 1e-5);
 //! sim.set_foot_params(ar, 0.3, 20.0).unwrap(); // a worse foot, as in the paper's section 6.4
 //! ```
+//!
+//! The state is valid from construction on: [`Simulator::foot_pose`] and
+//! [`Simulator::sensors`] describe the initial state before the first step.
+//!
+//! ## Dependencies re-exported
+//! The API takes a [`magneto_model::Model`] and [`magneto_model::RobotSpec`] and returns
+//! [`nalgebra`] vectors and [`climb_core`] spatial types, all re-exported
+//! (`climb_sim::magneto_model`, `climb_sim::nalgebra`, `climb_sim::climb_core`) so that a
+//! dependent crate needs no version-matched dependency of its own. `examples/slope_hold.rs` is
+//! a tour: the slope scene, a PD hold, foot drift.
 #![warn(missing_docs)]
 // Monogram names (`R_WC`, `p_WP`, `wrench_F`) follow docs/conventions.md.
 #![allow(non_snake_case)]
@@ -55,6 +65,10 @@ pub mod scene;
 pub mod sensor;
 pub mod sim;
 pub mod solver;
+
+pub use climb_core;
+pub use magneto_model;
+pub use nalgebra;
 
 pub use controller::{Command, Controller, JointPdHold};
 pub use error::SimError;

@@ -183,12 +183,13 @@ impl Scene {
         Self::try_from_spec(spec)
     }
 
-    /// Reads a scenario file.
+    /// Reads a scenario file (any path type: `&str`, `String`, `&Path`, `PathBuf`).
     ///
     /// # Errors
-    /// [`SimError::SceneParse`] if the file cannot be read or parsed, then as
+    /// [`SimError::SceneParse`] naming the path if the file cannot be read or parsed, then as
     /// [`Scene::try_from_spec`].
-    pub fn from_json_file(path: &std::path::Path) -> Result<Self, SimError> {
+    pub fn from_json_file(path: impl AsRef<std::path::Path>) -> Result<Self, SimError> {
+        let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| SimError::SceneParse {
             source_name: path.display().to_string(),
             reason: e.to_string(),

@@ -38,9 +38,12 @@ pub struct FootSensor {
     /// True magnet pull magnitude applied during the last step, N (along `-z_C`).
     pub magnet_pull: f64,
     /// Binary contact flag: the pad centre is within the contact-flag distance of a panel and
-    /// at least one rim point touched it during the last step.
+    /// at least one rim point touched it during the last step (before the first step from a
+    /// state, after `Simulator::new` or `set_state`: at least one rim point is within the
+    /// contact margin of a panel).
     pub in_contact: bool,
-    /// Number of rim points with a non-zero normal impulse in the last step.
+    /// Number of rim points with a non-zero normal impulse in the last step (before the first
+    /// step: the rim points within the contact margin of a panel).
     pub active_points: usize,
     /// Gap of the pad centre to the panel under it along its normal, m (`inf` if none).
     pub gap: f64,

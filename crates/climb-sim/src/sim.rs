@@ -227,6 +227,9 @@ pub struct Simulator {
     warm_points_next: Vec<Option<(usize, Vector3<f64>)>>,
     warm_limits: Vec<[f64; 2]>,
     point_force_W: Vec<Vector3<f64>>,
+    /// Whether `point_force_W` holds the forces of a step from the current trajectory (false
+    /// after construction and [`Simulator::set_state`], until the next `step2`).
+    forces_valid: bool,
     stepped1: bool,
     last_status: SolveStatus,
     command: Command,
@@ -461,6 +464,7 @@ impl Simulator {
             warm_points_next: vec![None; nf * np],
             warm_limits: vec![[0.0; 2]; model.nv],
             point_force_W: vec![Vector3::zeros(); nf * np],
+            forces_valid: false,
             stepped1: false,
             last_status: SolveStatus::Empty,
             command: Command {
@@ -480,6 +484,8 @@ impl Simulator {
         if sim.scene.spec.initial.as_ref().is_some_and(|i| i.seat_feet) {
             sim.seat_feet()?;
         }
+        // The state is valid from the start: foot poses, contact geometry and sensors.
+        sim.sense(false)?;
         Ok(sim)
     }
 
@@ -513,7 +519,8 @@ impl Simulator {
         for k in 0..3 {
             self.q[k] -= d * n[k];
         }
-        Ok(())
+        self.forces_valid = false;
+        self.sense(false)
     }
 
     /// The robot model (gravity set from the scene).
@@ -570,7 +577,11 @@ impl Simulator {
         self.last_status
     }
 
-    /// Sensor readings of the last [`step1`](Self::step1).
+    /// Sensor readings of the last [`step1`](Self::step1), or of the current state after
+    /// [`new`](Self::new), [`set_state`](Self::set_state) and [`seat_feet`](Self::seat_feet)
+    /// (before any step: exact, without noise; the F/T wrenches carry the magnet pull only,
+    /// since no contact force has acted yet, and a foot counts as in contact when one of its
+    /// rim points is within the contact margin of a panel; see [`FootSensor::in_contact`]).
     #[must_use]
     pub fn sensors(&self) -> &Sensors {
         &self.sensors
@@ -583,7 +594,8 @@ impl Simulator {
         self.solver.coulomb_residual()
     }
 
-    /// Sets the state.
+    /// Sets the state, then updates the foot poses and the sensors to it (as after
+    /// [`new`](Self::new): the contact forces of earlier steps are forgotten).
     ///
     /// # Errors
     /// [`SimError::DimensionMismatch`], [`SimError::NonFinite`], or [`SimError::Model`] for a
@@ -600,7 +612,8 @@ impl Simulator {
         self.v.copy_from(v);
         self.warm_points.iter_mut().for_each(|w| *w = None);
         self.stepped1 = false;
-        Ok(())
+        self.forces_valid = false;
+        self.sense(false)
     }
 
     /// Contact parameters of foot `foot`.
@@ -682,6 +695,16 @@ impl Simulator {
     /// # Errors
     /// [`SimError::Diverged`] if the state is not finite, [`SimError::Model`] on a model error.
     pub fn step1(&mut self) -> Result<(), SimError> {
+        self.sense(true)?;
+        self.stepped1 = true;
+        Ok(())
+    }
+
+    /// Kinematics, dynamics terms, magnets, contact candidates and sensors (with noise if
+    /// `noisy`) at the current state: the body of [`step1`](Self::step1), also run at
+    /// construction and by [`set_state`](Self::set_state) so that the state is valid before
+    /// the first step.
+    fn sense(&mut self, noisy: bool) -> Result<(), SimError> {
         let step = self.steps;
         if self.q.iter().chain(self.v.iter()).any(|x| !x.is_finite()) {
             return Err(SimError::Diverged {
@@ -744,13 +767,16 @@ impl Simulator {
                 }
             }
         }
-        self.fill_sensors();
-        self.stepped1 = true;
+        self.fill_sensors(noisy);
         Ok(())
     }
 
-    fn fill_sensors(&mut self) {
-        let noise = self.settings.noise;
+    fn fill_sensors(&mut self, noisy: bool) {
+        let noise = if noisy {
+            self.settings.noise
+        } else {
+            SensorNoise::default()
+        };
         let nq = self.model.nq;
         let nv = self.model.nv;
         let rng = &mut self.rng;
@@ -813,13 +839,18 @@ impl Simulator {
             let mut f_W = Vector3::zeros();
             let mut t_W = Vector3::zeros();
             let mut active = 0;
-            for rr in 0..np {
-                let fp = self.point_force_W[k * np + rr];
-                if fp != Vector3::zeros() {
-                    active += 1;
+            if self.forces_valid {
+                for rr in 0..np {
+                    let fp = self.point_force_W[k * np + rr];
+                    if fp != Vector3::zeros() {
+                        active += 1;
+                    }
+                    f_W += fp;
+                    t_W += (x.rotation * self.rim_F[rr]).cross(&fp);
                 }
-                f_W += fp;
-                t_W += (x.rotation * self.rim_F[rr]).cross(&fp);
+            } else {
+                // No step yet from this state: the rim points that touch a panel.
+                active = self.points.iter().filter(|p| p.foot == k).count();
             }
             // Magnet pull on the pad (applied during the last step).
             let n = R_WC.column(2).into_owned();
@@ -963,6 +994,7 @@ impl Simulator {
                 self.point_force_W[slot] = p.R_WC * l / dt;
                 self.warm_points_next[slot] = Some((p.panel, l));
             }
+            self.forces_valid = true;
             for w in self.warm_limits.iter_mut() {
                 *w = [0.0; 2];
             }
@@ -1354,7 +1386,9 @@ impl Simulator {
         }
     }
 
-    /// Position `p_WF` (m) and rotation `R_WF` of foot `foot`'s frame at the last `step1`.
+    /// Position `p_WF` (m) and rotation `R_WF` of foot `foot`'s frame at the last `step1` (at
+    /// the current state after [`new`](Self::new), [`set_state`](Self::set_state) and
+    /// [`seat_feet`](Self::seat_feet)).
     ///
     /// # Panics
     /// If `foot` is out of range.

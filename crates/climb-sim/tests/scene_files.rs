@@ -51,4 +51,18 @@ fn missing_scene_file_is_a_typed_error() {
         Scene::from_json_file(&path("does_not_exist")),
         Err(climb_sim::SimError::SceneParse { .. })
     ));
+    // Any path type; the error names the path as given.
+    let missing = "no/such/dir/scene.json";
+    let e = Scene::from_json_file(missing).unwrap_err();
+    assert!(
+        matches!(&e, climb_sim::SimError::SceneParse { source_name, .. } if source_name == missing),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains(missing), "{e}");
+    let p = path("slope");
+    let by_str = Scene::from_json_file(p.to_str().unwrap()).unwrap();
+    let by_string = Scene::from_json_file(p.display().to_string()).unwrap();
+    let by_path_buf = Scene::from_json_file(p).unwrap();
+    assert_eq!(by_str.spec, by_string.spec);
+    assert_eq!(by_str.spec, by_path_buf.spec);
 }

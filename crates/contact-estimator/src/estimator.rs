@@ -370,11 +370,7 @@ impl ContactEstimator {
     /// # Errors
     /// [`EstimatorError::InvalidFootId`]; [`EstimatorError::NonFinite`] or
     /// [`EstimatorError::OutOfRange`] for a bad input (the foot's state is then unchanged).
-    pub fn update(
-        &mut self,
-        foot: usize,
-        input: &FootInput,
-    ) -> Result<FootOutput, EstimatorError> {
+    pub fn update(&mut self, foot: usize, input: &FootInput) -> Result<FootOutput, EstimatorError> {
         let s = &self.settings;
         let count = self.feet.len();
         let index = foot;

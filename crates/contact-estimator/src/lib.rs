@@ -39,7 +39,7 @@
 //!
 //! ```
 //! use contact_estimator::{ContactEstimator, EstimatorSettings, FootInput, ContactMode};
-//! use nalgebra::Vector3;
+//! use contact_estimator::nalgebra::Vector3;
 //!
 //! let mut est = ContactEstimator::try_new(EstimatorSettings::default(), &["AL", "AR"]).unwrap();
 //! let ar = est.foot_id("AR").unwrap();
@@ -51,6 +51,12 @@
 //! let out = est.update(ar, &input).unwrap();
 //! assert!(out.slip.slipping && out.slip.alpha_s > 1.0);
 //! ```
+//!
+//! ## Dependencies re-exported
+//! Inputs are [`nalgebra`] vectors; `nalgebra` and [`climb_core`] are re-exported
+//! (`contact_estimator::nalgebra`, `contact_estimator::climb_core`) so that a dependent crate
+//! needs no version-matched dependency of its own. `examples/slip_event.rs` runs a synthetic
+//! slip event through the estimator.
 #![warn(missing_docs)]
 // Monogram names (`v_C`, `f_C`: quantity, expressed-in frame), per docs/conventions.md.
 #![allow(non_snake_case)]
@@ -63,6 +69,9 @@ pub mod least_squares;
 pub mod params;
 pub mod slip;
 pub mod window;
+
+pub use climb_core;
+pub use nalgebra;
 
 pub use acceptance::{AcceptanceGate, AcceptanceSettings, Decision, ReplanRule};
 pub use error::EstimatorError;

@@ -7,7 +7,7 @@
 use crate::error::ModelError;
 use crate::kinematics::base_transform;
 use crate::model::{JointKind, Model, check_vec};
-use climb_core::spatial::{Motion, exp6_quat, log6};
+use climb_core::spatial::{Motion, Se3, exp6_quat, log6};
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use rand::Rng;
 
@@ -178,4 +178,163 @@ pub fn check_configuration(model: &Model, q: &DVector<f64>) -> Result<(), ModelE
 /// [`ModelError::DimensionMismatch`], [`ModelError::NonFinite`] naming the index.
 pub fn check_velocity(model: &Model, v: &DVector<f64>) -> Result<(), ModelError> {
     check_vec("v", v, model.nv)
+}
+
+/// Tolerance on `max |R^T R - I|` of a base rotation given to [`Model::set_base_pose`].
+const ROTATION_TOLERANCE: f64 = 1e-6;
+
+/// Configuration helpers: the base pose and the 1-dof joints of `q` by name, so that no caller
+/// needs the slot layout `q = [p_WB (3); quat_WB (x, y, z, w) (4); joints]` (note that
+/// [`nalgebra::Quaternion::new`] takes `w` first).
+///
+/// ```
+/// use magneto_model::Model;
+/// use magneto_model::nalgebra::{UnitQuaternion, Vector3};
+/// # let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/test/pendulum.urdf");
+/// let model = Model::from_urdf_file(path)?;
+/// let mut q = model.neutral();
+/// let quat_WB = UnitQuaternion::from_euler_angles(0.0, 0.3, 0.0); // pitch 0.3 rad
+/// model.set_base_position_quaternion(&mut q, &Vector3::new(0.0, 0.0, 0.5), &quat_WB)?;
+/// model.set_joint_position(&mut q, "hinge", 0.2)?;
+/// assert_eq!(model.joint_position(&q, "hinge")?, 0.2);
+/// let X_WB = model.base_pose(&q)?;
+/// assert!((X_WB.translation.z - 0.5).abs() < 1e-15);
+/// assert!(X_WB.quaternion().angle_to(&quat_WB) < 1e-12);
+/// # Ok::<(), magneto_model::ModelError>(())
+/// ```
+impl Model {
+    /// The neutral configuration (as [`neutral`]): base at the origin with identity
+    /// orientation, joints at 0.
+    #[must_use]
+    pub fn neutral(&self) -> DVector<f64> {
+        neutral(self)
+    }
+
+    /// Writes the base pose `X_WB` (position `p_WB` in m, rotation `R_WB`) into `q[0..7]`; the
+    /// joints of `q` are left unchanged. The quaternion is stored as `(x, y, z, w)`.
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] if `q.len() != nq`, [`ModelError::InvalidBasePose`]
+    /// if an entry is not finite or `R_WB` is not a rotation (`max |R^T R - I| > 1e-6`).
+    #[allow(non_snake_case)]
+    pub fn set_base_pose(&self, q: &mut DVector<f64>, X_WB: &Se3) -> Result<(), ModelError> {
+        self.check_q_len(q)?;
+        if !X_WB.is_finite() {
+            return Err(ModelError::InvalidBasePose {
+                reason: "non-finite entry".into(),
+            });
+        }
+        let e = X_WB.orthonormality_error();
+        if e > ROTATION_TOLERANCE || X_WB.rotation.determinant() < 0.0 {
+            return Err(ModelError::InvalidBasePose {
+                reason: format!(
+                    "the rotation is not a proper rotation (max |R^T R - I| = {e:e}, det = {:.3})",
+                    X_WB.rotation.determinant()
+                ),
+            });
+        }
+        let quat_WB = UnitQuaternion::from_matrix(&X_WB.rotation);
+        write_base(q, &X_WB.translation, &quat_WB);
+        Ok(())
+    }
+
+    /// Writes the base position `p_WB` (m, in `W`) and orientation `quat_WB` into `q[0..7]`
+    /// (quaternion slots `x, y, z, w`); the joints of `q` are left unchanged.
+    ///
+    /// # Errors
+    /// [`ModelError::DimensionMismatch`] if `q.len() != nq`, [`ModelError::InvalidBasePose`]
+    /// for a non-finite entry.
+    #[allow(non_snake_case)]
+    pub fn set_base_position_quaternion(
+        &self,
+        q: &mut DVector<f64>,
+        p_WB: &Vector3<f64>,
+        quat_WB: &UnitQuaternion<f64>,
+    ) -> Result<(), ModelError> {
+        self.check_q_len(q)?;
+        let c = quat_WB.coords;
+        if !(p_WB.iter().chain(c.iter()).all(|x| x.is_finite())) {
+            return Err(ModelError::InvalidBasePose {
+                reason: "non-finite entry".into(),
+            });
+        }
+        write_base(q, p_WB, quat_WB);
+        Ok(())
+    }
+
+    /// The base pose `X_WB` stored in `q[0..7]` (the quaternion normalised).
+    ///
+    /// # Errors
+    /// As [`check_configuration`].
+    pub fn base_pose(&self, q: &DVector<f64>) -> Result<Se3, ModelError> {
+        self.check_q(q)?;
+        Ok(crate::kinematics::base_transform(q))
+    }
+
+    /// Sets the coordinate of the 1-dof joint `name` (rad or m) in `q`.
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownJoint`] naming `name`, [`ModelError::MultiDofJoint`] for the
+    /// free-flyer, [`ModelError::DimensionMismatch`] if `q.len() != nq`,
+    /// [`ModelError::NonFinite`] (`what = "value"`) for a NaN or infinite value.
+    pub fn set_joint_position(
+        &self,
+        q: &mut DVector<f64>,
+        name: &str,
+        value: f64,
+    ) -> Result<(), ModelError> {
+        let k = self.scalar_joint_q_index(q, name)?;
+        if !value.is_finite() {
+            return Err(ModelError::NonFinite {
+                what: "value",
+                index: 0,
+            });
+        }
+        q[k] = value;
+        Ok(())
+    }
+
+    /// The coordinate of the 1-dof joint `name` in `q` (rad or m).
+    ///
+    /// # Errors
+    /// [`ModelError::UnknownJoint`], [`ModelError::MultiDofJoint`],
+    /// [`ModelError::DimensionMismatch`] as [`Model::set_joint_position`].
+    pub fn joint_position(&self, q: &DVector<f64>, name: &str) -> Result<f64, ModelError> {
+        let k = self.scalar_joint_q_index(q, name)?;
+        Ok(q[k])
+    }
+
+    fn scalar_joint_q_index(&self, q: &DVector<f64>, name: &str) -> Result<usize, ModelError> {
+        let j = &self.joints[self.joint_id(name)?];
+        if j.nq != 1 {
+            return Err(ModelError::MultiDofJoint {
+                joint: j.name.clone(),
+                nq: j.nq,
+            });
+        }
+        self.check_q_len(q)?;
+        Ok(j.idx_q)
+    }
+
+    fn check_q_len(&self, q: &DVector<f64>) -> Result<(), ModelError> {
+        if q.len() != self.nq {
+            return Err(ModelError::DimensionMismatch {
+                what: "q",
+                expected: self.nq,
+                got: q.len(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[allow(non_snake_case)]
+fn write_base(q: &mut DVector<f64>, p_WB: &Vector3<f64>, quat_WB: &UnitQuaternion<f64>) {
+    for k in 0..3 {
+        q[k] = p_WB[k];
+    }
+    let xyzw = climb_core::spatial::quat_to_xyzw(quat_WB);
+    for k in 0..4 {
+        q[3 + k] = xyzw[k];
+    }
 }

@@ -53,8 +53,14 @@ pub enum ModelError {
         /// The root links found.
         roots: Vec<String>,
     },
-    /// A link's inertia is not physically realisable.
-    #[error("non-physical inertia of link `{link}`: {violation}")]
+    /// A link's inertia is not physically realisable. Non-finite entries and negative masses
+    /// are always this error; other violations only with [`crate::InertiaPolicy::Reject`] (the
+    /// message names the option that loads the file).
+    #[error(
+        "non-physical inertia of link `{link}`: {violation} (to load it anyway set \
+         UrdfOptions::inertia to InertiaPolicy::Warn (as written) or InertiaPolicy::Repair \
+         (nearest physical inertia); `slip-bench model --inertia warn|repair`)"
+    )]
     NonPhysicalInertia {
         /// The link.
         link: String,
@@ -107,6 +113,25 @@ pub enum ModelError {
         name: String,
         /// The spec's foot names, comma separated.
         known: String,
+    },
+    /// A joint addressed by name in a configuration helper ([`crate::Model::set_joint_position`])
+    /// has more than one coordinate: the free-flyer `root_joint`, set with
+    /// [`crate::Model::set_base_pose`].
+    #[error(
+        "joint `{joint}` has {nq} configuration coordinates, not one (the free-flyer: use \
+         Model::set_base_pose)"
+    )]
+    MultiDofJoint {
+        /// The joint.
+        joint: String,
+        /// Its number of configuration coordinates.
+        nq: usize,
+    },
+    /// A base pose given to [`crate::Model::set_base_pose`] is not a rigid transform.
+    #[error("invalid base pose: {reason}")]
+    InvalidBasePose {
+        /// What is wrong (non-finite entry, rotation not orthonormal).
+        reason: String,
     },
     /// A value that must be finite is NaN or infinite.
     #[error("non-finite value in {what} at index {index}")]

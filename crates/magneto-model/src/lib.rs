@@ -25,18 +25,32 @@
 //!
 //! ```
 //! use magneto_model::{Data, Model, RobotSpec, ReferenceFrame};
+//! use magneto_model::nalgebra::Matrix6xX; // the nalgebra this crate is built with
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
 //! let model = Model::from_urdf_file(path).unwrap();
 //! let spec = RobotSpec::magneto(&model).unwrap();
 //! let mut data = Data::new(&model);
-//! let q = magneto_model::neutral(&model);
+//! let mut q = model.neutral();
+//! model.set_joint_position(&mut q, "AL_femur_joint", -0.3).unwrap();
 //! magneto_model::crba(&model, &mut data, &q).unwrap();
 //! assert_eq!(data.M.nrows(), 30);
-//! let mut jac = nalgebra::Matrix6xX::zeros(model.nv);
+//! let mut jac = Matrix6xX::zeros(model.nv);
 //! magneto_model::frame_jacobian(&model, &data, spec.feet[0].frame,
 //!     ReferenceFrame::LocalWorldAligned, &mut jac).unwrap();
 //! ```
+//!
+//! ## Dependencies re-exported
+//! The public API takes and returns [`nalgebra`] vectors and matrices, [`climb_core`] spatial
+//! types ([`Se3`], [`Motion`], [`Force`], [`Inertia`]) and a [`rand::Rng`] for [`random`]. They
+//! are re-exported (`magneto_model::nalgebra`, `magneto_model::climb_core`,
+//! `magneto_model::rand`), so a dependent crate needs no version-matched dependency of its
+//! own; [`prelude`] gathers the usual names. `examples/model_tour.rs` is a tour of the API.
 #![warn(missing_docs)]
+
+pub use climb_core;
+pub use climb_core::spatial::{Force, Inertia, Motion, Se3};
+pub use nalgebra;
+pub use rand;
 
 pub mod aba;
 pub mod bias;
@@ -73,4 +87,24 @@ pub use kinematics::{
 pub use model::{Frame, JointKind, JointModel, LoadWarning, Model, ROOT_JOINT};
 pub use rnea::{generalized_gravity, nonlinear_effects, rnea, rnea_no_gravity};
 pub use spec::{Foot, RobotSpec};
-pub use urdf::UrdfOptions;
+pub use urdf::{InertiaPolicy, UrdfOptions};
+
+/// The names most programs need: the model, its data and spec, the loader options, the error,
+/// the algorithms' frame selector, the spatial types and the nalgebra types of the API.
+///
+/// ```
+/// use magneto_model::prelude::*;
+/// let q: DVector<f64> = DVector::zeros(7);
+/// let X_WB = Se3::from_quaternion(&UnitQuaternion::identity(), Vector3::new(0.0, 0.0, 1.0));
+/// # let _ = (q, X_WB);
+/// ```
+pub mod prelude {
+    pub use crate::{
+        Data, Force, Inertia, InertiaPolicy, Model, ModelError, Motion, ReferenceFrame, RobotSpec,
+        Se3, UrdfOptions,
+    };
+    pub use nalgebra::{
+        DMatrix, DVector, Matrix3, Matrix6, Matrix6xX, Quaternion, UnitQuaternion, Vector3, Vector6,
+    };
+    pub use rand::{Rng, SeedableRng, rngs::StdRng};
+}

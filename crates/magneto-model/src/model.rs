@@ -63,6 +63,31 @@ pub enum LoadWarning {
         /// The condition its inertia violates.
         violation: InertiaViolation,
     },
+    /// A link's inertia is not physical and was loaded exactly as written
+    /// ([`crate::InertiaPolicy::Warn`], or [`crate::InertiaPolicy::Repair`] when there is no
+    /// positive moment to repair from).
+    NonPhysicalInertia {
+        /// The link.
+        link: String,
+        /// Its mass (kg).
+        mass: f64,
+        /// The condition its inertia violates.
+        violation: InertiaViolation,
+    },
+    /// A link's non-physical inertia was replaced by the nearest physical one
+    /// ([`crate::InertiaPolicy::Repair`]): same mass, CoM and principal axes, principal
+    /// moments raised.
+    RepairedInertia {
+        /// The link.
+        link: String,
+        /// The condition the inertia as written violates.
+        violation: InertiaViolation,
+        /// Principal moments of the rotational inertia about the CoM as written (kg m^2,
+        /// ascending).
+        principal_moments_before: [f64; 3],
+        /// Principal moments after the repair (kg m^2, ascending).
+        principal_moments_after: [f64; 3],
+    },
     /// Links above the requested root link were dropped (with the joints that attach them).
     DroppedAncestors {
         /// The dropped joints.
@@ -81,6 +106,26 @@ impl std::fmt::Display for LoadWarning {
                 f,
                 "link `{link}` ({mass:e} kg) is below the negligible-mass threshold and its \
                  inertia is non-physical ({violation}); kept exactly as written"
+            ),
+            Self::NonPhysicalInertia {
+                link,
+                mass,
+                violation,
+            } => write!(
+                f,
+                "link `{link}` ({mass} kg) has a non-physical inertia ({violation}); loaded \
+                 exactly as written (inertia policy `warn`)"
+            ),
+            Self::RepairedInertia {
+                link,
+                violation,
+                principal_moments_before: b,
+                principal_moments_after: a,
+            } => write!(
+                f,
+                "link `{link}`: non-physical inertia ({violation}) repaired (--inertia repair): \
+                 `repair`): principal moments {:e}, {:e}, {:e} -> {:e}, {:e}, {:e} kg m^2",
+                b[0], b[1], b[2], a[0], a[1], a[2]
             ),
             Self::DroppedAncestors { joints } => {
                 write!(

@@ -15,15 +15,32 @@
 //! into the parent body exactly: the inertia is transformed and added
 //! ([`climb_core::spatial::Inertia`]'s `+`), and the child becomes a frame of the parent body.
 //!
-//! # Negligible bodies
-//! A link whose mass is below [`UrdfOptions::negligible_mass`] (default `1e-3` kg) and whose
-//! inertia is not physically valid (the reference Magneto URDF's `*_foot_link` bodies have
-//! 1e-6 kg and a rank-one 1e-9 inertia; its virtual base links 1e-8 kg) is accepted exactly
-//! as written, recorded as a [`LoadWarning::NegligibleBody`] in [`Model::warnings`]; with
-//! [`UrdfOptions::strict`] it is rejected. A link with no `<inertial>` (mass 0, zero inertia)
-//! is a massless frame and always accepted. Any other non-physical inertia (negative mass,
-//! zero mass with non-zero inertia, an indefinite or triangle-inequality-violating inertia of
-//! a non-negligible body) is an error.
+//! # Non-physical inertias: the inertia policy
+//! A link's spatial inertia is physical when its mass is positive and its rotational inertia
+//! about the CoM is symmetric positive definite with principal moments satisfying the triangle
+//! inequality `I_a + I_b >= I_c` ([`climb_core::spatial::Inertia::check`]). What the loader
+//! does with a link that is not, in this order:
+//! 1. A link with no `<inertial>` (mass 0, zero inertia) is a massless frame: always accepted.
+//!    Non-finite entries and negative masses are always an error
+//!    ([`ModelError::NonPhysicalInertia`]): nothing can load or repair them.
+//! 2. *Negligible bodies*: a link lighter than [`UrdfOptions::negligible_mass`] (default
+//!    `1e-3` kg; the authors' Magneto URDF has 1e-6 kg foot links with a rank-one inertia and
+//!    1e-8 kg virtual base links) is accepted exactly as written and recorded as a
+//!    [`LoadWarning::NegligibleBody`]; with [`UrdfOptions::strict`] it is rejected. This is a
+//!    numerical tolerance for placeholder bodies, not a way to load a real body (raising the
+//!    threshold to 1 kg to load a robot is a misuse: use the policy below).
+//! 3. Every other link follows [`UrdfOptions::inertia`] ([`InertiaPolicy`]):
+//!    - [`InertiaPolicy::Reject`] (the default): [`ModelError::NonPhysicalInertia`] names the
+//!      link, the violated condition and the option that would load it;
+//!    - [`InertiaPolicy::Warn`]: load the inertia exactly as written, as Pinocchio does, and
+//!      record a [`LoadWarning::NonPhysicalInertia`] (the dynamics are then Pinocchio's;
+//!      `tests/anymal_c.rs` checks them against Pinocchio on ANYmal C);
+//!    - [`InertiaPolicy::Repair`]: replace it by the nearest physical inertia in the
+//!      principal axes, raising moments only (see [`InertiaPolicy::Repair`]), and record a
+//!      [`LoadWarning::RepairedInertia`] with the moments before and after. MuJoCo's
+//!      `balanceinertia` is the precedent (it sets all three moments to their mean instead).
+//!
+//! `assets/magneto.urdf` and `assets/magneto-hexa.urdf` load with no warning at all.
 //!
 //! # Virtual base joints
 //! The reference Magneto URDFs model the floating base as six virtual joints (PX, PY, PZ, RZ,
@@ -41,14 +58,67 @@ use climb_core::spatial::{Inertia, InertiaViolation, Motion, Se3};
 use nalgebra::{DVector, Matrix3, Vector3};
 use std::collections::HashMap;
 
+/// What the URDF loader does with a non-physical inertia of a non-negligible link (see the
+/// [module docs](self)). `slip-bench model --inertia reject|warn|repair` exposes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum InertiaPolicy {
+    /// Refuse the file: [`ModelError::NonPhysicalInertia`] names the link, the violated
+    /// condition and this option. The default.
+    #[default]
+    Reject,
+    /// Load the inertia exactly as written (as Pinocchio does) and record a
+    /// [`LoadWarning::NonPhysicalInertia`].
+    Warn,
+    /// Load the nearest physical inertia and record a [`LoadWarning::RepairedInertia`]. In the
+    /// principal axes of the (symmetrised) rotational inertia, with moments
+    /// `I_0 <= I_1 <= I_2`: moments below `1e-6 I_2` are raised to `1e-6 I_2` (positive
+    /// definite), then, if `I_0 + I_1 < I_2`, the smallest is raised to `I_2 - I_1` (the
+    /// triangle inequality, with equality; if `I_0 = I_1`, both are raised to `I_2 / 2`, which
+    /// does not depend on the choice of their axes). The axes, the mass and the CoM are kept,
+    /// and no moment is lowered. A massless link with a non-zero inertia gets the zero inertia. A link
+    /// whose rotational inertia has no positive moment (a point mass or worse) cannot be given
+    /// a scale and is loaded as written with a [`LoadWarning::NonPhysicalInertia`].
+    Repair,
+}
+
+impl std::str::FromStr for InertiaPolicy {
+    type Err = String;
+
+    /// `"reject"`, `"warn"` or `"repair"`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "reject" => Ok(Self::Reject),
+            "warn" => Ok(Self::Warn),
+            "repair" => Ok(Self::Repair),
+            other => Err(format!(
+                "unknown inertia policy `{other}` (expected reject, warn or repair)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for InertiaPolicy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Reject => "reject",
+            Self::Warn => "warn",
+            Self::Repair => "repair",
+        })
+    }
+}
+
 /// Options of the URDF loader.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfOptions {
-    /// Links lighter than this (kg) may carry a non-physical inertia (accepted with a warning).
-    /// Default `1e-3`.
+    /// Links lighter than this (kg) may carry a non-physical inertia (accepted as written with
+    /// a [`LoadWarning::NegligibleBody`]). A tolerance for placeholder bodies, not for real
+    /// ones (use [`UrdfOptions::inertia`]). Default `1e-3`.
     pub negligible_mass: f64,
     /// Reject non-physical inertias of negligible bodies too. Default `false`.
     pub strict: bool,
+    /// What to do with a non-physical inertia of a non-negligible link. Default
+    /// [`InertiaPolicy::Reject`].
+    pub inertia: InertiaPolicy,
     /// Attach the free-flyer at this link instead of the URDF root, dropping its ancestors.
     /// Default `None`.
     pub root_link: Option<String>,
@@ -61,6 +131,7 @@ impl Default for UrdfOptions {
         Self {
             negligible_mass: 1e-3,
             strict: false,
+            inertia: InertiaPolicy::Reject,
             root_link: None,
             gravity: Vector3::new(0.0, 0.0, -9.81),
         }
@@ -140,40 +211,118 @@ fn link_inertia(l: &urdf_rs::Link) -> Inertia {
     )
 }
 
+/// Checks a link's inertia against the options; returns the inertia to load (the input, or
+/// its repair).
 fn validate_inertia(
     l: &urdf_rs::Link,
-    inertia: &Inertia,
+    inertia: Inertia,
     options: &UrdfOptions,
     warnings: &mut Vec<LoadWarning>,
-) -> Result<(), ModelError> {
+) -> Result<Inertia, ModelError> {
     let err = |violation| ModelError::NonPhysicalInertia {
         link: l.name.clone(),
         violation,
     };
     let violation = match inertia.check() {
-        None => return Ok(()),
+        None => return Ok(inertia),
         Some(v) => v,
     };
     let m = inertia.mass;
     if matches!(violation, InertiaViolation::NonFinite) || m < 0.0 {
         return Err(err(violation));
     }
-    if m == 0.0 {
-        // Massless frame: fine only with a zero inertia and CoM.
-        if inertia.rotational.amax() == 0.0 {
-            return Ok(());
-        }
-        return Err(err(violation));
+    if m == 0.0 && inertia.rotational.amax() == 0.0 {
+        // Massless frame.
+        return Ok(inertia);
     }
-    if m < options.negligible_mass && !options.strict {
+    if m > 0.0 && m < options.negligible_mass && !options.strict {
         warnings.push(LoadWarning::NegligibleBody {
             link: l.name.clone(),
             mass: m,
             violation,
         });
-        return Ok(());
+        return Ok(inertia);
     }
-    Err(err(violation))
+    let as_written = |warnings: &mut Vec<LoadWarning>| {
+        warnings.push(LoadWarning::NonPhysicalInertia {
+            link: l.name.clone(),
+            mass: m,
+            violation,
+        });
+        Ok(inertia)
+    };
+    match options.inertia {
+        InertiaPolicy::Reject => Err(err(violation)),
+        InertiaPolicy::Warn => as_written(warnings),
+        InertiaPolicy::Repair => match repair_inertia(&inertia) {
+            Some((repaired, before, after)) => {
+                warnings.push(LoadWarning::RepairedInertia {
+                    link: l.name.clone(),
+                    violation,
+                    principal_moments_before: before,
+                    principal_moments_after: after,
+                });
+                Ok(repaired)
+            }
+            None => as_written(warnings),
+        },
+    }
+}
+
+/// Relative floor of a repaired principal moment (see [`InertiaPolicy::Repair`]).
+const REPAIR_FLOOR: f64 = 1e-6;
+
+/// Relative gap under which two principal moments count as equal in a repair.
+const TIE: f64 = 1e-9;
+
+/// The nearest physical inertia of [`InertiaPolicy::Repair`], with the principal moments
+/// (ascending) before and after; `None` if it has no positive moment to scale from.
+fn repair_inertia(inertia: &Inertia) -> Option<(Inertia, [f64; 3], [f64; 3])> {
+    if inertia.mass == 0.0 {
+        let before = principal_moments(&inertia.rotational);
+        return Some((Inertia::zero(), before, [0.0; 3]));
+    }
+    let sym = (inertia.rotational + inertia.rotational.transpose()) * 0.5;
+    let eig = sym.symmetric_eigen();
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&a, &b| eig.eigenvalues[a].total_cmp(&eig.eigenvalues[b]));
+    let before = order.map(|k| eig.eigenvalues[k]);
+    let top = before[2];
+    if top <= 0.0 {
+        return None;
+    }
+    let floor = REPAIR_FLOOR * top;
+    let mut after = before.map(|e| e.max(floor));
+    if after[0] + after[1] < after[2] {
+        if after[1] - after[0] <= TIE * after[2] {
+            // Two equal smallest moments: their axes are any pair in a plane, so raising one
+            // of them would depend on an arbitrary basis; raise both to I_2 / 2.
+            let m = (after[2] * 0.5).max(after[1]);
+            after[0] = m;
+            after[1] = m;
+        } else {
+            after[0] = after[2] - after[1];
+        }
+    }
+    let mut diag = Vector3::zeros();
+    for (slot, &k) in order.iter().enumerate() {
+        diag[k] = after[slot];
+    }
+    let v = &eig.eigenvectors;
+    let rotational = v * Matrix3::from_diagonal(&diag) * v.transpose();
+    // Exactly symmetric.
+    let rotational = (rotational + rotational.transpose()) * 0.5;
+    let repaired = Inertia::new(inertia.mass, inertia.com, rotational);
+    let mut sorted = after;
+    sorted.sort_by(f64::total_cmp);
+    Some((repaired, before, sorted))
+}
+
+fn principal_moments(rotational: &Matrix3<f64>) -> [f64; 3] {
+    let sym = (rotational + rotational.transpose()) * 0.5;
+    let mut ev: [f64; 3] = sym.symmetric_eigenvalues().into();
+    ev.sort_by(f64::total_cmp);
+    ev
 }
 
 struct Builder<'a> {
@@ -398,8 +547,7 @@ impl Builder<'_> {
     fn visit(&mut self, link: usize, body: usize, x_jl: Se3) -> Result<(), ModelError> {
         self.visited[link] = true;
         let l = &self.robot.links[link];
-        let inertia = link_inertia(l);
-        validate_inertia(l, &inertia, self.options, &mut self.warnings)?;
+        let inertia = validate_inertia(l, link_inertia(l), self.options, &mut self.warnings)?;
         self.inertias[body] = self.inertias[body] + inertia.transformed(&x_jl);
         self.frames.push(Frame {
             name: l.name.clone(),

@@ -1,5 +1,6 @@
 //! Golden fixtures from Pinocchio 4.1 (`tools/pinocchio_fixtures.py`): every algorithm agrees
-//! with an independent trusted implementation to 1e-9 relative.
+//! with an independent trusted implementation to 1e-9 relative, on our assets and on ANYmal C
+//! (`tests/data/anymal_c`, loaded with the fixture's inertia policy).
 
 use climb_core::spatial::Force;
 use magneto_model::*;
@@ -49,7 +50,13 @@ fn run(robot: &str) {
         env!("CARGO_MANIFEST_DIR"),
         fx["urdf"].as_str().unwrap()
     );
-    let model = Model::from_urdf_file(&urdf).unwrap();
+    // The loader's inertia policy the fixture was made for (ANYmal C: `warn`, as Pinocchio).
+    let policy: InertiaPolicy = fx["inertia"].as_str().unwrap_or("reject").parse().unwrap();
+    let options = UrdfOptions {
+        inertia: policy,
+        ..UrdfOptions::default()
+    };
+    let model = Model::from_urdf_file_with(&urdf, &options).unwrap();
     let names: Vec<String> = fx["joint_names"]
         .as_array()
         .unwrap()
@@ -229,4 +236,11 @@ fn branched_prismatic_matches_pinocchio() {
 #[test]
 fn public_style_arm_matches_pinocchio() {
     run("public_style_arm");
+}
+
+/// ANYmal C (example-robot-data), whose front depth camera's inertia violates the triangle
+/// inequality, loads with `InertiaPolicy::Warn` and has Pinocchio's dynamics to 1e-9.
+#[test]
+fn anymal_c_with_inertia_warn_matches_pinocchio() {
+    run("anymal_c");
 }

@@ -48,13 +48,10 @@ fn magneto_matches_reference_mass_and_joints() {
         assert!(m.joints[j].name.contains("_foot_joint_"));
         assert_eq!(m.damping[m.joints[j].idx_v], 0.2);
     }
-    // Negligible foot links accepted with a warning each.
-    let neg = m
-        .warnings
-        .iter()
-        .filter(|w| matches!(w, LoadWarning::NegligibleBody { .. }))
-        .count();
-    assert_eq!(neg, 4);
+    // Our own assets load cleanly: no warning at all (issue 15, point 8).
+    assert!(m.warnings.is_empty(), "{:?}", m.warnings);
+    let hexa = Model::from_urdf_file(asset("magneto-hexa.urdf")).unwrap();
+    assert!(hexa.warnings.is_empty(), "{:?}", hexa.warnings);
     // Every link is a frame.
     for name in [
         "base_link",
@@ -83,7 +80,22 @@ fn magneto_matches_reference_mass_and_joints() {
         let (mut dm, mut dr) = (magneto_model::Data::new(&m), magneto_model::Data::new(&r));
         magneto_model::crba(&m, &mut dm, &q).unwrap();
         magneto_model::crba(&r, &mut dr, &q).unwrap();
-        assert!((&dm.M - &dr.M).amax() < 1e-15);
+        // The asset's one change: the 1e-6 kg foot links' rank-one inertia (all six entries
+        // 1e-9) has zero products of inertia, so it is physical; the dynamics differ by the
+        // order of 1e-9 kg m^2 only...
+        let diff = (&dm.M - &dr.M).amax();
+        assert!(diff > 0.0 && diff < 1e-8, "{diff:e}");
+        // ... and are identical once the reference gets the same foot inertia.
+        let rank_one = r#"ixx="1E-9" ixy="1E-9" ixz="1E-9" iyy="1E-9" iyz="1E-9" izz="1E-9""#;
+        assert_eq!(text.matches(rank_one).count(), 4);
+        let fixed = text.replace(
+            rank_one,
+            r#"ixx="1E-9" ixy="0" ixz="0" iyy="1E-9" iyz="0" izz="1E-9""#,
+        );
+        let rf = Model::from_urdf_str_with(&fixed, &opts).unwrap();
+        let mut drf = magneto_model::Data::new(&rf);
+        magneto_model::crba(&rf, &mut drf, &q).unwrap();
+        assert!((&dm.M - &drf.M).amax() < 1e-15);
         // The reference's own joints: 6 virtual + 24 moving + 4 fixed.
         let raw = urdf_rs::read_from_string(&text).unwrap();
         let moving = raw

@@ -10,12 +10,17 @@
 //! A URDF that still has Magneto's six virtual base joints is reported with a clear error
 //! (`ModelError::VirtualBaseJoints`); `--root-link base_link` loads it with the free-flyer at
 //! `base_link` instead (see `magneto_model::urdf`).
+//!
+//! `--inertia reject|warn|repair` is the loader's `InertiaPolicy` for a link whose inertia is
+//! not physical (a real-world URDF such as ANYmal C's camera link): refuse the file (default),
+//! load it as written (as Pinocchio does), or load the nearest physical inertia. What the
+//! loader accepted or changed is printed as `note:` lines (on stderr with `--json`).
 
 use anyhow::{Context, Result};
-use clap::Args;
+use clap::{Args, ValueEnum};
 use magneto_model::{
-    Data, JointKind, Model, ReferenceFrame, RobotSpec, UrdfOptions, aba, center_of_mass, crba,
-    forward_kinematics, frame_jacobian, nonlinear_effects, random,
+    Data, InertiaPolicy, JointKind, Model, ReferenceFrame, RobotSpec, UrdfOptions, aba,
+    center_of_mass, crba, forward_kinematics, frame_jacobian, nonlinear_effects, random,
 };
 use nalgebra::{DVector, Matrix6xX};
 use rand::{Rng, SeedableRng};
@@ -45,6 +50,31 @@ pub struct ModelArgs {
     /// base joints, e.g. `--root-link base_link`).
     #[arg(long)]
     pub root_link: Option<String>,
+    /// What to do with a link whose inertia is not physical: refuse the file, load it as
+    /// written (as Pinocchio does), or load the nearest physical inertia (reported).
+    #[arg(long, value_enum, default_value_t = InertiaArg::Reject)]
+    pub inertia: InertiaArg,
+}
+
+/// `--inertia`: the loader's [`InertiaPolicy`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum InertiaArg {
+    /// Refuse the file, naming the link (the default).
+    Reject,
+    /// Load the inertia as written and report it.
+    Warn,
+    /// Load the nearest physical inertia and report the change.
+    Repair,
+}
+
+impl From<InertiaArg> for InertiaPolicy {
+    fn from(a: InertiaArg) -> Self {
+        match a {
+            InertiaArg::Reject => InertiaPolicy::Reject,
+            InertiaArg::Warn => InertiaPolicy::Warn,
+            InertiaArg::Repair => InertiaPolicy::Repair,
+        }
+    }
 }
 
 /// A foot to report: the name given and its frame index.
@@ -84,6 +114,7 @@ fn rows(m: &nalgebra::DMatrix<f64>) -> Value {
 pub fn run(args: &ModelArgs) -> Result<()> {
     let options = UrdfOptions {
         root_link: args.root_link.clone(),
+        inertia: args.inertia.into(),
         ..UrdfOptions::default()
     };
     let model = Model::from_urdf_file_with(&args.urdf, &options)
@@ -99,6 +130,9 @@ pub fn run(args: &ModelArgs) -> Result<()> {
             }
         }
         Some(out) => {
+            for w in &model.warnings {
+                eprintln!("note: {w}");
+            }
             let dump = dump(&model, &feet, args)?;
             std::fs::write(out, serde_json::to_string(&dump)?)
                 .with_context(|| format!("writing {}", out.display()))?;
@@ -256,6 +290,7 @@ mod tests {
             seed: 5,
             json: None,
             root_link: None,
+            inertia: InertiaArg::Reject,
         }
     }
 
