@@ -1,7 +1,7 @@
 //! Per-foot contact input of one tick and the per-foot QP weights after the phase blends and
 //! the slip adaptation of eq. 25.
 
-use crate::error::{WbcError, check_at_least};
+use crate::error::WbcError;
 use crate::settings::{AdaptationRule, QpWeights, WbcSettings};
 
 /// What the controller believes about one foot this tick (spec foot order). The phase machine
@@ -49,17 +49,25 @@ impl FootContact {
     /// # Errors
     /// [`WbcError::InvalidParameter`] naming `contacts[k].field`.
     pub fn validate(&self, k: usize) -> Result<(), WbcError> {
-        let name = |f: &str| format!("contacts[{k}].{f}");
-        check_at_least(&name("mu"), self.mu, 0.0, "friction coefficient must be finite and >= 0")?;
-        check_at_least(&name("f_m"), self.f_m, 0.0, "magnet pull must be finite and >= 0 N")?;
-        if !(self.blend.is_finite() && (0.0..=1.0).contains(&self.blend)) {
-            return Err(WbcError::InvalidParameter {
-                name: name("blend"),
-                value: self.blend,
-                reason: "contact blend must lie in [0, 1]",
-            });
+        // The name is formatted only on failure: the tick must not allocate.
+        let bad = |field: &str, value: f64, reason: &'static str| WbcError::InvalidParameter {
+            name: format!("contacts[{k}].{field}"),
+            value,
+            reason,
+        };
+        if !(self.mu.is_finite() && self.mu >= 0.0) {
+            return Err(bad("mu", self.mu, "friction coefficient must be finite and >= 0"));
         }
-        check_at_least(&name("alpha_s"), self.alpha_s, 1.0, "slippage rate must be finite and >= 1")
+        if !(self.f_m.is_finite() && self.f_m >= 0.0) {
+            return Err(bad("f_m", self.f_m, "magnet pull must be finite and >= 0 N"));
+        }
+        if !(self.blend.is_finite() && (0.0..=1.0).contains(&self.blend)) {
+            return Err(bad("blend", self.blend, "contact blend must lie in [0, 1]"));
+        }
+        if !(self.alpha_s.is_finite() && self.alpha_s >= 1.0) {
+            return Err(bad("alpha_s", self.alpha_s, "slippage rate must be finite and >= 1"));
+        }
+        Ok(())
     }
 
     /// The believed magnet pull actually applied, N (`f_m` when on, else 0).
@@ -85,8 +93,9 @@ pub struct FootWeights {
     pub w_x: [f64; 6],
 }
 
+/// Exact at both ends (`blend = 0` gives `released`, `1` gives `contact`).
 fn lerp(released: f64, contact: f64, blend: f64) -> f64 {
-    released + (contact - released) * blend
+    released * (1.0 - blend) + contact * blend
 }
 
 /// The adaptation factor `a` of a slippage rate under `rule` (`1` when off).

@@ -331,3 +331,11 @@ pub fn climb_step(
     driver.refs.com = CoMReference::hold(plan.com(plan.end_time()).0);
     stats
 }
+
+/// `X_WF` of foot `k` at configuration `q`.
+pub fn foot_pose_of(wbc: &Wbc, q: &DVector<f64>, k: usize) -> Se3 {
+    let model = wbc.model();
+    let mut data = Data::new(model);
+    magneto_model::forward_kinematics(model, &mut data, q).unwrap();
+    data.oMf[wbc.spec().feet[k].frame]
+}

@@ -1,0 +1,385 @@
+//! Unit-level properties of the controller on a settled Magneto: eq. 25, the phase timer, the
+//! swing trajectory, the QP against clarabel, the second-order-cone variant, the fallback, bad
+//! input, allocation, and random stance sets (proptest).
+
+mod common;
+
+use climb_core::cone::contact_wrench_cone_rows;
+use climb_core::qp::{ClarabelQpSolver, QpSolver};
+use climb_sim::Scene;
+use common::{base_rotation, com_of, sim};
+use nalgebra::{DVector, UnitQuaternion, Vector3};
+use proptest::prelude::*;
+use wbc_qp::{
+    AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights, FrictionModel,
+    PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer, SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput,
+    WbcSettings, adaptation_factor, cosine_blend, foot_weights,
+};
+
+struct State {
+    q: DVector<f64>,
+    v: DVector<f64>,
+    com: Vector3<f64>,
+    base: UnitQuaternion<f64>,
+    posture: DVector<f64>,
+    swing: SwingTrajectory,
+}
+
+fn settled(settings: WbcSettings) -> (State, Wbc) {
+    let mut s = sim(Scene::slope());
+    let mut hold = s.pd_hold_here(20.0, 3.0);
+    for _ in 0..300 {
+        s.step_with(&mut hold).unwrap();
+    }
+    let q = s.q().clone();
+    let v = s.v().clone();
+    let spec = s.spec().clone();
+    let model = s.model().clone();
+    let act: Vec<usize> = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+    let posture = DVector::from_iterator(act.len(), act.iter().map(|&i| q[i]));
+    let ar = spec.foot("AR").unwrap();
+    let x = s.foot_pose(ar);
+    let mut target = x;
+    target.translation += base_rotation(&q) * Vector3::new(-0.1, 0.0, 0.0);
+    let st = State {
+        swing: SwingTrajectory::new(ar, x, target, 0.05, 0.25).unwrap(),
+        com: com_of(&s),
+        base: base_rotation(&q),
+        q,
+        v,
+        posture,
+    };
+    (st, Wbc::new(model, spec, settings).unwrap())
+}
+
+impl State {
+    fn input<'a>(&'a self, contacts: &'a [FootContact], swing_t: Option<f64>) -> WbcInput<'a> {
+        WbcInput {
+            q: &self.q,
+            v: &self.v,
+            contacts,
+            com: CoMReference::hold(self.com),
+            base_orientation: self.base,
+            swing: swing_t.map(|t| self.swing.sample(t)),
+            posture: Some(&self.posture),
+        }
+    }
+}
+
+fn swing_contacts(nf: usize, swing: usize) -> Vec<FootContact> {
+    let mut c = vec![FootContact::stance(0.5, 70.0); nf];
+    c[swing].stance = false;
+    c[swing].magnet_on = false;
+    c[swing].blend = 0.0;
+    c
+}
+
+fn close(a: f64, b: f64) {
+    assert!((a - b).abs() <= 1e-14 * (1.0 + b.abs()), "{a} != {b}");
+}
+
+#[test]
+fn eq_25_paper_and_authors_rules() {
+    let w = QpWeights::default();
+    let mut contacts = vec![FootContact::stance(0.5, 70.0); 4];
+    contacts[1].alpha_s = 3.0; // slipping
+    contacts[2].load_sharing = false; // the moving foot in a transition
+    let mut out = vec![FootWeights::default(); 4];
+    foot_weights(&w, AdaptationRule::Paper, &contacts, &mut out);
+    let a = 3.0;
+    close(out[1].w_f[0], a * w.rf_tangential);
+    close(out[1].w_f[1], a * w.rf_tangential);
+    close(out[1].w_f[2], w.rf_normal / a);
+    assert_eq!(out[1].w_f[3..], [w.rf_moment; 3]);
+    for k in [0, 3] {
+        close(out[k].w_f[0], w.rf_tangential / a);
+        close(out[k].w_f[2], w.rf_normal * a);
+    }
+    close(out[2].w_f[0], w.rf_tangential); // a foot that shares no load is untouched
+    close(out[1].w_x[0], w.xddot); // the paper rule leaves W_x alone
+    // The authors' variant: a = min(alpha^2, cap), W_x,xy scaled too.
+    foot_weights(&w, AdaptationRule::Authors { cap: 400.0 }, &contacts, &mut out);
+    close(out[1].w_f[0], 9.0 * w.rf_tangential);
+    close(out[1].w_f[2], w.rf_normal / 9.0);
+    close(out[1].w_x[0], 9.0 * w.xddot);
+    close(out[0].w_x[1], w.xddot / 9.0);
+    assert_eq!(adaptation_factor(AdaptationRule::Authors { cap: 400.0 }, 30.0), 400.0);
+    // Off, or no slip: the nominal weights.
+    foot_weights(&w, AdaptationRule::Off, &contacts, &mut out);
+    assert_eq!(out[1].w_f, [1.0, 1.0, 0.1, 1.0, 1.0, 1.0]);
+    contacts[1].alpha_s = 1.0;
+    foot_weights(&w, AdaptationRule::Paper, &contacts, &mut out);
+    assert_eq!(out[0].w_f, out[3].w_f);
+    assert_eq!(out[1].w_f, [1.0, 1.0, 0.1, 1.0, 1.0, 1.0]);
+    // The blend moves the normal weights between their contact and released values.
+    contacts[2].blend = 0.0;
+    foot_weights(&w, AdaptationRule::Paper, &contacts, &mut out);
+    close(out[2].w_f[2], w.rf_normal_released);
+    close(out[2].w_x[2], w.xddot_normal_released);
+}
+
+#[test]
+fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
+    let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
+    let mut t = StepTimer::new(d, 1, None).unwrap();
+    let mut c = vec![FootContact::stance(0.5, 70.0); 4];
+    let mut entered = Vec::new();
+    let mut ticks = [0usize; 4];
+    let mut done = false;
+    for _ in 0..1000 {
+        t.write_contacts(&mut c).unwrap();
+        ticks[t.phase().index()] += 1;
+        match t.phase() {
+            StepPhase::FullSupport => assert!(c[1].stance && c[1].magnet_on && c[1].blend == 1.0),
+            StepPhase::PreSwing => {
+                assert!(c[1].stance && !c[1].magnet_on && !c[1].load_sharing);
+                let s = t.phase_fraction();
+                assert!((c[1].blend - (1.0 - cosine_blend(s))).abs() < 1e-15);
+            }
+            StepPhase::Swing => assert!(!c[1].stance && !c[1].magnet_on),
+            StepPhase::PostSwing => assert!(c[1].stance && c[1].magnet_on),
+        }
+        assert!(c[0].stance && c[0].magnet_on && c[0].blend == 1.0);
+        match t.advance(0.001, 0.0).unwrap() {
+            PhaseEvent::Entered(p) => entered.push(p),
+            PhaseEvent::StepDone => {
+                done = true;
+                break;
+            }
+            PhaseEvent::None => {}
+        }
+    }
+    assert!(done);
+    assert_eq!(entered, [StepPhase::PreSwing, StepPhase::Swing, StepPhase::PostSwing]);
+    assert_eq!(ticks, [250, 50, 250, 150]);
+    // Early touchdown ends the swing on the force sensor after the given fraction.
+    let mut t = StepTimer::new(d, 1, Some(wbc_qp::EarlyTouchdown::default())).unwrap();
+    for _ in 0..300 {
+        t.advance(0.001, 0.0).unwrap();
+    }
+    assert_eq!(t.phase(), StepPhase::Swing);
+    assert_eq!(t.advance(0.001, 50.0).unwrap(), PhaseEvent::None, "too early in the swing");
+    for _ in 0..124 {
+        t.advance(0.001, 0.0).unwrap();
+    }
+    assert_eq!(t.advance(0.001, 50.0).unwrap(), PhaseEvent::Entered(StepPhase::PostSwing));
+    assert!(t.touched_down_early());
+    assert!(StepTimer::new(PhaseDurations::from_array([0.25, 0.0, 0.25, 0.1]), 0, None).is_err());
+    assert!(StepTimer::new(d, 9, None).unwrap().write_contacts(&mut c).is_err());
+}
+
+#[test]
+fn swing_trajectory_lifts_moves_and_sets_down() {
+    let (st, _) = settled(WbcSettings::default());
+    let tr = &st.swing;
+    let (a, b) = (tr.sample(0.0), tr.sample(tr.duration()));
+    assert!((a.pose.translation - tr.start().translation).norm() < 1e-12);
+    assert!((b.pose.translation - tr.target().translation).norm() < 1e-12);
+    assert!(a.linear_velocity.norm() < 1e-12 && b.linear_velocity.norm() < 1e-12);
+    assert!(b.angular_velocity.norm() < 1e-12);
+    let n = tr.target().rotation.column(2).into_owned();
+    let mid = tr.sample(0.5 * tr.duration());
+    let lift = (mid.pose.translation - 0.5 * (tr.start().translation + tr.target().translation)).dot(&n);
+    assert!((lift - 0.05).abs() < 1e-12, "mid point raised by the swing height");
+    // Velocity is the derivative of position (central difference).
+    let h = 1e-6;
+    for t in [0.03, 0.1, 0.2] {
+        let d = (tr.sample(t + h).pose.translation - tr.sample(t - h).pose.translation) / (2.0 * h);
+        assert!((d - tr.sample(t).linear_velocity).norm() < 1e-6);
+    }
+    assert!(SwingTrajectory::new(0, *tr.start(), *tr.target(), -0.1, 0.25).is_err());
+    assert!(SwingTrajectory::new(0, *tr.start(), *tr.target(), 0.05, 0.0).is_err());
+}
+
+#[test]
+fn dense_qp_agrees_with_clarabel_and_satisfies_the_dynamics() {
+    let (st, mut wbc) = settled(WbcSettings::default());
+    let nf = wbc.n_feet();
+    let ar = st.swing.foot();
+    for (contacts, t) in [(vec![FootContact::stance(0.5, 70.0); nf], None), (swing_contacts(nf, ar), Some(0.1))] {
+        let input = st.input(&contacts, t);
+        let out = wbc.compute(&input).unwrap().clone();
+        assert!(out.report.status.is_applied(), "{:?}", out.report.status);
+        assert!(out.report.dynamics_residual < 1e-8);
+        let nc = wbc.last_contact_count().unwrap();
+        let (p, y) = wbc.last_qp(nc).unwrap();
+        let mut yc = DVector::zeros(p.n());
+        let mut cl = ClarabelQpSolver::new();
+        let o = cl.solve(p, &mut yc).unwrap();
+        assert!(o.status.is_solved());
+        let scale = 1.0 + y.amax();
+        assert!((y - &yc).amax() < 1e-5 * scale, "dense vs clarabel: {}", (y - &yc).amax());
+        assert!((p.objective(y) - o.objective).abs() < 1e-7 * (1.0 + o.objective.abs()));
+        println!("n_c {nc}: size {:?}, {} iterations", out.report.qp_size, out.report.qp_iterations);
+    }
+}
+
+#[test]
+fn second_order_cone_variant_stays_inside_the_exact_cone() {
+    let settings = WbcSettings {
+        friction: FrictionModel::SecondOrderCone,
+        ..WbcSettings::default()
+    };
+    let (st, mut wbc) = settled(settings);
+    let nf = wbc.n_feet();
+    // A low belief makes friction bind.
+    let contacts = vec![FootContact::stance(0.2, 10.0); nf];
+    let out = wbc.compute(&st.input(&contacts, None)).unwrap();
+    assert!(out.report.status.is_applied(), "{:?}", out.report.status);
+    assert!(out.report.dynamics_residual < 1e-6);
+    for (k, c) in contacts.iter().enumerate() {
+        let f = out.report.reaction[k];
+        let fz = f[2] + c.pull();
+        assert!(f[0].hypot(f[1]) <= c.mu * fz + 1e-6, "foot {k}: outside the cone");
+    }
+}
+
+#[test]
+fn impossible_friction_is_reported_and_falls_back_on_request() {
+    for policy in [ContactsNotHeldPolicy::BestEffort, ContactsNotHeldPolicy::Fallback] {
+        let settings = WbcSettings {
+            contacts_not_held: policy,
+            ..WbcSettings::default()
+        };
+        let (st, mut wbc) = settled(settings);
+        let nf = wbc.n_feet();
+        // A good tick first, then mu = 0 on every foot on the 1 rad slope.
+        let good = vec![FootContact::stance(0.5, 70.0); nf];
+        let tau_good = wbc.compute(&st.input(&good, None)).unwrap().tau_ff.clone();
+        let zero = vec![FootContact::stance(0.0, 70.0); nf];
+        let out = wbc.compute(&st.input(&zero, None)).unwrap();
+        assert!(out.tau_ff.iter().chain(&out.q_des).chain(&out.qdot_des).all(|x| x.is_finite()));
+        match (policy, out.report.status) {
+            (ContactsNotHeldPolicy::BestEffort, TickStatus::ContactsNotHeld { acceleration, .. }) => {
+                assert!(acceleration > 5.0);
+            }
+            (ContactsNotHeldPolicy::Fallback, TickStatus::Fallback(FallbackReason::ContactsNotHeld { .. })) => {
+                assert_eq!(out.tau_ff, tau_good, "the fallback holds the last solved torques");
+                assert!(out.qdot_des.iter().all(|v| *v == 0.0));
+            }
+            (p, s) => panic!("{p:?}: unexpected {s:?}"),
+        }
+        // A normal-force limit far below what holding the robot needs.
+        let (st, mut wbc) = settled(WbcSettings {
+            max_normal_force: 0.5,
+            max_normal_force_released: 0.1,
+            contacts_not_held: policy,
+            ..WbcSettings::default()
+        });
+        let out = wbc.compute(&st.input(&good, None)).unwrap();
+        assert!(
+            !matches!(out.report.status, TickStatus::Solved),
+            "{policy:?}: a 0.5 N limit cannot hold Magneto: {:?}",
+            out.report.status
+        );
+        assert!(out.tau_ff.iter().all(|x| x.is_finite()));
+    }
+}
+
+#[test]
+fn bad_input_is_a_typed_error() {
+    let (st, mut wbc) = settled(WbcSettings::default());
+    let nf = wbc.n_feet();
+    let good = vec![FootContact::stance(0.5, 70.0); nf];
+    let mut q = st.q.clone();
+    q[9] = f64::NAN;
+    let input = WbcInput { q: &q, ..st.input(&good, None) };
+    assert!(matches!(wbc.compute(&input), Err(WbcError::NonFinite { what: "q", index: 9 })));
+    let short = DVector::zeros(5);
+    let input = WbcInput { v: &short, ..st.input(&good, None) };
+    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { what: "v", .. })));
+    let input = st.input(&good[..3], None);
+    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { .. })));
+    for (field, bad) in [("mu", -0.1), ("f_m", -1.0), ("mu", f64::NAN), ("alpha_s", 0.5), ("blend", 1.5)] {
+        let mut c = good.clone();
+        match field {
+            "mu" => c[2].mu = bad,
+            "f_m" => c[2].f_m = bad,
+            "alpha_s" => c[2].alpha_s = bad,
+            _ => c[2].blend = bad,
+        }
+        match wbc.compute(&st.input(&c, None)) {
+            Err(WbcError::InvalidParameter { name, .. }) => assert_eq!(name, format!("contacts[2].{field}")),
+            other => panic!("{field} = {bad}: {other:?}"),
+        }
+    }
+    // A swing reference for a foot that is in stance, or one the robot lacks.
+    assert!(matches!(wbc.compute(&st.input(&good, Some(0.1))), Err(WbcError::InvalidParameter { .. })));
+    let mut sw = st.swing.sample(0.1);
+    sw.foot = 17;
+    let c = swing_contacts(nf, st.swing.foot());
+    let input = WbcInput { swing: Some(sw), ..st.input(&c, None) };
+    assert!(matches!(wbc.compute(&input), Err(WbcError::UnknownFoot { .. })));
+    assert!(matches!(wbc.foot_index("XX"), Err(WbcError::UnknownFoot { .. })));
+    let posture = DVector::zeros(3);
+    let input = WbcInput { posture: Some(&posture), ..st.input(&good, None) };
+    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { what: "posture", .. })));
+    // Bad settings.
+    for s in [
+        WbcSettings { torque_limit: -1.0, ..WbcSettings::default() },
+        WbcSettings { kp: f64::NAN, ..WbcSettings::default() },
+        WbcSettings { adaptation: AdaptationRule::Authors { cap: 0.5 }, ..WbcSettings::default() },
+    ] {
+        assert!(wbc.set_settings(s).is_err());
+    }
+}
+
+#[test]
+fn the_tick_does_not_allocate() {
+    let (st, mut wbc) = settled(WbcSettings::default());
+    let nf = wbc.n_feet();
+    let full = vec![FootContact::stance(0.5, 70.0); nf];
+    let mut sw = swing_contacts(nf, st.swing.foot());
+    sw[0].alpha_s = 2.0;
+    // Warm up both contact counts, then count.
+    wbc.compute(&st.input(&full, None)).unwrap();
+    wbc.compute(&st.input(&sw, Some(0.1))).unwrap();
+    let info = allocation_counter::measure(|| {
+        for i in 0..20 {
+            wbc.compute(&st.input(&full, None)).unwrap();
+            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
+        }
+    });
+    assert_eq!(info.count_total, 0, "allocations in the tick");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    /// Random stance sets and beliefs: every applied tick keeps the reaction wrenches it was
+    /// given inside their wrench cones and the torques inside the limits.
+    #[test]
+    fn solved_ticks_respect_friction_and_torque_limits(
+        swing in proptest::option::of(0usize..4),
+        mus in proptest::collection::vec(0.05f64..1.0, 4),
+        fms in proptest::collection::vec(0.0f64..100.0, 4),
+        alphas in proptest::collection::vec(1.0f64..4.0, 4),
+    ) {
+        let (st, mut wbc) = settled(WbcSettings::default());
+        let mut contacts: Vec<FootContact> = (0..4).map(|k| FootContact { alpha_s: alphas[k], ..FootContact::stance(mus[k], fms[k]) }).collect();
+        let mut swing_t = None;
+        if let Some(s) = swing {
+            contacts[s].stance = false;
+            contacts[s].magnet_on = false;
+            contacts[s].blend = 0.0;
+            let mut x = st.swing.sample(0.1);
+            x.foot = s;
+            x.pose = common::foot_pose_of(&wbc, &st.q, s);
+            swing_t = Some(x);
+        }
+        let input = WbcInput { swing: swing_t, ..st.input(&contacts, None) };
+        let out = wbc.compute(&input).unwrap();
+        prop_assert!(out.tau_ff.iter().all(|t| t.is_finite() && t.abs() <= 5.0));
+        if out.report.status.is_applied() {
+            prop_assert!(out.report.dynamics_residual < 1e-7);
+            for (k, c) in contacts.iter().enumerate() {
+                if !c.stance { continue; }
+                let mut w = out.report.reaction[k];
+                w[2] += c.pull();
+                for row in contact_wrench_cone_rows(c.mu, 0.02, 0.02) {
+                    let s: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
+                    prop_assert!(s >= -1e-6, "foot {} row violated by {}", k, -s);
+                }
+            }
+        }
+    }
+}
