@@ -176,6 +176,8 @@ pub struct StepStats {
     pub worst: (usize, usize, f64),
     /// Ticks per phase.
     pub ticks: [usize; 4],
+    /// The planner solved the step (else its returned plan is used anyway).
+    pub plan_solved: bool,
 }
 
 /// Runs one planned climbing step of `foot` (spec index): plan from the current state, then the
@@ -222,7 +224,8 @@ pub fn climb_step(
     let problem = StepProblem::new(data.mass, feet.clone(), foot, dp, p_a, p_b, plan_d);
     let mut planner = Planner::new(PlannerSettings::default()).unwrap();
     let status = planner.plan(&problem).unwrap();
-    assert!(status.is_solved(), "plan of foot {foot}: {status:?}");
+    // As the authors, an infeasible plan is still executed (PAPER-NOTES 2.7); the tests count it.
+    let plan_solved = status.is_solved();
     let plan = planner.climb_plan().clone();
     let target = Se3::new(feet[foot].R_WC, feet[foot].p_WC + dp);
     let early = std::env::var("WBC_EARLY").map(|v| v != "0").unwrap_or(true);
@@ -242,7 +245,10 @@ pub fn climb_step(
     let mut filters: Vec<SecondOrderLowPass<nalgebra::SVector<f64, 2>>> = (0..nf)
         .map(|_| SecondOrderLowPass::try_new(SecondOrderSettings::default()).unwrap())
         .collect();
-    let mut stats = StepStats::default();
+    let mut stats = StepStats {
+        plan_solved,
+        ..StepStats::default()
+    };
     let total = ((durations.iter().sum::<f64>() + hold) / dt).round() as usize;
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
