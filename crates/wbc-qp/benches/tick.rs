@@ -40,7 +40,11 @@ fn fixture() -> Fixture {
     let mut data = Data::new(&model);
     let com = center_of_mass(&model, &mut data, &q).unwrap();
     let base = UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]));
-    let act: Vec<usize> = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+    let act: Vec<usize> = spec
+        .actuated
+        .iter()
+        .map(|&j| model.joints[j].idx_q)
+        .collect();
     let posture = DVector::from_iterator(act.len(), act.iter().map(|&i| q[i]));
     let ar = spec.foot("AR").unwrap();
     let x = sim.foot_pose(ar);
@@ -104,7 +108,17 @@ fn bench(c: &mut Criterion) {
     let tau = DVector::from_element(f.model.nv, 0.1);
     c.bench_function("aba", |b| {
         b.iter(|| {
-            black_box(aba(&f.model, &mut data, black_box(&f.q), black_box(&f.v), black_box(&tau), None).unwrap()[0]);
+            black_box(
+                aba(
+                    &f.model,
+                    &mut data,
+                    black_box(&f.q),
+                    black_box(&f.v),
+                    black_box(&tau),
+                    None,
+                )
+                .unwrap()[0],
+            );
         })
     });
 }

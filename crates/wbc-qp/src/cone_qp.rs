@@ -6,7 +6,9 @@
 //! reference and study path, not the 1 kHz fast path).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
 use climb_core::convert::{to_csc, to_csc_upper};
 use climb_core::qp::{QpConstraint, QpStatus};
 use nalgebra::DMatrix;
@@ -92,7 +94,9 @@ pub(crate) fn solve_cone(
                 violation: f64::NAN,
             }))
         }
-        SolverStatus::MaxIterations | SolverStatus::MaxTime => Err(DynFailure::Qp(QpStatus::MaxIterations)),
+        SolverStatus::MaxIterations | SolverStatus::MaxTime => {
+            Err(DynFailure::Qp(QpStatus::MaxIterations))
+        }
         _ => Err(DynFailure::Qp(QpStatus::NumericalError)),
     }
 }

@@ -1,6 +1,9 @@
 //! Per-foot contact input of one tick and the per-foot QP weights after the phase blends and
 //! the slip adaptation of eq. 25.
 
+// `!(x > y)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use crate::error::WbcError;
 use crate::settings::{AdaptationRule, QpWeights, WbcSettings};
 
@@ -56,16 +59,28 @@ impl FootContact {
             reason,
         };
         if !(self.mu.is_finite() && self.mu >= 0.0) {
-            return Err(bad("mu", self.mu, "friction coefficient must be finite and >= 0"));
+            return Err(bad(
+                "mu",
+                self.mu,
+                "friction coefficient must be finite and >= 0",
+            ));
         }
         if !(self.f_m.is_finite() && self.f_m >= 0.0) {
-            return Err(bad("f_m", self.f_m, "magnet pull must be finite and >= 0 N"));
+            return Err(bad(
+                "f_m",
+                self.f_m,
+                "magnet pull must be finite and >= 0 N",
+            ));
         }
         if !(self.blend.is_finite() && (0.0..=1.0).contains(&self.blend)) {
             return Err(bad("blend", self.blend, "contact blend must lie in [0, 1]"));
         }
         if !(self.alpha_s.is_finite() && self.alpha_s >= 1.0) {
-            return Err(bad("alpha_s", self.alpha_s, "slippage rate must be finite and >= 1"));
+            return Err(bad(
+                "alpha_s",
+                self.alpha_s,
+                "slippage rate must be finite and >= 1",
+            ));
         }
         Ok(())
     }
@@ -80,7 +95,11 @@ impl FootContact {
     /// `docs/wbc.md`, "maximum normal force").
     #[must_use]
     pub fn max_normal_force(&self, settings: &WbcSettings) -> f64 {
-        lerp(settings.max_normal_force_released, settings.max_normal_force, self.blend)
+        lerp(
+            settings.max_normal_force_released,
+            settings.max_normal_force,
+            self.blend,
+        )
     }
 }
 
@@ -130,7 +149,11 @@ pub fn foot_weights(
     contacts: &[FootContact],
     out: &mut [FootWeights],
 ) {
-    assert_eq!(out.len(), contacts.len(), "foot_weights: one output per foot");
+    assert_eq!(
+        out.len(),
+        contacts.len(),
+        "foot_weights: one output per foot"
+    );
     for (c, w) in contacts.iter().zip(out.iter_mut()) {
         if !c.stance {
             *w = FootWeights::default();

@@ -99,7 +99,6 @@ impl QpSpace {
 pub(crate) struct DynamicLevel {
     pub nv: usize,
     pub na: usize,
-    pub np: usize,
     /// Velocity indices of the passive coordinates (floating base first, then the passive
     /// joints) and of the actuated joints.
     pub passive: Vec<usize>,
@@ -121,14 +120,21 @@ pub(crate) enum DynFailure {
 }
 
 impl DynamicLevel {
-    pub fn new(nv: usize, passive: Vec<usize>, actuated: Vec<usize>, damping: DVector<f64>, n_feet: usize) -> Self {
+    pub fn new(
+        nv: usize,
+        passive: Vec<usize>,
+        actuated: Vec<usize>,
+        damping: DVector<f64>,
+        n_feet: usize,
+    ) -> Self {
         let np = passive.len();
         let na = actuated.len();
-        let spaces = (0..=n_feet).map(|nc| QpSpace::new(nc, np, na, nv)).collect();
+        let spaces = (0..=n_feet)
+            .map(|nc| QpSpace::new(nc, np, na, nv))
+            .collect();
         Self {
             nv,
             na,
-            np,
             passive,
             actuated,
             damping,
@@ -192,8 +198,20 @@ impl DynamicLevel {
         pr.h.fill(0.0);
         {
             // The top-left n_v x n_v block of the column-major n_y x n_y Hessian.
-            let hv = faer::MatMut::from_column_major_slice_with_stride_mut(pr.h.as_mut_slice(), nv, nv, ny);
-            matmul(hv, Accum::Replace, as_faer(&sp.wj).transpose(), as_faer(&sp.wj), 1.0, Par::Seq);
+            let hv = faer::MatMut::from_column_major_slice_with_stride_mut(
+                pr.h.as_mut_slice(),
+                nv,
+                nv,
+                ny,
+            );
+            matmul(
+                hv,
+                Accum::Replace,
+                as_faer(&sp.wj).transpose(),
+                as_faer(&sp.wj),
+                1.0,
+                Par::Seq,
+            );
         }
         for j in 0..nv {
             pr.h[(j, j)] += self.wq[j];
@@ -272,61 +290,6 @@ impl DynamicLevel {
             }
             pr.b_in[t0 + aa] = -torque_limit - sp.tau0[aa];
             pr.b_in[t0 + na + aa] = -torque_limit + sp.tau0[aa];
-        }
-    }
-}
-
-/// In-place Cholesky `A = L L^T` of a symmetric matrix (lower triangle read and overwritten;
-/// the strict upper triangle is zeroed). `false` if not numerically positive definite.
-pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
-    let n = a.nrows();
-    let scale = (0..n).fold(0.0_f64, |s, i| s.max(a[(i, i)].abs()));
-    let s = a.as_mut_slice();
-    for j in 0..n {
-        let mut d = s[j * n + j];
-        for k in 0..j {
-            d -= s[k * n + j] * s[k * n + j];
-        }
-        if !(d > 1e-14 * scale) {
-            return false;
-        }
-        let d = d.sqrt();
-        s[j * n + j] = d;
-        for i in j + 1..n {
-            let mut v = s[j * n + i];
-            for k in 0..j {
-                v -= s[k * n + i] * s[k * n + j];
-            }
-            s[j * n + i] = v / d;
-        }
-        for i in 0..j {
-            s[j * n + i] = 0.0;
-        }
-    }
-    true
-}
-
-/// Solves `L L^T X = B` in place for every column of `b` (`L` from [`cholesky_in_place`]).
-pub(crate) fn cholesky_solve_in_place(l: &DMatrix<f64>, b: &mut DMatrix<f64>) {
-    let n = l.nrows();
-    let ls = l.as_slice();
-    let cols = b.ncols();
-    let bs = b.as_mut_slice();
-    for c in 0..cols {
-        let x = &mut bs[c * n..c * n + n];
-        for i in 0..n {
-            let mut v = x[i];
-            for k in 0..i {
-                v -= ls[k * n + i] * x[k];
-            }
-            x[i] = v / ls[i * n + i];
-        }
-        for i in (0..n).rev() {
-            let mut v = x[i];
-            for k in i + 1..n {
-                v -= ls[i * n + k] * x[k];
-            }
-            x[i] = v / ls[i * n + i];
         }
     }
 }

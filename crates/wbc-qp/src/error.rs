@@ -73,7 +73,12 @@ pub(crate) fn check_slice(what: &'static str, x: &[f64], expected: usize) -> Res
 }
 
 /// `Err(InvalidParameter)` unless `value` is finite and `>= lo`.
-pub(crate) fn check_at_least(name: &str, value: f64, lo: f64, reason: &'static str) -> Result<(), WbcError> {
+pub(crate) fn check_at_least(
+    name: &str,
+    value: f64,
+    lo: f64,
+    reason: &'static str,
+) -> Result<(), WbcError> {
     if value.is_finite() && value >= lo {
         Ok(())
     } else {

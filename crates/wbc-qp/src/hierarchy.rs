@@ -39,6 +39,9 @@
 //! Cost for Magneto in full support: the contact task is a `30 x 24` QR, every later task works
 //! in the 6-dimensional null space. Nothing allocates after [`TaskHierarchy::new`].
 
+// `!(x > y)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use nalgebra::DMatrix;
 
 /// Result of one [`TaskHierarchy::push`].
@@ -167,8 +170,15 @@ impl TaskHierarchy {
         xdd_minus_bias: &[f64],
     ) -> TaskOutcome {
         let n = self.n;
-        assert!(m <= self.max_m, "task of {m} rows exceeds the capacity {}", self.max_m);
-        assert!(jac.ncols() == n && jac.nrows() >= row0 + m, "task Jacobian shape");
+        assert!(
+            m <= self.max_m,
+            "task of {m} rows exceeds the capacity {}",
+            self.max_m
+        );
+        assert!(
+            jac.ncols() == n && jac.nrows() >= row0 + m,
+            "task Jacobian shape"
+        );
         assert!(
             e_pos.len() == m && xd.len() == m && xdd_minus_bias.len() == m,
             "task vectors must have m entries"
@@ -329,7 +339,10 @@ impl TaskHierarchy {
             // q2 has leading dimension n and r = n rows here, so the copy is the basis.
         } else {
             for c in 0..rn {
-                let (zn, qc) = (&mut self.z_new[c * n..c * n + n], &self.q2[c * n..c * n + r]);
+                let (zn, qc) = (
+                    &mut self.z_new[c * n..c * n + n],
+                    &self.q2[c * n..c * n + r],
+                );
                 zn.fill(0.0);
                 for k in 0..r {
                     let qk = qc[k];

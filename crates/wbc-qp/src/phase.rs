@@ -96,7 +96,12 @@ impl PhaseDurations {
     /// `[T_f, T_t1, T_s, T_t2]`.
     #[must_use]
     pub fn to_array(&self) -> [f64; 4] {
-        [self.full_support, self.pre_swing, self.swing, self.post_swing]
+        [
+            self.full_support,
+            self.pre_swing,
+            self.swing,
+            self.post_swing,
+        ]
     }
 
     /// Duration of `phase`, s.

@@ -179,7 +179,10 @@ impl WbcSettings {
         let w = &self.weights;
         for (name, v) in [
             ("weights.qddot", w.qddot),
-            ("weights.qddot_unsupported_passive", w.qddot_unsupported_passive),
+            (
+                "weights.qddot_unsupported_passive",
+                w.qddot_unsupported_passive,
+            ),
             ("weights.xddot", w.xddot),
             ("weights.xddot_normal_released", w.xddot_normal_released),
             ("weights.rf_tangential", w.rf_tangential),

@@ -1,14 +1,17 @@
 //! The composed controller: kinematic hierarchy (eqs. 2-3), then the reduced dynamic QP
 //! (eq. 4) with the phase blends and the slip-adapted weights (eq. 25), one call per tick.
 
+// `!(x > y)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 // Monogram names (`R_WB`, `X_WF`, `p_WG`), docs/conventions.md.
 #![allow(non_snake_case)]
 
 use climb_core::qp::{QpConstraint, QpProblem, QpStatus};
 use climb_core::spatial::log3;
 use magneto_model::{
-    Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias, crba, forward_kinematics_acceleration,
-    frame_acceleration, frame_jacobian, integrate, jacobian_center_of_mass, nonlinear_effects,
+    Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias, crba,
+    forward_kinematics_acceleration, frame_acceleration, frame_jacobian, integrate,
+    jacobian_center_of_mass, nonlinear_effects,
 };
 use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -179,10 +182,15 @@ impl WbcOutput {
         tau: &mut [f64],
     ) -> usize {
         let n = self.tau_ff.len();
-        assert!(q_act.len() == n && v_act.len() == n && tau.len() == n, "joint_torque sizes");
+        assert!(
+            q_act.len() == n && v_act.len() == n && tau.len() == n,
+            "joint_torque sizes"
+        );
         let mut clamped = 0;
         for k in 0..n {
-            let t = self.tau_ff[k] + kp * (self.q_des[k] - q_act[k]) + kd * (self.qdot_des[k] - v_act[k]);
+            let t = self.tau_ff[k]
+                + kp * (self.q_des[k] - q_act[k])
+                + kd * (self.qdot_des[k] - v_act[k]);
             let c = t.clamp(-limit, limit);
             if c != t {
                 clamped += 1;
@@ -257,7 +265,11 @@ impl Wbc {
         let nv = model.nv;
         let nf = spec.feet.len();
         let act_v = spec.actuated_v_indices(&model);
-        let act_q = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect::<Vec<_>>();
+        let act_q = spec
+            .actuated
+            .iter()
+            .map(|&j| model.joints[j].idx_q)
+            .collect::<Vec<_>>();
         let mut passive: Vec<usize> = (0..6).collect();
         passive.extend(spec.passive_v_indices(&model));
         let na = act_v.len();
@@ -376,10 +388,7 @@ impl Wbc {
     /// cross-checks against another solver).
     #[must_use]
     pub fn last_qp(&self, n_c: usize) -> Option<(&QpProblem, &DVector<f64>)> {
-        self.dynamic
-            .spaces
-            .get(n_c)
-            .map(|s| (&s.problem, &s.y))
+        self.dynamic.spaces.get(n_c).map(|s| (&s.problem, &s.y))
     }
 
     /// Number of stance pads of the last tick.
@@ -484,7 +493,13 @@ impl Wbc {
             let swing = input.swing.is_some_and(|s| s.foot == k);
             if stance {
                 self.stance_feet.push(k);
-                frame_jacobian(&self.model, &self.data, frame, ReferenceFrame::Local, &mut self.foot_jac[k])?;
+                frame_jacobian(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::Local,
+                    &mut self.foot_jac[k],
+                )?;
                 let a = frame_acceleration(&self.model, &self.data, frame, ReferenceFrame::Local);
                 self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
             } else if swing {
@@ -495,7 +510,12 @@ impl Wbc {
                     ReferenceFrame::LocalWorldAligned,
                     &mut self.foot_jac[k],
                 )?;
-                let a = frame_acceleration(&self.model, &self.data, frame, ReferenceFrame::LocalWorldAligned);
+                let a = frame_acceleration(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                );
                 self.foot_bias[k].copy_from_slice(a.to_vector().as_slice());
             }
         }
@@ -521,10 +541,13 @@ impl Wbc {
             }
         }
         let X_WB = self.data.oMi[0];
-        let swing_pose = input.swing.map(|s| self.data.oMf[self.spec.feet[s.foot].frame]);
+        let swing_pose = input
+            .swing
+            .map(|s| self.data.oMf[self.spec.feet[s.foot].frame]);
         jacobian_center_of_mass(&self.model, &mut self.data, q)?;
         let p_WG = self.data.com;
-        let com_bias = centroidal_map_bias(&self.model, &mut self.data, q, v)?.linear / self.data.mass;
+        let com_bias =
+            centroidal_map_bias(&self.model, &mut self.data, q, v)?.linear / self.data.mass;
         // --- Kinematic level.
         let h = &mut self.hierarchy;
         h.reset();
@@ -542,7 +565,14 @@ impl Wbc {
             }
         }
         let m6 = 6 * nc;
-        tasks[0] = h.push(&self.jt, 0, m6, &self.e_pos[..m6], &self.e_vel[..m6], &self.e_acc[..m6]);
+        tasks[0] = h.push(
+            &self.jt,
+            0,
+            m6,
+            &self.e_pos[..m6],
+            &self.e_vel[..m6],
+            &self.e_acc[..m6],
+        );
         // 2. CoM (world).
         for r in 0..3 {
             for c in 0..nv {
@@ -555,10 +585,18 @@ impl Wbc {
                 self.jt[(r, c)] = 0.0;
             }
         }
-        tasks[1] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
+        tasks[1] = h.push(
+            &self.jt,
+            0,
+            3,
+            &self.e_pos[..3],
+            &self.e_vel[..3],
+            &self.e_acc[..3],
+        );
         // 3. Base orientation (world axes): omega_W = R_WB omega_B.
         let R_WB = X_WB.rotation;
-        let e_ori = log3(&(input.base_orientation.to_rotation_matrix().into_inner() * R_WB.transpose()));
+        let e_ori =
+            log3(&(input.base_orientation.to_rotation_matrix().into_inner() * R_WB.transpose()));
         for r in 0..3 {
             for c in 0..nv {
                 self.jt[(r, c)] = 0.0;
@@ -570,7 +608,14 @@ impl Wbc {
             self.e_vel[r] = 0.0;
             self.e_acc[r] = 0.0;
         }
-        tasks[2] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
+        tasks[2] = h.push(
+            &self.jt,
+            0,
+            3,
+            &self.e_pos[..3],
+            &self.e_vel[..3],
+            &self.e_acc[..3],
+        );
         // 4. Swing foot: position and orientation (world axes at the pad centre).
         if let (Some(s), Some(X_WF)) = (&input.swing, swing_pose) {
             let k = s.foot;
@@ -583,7 +628,11 @@ impl Wbc {
                 let (e, vd, ad) = if r < 3 {
                     (e_p[r], s.linear_velocity[r], s.linear_acceleration[r])
                 } else {
-                    (e_r[r - 3], s.angular_velocity[r - 3], s.angular_acceleration[r - 3])
+                    (
+                        e_r[r - 3],
+                        s.angular_velocity[r - 3],
+                        s.angular_acceleration[r - 3],
+                    )
                 };
                 self.e_pos[r] = e;
                 self.e_vel[r] = vd;
@@ -594,8 +643,22 @@ impl Wbc {
             }
             // Position first, then orientation, as the authors (a pivoted 6-D task could serve
             // orientation rows before position ones when the wrist is passive).
-            tasks[3] = h.push(&self.jt, 0, 3, &self.e_pos[..3], &self.e_vel[..3], &self.e_acc[..3]);
-            tasks[4] = h.push(&self.jt, 3, 3, &self.e_pos[3..6], &self.e_vel[3..6], &self.e_acc[3..6]);
+            tasks[3] = h.push(
+                &self.jt,
+                0,
+                3,
+                &self.e_pos[..3],
+                &self.e_vel[..3],
+                &self.e_acc[..3],
+            );
+            tasks[4] = h.push(
+                &self.jt,
+                3,
+                3,
+                &self.e_pos[3..6],
+                &self.e_vel[3..6],
+                &self.e_acc[3..6],
+            );
         }
         // 5. Joint posture of the actuated joints.
         for (i, (&iv, &iq)) in self.act_v.iter().zip(&self.act_q).enumerate() {
@@ -607,7 +670,14 @@ impl Wbc {
             self.e_vel[i] = 0.0;
             self.e_acc[i] = 0.0;
         }
-        tasks[5] = h.push(&self.jt, 0, na, &self.e_pos[..na], &self.e_vel[..na], &self.e_acc[..na]);
+        tasks[5] = h.push(
+            &self.jt,
+            0,
+            na,
+            &self.e_pos[..na],
+            &self.e_vel[..na],
+            &self.e_acc[..na],
+        );
         // q_des = q (+) dq; qdd_ref = qdd_des + feedback on the actuated joints.
         self.dq.as_mut_slice().copy_from_slice(h.dq());
         integrate(&self.model, q, &self.dq, &mut self.q_des_full)?;
@@ -634,7 +704,12 @@ impl Wbc {
             let b = self.passive_blend[iv];
             self.dynamic.wq[iv] = w.qddot_unsupported_passive.powf(1.0 - b) * w.qddot.powf(b);
         }
-        foot_weights(&st.weights, st.adaptation, input.contacts, &mut self.weights);
+        foot_weights(
+            &st.weights,
+            st.adaptation,
+            input.contacts,
+            &mut self.weights,
+        );
         self.pads.clear();
         {
             let sp = &mut self.dynamic.spaces[nc];
@@ -689,10 +764,16 @@ impl Wbc {
                 rep.qp_iterations = it;
                 TickStatus::Solved
             }
-            Err(DynFailure::Qp(QpStatus::Infeasible { constraint, violation })) => {
-                TickStatus::Fallback(FallbackReason::Infeasible { constraint, violation })
+            Err(DynFailure::Qp(QpStatus::Infeasible {
+                constraint,
+                violation,
+            })) => TickStatus::Fallback(FallbackReason::Infeasible {
+                constraint,
+                violation,
+            }),
+            Err(DynFailure::Qp(QpStatus::MaxIterations)) => {
+                TickStatus::Fallback(FallbackReason::MaxIterations)
             }
-            Err(DynFailure::Qp(QpStatus::MaxIterations)) => TickStatus::Fallback(FallbackReason::MaxIterations),
             Err(DynFailure::Qp(_)) => TickStatus::Fallback(FallbackReason::NumericalError),
         };
         if status == TickStatus::Solved && sp.y.iter().any(|x| !x.is_finite()) {
@@ -740,10 +821,12 @@ impl Wbc {
                             foot: k,
                             acceleration: lin,
                         },
-                        ContactsNotHeldPolicy::Fallback => TickStatus::Fallback(FallbackReason::ContactsNotHeld {
-                            foot: k,
-                            acceleration: lin,
-                        }),
+                        ContactsNotHeldPolicy::Fallback => {
+                            TickStatus::Fallback(FallbackReason::ContactsNotHeld {
+                                foot: k,
+                                acceleration: lin,
+                            })
+                        }
                     };
                     break;
                 }

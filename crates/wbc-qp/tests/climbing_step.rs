@@ -57,7 +57,16 @@ fn run(
     }
     for name in ORDER {
         let k = sim.foot_index(name).unwrap();
-        let s = climb_step(&mut sim, &mut driver, k, &params, step, height, durations, 0.1);
+        let s = climb_step(
+            &mut sim,
+            &mut driver,
+            k,
+            &params,
+            step,
+            height,
+            durations,
+            0.1,
+        );
         println!(
             "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
             s.landing_error * 1e3,
@@ -70,30 +79,72 @@ fn run(
             s.not_held,
             s.fallbacks
         );
-        println!("   plan solved {}, ticks per phase {:?}", s.plan_solved, s.ticks);
+        println!(
+            "   plan solved {}, ticks per phase {:?}",
+            s.plan_solved, s.ticks
+        );
         // Every tick of the step: a QP solution (no fallback) that satisfies the passive
         // dynamics and lies in the wrench cones it was given.
         assert_eq!(s.fallbacks, 0, "{name}: fallback ticks");
-        assert!(s.max_residual < 1e-8, "{name}: dynamics residual {}", s.max_residual);
-        assert!(s.max_cone_violation < 1e-6, "{name}: cone violated by {} N", s.max_cone_violation);
+        assert!(
+            s.max_residual < 1e-8,
+            "{name}: dynamics residual {}",
+            s.max_residual
+        );
+        assert!(
+            s.max_cone_violation < 1e-6,
+            "{name}: cone violated by {} N",
+            s.max_cone_violation
+        );
         assert!(s.plan_solved, "{name}: the planner found no plan");
-        assert!(s.landing_error < limits.landing, "{name}: landed {} m off", s.landing_error);
-        assert!(s.normal_error < limits.normal_deg.to_radians(), "{name}: normal off by {} rad", s.normal_error);
-        assert!(s.max_stance_speed < limits.stance_speed, "{name}: stance pad slid at {} m/s", s.max_stance_speed);
+        assert!(
+            s.landing_error < limits.landing,
+            "{name}: landed {} m off",
+            s.landing_error
+        );
+        assert!(
+            s.normal_error < limits.normal_deg.to_radians(),
+            "{name}: normal off by {} rad",
+            s.normal_error
+        );
+        assert!(
+            s.max_stance_speed < limits.stance_speed,
+            "{name}: stance pad slid at {} m/s",
+            s.max_stance_speed
+        );
     }
 }
 
-const SLOPE: [(&str, f64, f64); 4] = [("AL", 0.5, 70.0), ("AR", 0.3, 30.0), ("BL", 0.5, 70.0), ("BR", 0.5, 70.0)];
+const SLOPE: [(&str, f64, f64); 4] = [
+    ("AL", 0.5, 70.0),
+    ("AR", 0.3, 30.0),
+    ("BL", 0.5, 70.0),
+    ("BR", 0.5, 70.0),
+];
 
 #[test]
 fn four_steps_on_the_slope() {
-    run(Scene::slope(), &SLOPE, 0.1, 0.05, [0.25, 0.05, 0.25, 0.10], &HOLDS);
+    run(
+        Scene::slope(),
+        &SLOPE,
+        0.1,
+        0.05,
+        [0.25, 0.05, 0.25, 0.10],
+        &HOLDS,
+    );
 }
 
 #[test]
 #[ignore = "open (issue 11): stance pads slide at 58-106 mm/s (filtered) around touchdown and in full support; landing 8-12 mm"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
-    run(Scene::slope(), &SLOPE, 0.1, 0.05, [0.25, 0.05, 0.25, 0.10], &TARGET);
+    run(
+        Scene::slope(),
+        &SLOPE,
+        0.1,
+        0.05,
+        [0.25, 0.05, 0.25, 0.10],
+        &TARGET,
+    );
 }
 
 #[test]
@@ -101,7 +152,12 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
 fn four_steps_on_the_hexagonal_column() {
     run(
         Scene::hexagonal_column(),
-        &[("AL", 0.5, 70.0), ("AR", 0.5, 70.0), ("BL", 0.5, 70.0), ("BR", 0.5, 70.0)],
+        &[
+            ("AL", 0.5, 70.0),
+            ("AR", 0.5, 70.0),
+            ("BL", 0.5, 70.0),
+            ("BR", 0.5, 70.0),
+        ],
         0.07,
         0.03,
         [0.30, 0.05, 0.30, 0.15],

@@ -11,9 +11,10 @@ use common::{base_rotation, com_of, sim};
 use nalgebra::{DVector, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use wbc_qp::{
-    AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights, FrictionModel,
-    PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer, SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput,
-    WbcSettings, adaptation_factor, cosine_blend, foot_weights,
+    AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights,
+    FrictionModel, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer, SwingTrajectory,
+    TickStatus, Wbc, WbcError, WbcInput, WbcSettings, adaptation_factor, cosine_blend,
+    foot_weights,
 };
 
 struct State {
@@ -35,7 +36,11 @@ fn settled(settings: WbcSettings) -> (State, Wbc) {
     let v = s.v().clone();
     let spec = s.spec().clone();
     let model = s.model().clone();
-    let act: Vec<usize> = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+    let act: Vec<usize> = spec
+        .actuated
+        .iter()
+        .map(|&j| model.joints[j].idx_q)
+        .collect();
     let posture = DVector::from_iterator(act.len(), act.iter().map(|&i| q[i]));
     let ar = spec.foot("AR").unwrap();
     let x = s.foot_pose(ar);
@@ -98,12 +103,20 @@ fn eq_25_paper_and_authors_rules() {
     close(out[2].w_f[0], w.rf_tangential); // a foot that shares no load is untouched
     close(out[1].w_x[0], w.xddot); // the paper rule leaves W_x alone
     // The authors' variant: a = min(alpha^2, cap), W_x,xy scaled too.
-    foot_weights(&w, AdaptationRule::Authors { cap: 400.0 }, &contacts, &mut out);
+    foot_weights(
+        &w,
+        AdaptationRule::Authors { cap: 400.0 },
+        &contacts,
+        &mut out,
+    );
     close(out[1].w_f[0], 9.0 * w.rf_tangential);
     close(out[1].w_f[2], w.rf_normal / 9.0);
     close(out[1].w_x[0], 9.0 * w.xddot);
     close(out[0].w_x[1], w.xddot / 9.0);
-    assert_eq!(adaptation_factor(AdaptationRule::Authors { cap: 400.0 }, 30.0), 400.0);
+    assert_eq!(
+        adaptation_factor(AdaptationRule::Authors { cap: 400.0 }, 30.0),
+        400.0
+    );
     // Off, or no slip: the nominal weights.
     foot_weights(&w, AdaptationRule::Off, &contacts, &mut out);
     assert_eq!(out[1].w_f, [1.0, 1.0, 0.1, 1.0, 1.0, 1.0]);
@@ -150,7 +163,10 @@ fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
         }
     }
     assert!(done);
-    assert_eq!(entered, [StepPhase::PreSwing, StepPhase::Swing, StepPhase::PostSwing]);
+    assert_eq!(
+        entered,
+        [StepPhase::PreSwing, StepPhase::Swing, StepPhase::PostSwing]
+    );
     assert_eq!(ticks, [250, 50, 250, 150]);
     // Early touchdown ends the swing on the force sensor after the given fraction.
     let mut t = StepTimer::new(d, 1, Some(wbc_qp::EarlyTouchdown::default())).unwrap();
@@ -158,14 +174,26 @@ fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
         t.advance(0.001, 0.0).unwrap();
     }
     assert_eq!(t.phase(), StepPhase::Swing);
-    assert_eq!(t.advance(0.001, 50.0).unwrap(), PhaseEvent::None, "too early in the swing");
+    assert_eq!(
+        t.advance(0.001, 50.0).unwrap(),
+        PhaseEvent::None,
+        "too early in the swing"
+    );
     for _ in 0..124 {
         t.advance(0.001, 0.0).unwrap();
     }
-    assert_eq!(t.advance(0.001, 50.0).unwrap(), PhaseEvent::Entered(StepPhase::PostSwing));
+    assert_eq!(
+        t.advance(0.001, 50.0).unwrap(),
+        PhaseEvent::Entered(StepPhase::PostSwing)
+    );
     assert!(t.touched_down_early());
     assert!(StepTimer::new(PhaseDurations::from_array([0.25, 0.0, 0.25, 0.1]), 0, None).is_err());
-    assert!(StepTimer::new(d, 9, None).unwrap().write_contacts(&mut c).is_err());
+    assert!(
+        StepTimer::new(d, 9, None)
+            .unwrap()
+            .write_contacts(&mut c)
+            .is_err()
+    );
 }
 
 #[test]
@@ -179,8 +207,12 @@ fn swing_trajectory_lifts_moves_and_sets_down() {
     assert!(b.angular_velocity.norm() < 1e-12);
     let n = tr.target().rotation.column(2).into_owned();
     let mid = tr.sample(0.5 * tr.duration());
-    let lift = (mid.pose.translation - 0.5 * (tr.start().translation + tr.target().translation)).dot(&n);
-    assert!((lift - 0.05).abs() < 1e-12, "mid point raised by the swing height");
+    let lift =
+        (mid.pose.translation - 0.5 * (tr.start().translation + tr.target().translation)).dot(&n);
+    assert!(
+        (lift - 0.05).abs() < 1e-12,
+        "mid point raised by the swing height"
+    );
     // Velocity is the derivative of position (central difference).
     let h = 1e-6;
     for t in [0.03, 0.1, 0.2] {
@@ -196,7 +228,10 @@ fn dense_qp_agrees_with_clarabel_and_satisfies_the_dynamics() {
     let (st, mut wbc) = settled(WbcSettings::default());
     let nf = wbc.n_feet();
     let ar = st.swing.foot();
-    for (contacts, t) in [(vec![FootContact::stance(0.5, 70.0); nf], None), (swing_contacts(nf, ar), Some(0.1))] {
+    for (contacts, t) in [
+        (vec![FootContact::stance(0.5, 70.0); nf], None),
+        (swing_contacts(nf, ar), Some(0.1)),
+    ] {
         let input = st.input(&contacts, t);
         let out = wbc.compute(&input).unwrap().clone();
         assert!(out.report.status.is_applied(), "{:?}", out.report.status);
@@ -208,9 +243,16 @@ fn dense_qp_agrees_with_clarabel_and_satisfies_the_dynamics() {
         let o = cl.solve(p, &mut yc).unwrap();
         assert!(o.status.is_solved());
         let scale = 1.0 + y.amax();
-        assert!((y - &yc).amax() < 1e-5 * scale, "dense vs clarabel: {}", (y - &yc).amax());
+        assert!(
+            (y - &yc).amax() < 1e-5 * scale,
+            "dense vs clarabel: {}",
+            (y - &yc).amax()
+        );
         assert!((p.objective(y) - o.objective).abs() < 1e-7 * (1.0 + o.objective.abs()));
-        println!("n_c {nc}: size {:?}, {} iterations", out.report.qp_size, out.report.qp_iterations);
+        println!(
+            "n_c {nc}: size {:?}, {} iterations",
+            out.report.qp_size, out.report.qp_iterations
+        );
     }
 }
 
@@ -230,13 +272,19 @@ fn second_order_cone_variant_stays_inside_the_exact_cone() {
     for (k, c) in contacts.iter().enumerate() {
         let f = out.report.reaction[k];
         let fz = f[2] + c.pull();
-        assert!(f[0].hypot(f[1]) <= c.mu * fz + 1e-6, "foot {k}: outside the cone");
+        assert!(
+            f[0].hypot(f[1]) <= c.mu * fz + 1e-6,
+            "foot {k}: outside the cone"
+        );
     }
 }
 
 #[test]
 fn impossible_friction_is_reported_and_falls_back_on_request() {
-    for policy in [ContactsNotHeldPolicy::BestEffort, ContactsNotHeldPolicy::Fallback] {
+    for policy in [
+        ContactsNotHeldPolicy::BestEffort,
+        ContactsNotHeldPolicy::Fallback,
+    ] {
         let settings = WbcSettings {
             contacts_not_held: policy,
             ..WbcSettings::default()
@@ -248,13 +296,28 @@ fn impossible_friction_is_reported_and_falls_back_on_request() {
         let tau_good = wbc.compute(&st.input(&good, None)).unwrap().tau_ff.clone();
         let zero = vec![FootContact::stance(0.0, 70.0); nf];
         let out = wbc.compute(&st.input(&zero, None)).unwrap();
-        assert!(out.tau_ff.iter().chain(&out.q_des).chain(&out.qdot_des).all(|x| x.is_finite()));
+        assert!(
+            out.tau_ff
+                .iter()
+                .chain(&out.q_des)
+                .chain(&out.qdot_des)
+                .all(|x| x.is_finite())
+        );
         match (policy, out.report.status) {
-            (ContactsNotHeldPolicy::BestEffort, TickStatus::ContactsNotHeld { acceleration, .. }) => {
+            (
+                ContactsNotHeldPolicy::BestEffort,
+                TickStatus::ContactsNotHeld { acceleration, .. },
+            ) => {
                 assert!(acceleration > 5.0);
             }
-            (ContactsNotHeldPolicy::Fallback, TickStatus::Fallback(FallbackReason::ContactsNotHeld { .. })) => {
-                assert_eq!(out.tau_ff, tau_good, "the fallback holds the last solved torques");
+            (
+                ContactsNotHeldPolicy::Fallback,
+                TickStatus::Fallback(FallbackReason::ContactsNotHeld { .. }),
+            ) => {
+                assert_eq!(
+                    out.tau_ff, tau_good,
+                    "the fallback holds the last solved torques"
+                );
                 assert!(out.qdot_des.iter().all(|v| *v == 0.0));
             }
             (p, s) => panic!("{p:?}: unexpected {s:?}"),
@@ -283,14 +346,38 @@ fn bad_input_is_a_typed_error() {
     let good = vec![FootContact::stance(0.5, 70.0); nf];
     let mut q = st.q.clone();
     q[9] = f64::NAN;
-    let input = WbcInput { q: &q, ..st.input(&good, None) };
-    assert!(matches!(wbc.compute(&input), Err(WbcError::NonFinite { what: "q", index: 9 })));
+    let input = WbcInput {
+        q: &q,
+        ..st.input(&good, None)
+    };
+    assert!(matches!(
+        wbc.compute(&input),
+        Err(WbcError::NonFinite {
+            what: "q",
+            index: 9
+        })
+    ));
     let short = DVector::zeros(5);
-    let input = WbcInput { v: &short, ..st.input(&good, None) };
-    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { what: "v", .. })));
+    let input = WbcInput {
+        v: &short,
+        ..st.input(&good, None)
+    };
+    assert!(matches!(
+        wbc.compute(&input),
+        Err(WbcError::DimensionMismatch { what: "v", .. })
+    ));
     let input = st.input(&good[..3], None);
-    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { .. })));
-    for (field, bad) in [("mu", -0.1), ("f_m", -1.0), ("mu", f64::NAN), ("alpha_s", 0.5), ("blend", 1.5)] {
+    assert!(matches!(
+        wbc.compute(&input),
+        Err(WbcError::DimensionMismatch { .. })
+    ));
+    for (field, bad) in [
+        ("mu", -0.1),
+        ("f_m", -1.0),
+        ("mu", f64::NAN),
+        ("alpha_s", 0.5),
+        ("blend", 1.5),
+    ] {
         let mut c = good.clone();
         match field {
             "mu" => c[2].mu = bad,
@@ -299,26 +386,58 @@ fn bad_input_is_a_typed_error() {
             _ => c[2].blend = bad,
         }
         match wbc.compute(&st.input(&c, None)) {
-            Err(WbcError::InvalidParameter { name, .. }) => assert_eq!(name, format!("contacts[2].{field}")),
+            Err(WbcError::InvalidParameter { name, .. }) => {
+                assert_eq!(name, format!("contacts[2].{field}"))
+            }
             other => panic!("{field} = {bad}: {other:?}"),
         }
     }
     // A swing reference for a foot that is in stance, or one the robot lacks.
-    assert!(matches!(wbc.compute(&st.input(&good, Some(0.1))), Err(WbcError::InvalidParameter { .. })));
+    assert!(matches!(
+        wbc.compute(&st.input(&good, Some(0.1))),
+        Err(WbcError::InvalidParameter { .. })
+    ));
     let mut sw = st.swing.sample(0.1);
     sw.foot = 17;
     let c = swing_contacts(nf, st.swing.foot());
-    let input = WbcInput { swing: Some(sw), ..st.input(&c, None) };
-    assert!(matches!(wbc.compute(&input), Err(WbcError::UnknownFoot { .. })));
-    assert!(matches!(wbc.foot_index("XX"), Err(WbcError::UnknownFoot { .. })));
+    let input = WbcInput {
+        swing: Some(sw),
+        ..st.input(&c, None)
+    };
+    assert!(matches!(
+        wbc.compute(&input),
+        Err(WbcError::UnknownFoot { .. })
+    ));
+    assert!(matches!(
+        wbc.foot_index("XX"),
+        Err(WbcError::UnknownFoot { .. })
+    ));
     let posture = DVector::zeros(3);
-    let input = WbcInput { posture: Some(&posture), ..st.input(&good, None) };
-    assert!(matches!(wbc.compute(&input), Err(WbcError::DimensionMismatch { what: "posture", .. })));
+    let input = WbcInput {
+        posture: Some(&posture),
+        ..st.input(&good, None)
+    };
+    assert!(matches!(
+        wbc.compute(&input),
+        Err(WbcError::DimensionMismatch {
+            what: "posture",
+            ..
+        })
+    ));
     // Bad settings.
     for s in [
-        WbcSettings { torque_limit: -1.0, ..WbcSettings::default() },
-        WbcSettings { kp: f64::NAN, ..WbcSettings::default() },
-        WbcSettings { adaptation: AdaptationRule::Authors { cap: 0.5 }, ..WbcSettings::default() },
+        WbcSettings {
+            torque_limit: -1.0,
+            ..WbcSettings::default()
+        },
+        WbcSettings {
+            kp: f64::NAN,
+            ..WbcSettings::default()
+        },
+        WbcSettings {
+            adaptation: AdaptationRule::Authors { cap: 0.5 },
+            ..WbcSettings::default()
+        },
     ] {
         assert!(wbc.set_settings(s).is_err());
     }

@@ -1,15 +1,23 @@
 //! The kinematic level (eqs. 2-3): strict priority, and agreement with the damped-pinv
 //! formula of the paper on random configurations.
+#![allow(clippy::type_complexity)]
 
 use climb_core::pinv::{PinvSettings, PinvWorkspace, damped_pinv_into};
-use magneto_model::{Data, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, frame_jacobian, jacobian_center_of_mass};
+use magneto_model::{
+    Data, Model, ReferenceFrame, RobotSpec, compute_joint_jacobians, frame_jacobian,
+    jacobian_center_of_mass,
+};
 use nalgebra::{DMatrix, DVector, Matrix6xX};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use wbc_qp::TaskHierarchy;
 
 fn model() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf")).unwrap()
+    Model::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/magneto.urdf"
+    ))
+    .unwrap()
 }
 
 /// A stack of tasks for a random configuration: contacts of `stance` feet (6-D, local), CoM
@@ -22,20 +30,42 @@ fn tasks(model: &Model, spec: &RobotSpec, q: &DVector<f64>, stance: &[usize]) ->
     let mut jc = DMatrix::zeros(6 * stance.len(), nv);
     let mut j6 = Matrix6xX::zeros(nv);
     for (i, &k) in stance.iter().enumerate() {
-        frame_jacobian(model, &data, spec.feet[k].frame, ReferenceFrame::Local, &mut j6).unwrap();
+        frame_jacobian(
+            model,
+            &data,
+            spec.feet[k].frame,
+            ReferenceFrame::Local,
+            &mut j6,
+        )
+        .unwrap();
         jc.view_mut((6 * i, 0), (6, nv)).copy_from(&j6);
     }
     out.push(jc);
     jacobian_center_of_mass(model, &mut data, q).unwrap();
     out.push(DMatrix::from_fn(3, nv, |r, c| data.Jcom[(r, c)]));
     let r = data.oMi[0].rotation;
-    out.push(DMatrix::from_fn(3, nv, |i, c| if (3..6).contains(&c) { r[(i, c - 3)] } else { 0.0 }));
+    out.push(DMatrix::from_fn(3, nv, |i, c| {
+        if (3..6).contains(&c) {
+            r[(i, c - 3)]
+        } else {
+            0.0
+        }
+    }));
     if let Some(k) = (0..spec.feet.len()).find(|k| !stance.contains(k)) {
-        frame_jacobian(model, &data, spec.feet[k].frame, ReferenceFrame::LocalWorldAligned, &mut j6).unwrap();
+        frame_jacobian(
+            model,
+            &data,
+            spec.feet[k].frame,
+            ReferenceFrame::LocalWorldAligned,
+            &mut j6,
+        )
+        .unwrap();
         out.push(DMatrix::from_fn(3, nv, |i, c| j6[(i, c)]));
     }
     let act = spec.actuated_v_indices(model);
-    out.push(DMatrix::from_fn(act.len(), nv, |i, c| if c == act[i] { 1.0 } else { 0.0 }));
+    out.push(DMatrix::from_fn(act.len(), nv, |i, c| {
+        if c == act[i] { 1.0 } else { 0.0 }
+    }));
     out
 }
 
@@ -49,7 +79,11 @@ fn random_q(model: &Model, rng: &mut ChaCha8Rng) -> DVector<f64> {
 }
 
 /// Runs the hierarchy on random targets and returns (dq, qd, qdd) and the per-task targets.
-fn run(h: &mut TaskHierarchy, ts: &[DMatrix<f64>], rng: &mut ChaCha8Rng) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+fn run(
+    h: &mut TaskHierarchy,
+    ts: &[DMatrix<f64>],
+    rng: &mut ChaCha8Rng,
+) -> Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> {
     run_outcomes(h, ts, rng).0
 }
 
@@ -57,7 +91,10 @@ fn run_outcomes(
     h: &mut TaskHierarchy,
     ts: &[DMatrix<f64>],
     rng: &mut ChaCha8Rng,
-) -> (Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>, Vec<wbc_qp::TaskOutcome>) {
+) -> (
+    Vec<(Vec<f64>, Vec<f64>, Vec<f64>)>,
+    Vec<wbc_qp::TaskOutcome>,
+) {
     h.reset();
     let mut targets = Vec::new();
     let mut outcomes = Vec::new();
@@ -81,7 +118,11 @@ fn lower_tasks_do_not_disturb_higher_ones() {
     let mut h = TaskHierarchy::new(nv, 24, 0.005);
     for trial in 0..30 {
         let q = random_q(&model, &mut rng);
-        let stance: Vec<usize> = if trial % 2 == 0 { vec![0, 1, 2, 3] } else { vec![0, 2, 3] };
+        let stance: Vec<usize> = if trial % 2 == 0 {
+            vec![0, 1, 2, 3]
+        } else {
+            vec![0, 2, 3]
+        };
         let ts = tasks(&model, &spec, &q, &stance);
         // Full stack, then each prefix: the errors of the prefix's tasks must not change.
         let seed = rng.random::<u64>();
@@ -97,19 +138,32 @@ fn lower_tasks_do_not_disturb_higher_ones() {
                 }
                 let a = j * DVector::from_column_slice(&dq);
                 let b = j * DVector::from_column_slice(h.dq());
-                assert!((a - b).amax() < 1e-9, "trial {trial}: task {i} position moved by task >= {k}");
+                assert!(
+                    (a - b).amax() < 1e-9,
+                    "trial {trial}: task {i} position moved by task >= {k}"
+                );
                 let a = j * DVector::from_column_slice(&qd);
                 let b = j * DVector::from_column_slice(h.qd());
-                assert!((a - b).amax() < 1e-9, "trial {trial}: task {i} velocity moved");
+                assert!(
+                    (a - b).amax() < 1e-9,
+                    "trial {trial}: task {i} velocity moved"
+                );
                 let a = j * DVector::from_column_slice(&qdd);
                 let b = j * DVector::from_column_slice(h.qdd());
-                assert!((a - b).amax() < 1e-9, "trial {trial}: task {i} acceleration moved");
+                assert!(
+                    (a - b).amax() < 1e-9,
+                    "trial {trial}: task {i} acceleration moved"
+                );
             }
         }
         // The first task (contacts) is met exactly.
         let (e, _, _) = &full[0];
         let r = &ts[0] * DVector::from_column_slice(&dq) - DVector::from_column_slice(e);
-        assert!(r.amax() < 1e-9, "trial {trial}: contact task residual {}", r.amax());
+        assert!(
+            r.amax() < 1e-9,
+            "trial {trial}: contact task residual {}",
+            r.amax()
+        );
     }
 }
 
@@ -123,13 +177,18 @@ fn matches_the_damped_pinv_formula_of_eqs_2_3() {
     let mut checked = 0;
     for trial in 0..30 {
         let q = random_q(&model, &mut rng);
-        let stance: Vec<usize> = if trial % 2 == 0 { vec![0, 1, 2, 3] } else { vec![1, 2, 3] };
+        let stance: Vec<usize> = if trial % 2 == 0 {
+            vec![0, 1, 2, 3]
+        } else {
+            vec![1, 2, 3]
+        };
         let ts = tasks(&model, &spec, &q, &stance);
         let seed = rng.random::<u64>();
         let targets = run(&mut h, &ts, &mut ChaCha8Rng::seed_from_u64(seed));
         // Eqs. 2-3 literally: N_k = N_{k-1} - J_{k|k-1}^+ J_{k|k-1} with the SVD pseudo-inverse.
         let mut n = DMatrix::<f64>::identity(nv, nv);
-        let (mut dq, mut qd, mut qdd) = (DVector::zeros(nv), DVector::zeros(nv), DVector::zeros(nv));
+        let (mut dq, mut qd, mut qdd) =
+            (DVector::zeros(nv), DVector::zeros(nv), DVector::zeros(nv));
         let mut full_rank = true;
         for (j, (e, xd, xdd)) in ts.iter().zip(&targets) {
             let m = j.nrows();
@@ -162,9 +221,16 @@ fn matches_the_damped_pinv_formula_of_eqs_2_3() {
             continue;
         }
         checked += 1;
-        for (a, b, what) in [(h.dq(), &dq, "dq"), (h.qd(), &qd, "qd"), (h.qdd(), &qdd, "qdd")] {
+        for (a, b, what) in [
+            (h.dq(), &dq, "dq"),
+            (h.qd(), &qd, "qd"),
+            (h.qdd(), &qdd, "qdd"),
+        ] {
             let d = (DVector::from_column_slice(a) - b).amax();
-            assert!(d < 1e-7 * (1.0 + b.amax()), "trial {trial}: {what} differs by {d}");
+            assert!(
+                d < 1e-7 * (1.0 + b.amax()),
+                "trial {trial}: {what} differs by {d}"
+            );
         }
     }
     println!("{checked} of 30 trials compared");

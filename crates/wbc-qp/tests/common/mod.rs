@@ -1,8 +1,8 @@
 //! Closed-loop fixtures: Magneto in `climb-sim` under the WBC.
 #![allow(dead_code, non_snake_case)]
 
-use climb_sim::{Command, Controller, Scene, SceneSpec, SimError, SimSettings, Simulator, Sensors};
-use magneto_model::{Model, RobotSpec, center_of_mass, Data};
+use climb_sim::{Command, Controller, Scene, SceneSpec, Sensors, SimError, SimSettings, Simulator};
+use magneto_model::{Data, Model, RobotSpec, center_of_mass};
 use nalgebra::{DVector, Quaternion, UnitQuaternion, Vector3};
 use wbc_qp::{CoMReference, FootContact, SwingReference, TickReport, Wbc, WbcInput, WbcSettings};
 
@@ -12,13 +12,20 @@ pub const GIMBAL_SPRING: f64 = 5.0;
 /// Default controller settings with the gimbal spring modelled.
 pub fn settings() -> WbcSettings {
     WbcSettings {
-        passive_stiffness: std::env::var("WBC_SPRING").ok().and_then(|s| s.parse().ok()).unwrap_or(GIMBAL_SPRING),
+        passive_stiffness: std::env::var("WBC_SPRING")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(GIMBAL_SPRING),
         ..WbcSettings::default()
     }
 }
 
 pub fn model() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf")).unwrap()
+    Model::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../assets/magneto.urdf"
+    ))
+    .unwrap()
 }
 
 pub fn sim(scene: SceneSpec) -> Simulator {
@@ -64,7 +71,11 @@ impl WbcDriver {
         let model = sim.model().clone();
         let spec = sim.spec().clone();
         let act_v = spec.actuated_v_indices(&model);
-        let act_q: Vec<usize> = spec.actuated.iter().map(|&j| model.joints[j].idx_q).collect();
+        let act_q: Vec<usize> = spec
+            .actuated
+            .iter()
+            .map(|&j| model.joints[j].idx_q)
+            .collect();
         let q = sim.q().clone();
         let mut data = Data::new(&model);
         let com = center_of_mass(&model, &mut data, &q).unwrap();
@@ -103,11 +114,14 @@ impl Controller for WbcDriver {
             swing: self.refs.swing,
             posture: Some(&self.refs.posture),
         };
-        let out = self.wbc.compute(&input).map_err(|e| SimError::InvalidParameter {
-            name: "wbc",
-            value: f64::NAN,
-            reason: Box::leak(e.to_string().into_boxed_str()),
-        })?;
+        let out = self
+            .wbc
+            .compute(&input)
+            .map_err(|e| SimError::InvalidParameter {
+                name: "wbc",
+                value: f64::NAN,
+                reason: Box::leak(e.to_string().into_boxed_str()),
+            })?;
         if !matches!(out.report.status, wbc_qp::TickStatus::Solved) {
             self.fallbacks += 1;
         }
@@ -134,10 +148,10 @@ pub fn com_of(sim: &Simulator) -> Vector3<f64> {
 }
 
 use centroidal_planner::{PhaseDurations as PlanDurations, Planner, PlannerSettings, StepProblem};
-use climb_core::spatial::Se3;
 use climb_core::filter::{SecondOrderLowPass, SecondOrderSettings};
+use climb_core::spatial::Se3;
 use nalgebra::{Matrix3, Rotation3, Vector2};
-use wbc_qp::{PhaseDurations, StepPhase, StepTimer, SwingTrajectory, PhaseEvent};
+use wbc_qp::{PhaseDurations, PhaseEvent, StepPhase, StepTimer, SwingTrajectory};
 
 /// The smallest rotation taking unit `a` onto unit `b`.
 pub fn smallest_turn(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
@@ -146,7 +160,8 @@ pub fn smallest_turn(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
     if s < 1e-12 {
         return Matrix3::identity();
     }
-    Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis / s), s.atan2(a.dot(b))).into_inner()
+    Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(axis / s), s.atan2(a.dot(b)))
+        .into_inner()
 }
 
 /// The panel normal under foot `k` (must be in contact).
@@ -220,7 +235,8 @@ pub fn climb_step(
     let dpos = R_WB * Vector3::new(-step, 0.0, 0.0);
     let dp = dpos - n_swing * dpos.dot(&n_swing);
     let p_b = p_a + dp / nf as f64;
-    let plan_d = PlanDurations::from_state_machine(durations[0], durations[1], durations[2], durations[3]);
+    let plan_d =
+        PlanDurations::from_state_machine(durations[0], durations[1], durations[2], durations[3]);
     let problem = StepProblem::new(data.mass, feet.clone(), foot, dp, p_a, p_b, plan_d);
     let mut planner = Planner::new(PlannerSettings::default()).unwrap();
     let status = planner.plan(&problem).unwrap();
@@ -253,15 +269,25 @@ pub fn climb_step(
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
-        driver.refs.com = CoMReference { position: p, velocity: v, acceleration: a };
-        if timer.phase() == StepPhase::Swing && !timer.is_done() && timer.time_in_phase() + 1.5 * dt > durations[2] {
+        driver.refs.com = CoMReference {
+            position: p,
+            velocity: v,
+            acceleration: a,
+        };
+        if timer.phase() == StepPhase::Swing
+            && !timer.is_done()
+            && timer.time_in_phase() + 1.5 * dt > durations[2]
+        {
             let e = sim.foot_pose(foot).translation - target.translation;
             println!("end of swing: foot error {:?} mm", (e * 1e3).as_slice());
         }
         if timer.phase() == StepPhase::Swing && !timer.is_done() {
             let traj = swing.get_or_insert_with(|| {
                 // The authors aim 1 cm into the surface so that the pad touches before the swing ends.
-                let press = std::env::var("WBC_PRESS").ok().and_then(|s| s.parse().ok()).unwrap_or(0.01);
+                let press = std::env::var("WBC_PRESS")
+                    .ok()
+                    .and_then(|s| s.parse().ok())
+                    .unwrap_or(0.01);
                 let aim = Se3::new(target.rotation, target.translation - press * n_swing);
                 SwingTrajectory::new(foot, sim.foot_pose(foot), aim, height, durations[2]).unwrap()
             });
@@ -278,7 +304,12 @@ pub fn climb_step(
             if rep.status != wbc_qp::TickStatus::Solved {
                 stats.not_held += 1;
                 if stats.not_held < 4 {
-                    println!("not held in {} at {:.3}: {:?}", timer.phase(), timer.time_in_phase(), rep.status);
+                    println!(
+                        "not held in {} at {:.3}: {:?}",
+                        timer.phase(),
+                        timer.time_in_phase(),
+                        rep.status
+                    );
                 }
             }
             stats.solved += 1;
@@ -295,7 +326,9 @@ pub fn climb_step(
                     let s: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
                     stats.max_cone_violation = stats.max_cone_violation.max(-s);
                 }
-                stats.max_cone_violation = stats.max_cone_violation.max(rep.reaction[k][2] - c.max_normal_force(driver.wbc.settings()));
+                stats.max_cone_violation = stats
+                    .max_cone_violation
+                    .max(rep.reaction[k][2] - c.max_normal_force(driver.wbc.settings()));
             }
         } else {
             if stats.fallbacks < 3 {
@@ -304,15 +337,52 @@ pub fn climb_step(
                 let mut act = Vec::new();
                 for i in 0..pr.n_in() {
                     let r = pr.residual(climb_core::qp::QpConstraint::Ineq(i), y);
-                    if r.abs() < 1e-7 { act.push(i); }
+                    if r.abs() < 1e-7 {
+                        act.push(i);
+                    }
                 }
-                println!("  nc {nc} active rows {:?} (torque rows start at {})", act, 18 * nc);
-                println!("  xdd {:?}", rep.contact_acceleration.iter().map(|a| a.iter().map(|x| (x*10.0).round()/10.0).collect::<Vec<_>>()).collect::<Vec<_>>());
-                println!("  Fr {:?}", rep.reaction.iter().map(|a| a.iter().map(|x| (x*10.0).round()/10.0).collect::<Vec<_>>()).collect::<Vec<_>>());
-                println!("  contacts {:?}", driver.refs.contacts.iter().map(|c| (c.stance, c.magnet_on, (c.blend*1000.0).round()/1000.0)).collect::<Vec<_>>());
+                println!(
+                    "  nc {nc} active rows {:?} (torque rows start at {})",
+                    act,
+                    18 * nc
+                );
+                println!(
+                    "  xdd {:?}",
+                    rep.contact_acceleration
+                        .iter()
+                        .map(|a| a
+                            .iter()
+                            .map(|x| (x * 10.0).round() / 10.0)
+                            .collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                );
+                println!(
+                    "  Fr {:?}",
+                    rep.reaction
+                        .iter()
+                        .map(|a| a
+                            .iter()
+                            .map(|x| (x * 10.0).round() / 10.0)
+                            .collect::<Vec<_>>())
+                        .collect::<Vec<_>>()
+                );
+                println!(
+                    "  contacts {:?}",
+                    driver
+                        .refs
+                        .contacts
+                        .iter()
+                        .map(|c| (c.stance, c.magnet_on, (c.blend * 1000.0).round() / 1000.0))
+                        .collect::<Vec<_>>()
+                );
             }
             if stats.fallbacks % 25 == 0 {
-                println!("fallback in {} at {:.3}: {:?}", timer.phase(), timer.time_in_phase(), rep.status);
+                println!(
+                    "fallback in {} at {:.3}: {:?}",
+                    timer.phase(),
+                    timer.time_in_phase(),
+                    rep.status
+                );
             }
             stats.fallbacks += 1;
         }
@@ -325,7 +395,11 @@ pub fn climb_step(
                 stats.worst = (k, timer.phase().index(), timer.time_in_phase());
             }
         }
-        if timer.advance(dt, sim.sensors().feet[foot].wrench_F.linear.z).unwrap() == PhaseEvent::StepDone {
+        if timer
+            .advance(dt, sim.sensors().feet[foot].wrench_F.linear.z)
+            .unwrap()
+            == PhaseEvent::StepDone
+        {
             // Keep holding at the goal.
         }
     }
