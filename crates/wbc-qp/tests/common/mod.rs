@@ -12,10 +12,7 @@ pub const GIMBAL_SPRING: f64 = 5.0;
 /// Default controller settings with the gimbal spring modelled.
 pub fn settings() -> WbcSettings {
     WbcSettings {
-        passive_stiffness: std::env::var("WBC_SPRING")
-            .ok()
-            .and_then(|s| s.parse().ok())
-            .unwrap_or(GIMBAL_SPRING),
+        passive_stiffness: GIMBAL_SPRING,
         ..WbcSettings::default()
     }
 }
@@ -244,7 +241,7 @@ pub fn climb_step(
     let plan_solved = status.is_solved();
     let plan = planner.climb_plan().clone();
     let target = Se3::new(feet[foot].R_WC, feet[foot].p_WC + dp);
-    let early = std::env::var("WBC_EARLY").map(|v| v != "0").unwrap_or(true);
+    let early = true;
     let mut timer = StepTimer::new(
         PhaseDurations::from_array(durations),
         foot,
@@ -266,6 +263,8 @@ pub fn climb_step(
         ..StepStats::default()
     };
     let total = ((durations.iter().sum::<f64>() + hold) / dt).round() as usize;
+    let start_pads: Vec<Vector3<f64>> = (0..nf).map(|k| sim.foot_pose(k).translation).collect();
+    let mut peak_t = (0usize, 0.0f64, 0usize);
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
@@ -284,10 +283,7 @@ pub fn climb_step(
         if timer.phase() == StepPhase::Swing && !timer.is_done() {
             let traj = swing.get_or_insert_with(|| {
                 // The authors aim 1 cm into the surface so that the pad touches before the swing ends.
-                let press = std::env::var("WBC_PRESS")
-                    .ok()
-                    .and_then(|s| s.parse().ok())
-                    .unwrap_or(0.01);
+                let press = 0.01;
                 let aim = Se3::new(target.rotation, target.translation - press * n_swing);
                 SwingTrajectory::new(foot, sim.foot_pose(foot), aim, height, durations[2]).unwrap()
             });
@@ -321,7 +317,8 @@ pub fn climb_step(
                 }
                 let mut w = rep.reaction[k];
                 w[2] += c.pull();
-                let rows = climb_core::cone::contact_wrench_cone_rows(c.mu, 0.02, 0.02);
+                let half = driver.wbc.settings().pad_half_size;
+                let rows = climb_core::cone::contact_wrench_cone_rows(c.mu, half[0], half[1]);
                 for row in rows.iter() {
                     let s: f64 = row.iter().zip(&w).map(|(a, b)| a * b).sum();
                     stats.max_cone_violation = stats.max_cone_violation.max(-s);
@@ -390,6 +387,9 @@ pub fn climb_step(
             let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
             let f = filters[k].update(vs).unwrap();
             let stance_now = k != foot || timer.is_done();
+            if stance_now && vs.norm() > peak_t.1 {
+                peak_t = (k, vs.norm(), sim.sensors().feet[k].active_points);
+            }
             if stance_now && f.norm() > stats.max_stance_speed {
                 stats.max_stance_speed = f.norm();
                 stats.worst = (k, timer.phase().index(), timer.time_in_phase());
@@ -404,6 +404,16 @@ pub fn climb_step(
         }
     }
     sim.step1().unwrap();
+    let drift: Vec<f64> = (0..nf)
+        .filter(|&k| k != foot)
+        .map(|k| (sim.foot_pose(k).translation - start_pads[k]).norm() * 1e3)
+        .collect();
+    println!(
+        "   stance pad drift over the step (mm): {drift:?}; peak raw slip speed {:.1} mm/s at foot {} ({} rim points)",
+        peak_t.1 * 1e3,
+        peak_t.0,
+        peak_t.2
+    );
     let X = sim.foot_pose(foot);
     stats.landing_error = (X.translation - target.translation).norm();
     let n = panel_normal(sim, foot);
