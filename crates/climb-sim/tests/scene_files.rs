@@ -30,7 +30,7 @@ fn write_scene_files() {
 #[test]
 fn scene_files_match_the_builtin_scenes() {
     for (name, spec) in builtin() {
-        let from_file = Scene::from_json_file(&path(name)).unwrap();
+        let from_file = Scene::from_json_file(path(name)).unwrap();
         let built = Scene::try_from_spec(spec).unwrap();
         assert_eq!(from_file.panels.len(), built.panels.len(), "{name}");
         for (a, b) in from_file.panels.iter().zip(&built.panels) {
@@ -48,7 +48,7 @@ fn scene_files_match_the_builtin_scenes() {
 #[test]
 fn missing_scene_file_is_a_typed_error() {
     assert!(matches!(
-        Scene::from_json_file(&path("does_not_exist")),
+        Scene::from_json_file(path("does_not_exist")),
         Err(climb_sim::SimError::SceneParse { .. })
     ));
     // Any path type; the error names the path as given.

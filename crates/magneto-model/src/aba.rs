@@ -74,6 +74,9 @@ fn force_vec(f: &Force) -> Vector6<f64> {
 /// `data.v`, `data.c`, `data.Ia`, `data.pa`, `data.U`, `data.Dinv`, `data.u`,
 /// `data.a_gf` (accelerations minus gravity) and `data.a`.
 ///
+/// Returns a borrow of `data.ddq` (no copy, no allocation); it does not touch `data.M`, so a
+/// mass matrix copied out of [`crate::crba()`] stays valid.
+///
 /// # Errors
 /// Size and finiteness of `q`, `v`, `tau`, `fext`; [`ModelError::SingularInertia`] if a
 /// joint drives no mass.

@@ -13,6 +13,10 @@ use nalgebra::DVector;
 /// the base-frame components of `F_i`). Entries between joints on different branches are
 /// zero. Runs the position kinematics (`data.liMi`, `data.oMi`).
 ///
+/// Returns a borrow of `data.M` (no copy, no allocation). To keep `M` while another algorithm
+/// runs on the same `data` (say [`crate::aba()`]), copy it into a matrix allocated once:
+/// `m.copy_from(crba(&model, &mut data, &q)?)` does not allocate (`examples/model_tour.rs`).
+///
 /// # Errors
 /// As [`crate::forward_kinematics`].
 pub fn crba<'d>(
