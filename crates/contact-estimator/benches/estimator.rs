@@ -99,10 +99,7 @@ fn benches(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % N;
             for f in 0..4 {
-                black_box(
-                    est.update(f, black_box(&inputs[(k + 31 * f) % N]))
-                        .unwrap(),
-                );
+                black_box(est.update(f, black_box(&inputs[(k + 31 * f) % N])).unwrap());
             }
         })
     });

@@ -3,8 +3,8 @@
 
 use contact_estimator::{
     AcceptanceSettings, ContactEstimator, ContactMode, ContactParameters, Decision,
-    EstimationStatus, EstimatorError, EstimatorSettings, FootInput, KalmanStatus,
-    SlipEndReason, SlipEvent,
+    EstimationStatus, EstimatorError, EstimatorSettings, FootInput, KalmanStatus, SlipEndReason,
+    SlipEvent,
 };
 use nalgebra::Vector3;
 
