@@ -6,13 +6,16 @@
 //! - `plan`: solve one climbing step with the centroidal planner;
 //! - `steps`: write the paper's step problems from the simulator's settled state;
 //! - `table3`: the paper's Table 3 (planner computation time) and Figure 5;
-//! - `climb`, `estimate`, `weights`: closed-loop climbing runs (Figures 8, 6, 7).
+//! - `climb`, `estimate`, `weights`: closed-loop climbing runs (Figures 8, 6, 7);
+//! - `sweep`: the robustness map over the poor foot's true contact (on all cores or in shards);
+//! - `all`: every study above with one index report.
 #![warn(missing_docs)]
 
 use clap::{Parser, Subcommand};
 
 mod climb;
 mod cmd;
+mod sweep;
 
 /// Benchmark and scenario runner for legged climbing robots with magnetic feet.
 #[derive(Debug, Parser)]
@@ -42,6 +45,12 @@ enum Command {
     Estimate(cmd::climb::ClimbArgs),
     /// Weight adaptation on the slipping foot (section 6.3, Figure 7).
     Weights(cmd::climb::ClimbArgs),
+    /// Robustness map over the poor foot's true mu and f_m, every controller (`sweep merge`
+    /// joins the shards of a cluster run).
+    Sweep(cmd::sweep::SweepArgs),
+    /// Every study (table3; climb, estimate, weights per shipped scenario; a quick sweep) with
+    /// one report.md index.
+    All(cmd::all::AllArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -55,5 +64,7 @@ fn main() -> anyhow::Result<()> {
         Command::Climb(args) => cmd::climb::run_study(&args, cmd::climb::Study::Climb),
         Command::Estimate(args) => cmd::climb::run_study(&args, cmd::climb::Study::Estimate),
         Command::Weights(args) => cmd::climb::run_study(&args, cmd::climb::Study::Weights),
+        Command::Sweep(args) => cmd::sweep::run(&args),
+        Command::All(args) => cmd::all::run(&args),
     }
 }

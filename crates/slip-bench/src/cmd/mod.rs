@@ -1,8 +1,10 @@
 //! One module per subcommand.
 
+pub mod all;
 pub mod climb;
 pub mod model;
 pub mod plan;
 pub mod status;
 pub mod steps;
+pub mod sweep;
 pub mod table3;
