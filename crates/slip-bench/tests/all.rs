@@ -42,7 +42,10 @@ fn all_quick_links_every_sub_report_in_under_three_minutes() {
             .unwrap()
             .filter_map(|e| {
                 let p = e.ok()?.path();
-                (p.extension()? == "toml").then(|| p.file_stem()?.to_string_lossy().to_string())
+                if p.extension()? != "toml" {
+                    return None;
+                }
+                Some(p.file_stem()?.to_string_lossy().to_string())
             })
             .collect();
     assert!(scenarios.len() >= 4);
