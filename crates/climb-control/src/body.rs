@@ -1,106 +1,65 @@
-//! The seam where the whole-body controller (`wbc-qp`, sections 2.2 and 5) plugs in.
+//! The body command: the whole-body controller of `wbc-qp` (sections 2.2 and 5), or a joint
+//! PD hold, behind one seam.
 //!
-//! Every tick the climbing controller fills a [`BodyRequest`]: the contact set with the
-//! believed parameters, magnet states, force-limit blends and slippage rates; the CoM
-//! reference; the base orientation; the swing-foot reference and the posture goal. The body
-//! backend turns it into a [`BodyOutput`]: feed-forward torques and the joint targets of the
-//! low-level PD, which [`low_level_pd`] turns into the commanded torques (kp 20 N m/rad,
-//! kd 3 N m s/rad, clamp 5 N m; PAPER-NOTES 1).
+//! Every tick the climbing controller fills a [`BodyRequest`]: the contact set
+//! ([`wbc_qp::FootContact`] per foot: stance, believed `mu` / `f_m`, magnet, contact blend,
+//! slippage rate, load sharing), the CoM reference, the base orientation, the swing-foot
+//! reference ([`wbc_qp::SwingReference`], sampled from a [`wbc_qp::SwingTrajectory`]) and the
+//! posture goal. The [`BodyBackend`] turns it into a [`wbc_qp::WbcOutput`] (feed-forward
+//! torques and the low-level PD's joint targets) and the commanded torques are
+//! [`wbc_qp::WbcOutput::joint_torque`] of it: `tau = clamp(tau_ff + kp (q_des - q) + kd
+//! (qdot_des - qdot), +-limit)` (kp 20 N m/rad, kd 3 N m s/rad, 5 N m; PAPER-NOTES 1 and 5).
+//! [`BodyOutput`] keeps what the tick report needs.
 //!
-//! Until `wbc-qp` lands the only backend is [`BodyBackend::JointPdHold`]: zero feed-forward
-//! torque and `q_des = BodyRequest::joint_hold`, a joint trajectory the sequencer computes
-//! once per step from the goal IK (hold the step's start posture; swing the moving leg through
-//! the lifted mid point to the target; shift to the goal configuration in the post-swing
-//! transition). It reports no weights. The whole-body controller replaces it here and reads
-//! every other field of the request.
+//! Backends ([`BodySettings`] chooses, [`crate::ClimbController::new`] builds):
+//! - [`BodyBackend::Wbc`] (default): [`wbc_qp::Wbc::compute`] with `q`, `v` from the readings
+//!   and every field of the request; the adaptation rule of [`wbc_qp::WbcSettings`] is set by
+//!   the controller mode ([`adaptation_rule`]).
+//! - [`BodyBackend::JointPdHold`]: zero feed-forward torque and `q_des = BodyRequest::joint_hold`,
+//!   a joint trajectory the sequencer computes once per step from the goal IK (hold the step's
+//!   start posture; swing the moving leg through the lifted mid point to the target; shift to
+//!   the goal configuration in the post-swing transition). It reads nothing else of the request
+//!   and reports no weights. A reference without whole-body control.
 
-use magneto_model::RobotSpec;
-use nalgebra::{DVector, Matrix3, Vector3};
+use magneto_model::{Model, RobotSpec};
+use nalgebra::{DVector, UnitQuaternion};
+use wbc_qp::{
+    AdaptationRule, CoMReference, FootContact, SwingReference, TaskOutcome, TickReport, TickStatus,
+    Wbc, WbcInput, WbcOutput, WbcSettings,
+};
 
+use crate::error::ControlError;
 use crate::mode::ControllerMode;
 
-/// One foot's contact command for the whole-body controller (mirrors `wbc_qp::FootContact`).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FootCommand {
-    /// Whether the foot is in the contact set.
-    pub stance: bool,
-    /// Believed friction coefficient `mu`.
-    pub mu: f64,
-    /// Believed magnetic adhesion `f_m`, N (along `-z_C`).
-    pub f_m: f64,
-    /// Commanded magnet state.
-    pub magnet_on: bool,
-    /// Maximum normal reaction force, N (250 N in contact, 1 N lifted, ramped; PAPER-NOTES 4.3).
-    pub max_normal_force: f64,
-    /// Phase blend: 1 = contact weights, 0 = no-contact weights (PAPER-NOTES 4.5).
-    pub contact_blend: f64,
-    /// Slippage rate `alpha_s = speed / threshold` from the estimator (section 5.1), `>= 0`.
-    pub alpha_s: f64,
-}
-
-/// The swing foot's reference, in world axes.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SwingReference {
-    /// Foot index (spec order).
-    pub foot: usize,
-    /// Position of the pad centre `p_WF`, m.
-    pub position: Vector3<f64>,
-    /// Orientation `R_WF` (held from the start of the swing).
-    pub rotation: Matrix3<f64>,
-    /// Linear velocity, m/s (the angular velocity is zero).
-    pub velocity: Vector3<f64>,
-    /// Linear acceleration, m/s^2.
-    pub acceleration: Vector3<f64>,
-}
-
-/// Everything the whole-body controller is given each tick (the fields of `wbc_qp::WbcInput`
-/// besides `q` and `v`, which it takes from the sensor readings).
+/// Everything the body backend is given each tick (the fields of [`wbc_qp::WbcInput`]
+/// besides `q` and `v`, which come from the sensor readings).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyRequest {
-    /// The adaptation mode (weights adapt only in the weight modes).
-    pub mode: ControllerMode,
-    /// Per foot (spec order).
-    pub feet: Vec<FootCommand>,
-    /// CoM reference position `p_WG`, m.
-    pub com_position: Vector3<f64>,
-    /// CoM reference velocity, m/s (world).
-    pub com_velocity: Vector3<f64>,
-    /// CoM reference acceleration, m/s^2 (world).
-    pub com_acceleration: Vector3<f64>,
+    /// Per foot (spec order): the phase's contact fields
+    /// ([`wbc_qp::StepTimer::write_contacts`]), the believed parameters and `alpha_s`.
+    pub feet: Vec<FootContact>,
+    /// CoM reference (`W`): the plan at the step's time.
+    pub com: CoMReference,
     /// Desired base orientation `R_WB`.
-    pub base_rotation: Matrix3<f64>,
+    pub base_orientation: UnitQuaternion<f64>,
     /// The swing foot's reference, during the swing phase.
     pub swing: Option<SwingReference>,
-    /// Posture goal of the actuated joints (spec actuated order), rad: the goal configuration.
+    /// Posture goal of the actuated joints (spec actuated order), rad.
     pub posture_goal: DVector<f64>,
-    /// The joint PD hold's target of the actuated joints this tick, rad (used by
+    /// The joint PD hold's target of the actuated joints this tick, rad (read by
     /// [`BodyBackend::JointPdHold`] only).
     pub joint_hold: DVector<f64>,
 }
 
 impl BodyRequest {
-    /// A request sized for `spec` (every foot in stance, zero references).
+    /// A request sized for `spec` (every foot a firm stance foot, zero references).
     #[must_use]
     pub fn new(spec: &RobotSpec) -> Self {
         let na = spec.actuated.len();
         Self {
-            mode: ControllerMode::None,
-            feet: vec![
-                FootCommand {
-                    stance: true,
-                    mu: 0.5,
-                    f_m: 0.0,
-                    magnet_on: true,
-                    max_normal_force: 250.0,
-                    contact_blend: 1.0,
-                    alpha_s: 0.0,
-                };
-                spec.feet.len()
-            ],
-            com_position: Vector3::zeros(),
-            com_velocity: Vector3::zeros(),
-            com_acceleration: Vector3::zeros(),
-            base_rotation: Matrix3::identity(),
+            feet: vec![FootContact::stance(0.5, 0.0); spec.feet.len()],
+            com: CoMReference::hold(nalgebra::Vector3::zeros()),
+            base_orientation: UnitQuaternion::identity(),
             swing: None,
             posture_goal: DVector::zeros(na),
             joint_hold: DVector::zeros(na),
@@ -108,16 +67,17 @@ impl BodyRequest {
     }
 }
 
-/// QP weights of one stance foot's reaction force after adaptation (eq. 25).
+/// QP weights of one stance foot's reaction force after the phase blends and adaptation
+/// (eq. 25): the diagonal of `W_f` in the foot frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FootWeights {
-    /// Weight of the tangential reaction components.
+    /// Weight of the tangential reaction components (`W_f,x`; `W_f,y` is equal).
     pub tangential: f64,
-    /// Weight of the normal reaction component.
+    /// Weight of the normal reaction component (`W_f,z`).
     pub normal: f64,
 }
 
-/// What the body backend returns each tick.
+/// What the body backend returned this tick, for the tick report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BodyOutput {
     /// Feed-forward torques of the actuated joints, N m.
@@ -126,10 +86,13 @@ pub struct BodyOutput {
     pub q_des: DVector<f64>,
     /// Desired actuated joint velocities, rad/s.
     pub qdot_des: DVector<f64>,
-    /// Per foot, the adapted reaction weights (`None` when the backend has none: the PD hold,
-    /// or a foot out of the contact set).
+    /// Per foot, the adapted reaction weights (`None` with the PD hold, or for a foot out of
+    /// the contact set).
     pub weights: Vec<Option<FootWeights>>,
-    /// Whether the backend fell back to a safe command this tick.
+    /// The whole-body controller's outcome (`None` with the PD hold).
+    pub status: Option<TickStatus>,
+    /// Whether the backend fell back to a safe command this tick
+    /// ([`TickStatus::Fallback`]).
     pub fallback: bool,
 }
 
@@ -143,60 +106,191 @@ impl BodyOutput {
             q_des: DVector::zeros(na),
             qdot_des: DVector::zeros(na),
             weights: vec![None; spec.feet.len()],
+            status: None,
             fallback: false,
         }
     }
 }
 
-/// Which backend computes the body command.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-#[non_exhaustive]
-pub enum BodyBackend {
-    /// The joint PD hold (placeholder until `wbc-qp`'s whole-body controller lands).
-    #[default]
+/// Which body backend the controller builds ([`crate::ClimbSettings::body`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BodySettings {
+    /// The whole-body controller with these settings (its `adaptation` is replaced by the
+    /// mode's, see [`adaptation_rule`]). Set `passive_stiffness` to the robot's gimbal spring
+    /// (the simulator's `SimSettings::passive_stiffness`). Default
+    /// `Wbc(WbcSettings::default())`.
+    Wbc(WbcSettings),
+    /// The joint PD hold (no whole-body control; see the [module docs](self)).
     JointPdHold,
 }
 
+impl Default for BodySettings {
+    fn default() -> Self {
+        Self::Wbc(WbcSettings::default())
+    }
+}
+
+/// The weight-adaptation rule of a controller mode: `none` and `estimation` ->
+/// [`AdaptationRule::Off`], `weights` and `both` -> [`AdaptationRule::Paper`] (eq. 25),
+/// `weights-authors` -> `configured` if it is an [`AdaptationRule::Authors`] rule, else
+/// [`AdaptationRule::authors`] (cap 400).
+#[must_use]
+pub fn adaptation_rule(mode: ControllerMode, configured: AdaptationRule) -> AdaptationRule {
+    match mode {
+        ControllerMode::None | ControllerMode::Estimation => AdaptationRule::Off,
+        ControllerMode::Weights | ControllerMode::Both => AdaptationRule::Paper,
+        ControllerMode::WeightsAuthors => match configured {
+            a @ AdaptationRule::Authors { .. } => a,
+            _ => AdaptationRule::authors(),
+        },
+    }
+}
+
+/// The body backend of a running controller.
+#[derive(Debug, Clone)]
+#[non_exhaustive]
+pub enum BodyBackend {
+    /// The whole-body controller of `wbc-qp`.
+    Wbc(Box<Wbc>),
+    /// The joint PD hold; holds its command in the WBC's output form, so that one low-level
+    /// PD ([`WbcOutput::joint_torque`]) serves both backends.
+    JointPdHold(Box<WbcOutput>),
+}
+
 impl BodyBackend {
-    /// Fills `out` from `req` (allocation-free).
-    pub(crate) fn compute(&self, req: &BodyRequest, out: &mut BodyOutput) {
+    /// Builds the backend chosen by `settings` for `model` and `spec` in `mode`.
+    ///
+    /// # Errors
+    /// [`ControlError::Wbc`] for bad whole-body controller settings or spec.
+    pub fn new(
+        model: &Model,
+        spec: &RobotSpec,
+        settings: &BodySettings,
+        mode: ControllerMode,
+    ) -> Result<Self, ControlError> {
+        Ok(match settings {
+            BodySettings::Wbc(ws) => {
+                let ws = WbcSettings {
+                    adaptation: adaptation_rule(mode, ws.adaptation),
+                    ..*ws
+                };
+                Self::Wbc(Box::new(Wbc::new(model.clone(), spec.clone(), ws)?))
+            }
+            BodySettings::JointPdHold => {
+                let (na, nf) = (spec.actuated.len(), spec.feet.len());
+                Self::JointPdHold(Box::new(WbcOutput {
+                    tau_ff: DVector::zeros(na),
+                    q_des: DVector::zeros(na),
+                    qdot_des: DVector::zeros(na),
+                    report: TickReport {
+                        status: TickStatus::Solved,
+                        qp_iterations: 0,
+                        n_contacts: 0,
+                        qp_size: (0, 0, 0),
+                        clamped: 0,
+                        dynamics_residual: 0.0,
+                        reaction: vec![[0.0; 6]; nf],
+                        contact_acceleration: vec![[0.0; 6]; nf],
+                        weights: vec![wbc_qp::FootWeights::default(); nf],
+                        tasks: [TaskOutcome::default(); 6],
+                        qdd: DVector::zeros(model.nv),
+                    },
+                }))
+            }
+        })
+    }
+
+    /// The whole-body controller, if that is the backend.
+    #[must_use]
+    pub fn wbc(&self) -> Option<&Wbc> {
         match self {
-            BodyBackend::JointPdHold => {
+            Self::Wbc(w) => Some(w),
+            Self::JointPdHold(_) => None,
+        }
+    }
+
+    /// Computes the command of `req` at the measured `q`, `v` (allocation-free): fills `out`
+    /// and returns the backend's output, whose [`WbcOutput::joint_torque`] gives the torques.
+    ///
+    /// # Errors
+    /// [`ControlError::Wbc`] for a request the whole-body controller rejects (sizes,
+    /// non-finite values, a contact value out of range).
+    pub(crate) fn compute(
+        &mut self,
+        q: &DVector<f64>,
+        v: &DVector<f64>,
+        req: &BodyRequest,
+        out: &mut BodyOutput,
+    ) -> Result<&WbcOutput, ControlError> {
+        match self {
+            Self::Wbc(wbc) => {
+                let input = WbcInput {
+                    q,
+                    v,
+                    contacts: &req.feet,
+                    com: req.com,
+                    base_orientation: req.base_orientation,
+                    swing: req.swing,
+                    posture: Some(&req.posture_goal),
+                };
+                let o = wbc.compute(&input)?;
+                out.tau_ff.copy_from(&o.tau_ff);
+                out.q_des.copy_from(&o.q_des);
+                out.qdot_des.copy_from(&o.qdot_des);
+                for ((w, f), c) in out.weights.iter_mut().zip(&o.report.weights).zip(&req.feet) {
+                    *w = c.stance.then_some(FootWeights {
+                        tangential: f.w_f[0],
+                        normal: f.w_f[2],
+                    });
+                }
+                out.status = Some(o.report.status);
+                out.fallback = !o.report.status.is_applied();
+                Ok(o)
+            }
+            Self::JointPdHold(o) => {
+                o.tau_ff.fill(0.0);
+                o.q_des.copy_from(&req.joint_hold);
+                o.qdot_des.fill(0.0);
                 out.tau_ff.fill(0.0);
                 out.q_des.copy_from(&req.joint_hold);
                 out.qdot_des.fill(0.0);
                 out.weights.iter_mut().for_each(|w| *w = None);
+                out.status = None;
                 out.fallback = false;
+                Ok(o)
             }
         }
     }
 }
 
-/// The low-level joint PD on top of the feed-forward torque, clamped (PAPER-NOTES 1 and 5):
-/// `tau = clamp(tau_ff + kp (q_des - q) + kd (qdot_des - qdot), -limit, limit)` per actuated
-/// joint. `q_act`, `v_act` are the actuated joints' positions and rates in the order of `out`.
-/// Returns how many joints were clamped.
-///
-/// # Panics
-/// If the vectors differ in length (a caller bug; sizes are fixed at construction).
-pub fn low_level_pd(
-    body: &BodyOutput,
-    q_act: impl Iterator<Item = f64>,
-    v_act: impl Iterator<Item = f64>,
-    kp: f64,
-    kd: f64,
-    limit: f64,
-    out: &mut DVector<f64>,
-) -> usize {
-    assert_eq!(out.len(), body.tau_ff.len(), "torque output size");
-    let mut clamped = 0;
-    for (k, (q, v)) in q_act.zip(v_act).enumerate() {
-        let tau = body.tau_ff[k] + kp * (body.q_des[k] - q) + kd * (body.qdot_des[k] - v);
-        let c = tau.clamp(-limit, limit);
-        if c != tau {
-            clamped += 1;
-        }
-        out[k] = if c.is_finite() { c } else { 0.0 };
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn modes_map_to_the_adaptation_rules() {
+        let paper = AdaptationRule::Paper;
+        assert_eq!(
+            adaptation_rule(ControllerMode::None, paper),
+            AdaptationRule::Off
+        );
+        assert_eq!(
+            adaptation_rule(ControllerMode::Estimation, paper),
+            AdaptationRule::Off
+        );
+        assert_eq!(
+            adaptation_rule(ControllerMode::Weights, AdaptationRule::Off),
+            paper
+        );
+        assert_eq!(adaptation_rule(ControllerMode::Both, paper), paper);
+        assert_eq!(
+            adaptation_rule(ControllerMode::WeightsAuthors, paper),
+            AdaptationRule::authors()
+        );
+        let capped = AdaptationRule::Authors { cap: 50.0 };
+        assert_eq!(
+            adaptation_rule(ControllerMode::WeightsAuthors, capped),
+            capped
+        );
     }
-    clamped
 }

@@ -10,6 +10,12 @@
 //!    the measured CoM. The run then waits [`ClimbSettings::initial_hold`] seconds before the
 //!    first step, so that the estimator's velocity filters (30 Hz) have data and the robot is
 //!    at rest when the first plan reads its state.
+//!
+//!    Schedule: the phase timer of the step ([`wbc_qp::StepTimer`]) advances by the time
+//!    between two readings; with early touchdown ([`ClimbSettings::early_touchdown`]) the
+//!    swing ends when the moving foot's sensed normal force passes the threshold, so a step
+//!    can be shorter than the script's; the next step starts on the tick the previous one
+//!    ends.
 //! 3. Estimator ([`contact_estimator`]) on every foot: slip detection, `alpha_s`, the
 //!    Kalman-like estimate and its acceptance; the steady-slide rule ([`crate::mode`]).
 //! 4. Planner: at the first tick of a step's full support, the goal configuration
@@ -18,8 +24,10 @@
 //!    eq. 15 in the planner's pre-swing (`T1` = full support) or eqs. 22-24 in its swing
 //!    (`T2` = pre-swing transition + swing), from the current CoM reference; none in the
 //!    post-swing transition (Table 2, PAPER-NOTES 2.9).
-//! 5. Body ([`crate::body`]): the phase's contact set, magnet switches and blends, the CoM and
-//!    swing references; the backend's torques through the low-level PD.
+//! 5. Body ([`crate::body`]): the phase's contact set, magnet switches and blends
+//!    ([`wbc_qp::StepTimer::write_contacts`]), the CoM and swing references
+//!    ([`wbc_qp::SwingTrajectory`]); the backend's torques through the low-level PD
+//!    ([`wbc_qp::WbcOutput::joint_torque`]).
 //!
 //! Nothing in the tick allocates (`tests/allocation.rs`), including the ticks that plan.
 
@@ -29,7 +37,6 @@ use centroidal_planner::{
     FootContact, PhaseDurations, PlanStatus, Planner, PlannerSettings, StepProblem,
 };
 use climb_core::spatial::Se3;
-use climb_core::spline::HermitePiece3;
 use contact_estimator::{
     ContactEstimator, ContactMode, ContactParameters, Decision, EstimationStatus,
     EstimatorSettings, KalmanStatus, SlipEvent,
@@ -38,11 +45,13 @@ use magneto_model::{
     Data, Model, RobotSpec, center_of_mass, center_of_mass_velocity, forward_kinematics,
     forward_kinematics_velocity,
 };
-use nalgebra::{DVector, Matrix3, UnitQuaternion, Vector3};
-
-use crate::body::{
-    BodyBackend, BodyOutput, BodyRequest, FootWeights, SwingReference, low_level_pd,
+use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
+use wbc_qp::{
+    CoMReference, EarlyTouchdown, FootContact as WbcFootContact, PhaseDurations as WbcDurations,
+    PhaseEvent, StepTimer, SwingReference, SwingTrajectory, TickStatus, cosine_blend,
 };
+
+use crate::body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights};
 use crate::error::ControlError;
 use crate::goal::{GoalIk, GoalSettings, GoalStatus};
 use crate::mode::{ControllerMode, MuOnlyState, SteadySlide, mu_with_believed_adhesion};
@@ -70,25 +79,28 @@ pub struct ClimbSettings {
     pub planner: PlannerSettings,
     /// What to do with an unobservable steady slide. Default [`SteadySlide::MuOnly`].
     pub steady_slide: SteadySlide,
-    /// Time between the first tick and the start of the first step, s (`>= 0`). Default 0.3.
+    /// Time between the first tick and the start of the first step, s (`>= 0`). Default 0.5:
+    /// the scene's initial state is not an equilibrium, and the pads seat under the body
+    /// controller before the first plan reads the state.
     pub initial_hold: f64,
     /// Goal IK settings.
     pub goal: GoalSettings,
-    /// The body backend. Default [`BodyBackend::JointPdHold`].
-    pub backend: BodyBackend,
+    /// The body backend. Default [`BodySettings::Wbc`] with [`wbc_qp::WbcSettings::default`]
+    /// (its adaptation rule is set by `mode`).
+    pub body: BodySettings,
     /// Low-level joint PD gain, N m/rad. Default 20 (PAPER-NOTES 1).
     pub kp: f64,
     /// Low-level joint PD damping, N m s/rad. Default 3.
     pub kd: f64,
     /// Actuator torque limit, N m. Default 5.
     pub torque_limit: f64,
-    /// Maximum normal reaction of a foot in contact, N. Default 250 (PAPER-NOTES 4.3).
-    pub max_normal_force: f64,
-    /// Maximum normal reaction of a lifted foot, N. Default 1.
-    pub lifted_normal_force: f64,
     /// Depth below the surface of the swing target along the normal, m (the authors land 1 cm
     /// "into" the panel so that the pad presses on it; PAPER-NOTES 2.10). Default 0.01.
     pub touchdown_depth: f64,
+    /// Early touchdown: the swing ends when the moving foot's sensed normal force (F/T `z`,
+    /// N) exceeds the threshold after a fraction of the swing. Default
+    /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
+    pub early_touchdown: Option<EarlyTouchdown>,
 }
 
 impl Default for ClimbSettings {
@@ -102,15 +114,14 @@ impl Default for ClimbSettings {
             estimator: EstimatorSettings::default(),
             planner: PlannerSettings::default(),
             steady_slide: SteadySlide::MuOnly,
-            initial_hold: 0.3,
+            initial_hold: 0.5,
             goal: GoalSettings::default(),
-            backend: BodyBackend::JointPdHold,
+            body: BodySettings::default(),
             kp: 20.0,
             kd: 3.0,
             torque_limit: 5.0,
-            max_normal_force: 250.0,
-            lifted_normal_force: 1.0,
             touchdown_depth: 0.01,
+            early_touchdown: Some(EarlyTouchdown::default()),
         }
     }
 }
@@ -228,10 +239,18 @@ pub struct TickReport {
     pub base_goal: Vector3<f64>,
     /// The swing foot's reference (swing phase only).
     pub swing: Option<SwingReference>,
+    /// The step that ended this tick (its post-swing transition is over).
+    pub completed_step: Option<usize>,
+    /// Whether the current step's swing was ended by early touchdown.
+    pub touched_down_early: bool,
     /// Per foot (spec order).
     pub feet: Vec<FootReport>,
     /// Number of actuated joints whose torque was clamped.
     pub torque_clamped: usize,
+    /// The whole-body controller's outcome this tick (`None` with the PD hold):
+    /// [`TickStatus::ContactsNotHeld`] when its solution lets a stance pad accelerate (the
+    /// torques are applied, best effort), [`TickStatus::Fallback`] for the safe command.
+    pub body_status: Option<TickStatus>,
     /// Whether the body backend fell back to a safe command.
     pub fallback: bool,
 }
@@ -241,13 +260,15 @@ pub struct TickReport {
 struct StepState {
     index: usize,
     moving: usize,
-    t_start: f64,
+    timer: StepTimer,
     plan_valid: bool,
     goal: GoalStatus,
     com_goal: Vector3<f64>,
     base_goal: Vector3<f64>,
-    swing: [HermitePiece3; 2],
-    swing_rotation: Matrix3<f64>,
+    /// The swing pad's target (aimed `touchdown_depth` into the panel), `X_WF`.
+    swing_target: Se3,
+    /// The swing trajectory, built on the first tick of the swing from the measured pad pose.
+    swing: Option<SwingTrajectory>,
     /// Actuated joints held during full support and pre-swing.
     q_hold: DVector<f64>,
     /// Actuated joints with the moving leg at the lifted mid point.
@@ -281,9 +302,15 @@ pub struct ClimbController {
     ik: GoalIk,
     targets: Vec<Se3>,
     poses: Vec<Se3>,
+    body_backend: BodyBackend,
+    q_act: Vec<f64>,
+    v_act: Vec<f64>,
     // run state
     started: bool,
     t0: f64,
+    t_prev: f64,
+    stage: Stage,
+    steps_done: usize,
     q_start: DVector<f64>,
     R_WB0: Matrix3<f64>,
     com_hold: Vector3<f64>,
@@ -294,12 +321,6 @@ pub struct ClimbController {
     request: BodyRequest,
     body: BodyOutput,
     report: TickReport,
-}
-
-/// `1/2 (1 - cos(pi s))` for `s` clamped to `[0, 1]`: the authors' blend (PAPER-NOTES 4.5).
-#[must_use]
-pub fn cosine_blend(s: f64) -> f64 {
-    0.5 * (1.0 - (std::f64::consts::PI * s.clamp(0.0, 1.0)).cos())
 }
 
 impl ClimbController {
@@ -333,15 +354,19 @@ impl ClimbController {
                 return Err(ControlError::invalid(name, v, "must be finite and >= 0"));
             }
         }
-        for (name, v) in [
-            ("settings.torque_limit", settings.torque_limit),
-            ("settings.max_normal_force", settings.max_normal_force),
-            ("settings.lifted_normal_force", settings.lifted_normal_force),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(ControlError::invalid(name, v, "must be finite and > 0"));
-            }
+        if !(settings.torque_limit.is_finite() && settings.torque_limit > 0.0) {
+            return Err(ControlError::invalid(
+                "settings.torque_limit",
+                settings.torque_limit,
+                "must be finite and > 0",
+            ));
         }
+        // The phase timer checks the durations and the early-touchdown values.
+        let timer = StepTimer::new(
+            WbcDurations::from_array(settings.script.durations),
+            0,
+            settings.early_touchdown,
+        )?;
         let check = |name: String, p: ContactParameters| -> Result<(), ControlError> {
             if !(p.mu.is_finite() && p.mu > 0.0) {
                 return Err(ControlError::invalid(
@@ -444,13 +469,7 @@ impl ClimbController {
         };
         let nf = spec.feet.len();
         let na = spec.actuated.len();
-        let zero_piece = HermitePiece3::new(
-            1.0,
-            Vector3::zeros(),
-            Vector3::zeros(),
-            Vector3::zeros(),
-            Vector3::zeros(),
-        )?;
+        let body_backend = BodyBackend::new(&model, &spec, &settings.body, settings.mode)?;
         let foot_report = FootReport {
             measurement: PadMeasurement {
                 v_C: Vector3::zeros(),
@@ -488,8 +507,11 @@ impl ClimbController {
             com_goal: Vector3::zeros(),
             base_goal: Vector3::zeros(),
             swing: None,
+            completed_step: None,
+            touched_down_early: false,
             feet: vec![foot_report; nf],
             torque_clamped: 0,
+            body_status: None,
             fallback: false,
         };
         for (r, p) in report.feet.iter_mut().zip(&believed) {
@@ -506,7 +528,7 @@ impl ClimbController {
             step: StepState {
                 index: 0,
                 moving: 0,
-                t_start: 0.0,
+                timer,
                 plan_valid: false,
                 goal: GoalStatus {
                     converged: false,
@@ -517,8 +539,8 @@ impl ClimbController {
                 },
                 com_goal: Vector3::zeros(),
                 base_goal: Vector3::zeros(),
-                swing: [zero_piece, zero_piece],
-                swing_rotation: Matrix3::identity(),
+                swing_target: Se3::identity(),
+                swing: None,
                 q_hold: DVector::zeros(na),
                 q_mid: DVector::zeros(na),
                 q_land: DVector::zeros(na),
@@ -542,8 +564,14 @@ impl ClimbController {
             planner,
             problem,
             ik,
+            body_backend,
+            q_act: vec![0.0; na],
+            v_act: vec![0.0; na],
             started: false,
             t0: 0.0,
+            t_prev: 0.0,
+            stage: Stage::Settling,
+            steps_done: 0,
             R_WB0: Matrix3::identity(),
             com_hold: Vector3::zeros(),
             report,
@@ -592,13 +620,21 @@ impl ClimbController {
         &self.request
     }
 
-    /// Start time of step `index` relative to the first tick, s.
+    /// The body backend (the whole-body controller: [`BodyBackend::wbc`]).
+    #[must_use]
+    pub fn body_backend(&self) -> &BodyBackend {
+        &self.body_backend
+    }
+
+    /// Start time of step `index` relative to the first tick when every phase runs its
+    /// scripted duration, s (an upper bound with early touchdown).
     #[must_use]
     pub fn step_start_time(&self, index: usize) -> f64 {
         self.settings.initial_hold + index as f64 * self.settings.script.step_duration()
     }
 
-    /// Total scripted duration from the first tick to the end of the last step, s.
+    /// Total scripted duration from the first tick to the end of the last step, s (an upper
+    /// bound with early touchdown: [`TickReport::stage`] says when the steps are done).
     #[must_use]
     pub fn scripted_duration(&self) -> f64 {
         self.step_start_time(self.settings.steps)
@@ -640,6 +676,7 @@ impl ClimbController {
             self.q_start.copy_from(q);
             self.R_WB0 = R_WB;
             self.com_hold = com;
+            self.t_prev = readings.time;
             for k in 0..nf {
                 self.R_WC[k] = self.data.oMf[self.frames[k]].rotation;
             }
@@ -653,38 +690,66 @@ impl ClimbController {
             st.base_goal = Vector3::new(q[0], q[1], q[2]);
         }
 
-        // Schedule.
+        // Schedule: the step's phase timer advances by the time since the last readings.
+        let dt = readings.time - self.t_prev;
+        if dt.is_nan() || dt < 0.0 {
+            return Err(ControlError::invalid(
+                "readings.time",
+                readings.time,
+                "time went backwards",
+            ));
+        }
+        self.t_prev = readings.time;
         let t = readings.time - self.t0;
-        let s = &self.settings;
-        let step_dur = s.script.step_duration();
-        let (stage, index, t_step) = if t < s.initial_hold {
-            (Stage::Settling, None, 0.0)
-        } else {
-            let i = ((t - s.initial_hold) / step_dur).floor() as usize;
-            if i >= s.steps {
-                (Stage::Done, None, 0.0)
-            } else {
-                (
-                    Stage::Stepping,
-                    Some(i),
-                    t - s.initial_hold - i as f64 * step_dur,
-                )
-            }
-        };
-        let phase_info = index.map(|_| s.script.phase_at(t_step));
         self.report.planned = false;
         self.report.replan = None;
-
-        // 4a. A new step: goal configuration and plan (before the estimator, so that this
-        // tick's contact frames are the step's).
-        if let Some(i) = index {
-            if self.report.step != Some(i) {
-                self.start_step(i, readings.time - t_step, q, com, R_WB)?;
+        self.report.completed_step = None;
+        let mut start = None;
+        match self.stage {
+            // Half a microsecond of slack: sampled times are multiples of the period.
+            Stage::Settling if t + 5e-7 >= self.settings.initial_hold => start = Some(0),
+            Stage::Stepping => {
+                let moving = self.step.moving;
+                let f_z = readings.feet[moving].wrench_F.linear.z;
+                let event = self.step.timer.advance(dt, f_z)?;
+                if event == PhaseEvent::StepDone {
+                    self.report.completed_step = Some(self.step.index);
+                    self.steps_done += 1;
+                    start = Some(self.steps_done);
+                }
+            }
+            _ => {}
+        }
+        if let Some(i) = start {
+            if i < self.settings.steps {
+                // 4a. A new step: goal configuration and plan (before the estimator, so that
+                // this tick's contact frames are the step's).
+                self.stage = Stage::Stepping;
+                self.start_step(i, q, com, R_WB)?;
                 self.report.planned = true;
+            } else {
+                self.stage = Stage::Done;
             }
         }
-        let moving = index.map(|_| self.step.moving);
-        let phase = phase_info.map(|(p, _)| p);
+        let stage = self.stage;
+        let stepping = stage == Stage::Stepping;
+        let index = stepping.then_some(self.step.index);
+        let moving = stepping.then_some(self.step.moving);
+        let phase = stepping.then(|| StepPhase::from(self.step.timer.phase()));
+        let t_phase = self.step.timer.time_in_phase();
+        let t_step = self.step.timer.time_in_step();
+        // The swing trajectory starts from the measured pad pose on the swing's first tick.
+        if phase == Some(StepPhase::Swing) && self.step.swing.is_none() {
+            let st = &mut self.step;
+            let X_WF = self.data.oMf[self.frames[st.moving]];
+            st.swing = Some(SwingTrajectory::new(
+                st.moving,
+                X_WF,
+                st.swing_target,
+                self.settings.script.swing_height,
+                self.settings.script.durations[2],
+            )?);
+        }
 
         // 3. Estimator on every foot.
         let mut replan_request = false;
@@ -774,30 +839,37 @@ impl ClimbController {
             self.problem.feet[k].f_m = self.believed[k].f_m;
         }
 
-        // 4b. CoM reference and re-planning.
-        let mut com_ref = [self.com_hold, Vector3::zeros(), Vector3::zeros()];
+        // 4b. CoM reference and re-planning: eq. 15 in full support (the planner's `T1`),
+        // eqs. 22-24 in the pre-swing transition and the swing (`T2`), none in the post-swing
+        // transition (Table 2).
+        let mut com_ref = CoMReference::hold(self.com_hold);
         let st = &self.step;
-        if index.is_some() {
+        if stepping {
             if st.plan_valid {
-                let (p, vv, a) = self.planner.climb_plan().com(t_step);
-                com_ref = [p, vv, a];
+                let at = |planner: &Planner| {
+                    let (p, vv, a) = planner.climb_plan().com(t_step);
+                    CoMReference {
+                        position: p,
+                        velocity: vv,
+                        acceleration: a,
+                    }
+                };
+                com_ref = at(&self.planner);
                 if replan_request {
+                    let (p, vv) = (com_ref.position, com_ref.velocity);
                     let t1 = self.problem.durations.t1;
-                    let t2 = self.problem.durations.t2;
-                    let result = if t_step < t1 {
-                        Some(
+                    let result = match phase {
+                        Some(StepPhase::FullSupport) => Some(
                             self.planner
                                 .replan_pre_swing(&self.problem, t_step, p, vv)
                                 .map(Replan::PreSwing),
-                        )
-                    } else if t_step < t1 + t2 {
-                        Some(
+                        ),
+                        Some(StepPhase::PreSwing | StepPhase::Swing) => Some(
                             self.planner
-                                .replan_swing(&self.problem, t_step - t1, p, vv)
+                                .replan_swing(&self.problem, (t_step - t1).max(0.0), p, vv)
                                 .map(Replan::Swing),
-                        )
-                    } else {
-                        None
+                        ),
+                        _ => None,
                     };
                     if let Some(result) = result {
                         let r = match result {
@@ -810,102 +882,99 @@ impl ClimbController {
                         };
                         self.report.replan = Some(r);
                         self.report.replans += 1;
-                        let (p, vv, a) = self.planner.climb_plan().com(t_step);
-                        com_ref = [p, vv, a];
+                        com_ref = at(&self.planner);
                     }
                 }
                 self.report.plan_status = Some(self.planner.climb_plan().status());
             } else {
-                com_ref[0] = st.com_goal;
+                com_ref.position = st.com_goal;
             }
         } else if stage == Stage::Done && self.report.step.is_some() {
-            com_ref[0] = st.com_goal;
+            com_ref.position = st.com_goal;
         }
 
         // 5. Body request.
         let s = &self.settings;
         let req = &mut self.request;
-        req.mode = s.mode;
-        req.com_position = com_ref[0];
-        req.com_velocity = com_ref[1];
-        req.com_acceleration = com_ref[2];
-        req.base_rotation = self.R_WB0;
+        req.com = com_ref;
+        req.base_orientation =
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.R_WB0));
         req.swing = None;
         let st = &self.step;
-        for k in 0..nf {
-            let is_moving = moving == Some(k);
-            let (stance, magnet, blend) = match (is_moving, phase_info) {
-                (true, Some((StepPhase::PreSwing, tp))) => {
-                    (true, false, 1.0 - cosine_blend(tp / s.script.durations[1]))
-                }
-                (true, Some((StepPhase::Swing, _))) => (false, false, 0.0),
-                (true, Some((StepPhase::PostSwing, tp))) => {
-                    (true, true, cosine_blend(tp / s.script.durations[3]))
-                }
-                _ => (true, true, 1.0),
-            };
-            let f = &mut req.feet[k];
-            f.stance = stance;
-            f.magnet_on = magnet;
-            f.contact_blend = blend;
-            f.max_normal_force =
-                s.lifted_normal_force + (s.max_normal_force - s.lifted_normal_force) * blend;
-            f.mu = self.believed[k].mu;
-            f.f_m = self.believed[k].f_m;
-            f.alpha_s = self.report.feet[k].alpha_s;
-            commands.magnet_on[k] = magnet;
-            self.report.feet[k].stance = stance;
-            self.report.feet[k].magnet_on = magnet;
-        }
-        {
-            req.posture_goal.copy_from(&st.q_goal);
-            // The joint PD hold's trajectory.
-            match (stage, phase_info) {
-                (Stage::Stepping, Some((StepPhase::Swing, tp))) => {
-                    let ts = s.script.durations[2];
-                    let (piece, tl, from, to) = if tp < 0.5 * ts {
-                        (&st.swing[0], tp, &st.q_hold, &st.q_mid)
-                    } else {
-                        (&st.swing[1], tp - 0.5 * ts, &st.q_mid, &st.q_land)
-                    };
-                    let b = cosine_blend(tl / (0.5 * ts));
-                    for a in 0..req.joint_hold.len() {
-                        req.joint_hold[a] = if self.leg[a] == moving {
-                            from[a] + (to[a] - from[a]) * b
-                        } else {
-                            st.q_hold[a]
-                        };
-                    }
-                    let h = piece.state(tl);
-                    req.swing = Some(SwingReference {
-                        foot: st.moving,
-                        position: h.position,
-                        rotation: st.swing_rotation,
-                        velocity: h.velocity,
-                        acceleration: h.acceleration,
-                    });
-                }
-                (Stage::Stepping, Some((StepPhase::PostSwing, tp))) => {
-                    let b = cosine_blend(tp / s.script.durations[3]);
-                    for a in 0..req.joint_hold.len() {
-                        req.joint_hold[a] = st.q_land[a] + (st.q_goal[a] - st.q_land[a]) * b;
-                    }
-                }
-                (Stage::Stepping, _) => req.joint_hold.copy_from(&st.q_hold),
-                (Stage::Settling, _) => req.joint_hold.copy_from(&st.q_hold),
-                (Stage::Done, _) => req.joint_hold.copy_from(&st.q_goal),
+        if stepping {
+            st.timer.write_contacts(&mut req.feet)?;
+        } else {
+            for f in &mut req.feet {
+                *f = WbcFootContact::stance(0.0, 0.0);
             }
         }
-        self.settings.backend.compute(req, &mut self.body);
-        let clamped = low_level_pd(
-            &self.body,
-            self.act_q.iter().map(|&i| q[i]),
-            self.act_v.iter().map(|&i| v[i]),
+        for k in 0..nf {
+            let f = &mut req.feet[k];
+            f.mu = self.believed[k].mu;
+            f.f_m = self.believed[k].f_m;
+            let a = self.report.feet[k].alpha_s;
+            f.alpha_s = if a.is_finite() { a.max(1.0) } else { 1.0 };
+            self.report.feet[k].stance = f.stance;
+            self.report.feet[k].magnet_on = f.magnet_on;
+        }
+        // Posture: cosine from the step's start posture to the goal configuration's over the
+        // full support (the authors' joint task), then the goal.
+        match (stage, phase) {
+            (Stage::Stepping, Some(StepPhase::FullSupport)) => {
+                let b = cosine_blend(t_phase / s.script.durations[0]);
+                for a in 0..req.posture_goal.len() {
+                    req.posture_goal[a] = st.q_hold[a] + (st.q_goal[a] - st.q_hold[a]) * b;
+                }
+            }
+            (Stage::Settling, _) => req.posture_goal.copy_from(&st.q_hold),
+            _ => req.posture_goal.copy_from(&st.q_goal),
+        }
+        // The swing reference and the joint PD hold's trajectory.
+        match (stage, phase) {
+            (Stage::Stepping, Some(StepPhase::Swing)) => {
+                let ts = s.script.durations[2];
+                let (tl, from, to) = if t_phase < 0.5 * ts {
+                    (t_phase, &st.q_hold, &st.q_mid)
+                } else {
+                    (t_phase - 0.5 * ts, &st.q_mid, &st.q_land)
+                };
+                let b = cosine_blend(tl / (0.5 * ts));
+                for a in 0..req.joint_hold.len() {
+                    req.joint_hold[a] = if self.leg[a] == moving {
+                        from[a] + (to[a] - from[a]) * b
+                    } else {
+                        st.q_hold[a]
+                    };
+                }
+                req.swing = st.swing.as_ref().map(|tr| tr.sample(t_phase));
+            }
+            (Stage::Stepping, Some(StepPhase::PostSwing)) => {
+                let b = cosine_blend(t_phase / s.script.durations[3]);
+                for a in 0..req.joint_hold.len() {
+                    req.joint_hold[a] = st.q_land[a] + (st.q_goal[a] - st.q_land[a]) * b;
+                }
+            }
+            (Stage::Stepping, _) | (Stage::Settling, _) => req.joint_hold.copy_from(&st.q_hold),
+            (Stage::Done, _) => req.joint_hold.copy_from(&st.q_goal),
+        }
+        for (a, (&iq, &iv)) in self.act_q.iter().zip(&self.act_v).enumerate() {
+            self.q_act[a] = q[iq];
+            self.v_act[a] = v[iv];
+        }
+        let out = self
+            .body_backend
+            .compute(q, v, &self.request, &mut self.body)?;
+        let clamped = out.joint_torque(
+            &self.q_act,
+            &self.v_act,
             self.settings.kp,
             self.settings.kd,
             self.settings.torque_limit,
-            &mut commands.tau,
+            commands.tau.as_mut_slice(),
         );
+        for (m, f) in commands.magnet_on.iter_mut().zip(&self.request.feet) {
+            *m = f.magnet_on;
+        }
 
         // Report.
         let rep = &mut self.report;
@@ -916,11 +985,13 @@ impl ClimbController {
         }
         rep.phase = phase;
         rep.moving_foot = moving;
-        rep.com_reference = com_ref;
+        rep.com_reference = [com_ref.position, com_ref.velocity, com_ref.acceleration];
         rep.com = com;
         rep.com_velocity = vcom;
         rep.swing = self.request.swing;
+        rep.touched_down_early = stepping && self.step.timer.touched_down_early();
         rep.torque_clamped = clamped;
+        rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;
         rep.goal = rep.step.is_some().then_some(self.step.goal);
         rep.com_goal = self.step.com_goal;
@@ -931,13 +1002,13 @@ impl ClimbController {
         Ok(&self.report)
     }
 
-    /// Plans step `index` (started at absolute time `t_start`): contact frames from the foot
-    /// frames, goal IK, step problem, plan, and the joint PD hold's leg solutions.
+    /// Plans step `index` (starting this tick): contact frames from the foot frames, goal IK,
+    /// step problem, plan, the phase timer, the swing target and the joint PD hold's leg
+    /// solutions.
     #[allow(non_snake_case)]
     fn start_step(
         &mut self,
         index: usize,
-        t_start: f64,
         q: &DVector<f64>,
         com: Vector3<f64>,
         R_WB: Matrix3<f64>,
@@ -970,7 +1041,11 @@ impl ClimbController {
         let st = &mut self.step;
         st.index = index;
         st.moving = moving;
-        st.t_start = t_start;
+        st.timer = StepTimer::new(
+            WbcDurations::from_array(s.script.durations),
+            moving,
+            s.early_touchdown,
+        )?;
         st.goal = goal;
         let usable = goal.converged && !goal.numerical_failure;
         if usable {
@@ -991,10 +1066,14 @@ impl ClimbController {
         for (a, &iq) in self.act_q.iter().enumerate() {
             st.q_hold[a] = q[iq];
         }
-        // The joint PD hold's swing-leg solutions (base fixed): lifted mid point and target.
+        // The swing target: the pad at its step, orientation unchanged (PAPER-NOTES 2.3),
+        // aimed `touchdown_depth` into the panel as the authors (PAPER-NOTES 2.10).
         let h = s.script.swing_height;
         let p_mid = 0.5 * (p0 + p1) + n * h;
         let p_land = p1 - n * s.touchdown_depth;
+        st.swing_target = Se3::new(self.poses[moving].rotation, p_land);
+        st.swing = None;
+        // The joint PD hold's swing-leg solutions (base fixed): lifted mid point and target.
         for (target, out) in [(p_mid, 0usize), (p_land, 1usize)] {
             self.targets.copy_from_slice(&self.poses);
             self.targets[moving].translation = target;
@@ -1011,15 +1090,6 @@ impl ClimbController {
                 dst[a] = if ok { self.ik.q()[iq] } else { q[iq] };
             }
         }
-        // The swing reference: two Hermite pieces through the raised mid point
-        // (PAPER-NOTES 4.5), orientation held.
-        let ts = s.script.durations[2];
-        let v_mid = dp / ts;
-        st.swing = [
-            HermitePiece3::new(0.5 * ts, p0, Vector3::zeros(), p_mid, v_mid)?,
-            HermitePiece3::new(0.5 * ts, p_mid, v_mid, p_land, Vector3::zeros())?,
-        ];
-        st.swing_rotation = self.poses[moving].rotation;
         // The step problem, from the readings.
         for k in 0..nf {
             let f = &mut self.problem.feet[k];

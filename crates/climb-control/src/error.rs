@@ -54,6 +54,9 @@ pub enum ControlError {
     /// The contact estimator rejected an input or its settings.
     #[error("contact estimator: {0}")]
     Estimator(#[from] contact_estimator::EstimatorError),
+    /// The whole-body controller rejected its settings or a request.
+    #[error("whole-body controller: {0}")]
+    Wbc(#[from] wbc_qp::WbcError),
     /// `climb-core` (splines, filters) rejected a value.
     #[error("climb-core: {0}")]
     Core(#[from] climb_core::CoreError),

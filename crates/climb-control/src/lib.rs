@@ -13,7 +13,7 @@
 //! | [`mode`] | [`ControllerMode`] (`none`, `estimation`, `weights`, `both`, `weights-authors`), the steady-slide rule |
 //! | [`sensing`] | [`SensorReadings`] and the one sensor-to-estimator conversion ([`PadSensing`]) |
 //! | [`goal`] | the goal configuration of a step by inverse kinematics ([`GoalIk`]) |
-//! | [`body`] | the seam of the whole-body controller ([`BodyRequest`], [`BodyOutput`]) |
+//! | [`body`] | the body command: `wbc-qp`'s whole-body controller or a joint PD hold ([`BodyBackend`]) |
 //! | [`controller`] | [`ClimbController::tick`] |
 //!
 //! Frames and units follow `docs/conventions.md`; the loop, the first-tick rule and every
@@ -46,9 +46,9 @@ pub mod mode;
 pub mod script;
 pub mod sensing;
 
-pub use body::{BodyBackend, BodyOutput, BodyRequest, FootCommand, FootWeights, SwingReference};
+pub use body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights, adaptation_rule};
 pub use controller::{
-    ClimbController, ClimbSettings, Commands, FootReport, Replan, Stage, TickReport, cosine_blend,
+    ClimbController, ClimbSettings, Commands, FootReport, Replan, Stage, TickReport,
 };
 pub use error::ControlError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};

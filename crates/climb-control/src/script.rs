@@ -62,6 +62,19 @@ impl StepPhase {
     }
 }
 
+impl From<wbc_qp::StepPhase> for StepPhase {
+    /// The same phase (`wbc-qp`'s phase timer runs the steps; this type carries the serde and
+    /// CSV names).
+    fn from(p: wbc_qp::StepPhase) -> Self {
+        match p {
+            wbc_qp::StepPhase::FullSupport => StepPhase::FullSupport,
+            wbc_qp::StepPhase::PreSwing => StepPhase::PreSwing,
+            wbc_qp::StepPhase::Swing => StepPhase::Swing,
+            wbc_qp::StepPhase::PostSwing => StepPhase::PostSwing,
+        }
+    }
+}
+
 fn default_sequence() -> Vec<String> {
     ["AR", "BL", "BR", "AL"].map(String::from).to_vec()
 }

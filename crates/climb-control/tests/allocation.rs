@@ -22,13 +22,21 @@ fn tick_does_not_allocate() {
         mode: ControllerMode::Both,
         initial_hold: 0.1,
         steps: 3,
-        ..ClimbSettings::default()
+        ..common::settings()
     };
+    // faer's matrix product (the whole-body QP's Hessian) allocates a 4 MiB packing buffer
+    // once per thread, on the first product of the process's thread (measured: one
+    // allocation on the first tick of the first controller, none on the first tick of a
+    // second one). Warm the thread with a throwaway controller's first tick; the measured
+    // controller's every tick, its first included, is then counted.
+    let mut warm = Loop::new(slope_sim(&[]), settings.clone());
+    warm.sense_and_control();
     let mut l = Loop::new(sim, settings);
     let ticks = (l.ctl.scripted_duration() / 0.001) as usize + 50;
     let mut allocations = 0;
     let mut planned = 0;
-    for _ in 0..ticks {
+    let mut first = None;
+    for i in 0..ticks {
         l.sim.step1().unwrap();
         fill(&l.sim, &mut l.readings);
         let (ctl, readings, commands) = (&mut l.ctl, &l.readings, &mut l.commands);
@@ -36,9 +44,16 @@ fn tick_does_not_allocate() {
             ctl.tick(readings, commands).unwrap();
         });
         allocations += info.count_total;
+        if info.count_total > 0 && first.is_none() {
+            let r = l.ctl.report();
+            first = Some((i, r.stage, r.phase));
+        }
         planned += usize::from(l.ctl.report().planned);
         l.integrate();
     }
     assert_eq!(planned, 3, "the measured ticks include the planning ticks");
-    assert_eq!(allocations, 0);
+    assert_eq!(
+        allocations, 0,
+        "first allocating tick (index, stage, phase): {first:?}"
+    );
 }

@@ -1,10 +1,11 @@
 //! The controller in closed loop with `climb-sim` (a dev-dependency only): the sensor-to-
 //! estimator conversion against the simulator's ground truth, the first-tick rule, the phase
-//! sequence and the magnet switches, with the joint PD hold as the body backend.
+//! sequence and the magnet switches (the whole-body controller as the body backend, the joint
+//! PD hold for the sensing test).
 
 mod common;
 
-use climb_control::{ClimbSettings, ControllerMode, Stage, StepPhase};
+use climb_control::{BodySettings, ClimbSettings, ControllerMode, Stage, StepPhase};
 use common::{Loop, slope_sim};
 
 #[test]
@@ -12,11 +13,15 @@ fn pad_measurement_matches_the_simulators_ground_truth() {
     // A poor AR foot slides under the PD hold: compare the controller's J v and rotated F/T
     // reading with the simulator's true slip velocity and contact force (never read by it).
     // Settle with the paper's values first (the pads seat on the panel), then make AR poor.
-    let sim = slope_sim(&[]);
+    // The PD hold and gimbals without spring keep the sliding pad flat on the panel, so that
+    // the pad centre slides with the contact points and the foot frame is the contact frame
+    // the simulator reports in (with the spring the pad rocks on its rim by 1e-5 m/s).
+    let sim = common::slope_sim_with_spring(&[], 0.0);
     let settings = ClimbSettings {
         mode: ControllerMode::None,
         steps: 0,
-        ..ClimbSettings::default()
+        body: BodySettings::JointPdHold,
+        ..common::settings()
     };
     let mut l = Loop::new(sim, settings);
     let ar = l.sim.foot_index("AR").unwrap();
@@ -58,7 +63,7 @@ fn pad_measurement_matches_the_simulators_ground_truth() {
 fn first_ticks_hold_with_every_magnet_on() {
     let settings = ClimbSettings {
         initial_hold: 0.2,
-        ..ClimbSettings::default()
+        ..common::settings()
     };
     let mut l = Loop::new(slope_sim(&[]), settings);
     for _ in 0..150 {
@@ -84,18 +89,25 @@ fn one_step_runs_the_four_phases_and_switches_the_moving_magnet() {
         initial_hold: 0.1,
         steps: 1,
         mode: ControllerMode::None,
-        ..ClimbSettings::default()
+        ..common::settings()
     };
     let mut l = Loop::new(slope_sim(&[]), settings);
     let ar = l.sim.foot_index("AR").unwrap();
     let mut phases = Vec::new();
     let mut planned = 0;
     let mut com_at_plan = None;
+    let mut completed = Vec::new();
     let total = (l.ctl.scripted_duration() / 0.001).round() as usize + 20;
     for _ in 0..total {
         l.step();
         let r = l.ctl.report();
         planned += usize::from(r.planned);
+        completed.extend(r.completed_step);
+        assert!(
+            r.body_status.is_some(),
+            "the whole-body controller reports its outcome every tick"
+        );
+        assert!(!r.fallback, "no fallback on a known slope at {} s", r.time);
         if r.planned {
             com_at_plan = Some((r.com, r.com_goal));
         }
@@ -119,6 +131,7 @@ fn one_step_runs_the_four_phases_and_switches_the_moving_magnet() {
     }
     assert_eq!(phases, StepPhase::ALL);
     assert_eq!(planned, 1);
+    assert_eq!(completed, [0], "the step ends once");
     assert_eq!(l.ctl.report().stage, Stage::Done);
     // The goal configuration moves the CoM up the 1 rad slope: a 0.1 m step of one foot of
     // four moves it by roughly a quarter step, 0.1 sin(1) / 4 = 0.021 m in height.

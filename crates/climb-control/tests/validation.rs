@@ -3,9 +3,11 @@
 mod common;
 
 use climb_control::{
-    ClimbController, ClimbSettings, Commands, ControlError, MotionScript, SensorReadings,
+    BodySettings, ClimbController, ClimbSettings, Commands, ControlError, MotionScript,
+    SensorReadings,
 };
 use contact_estimator::ContactParameters;
+use wbc_qp::{EarlyTouchdown, WbcSettings};
 
 fn build(settings: ClimbSettings) -> Result<ClimbController, ControlError> {
     let (model, spec) = common::model();
@@ -115,6 +117,65 @@ fn bad_readings_are_errors_and_leave_the_commands_alone() {
     let mut r = SensorReadings::new(&model, &spec);
     r.time = f64::NAN;
     assert!(ctl.tick(&r, &mut commands).is_err());
+    assert!(
+        commands.tau.iter().all(|&t| t == 1.25),
+        "commands unchanged"
+    );
+}
+
+#[test]
+fn body_and_touchdown_settings_errors_name_the_field() {
+    let s = ClimbSettings {
+        body: BodySettings::Wbc(WbcSettings {
+            passive_stiffness: -5.0,
+            ..WbcSettings::default()
+        }),
+        ..ClimbSettings::default()
+    };
+    let e = err_text(s);
+    assert!(
+        e.contains("whole-body") && e.contains("passive_stiffness"),
+        "{e}"
+    );
+    let s = ClimbSettings {
+        early_touchdown: Some(EarlyTouchdown {
+            after_fraction: 1.5,
+            force_threshold: 5.0,
+        }),
+        ..ClimbSettings::default()
+    };
+    assert!(err_text(s).contains("after_fraction"));
+    let s = ClimbSettings {
+        early_touchdown: Some(EarlyTouchdown {
+            after_fraction: 0.5,
+            force_threshold: f64::NAN,
+        }),
+        ..ClimbSettings::default()
+    };
+    assert!(err_text(s).contains("force_threshold"));
+    // The PD hold and no early touchdown are valid choices.
+    let s = ClimbSettings {
+        body: BodySettings::JointPdHold,
+        early_touchdown: None,
+        ..ClimbSettings::default()
+    };
+    assert!(build(s).is_ok());
+}
+
+#[test]
+fn time_going_backwards_is_an_error_and_leaves_the_commands_alone() {
+    let (model, spec) = common::model();
+    let mut ctl = ClimbController::new(model.clone(), spec.clone(), ClimbSettings::default())
+        .expect("default settings are valid");
+    let mut commands = Commands::new(&spec);
+    let mut r = SensorReadings::new(&model, &spec);
+    r.q[2] = 0.3;
+    r.time = 1.0;
+    ctl.tick(&r, &mut commands).expect("first tick");
+    commands.tau.fill(1.25);
+    r.time = 0.999;
+    let e = ctl.tick(&r, &mut commands).unwrap_err();
+    assert!(e.to_string().contains("readings.time"), "{e}");
     assert!(
         commands.tau.iter().all(|&t| t == 1.25),
         "commands unchanged"

@@ -2,9 +2,25 @@
 //! controller gets from the simulator's sensors (the same mapping as slip-bench's adapter).
 #![allow(dead_code)]
 
-use climb_control::{ClimbController, ClimbSettings, Commands, SensorReadings};
+use climb_control::{BodySettings, ClimbController, ClimbSettings, Commands, SensorReadings};
 use climb_sim::{Scene, SimSettings, Simulator};
 use magneto_model::{Model, RobotSpec};
+use wbc_qp::WbcSettings;
+
+/// The authors' gimbal spring (PAPER-NOTES 5), N m/rad: in the simulator, and modelled by the
+/// whole-body controller.
+pub const GIMBAL_SPRING: f64 = 5.0;
+
+/// Default controller settings with the gimbal spring modelled by the whole-body controller.
+pub fn settings() -> ClimbSettings {
+    ClimbSettings {
+        body: BodySettings::Wbc(WbcSettings {
+            passive_stiffness: GIMBAL_SPRING,
+            ..WbcSettings::default()
+        }),
+        ..ClimbSettings::default()
+    }
+}
 
 pub fn model() -> (Model, RobotSpec) {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
@@ -13,11 +29,21 @@ pub fn model() -> (Model, RobotSpec) {
     (model, spec)
 }
 
-/// The simulator on the 1 rad slope with the given true `(foot, mu, f_m)` overrides.
+/// The simulator on the 1 rad slope with the given true `(foot, mu, f_m)` overrides and the
+/// gimbal spring.
 pub fn slope_sim(overrides: &[(&str, f64, f64)]) -> Simulator {
+    slope_sim_with_spring(overrides, GIMBAL_SPRING)
+}
+
+/// [`slope_sim`] with the gimbal spring `spring` (N m/rad).
+pub fn slope_sim_with_spring(overrides: &[(&str, f64, f64)], spring: f64) -> Simulator {
     let (model, spec) = model();
     let scene = Scene::try_from_spec(Scene::slope()).expect("slope scene");
-    let mut sim = Simulator::new(model, spec, scene, SimSettings::default()).expect("simulator");
+    let settings = SimSettings {
+        passive_stiffness: spring,
+        ..SimSettings::default()
+    };
+    let mut sim = Simulator::new(model, spec, scene, settings).expect("simulator");
     for &(name, mu, f_m) in overrides {
         sim.set_foot_params_by_name(name, mu, f_m)
             .expect("foot params");
