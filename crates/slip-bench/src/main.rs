@@ -15,6 +15,7 @@ use clap::{Parser, Subcommand};
 
 mod climb;
 mod cmd;
+mod replay;
 mod sweep;
 
 /// Benchmark and scenario runner for legged climbing robots with magnetic feet.
@@ -40,11 +41,13 @@ enum Command {
     /// (Table 3) and draw Figure 5.
     Table3(cmd::table3::Table3Args),
     /// Closed-loop climbing runs of the paper's controllers (section 6.4, Figure 8).
-    Climb(cmd::climb::ClimbArgs),
+    Climb(cmd::climb::ClimbCmd),
     /// The estimation of one slip of the poor foot (section 6.2, Figure 6).
     Estimate(cmd::climb::ClimbArgs),
     /// Weight adaptation on the slipping foot (section 6.3, Figure 7).
     Weights(cmd::climb::ClimbArgs),
+    /// A self-contained 3-D replay of a run directory in the browser (one HTML file).
+    Replay(cmd::replay::ReplayArgs),
     /// Robustness map over the poor foot's true mu and f_m, every controller (`sweep merge`
     /// joins the shards of a cluster run).
     Sweep(cmd::sweep::SweepArgs),
@@ -61,9 +64,12 @@ fn main() -> anyhow::Result<()> {
         Command::Plan(args) => cmd::plan::run(&args),
         Command::Steps(args) => cmd::steps::run(&args),
         Command::Table3(args) => cmd::table3::run(&args),
-        Command::Climb(args) => cmd::climb::run_study(&args, cmd::climb::Study::Climb),
+        Command::Climb(c) => {
+            cmd::climb::run_study_with(&c.args, cmd::climb::Study::Climb, c.replay)
+        }
         Command::Estimate(args) => cmd::climb::run_study(&args, cmd::climb::Study::Estimate),
         Command::Weights(args) => cmd::climb::run_study(&args, cmd::climb::Study::Weights),
+        Command::Replay(args) => cmd::replay::run(&args),
         Command::Sweep(args) => cmd::sweep::run(&args),
         Command::All(args) => cmd::all::run(&args),
     }

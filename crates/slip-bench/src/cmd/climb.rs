@@ -163,11 +163,31 @@ fn assets_dir() -> PathBuf {
     }
 }
 
+/// `slip-bench climb`: the shared arguments and `--replay`.
+#[derive(Debug, Args, Clone)]
+pub struct ClimbCmd {
+    /// The arguments shared with `estimate` and `weights`.
+    #[command(flatten)]
+    pub args: ClimbArgs,
+    /// Also write `replay.html` (`slip-bench replay`, docs/replay.md): beside the CSV files of
+    /// a single run, or in the output directory with every controller of `--controller all`.
+    #[arg(long)]
+    pub replay: bool,
+}
+
 /// Runs the subcommand.
 ///
 /// # Errors
 /// Bad input (scenario, flags) or a failed run. A fall is a result, not an error.
 pub fn run_study(args: &ClimbArgs, study: Study) -> anyhow::Result<()> {
+    run_study_with(args, study, false)
+}
+
+/// [`run_study`], and with `replay` the replay page of the runs (`climb --replay`).
+///
+/// # Errors
+/// As [`run_study`], or the replay cannot be written.
+pub fn run_study_with(args: &ClimbArgs, study: Study, replay: bool) -> anyhow::Result<()> {
     let path = match (&args.scenario, args.structure) {
         (Some(p), _) => p.clone(),
         (None, Some(Structure::Hexagonal)) => assets_dir().join("scenarios/hexagonal-unknown.toml"),
@@ -328,6 +348,14 @@ pub fn run_study(args: &ClimbArgs, study: Study) -> anyhow::Result<()> {
             comparison_report(&scenario, &results, &summaries, &poor, modes.len() > 1),
         )
         .with_context(|| format!("writing {}", out.join("report.md").display()))?;
+    }
+    if replay {
+        let dirs: Vec<PathBuf> = if modes.len() > 1 {
+            modes.iter().map(|m| out.join(m.name())).collect()
+        } else {
+            vec![out.clone()]
+        };
+        crate::cmd::replay::write_for_climb(&scenario, &dirs, &out.join("replay.html"))?;
     }
     if let Some(j) = &args.json {
         let text = serde_json::to_string_pretty(&summaries)? + "\n";
