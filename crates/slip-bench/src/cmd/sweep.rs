@@ -338,7 +338,7 @@ pub fn run_sweep(a: &SweepRunArgs) -> anyhow::Result<SweepOutput> {
     };
     table.write(&dir.join(&csv_name))?;
     write_atomic(&dir.join(&timing_name), &timing_csv(&results)?)?;
-    let sim: f64 = results.iter().map(|r| r.sim_time).sum();
+    let sim = results.iter().fold(0.0, |a, r| a + r.sim_time);
     println!(
         "sweep {id}, {what}: {} episodes ({} failed to run) in {elapsed:.1} s on {jobs} thread{} \
          ({:.1} s simulated, {:.2} episodes/s) -> {}",

@@ -185,7 +185,7 @@ pub fn markdown(t: &Table, m: &Maps, maps_files: &[std::path::PathBuf]) -> Strin
     for (k, c) in m.controllers.iter().enumerate() {
         let _ = writeln!(
             md,
-            "### {c}\n\nRows: true `f_m` of {} (N); columns: its true `mu`. Cells: success rate / mean slip distance of {} (m).\n",
+            "### {c}\n\nRows: true `f_m` of {} (N); columns: its true `mu`. Cells: success rate / mean slip distance of {} (m; an episode that ends early at a contact loss or a fall has less time to slide, so read it beside the rate).\n",
             inp.poor_foot, inp.poor_foot
         );
         let _ = write!(md, "| f_m \\ mu |");
