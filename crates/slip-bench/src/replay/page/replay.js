@@ -608,7 +608,8 @@ addEventListener('keydown', (e) => {
 controls.addEventListener('change', render);
 new ResizeObserver(() => { drawPhases(); update(); }).observe($('view'));
 
-/** Screen position (CSS px, page coordinates) and smallest projected radius of a pad. */
+/** Screen position of a pad (CSS px, page coordinates): its centre, smallest projected radius
+ * and its rim (the projected disk's outline, 32 points). */
 function padScreen(foot, viewIndex = ui.selected) {
   const c = cells().find((x) => x.view === viewIndex);
   const v = views[viewIndex];
@@ -624,12 +625,14 @@ function padScreen(foot, viewIndex = ui.selected) {
   };
   const center = toScreen(new THREE.Vector3(0, 0, 0));
   let r = Infinity;
-  for (let k = 0; k < 16; k++) {
-    const a = (k / 16) * 2 * Math.PI;
+  const rim = [];
+  for (let k = 0; k < 32; k++) {
+    const a = (k / 32) * 2 * Math.PI;
     const e = toScreen(new THREE.Vector3(p.pad.radius * Math.cos(a), p.pad.radius * Math.sin(a), 0));
     r = Math.min(r, Math.hypot(e.x - center.x, e.y - center.y));
+    rim.push([e.x, e.y]);
   }
-  return { x: center.x, y: center.y, r, depth: center.z };
+  return { x: center.x, y: center.y, r, rim, depth: center.z };
 }
 
 function countsOf(k = ui.selected) {
