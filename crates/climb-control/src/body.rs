@@ -89,6 +89,9 @@ pub struct BodyOutput {
     /// Per foot, the adapted reaction weights (`None` with the PD hold, or for a foot out of
     /// the contact set).
     pub weights: Vec<Option<FootWeights>>,
+    /// Per foot, the whole-body QP's reaction wrench `F_r = F_c + F_m` (foot frame,
+    /// `[force N; torque N m]`; `None` with the PD hold, or for a foot out of the contact set).
+    pub reactions: Vec<Option<[f64; 6]>>,
     /// The whole-body controller's outcome (`None` with the PD hold).
     pub status: Option<TickStatus>,
     /// Whether the backend fell back to a safe command this tick
@@ -106,6 +109,7 @@ impl BodyOutput {
             q_des: DVector::zeros(na),
             qdot_des: DVector::zeros(na),
             weights: vec![None; spec.feet.len()],
+            reactions: vec![None; spec.feet.len()],
             status: None,
             fallback: false,
         }
@@ -243,6 +247,15 @@ impl BodyBackend {
                         normal: f.w_f[2],
                     });
                 }
+                let applied = o.report.status.is_applied();
+                for ((r, f), c) in out
+                    .reactions
+                    .iter_mut()
+                    .zip(&o.report.reaction)
+                    .zip(&req.feet)
+                {
+                    *r = (c.stance && applied).then_some(*f);
+                }
                 out.status = Some(o.report.status);
                 out.fallback = !o.report.status.is_applied();
                 Ok(o)
@@ -255,6 +268,7 @@ impl BodyBackend {
                 out.q_des.copy_from(&req.joint_hold);
                 out.qdot_des.fill(0.0);
                 out.weights.iter_mut().for_each(|w| *w = None);
+                out.reactions.iter_mut().for_each(|r| *r = None);
                 out.status = None;
                 out.fallback = false;
                 Ok(o)

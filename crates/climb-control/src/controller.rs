@@ -198,6 +198,9 @@ pub struct FootReport {
     pub accepted: bool,
     /// The body backend's adapted weights for this foot, if it has any.
     pub weights: Option<FootWeights>,
+    /// The whole-body QP's reaction wrench for this foot, `F_r = F_c + F_m` (foot frame,
+    /// `[force N; torque N m]`), when it has one (see [`BodyOutput::reactions`]).
+    pub planned_reaction: Option<[f64; 6]>,
     /// Whether the foot is in the contact set.
     pub stance: bool,
     /// The commanded magnet state.
@@ -473,6 +476,7 @@ impl ClimbController {
         let foot_report = FootReport {
             measurement: PadMeasurement {
                 v_C: Vector3::zeros(),
+                omega_C: Vector3::zeros(),
                 f_C: Vector3::zeros(),
             },
             mode: ContactMode::STANCE,
@@ -487,6 +491,7 @@ impl ClimbController {
             believed: settings.assumed,
             accepted: false,
             weights: None,
+            planned_reaction: None,
             stance: true,
             magnet_on: true,
         };
@@ -751,9 +756,11 @@ impl ClimbController {
             )?);
         }
 
-        // 3. Estimator on every foot.
+        // 3. Estimator on every foot. It runs from the first tick (its filters converge during
+        // the hold), but its estimates count from the first step: in the hold the pads seat
+        // (the scene's start is not an equilibrium), and that motion is no friction slide.
         let mut replan_request = false;
-        let estimates = self.settings.mode.estimates();
+        let estimates = self.settings.mode.estimates() && stage != Stage::Settling;
         let acc = self.settings.estimator.acceptance;
         for k in 0..nf {
             let is_moving = moving == Some(k);
@@ -801,6 +808,11 @@ impl ClimbController {
                 self.mu_only[k].reset();
             }
             if !estimates {
+                if let Some(Decision::Accepted { .. }) = out.decision {
+                    // The acceptance gate wrote its estimate into the estimator's prior: undo.
+                    self.estimator
+                        .set_assumed(self.est_ids[k], self.believed[k])?;
+                }
                 continue;
             }
             if let Some(Decision::Accepted { parameters, replan }) = out.decision {
@@ -998,6 +1010,7 @@ impl ClimbController {
         rep.base_goal = self.step.base_goal;
         for k in 0..nf {
             rep.feet[k].weights = self.body.weights[k];
+            rep.feet[k].planned_reaction = self.body.reactions[k];
         }
         Ok(&self.report)
     }

@@ -117,6 +117,9 @@ impl SensorReadings {
 pub struct PadMeasurement {
     /// Velocity of the pad centre relative to `W`, expressed in `C`, m/s.
     pub v_C: Vector3<f64>,
+    /// Angular velocity of the pad relative to `W`, expressed in `C`, rad/s (its `z`: the
+    /// pad's spin about the surface normal).
+    pub omega_C: Vector3<f64>,
     /// Force on the pad `[f_x, f_y, f_z]` expressed in `C`, N (`f_z` the net reaction).
     pub f_C: Vector3<f64>,
 }
@@ -150,6 +153,7 @@ impl PadSensing {
     }
 
     /// The pad measurement of the foot whose frame is `frame`: `v_C = R_WC^T [J_F v]_lin`,
+    /// `omega_C = R_WC^T [J_F v]_ang`,
     /// `f_C = R_WC^T R_WF f_F`. `data` must hold the placements of the current `q`
     /// (`magneto_model::forward_kinematics` or any kinematics call with that `q`).
     /// Allocation-free.
@@ -181,14 +185,17 @@ impl PadSensing {
             &mut self.jac,
         )?;
         let mut v_W = Vector3::zeros();
+        let mut w_W = Vector3::zeros();
         for (c, vc) in v.iter().enumerate() {
             for r in 0..3 {
                 v_W[r] += self.jac[(r, c)] * vc;
+                w_W[r] += self.jac[(r + 3, c)] * vc;
             }
         }
         let R_WF = data.oMf[frame].rotation;
         Ok(PadMeasurement {
             v_C: R_WC.tr_mul(&v_W),
+            omega_C: R_WC.tr_mul(&w_W),
             f_C: R_WC.tr_mul(&(R_WF * wrench_F.linear)),
         })
     }

@@ -227,7 +227,15 @@ proptest! {
         let mut xc = DVector::zeros(p.n());
         let oc = cl.solve(&p, &mut xc).unwrap();
         prop_assert_eq!(oc.status, QpStatus::Solved);
-        prop_assert!((&xd - &xc).amax() < 1e-6, "max diff {}", (&xd - &xc).amax());
+        // The dense answer is already certified by KKT above. clarabel's interior-point answer
+        // sits `sqrt(eps / lambda_min(H))` off a degenerate vertex: with eps = 1e-11 and
+        // lambda_min(H) >= 0.1 that is up to 1e-5 (seen: 1.006e-6 at seed
+        // 18340151316653374867), while its objective is off by about eps.
+        prop_assert!((&xd - &xc).amax() < 1e-5, "max diff {}", (&xd - &xc).amax());
+        prop_assert!(
+            (od.objective - oc.objective).abs() < 1e-8 * (1.0 + od.objective.abs()),
+            "objective dense {} vs clarabel {}", od.objective, oc.objective
+        );
     }
 
     /// Feasible sets with empty interior (rows and bounds through the feasible point): the

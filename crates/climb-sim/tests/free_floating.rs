@@ -475,9 +475,19 @@ fn semi_implicit_euler_converges_at_first_order_to_rk4() {
         );
         // RK4 is exact to far below the Euler error it measures.
         assert!(eq4.max(ev4) < 1e-3 * err[1].0.min(err[1].1));
-        for (what, ratio) in [("q", rq), ("v", rv), ("E", de), ("h", dh)] {
+        // The state error is the convergence measure: first order to within 5 %. The drifts
+        // are the maxima over the run of an oscillating error (semi-implicit Euler's energy
+        // error is bounded and oscillates), so halving the step moves where that maximum
+        // falls: their ratio is first order only to within 30 % (seen: E 2.35 at seed 1
+        // after the foot links got their physical inertia).
+        for (what, ratio, band) in [
+            ("q", rq, 1.9..2.1),
+            ("v", rv, 1.9..2.1),
+            ("E", de, 1.5..2.6),
+            ("h", dh, 1.5..2.6),
+        ] {
             assert!(
-                (1.7..2.3).contains(&ratio),
+                band.contains(&ratio),
                 "seed {}: {what} ratio {ratio}",
                 c.seed
             );

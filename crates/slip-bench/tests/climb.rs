@@ -239,7 +239,7 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
     let dir = tempfile::tempdir().unwrap();
     let noisy = scenario_with(dir.path(), "noisy.toml", |t| {
         format!("{t}\n[sim]\nnoise = {{ joint_velocity = 0.002, force = 0.05 }}\n")
-            .replace("initial_hold = 0.3", "initial_hold = 0.05")
+            .replace("initial_hold = 0.5", "initial_hold = 0.05")
     });
     let (a, b, c) = (
         dir.path().join("a"),
@@ -322,7 +322,7 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
 fn estimate_and_weights_write_their_figures() {
     let dir = tempfile::tempdir().unwrap();
     let short = scenario_with(dir.path(), "short.toml", |t| {
-        t.replace("initial_hold = 0.3", "initial_hold = 0.05")
+        t.replace("initial_hold = 0.5", "initial_hold = 0.05")
     });
     for (cmd, fig) in [("estimate", "figure6.svg"), ("weights", "figure7.svg")] {
         let out = dir.path().join(cmd);

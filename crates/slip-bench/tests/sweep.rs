@@ -527,7 +527,7 @@ fn invocations() -> Vec<(PathBuf, bool, Vec<String>)> {
                     t.split('=')
                         .next()
                         .unwrap_or(t)
-                        .trim_end_matches([')', ';'])
+                        .trim_end_matches([')', ';', '.', ':'])
                         .to_string()
                 })
                 .collect();

@@ -26,6 +26,17 @@ fn opt(x: Option<f64>) -> String {
     x.map_or_else(String::new, num)
 }
 
+/// `wbc_status` of `timeseries.csv`: `solved`, `not-held` (the QP's solution lets a stance pad
+/// accelerate; torques applied), `fallback`, empty with the PD hold.
+fn status_name(s: Option<wbc_qp::TickStatus>) -> &'static str {
+    match s {
+        None => "",
+        Some(wbc_qp::TickStatus::Solved) => "solved",
+        Some(wbc_qp::TickStatus::ContactsNotHeld { .. }) => "not-held",
+        Some(wbc_qp::TickStatus::Fallback(_)) => "fallback",
+    }
+}
+
 fn writer(path: &Path) -> anyhow::Result<csv::Writer<std::fs::File>> {
     csv::Writer::from_path(path).with_context(|| format!("writing {}", path.display()))
 }
@@ -60,6 +71,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         "base_goal_y_m",
         "base_goal_z_m",
         "replanned",
+        "wbc_status",
     ])?;
     for t in &r.ticks {
         let mut row = vec![
@@ -72,6 +84,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
             row.extend(v.iter().map(|&x| num(x)));
         }
         row.push(u8::from(t.replanned).to_string());
+        row.push(status_name(t.body_status).into());
         w.write_record(&row)?;
     }
     w.flush()?;
@@ -84,15 +97,20 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         "stance",
         "magnet_on",
         "in_contact",
+        "active_points",
         "gap_m",
         "slip_speed_true_mps",
         "speed_filtered_mps",
+        "spin_radps",
         "alpha_s",
         "slipping",
         "f_x_N",
         "f_y_N",
         "f_z_N",
         "f_t_N",
+        "tau_x_Nm",
+        "tau_y_Nm",
+        "tau_z_Nm",
         "friction_limit_true_N",
         "friction_limit_believed_N",
         "mu_true",
@@ -106,6 +124,12 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         "mu_steady",
         "w_tangential",
         "w_normal",
+        "qp_f_x_N",
+        "qp_f_y_N",
+        "qp_f_z_N",
+        "qp_tau_x_Nm",
+        "qp_tau_y_Nm",
+        "qp_tau_z_Nm",
     ])?;
     for t in &r.ticks {
         for (k, f) in t.feet.iter().enumerate() {
@@ -119,15 +143,20 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
                 u8::from(f.stance).to_string(),
                 u8::from(f.magnet_on).to_string(),
                 u8::from(f.in_contact).to_string(),
+                f.active_points.to_string(),
                 num(f.gap),
                 num(f.slip_speed),
                 num(f.speed_estimate),
+                num(f.spin),
                 num(f.alpha_s),
                 u8::from(f.slipping).to_string(),
                 num(fx),
                 num(fy),
                 num(fz),
                 num(ft),
+                num(f.tau_F[0]),
+                num(f.tau_F[1]),
+                num(f.tau_F[2]),
                 num(tc.mu * (fz + tc.f_m)),
                 num(f.believed.mu * (fz + f.believed.f_m)),
                 num(tc.mu),
@@ -141,6 +170,12 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
                 opt(f.mu_only),
                 opt(f.weights.map(|w| w.0)),
                 opt(f.weights.map(|w| w.1)),
+                opt(f.planned_reaction.map(|r| r[0])),
+                opt(f.planned_reaction.map(|r| r[1])),
+                opt(f.planned_reaction.map(|r| r[2])),
+                opt(f.planned_reaction.map(|r| r[3])),
+                opt(f.planned_reaction.map(|r| r[4])),
+                opt(f.planned_reaction.map(|r| r[5])),
             ])?;
         }
     }

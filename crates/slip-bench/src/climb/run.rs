@@ -7,14 +7,17 @@
 use std::time::Instant;
 
 use anyhow::{Context, anyhow};
-use climb_control::{ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase};
+use climb_control::{
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase,
+};
 use climb_sim::panel::nearest_panel;
 use climb_sim::{SimSettings, Simulator};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
+use wbc_qp::{TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
-use super::scenario::{ContactSpec, Scenario};
+use super::scenario::{BodyChoice, ContactSpec, Scenario};
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
@@ -43,6 +46,10 @@ pub struct FootSample {
     pub magnet_on: bool,
     /// The simulator's contact flag.
     pub in_contact: bool,
+    /// Rim points of the pad carrying load (the simulator's ground truth).
+    pub active_points: usize,
+    /// The whole-body QP's reaction wrench `F_r` (foot frame, `[N; N m]`), if any.
+    pub planned_reaction: Option<[f64; 6]>,
     /// Gap of the pad centre to its panel, m (`inf` off every panel).
     pub gap: f64,
     /// True tangential pad speed (ground truth), m/s.
@@ -55,6 +62,10 @@ pub struct FootSample {
     pub slipping: bool,
     /// Measured force in `C`, N.
     pub f_C: [f64; 3],
+    /// Measured F/T torque at the pad centre, foot frame, N m.
+    pub tau_F: [f64; 3],
+    /// The pad's measured spin about its normal (`omega_C.z`), rad/s.
+    pub spin: f64,
     /// Kalman-like estimate.
     pub kalman: ContactParameters,
     /// Whether the Kalman estimate was ever updated.
@@ -96,6 +107,8 @@ pub struct TickSample {
     pub feet: Vec<FootSample>,
     /// A re-plan happened this tick.
     pub replanned: bool,
+    /// The whole-body controller's outcome (`None` with the PD hold).
+    pub body_status: Option<TickStatus>,
 }
 
 /// A run's event.
@@ -147,6 +160,14 @@ pub struct RunResult {
     pub fell: bool,
     /// Per-foot statistics.
     pub stats: Vec<FootStats>,
+    /// Ticks whose whole-body QP solution let a stance pad accelerate by more than
+    /// `WbcSettings::max_contact_acceleration` (`TickStatus::ContactsNotHeld`; the torques were
+    /// applied, best effort).
+    pub contacts_not_held_ticks: usize,
+    /// Ticks on the whole-body controller's safe fallback command (`TickStatus::Fallback`).
+    pub fallback_ticks: usize,
+    /// Swings ended by early touchdown.
+    pub early_touchdowns: usize,
     /// Simulated time, s.
     pub sim_time: f64,
     /// Wall time, s.
@@ -170,6 +191,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
     let sim_settings = SimSettings {
         seed: cfg.seed,
         noise: f.sim.noise.to_sensor_noise(),
+        passive_stiffness: f.robot.passive_stiffness,
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(
@@ -194,6 +216,13 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         assumed: assumed(cfg.assumed_override.unwrap_or(f.contact.assumed)),
         steady_slide: f.controller.steady_slide,
         initial_hold: f.controller.initial_hold,
+        body: match f.controller.body {
+            BodyChoice::Wbc => BodySettings::Wbc(WbcSettings {
+                passive_stiffness: f.robot.passive_stiffness,
+                ..WbcSettings::default()
+            }),
+            BodyChoice::JointPdHold => BodySettings::JointPdHold,
+        },
         ..ClimbSettings::default()
     };
     if cfg.assumed_override.is_none() {
@@ -203,10 +232,12 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
     }
     let controller = ClimbController::new(model.clone(), spec.clone(), settings)
         .map_err(|e| anyhow!("{}: controller settings: {e}", scenario.path.display()))?;
+    // An upper bound: early touchdown shortens the steps; the run ends `tail` after them.
     let scripted = controller.scripted_duration();
     let total = scripted + f.sim.tail;
     let dt = sim.settings().dt;
     let n_ticks = (total / dt).round() as u64;
+    let tail_ticks = (f.sim.tail / dt).round() as u64;
     let mut adapter = ClimbAdapter::new(controller);
 
     let feet: Vec<String> = spec.feet.iter().map(|x| x.name.clone()).collect();
@@ -229,12 +260,16 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         contact_loss: Vec::new(),
         fell: false,
         stats: vec![FootStats::default(); nf],
+        contacts_not_held_ticks: 0,
+        fallback_ticks: 0,
+        early_touchdowns: 0,
         sim_time: 0.0,
         wall_time: 0.0,
     };
     let t_start = sim.time();
     let wall = Instant::now();
-    let mut last_step: Option<(usize, StepPhase)> = None;
+    let mut done_ticks = 0;
+    let mut early = false;
     bar.set_length(n_ticks);
     for _ in 0..n_ticks {
         if let Err(e) = sim.step_with(&mut adapter) {
@@ -255,29 +290,35 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         let rep = adapter.controller.report();
         let sensors = sim.sensors();
         let t = (sensors.step as f64) * dt;
-        // The previous step finished?
-        let now = rep.step.zip(rep.phase);
-        if let Some((i, StepPhase::PostSwing)) = last_step {
-            let finished = now.is_none_or(|(j, _)| j != i);
-            if finished {
-                let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
-                let k = spec.foot(&m).unwrap_or(0);
-                if sensors.feet[k].in_contact {
-                    result.steps_completed += 1;
-                    result.events.push(Event {
-                        t,
-                        kind: "step-completed",
-                        foot: Some(m),
-                        detail: format!("step {i}"),
-                    });
-                }
+        // A step finished this tick: completed if the moving pad touches its panel.
+        if let Some(i) = rep.completed_step {
+            let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
+            let k = spec.foot(&m).unwrap_or(0);
+            if sensors.feet[k].in_contact {
+                result.steps_completed += 1;
+                result.events.push(Event {
+                    t,
+                    kind: "step-completed",
+                    foot: Some(m),
+                    detail: format!("step {i}"),
+                });
             }
         }
-        last_step = now.or(if rep.stage == Stage::Done {
-            None
-        } else {
-            last_step
-        });
+        if rep.touched_down_early && !early {
+            result.early_touchdowns += 1;
+            result.events.push(Event {
+                t,
+                kind: "early-touchdown",
+                foot: rep.moving_foot.map(|k| feet[k].clone()),
+                detail: format!("step {}", rep.step.unwrap_or(0)),
+            });
+        }
+        early = rep.touched_down_early;
+        match rep.body_status {
+            Some(TickStatus::ContactsNotHeld { .. }) => result.contacts_not_held_ticks += 1,
+            Some(TickStatus::Fallback(_)) => result.fallback_ticks += 1,
+            _ => {}
+        }
         if let Some(r) = rep.replan {
             result.events.push(Event {
                 t,
@@ -299,13 +340,15 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             q: sim.q().iter().copied().collect(),
             feet: Vec::with_capacity(nf),
             replanned: rep.replan.is_some(),
+            body_status: rep.body_status,
         };
         let mut lost = None;
         for k in 0..nf {
             let fr = &rep.feet[k];
             let s = &sensors.feet[k];
             let speed = s.slip_velocity_C.norm();
-            let touching = fr.stance && s.in_contact;
+            // From the first step on, as the events: in the hold the pads seat.
+            let touching = fr.stance && s.in_contact && rep.stage != Stage::Settling;
             if touching {
                 let st = &mut result.stats[k];
                 st.max_slip_speed = st.max_slip_speed.max(speed);
@@ -338,12 +381,16 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 stance: fr.stance,
                 magnet_on: fr.magnet_on,
                 in_contact: s.in_contact,
+                active_points: s.active_points,
+                planned_reaction: fr.planned_reaction,
                 gap: s.gap,
                 slip_speed: speed,
                 speed_estimate: fr.speed,
                 alpha_s: fr.alpha_s,
                 slipping: fr.slipping,
                 f_C: fr.measurement.f_C.into(),
+                tau_F: s.wrench_F.angular.into(),
+                spin: fr.measurement.omega_C.z,
                 kalman: fr.kalman,
                 ever_estimated: fr.ever_estimated,
                 least_squares: fr.least_squares,
@@ -397,6 +444,12 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         }
         if lost.is_some() || result.fell {
             break;
+        }
+        if rep.stage == Stage::Done {
+            done_ticks += 1;
+            if done_ticks > tail_ticks {
+                break;
+            }
         }
     }
     result.sim_time = sim.time() - t_start;

@@ -34,10 +34,20 @@ pub struct RobotSection {
     /// Robot spec builder: `"magneto"` (feet `*_foot_link`, actuated coxa/femur/tibia).
     #[serde(default = "default_spec")]
     pub spec: String,
+    /// Spring of every passive joint towards 0 (Magneto's gimbals), N m/rad, `>= 0`: in the
+    /// simulator (`SimSettings::passive_stiffness`) and modelled by the whole-body controller
+    /// (`WbcSettings::passive_stiffness`). Default 5 (the authors' simulator, PAPER-NOTES 5):
+    /// without it the swing pad dangles on its gimbal and lands tilted.
+    #[serde(default = "default_passive_stiffness")]
+    pub passive_stiffness: f64,
 }
 
 fn default_spec() -> String {
     "magneto".into()
+}
+
+fn default_passive_stiffness() -> f64 {
+    5.0
 }
 
 /// `[structure]`.
@@ -66,6 +76,17 @@ pub struct ContactSection {
     pub assumed_feet: BTreeMap<String, ContactSpec>,
 }
 
+/// The body backend of a run (`[controller] body`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BodyChoice {
+    /// The whole-body controller of `wbc-qp` (default).
+    #[default]
+    Wbc,
+    /// The joint PD hold (no whole-body control; a reference).
+    JointPdHold,
+}
+
 /// `[controller]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -76,9 +97,12 @@ pub struct ControllerSection {
     /// Steady-slide rule (`mu-only` or `excite`). Default `mu-only`.
     #[serde(default)]
     pub steady_slide: SteadySlide,
-    /// Hold before the first step, s. Default 0.3.
+    /// Hold before the first step, s. Default 0.5.
     #[serde(default = "default_hold")]
     pub initial_hold: f64,
+    /// Body backend: `wbc` (default) or `joint-pd-hold`.
+    #[serde(default)]
+    pub body: BodyChoice,
 }
 
 fn default_mode() -> ControllerMode {
@@ -86,7 +110,7 @@ fn default_mode() -> ControllerMode {
 }
 
 fn default_hold() -> f64 {
-    0.3
+    0.5
 }
 
 impl Default for ControllerSection {
@@ -95,6 +119,7 @@ impl Default for ControllerSection {
             mode: default_mode(),
             steady_slide: SteadySlide::default(),
             initial_hold: default_hold(),
+            body: BodyChoice::default(),
         }
     }
 }
@@ -330,6 +355,13 @@ impl Scenario {
         file.motion
             .validate(&spec)
             .map_err(|e| anyhow!("{}: motion: {e}", path.display()))?;
+        let k = file.robot.passive_stiffness;
+        if !(k.is_finite() && k >= 0.0) {
+            bail!(
+                "{}: robot.passive_stiffness = {k}: must be a finite stiffness >= 0 N m/rad",
+                path.display()
+            );
+        }
         let h = file.controller.initial_hold;
         if !(h.is_finite() && h >= 0.0) {
             bail!(

@@ -293,9 +293,14 @@ pub fn run_sweep(a: &SweepRunArgs) -> anyhow::Result<SweepOutput> {
     let (scenario, inputs) = inputs(a)?;
     let id = inputs.id()?;
     let episodes = inputs.episodes()?;
+    let members = a.shard.map(|s| s.episodes(episodes.len()));
     let mine: Vec<_> = episodes
         .into_iter()
-        .filter(|e| a.shard.is_none_or(|s| s.contains(e.index)))
+        .filter(|e| {
+            members
+                .as_ref()
+                .is_none_or(|m| m.binary_search(&e.index).is_ok())
+        })
         .collect();
     let dir = a.out.clone().unwrap_or_else(|| {
         PathBuf::from("results").join(format!(

@@ -171,7 +171,7 @@ pub struct ReplayDoc {
     pub format: &'static str,
     /// Page title.
     pub title: String,
-    /// Scenario file the geometry came from.
+    /// File name of the scenario the geometry came from.
     pub scenario: String,
     /// The structure.
     pub scene: SceneDoc,

@@ -4,7 +4,7 @@
 //! - [`run_dir`] reads the run directories of `slip-bench climb` (`replay.csv`, `events.csv`,
 //!   `summary.json`);
 //! - [`geometry`] turns the robot model, its URDF and the scenario's scene into static shapes;
-//! - [`document`] builds the embedded JSON (decimated to the display rate);
+//! - [`document()`] builds the embedded JSON (decimated to the display rate);
 //! - [`html`] assembles the page: the JSON blob, the vendored three.js 0.185.0 modules (MIT,
 //!   `crates/slip-bench/vendor/three/`) and the page's own script and style.
 //!
@@ -26,7 +26,7 @@ use document::{ReplayDoc, RobotDoc, SceneDoc};
 use geometry::RobotGeometry;
 use run_dir::RunRecord;
 
-/// What [`write`] wrote.
+/// What [`write()`] wrote.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Written {
     /// The HTML file.
@@ -86,7 +86,10 @@ pub fn document(scenario: &Scenario, runs: &[PathBuf], fps: f64) -> anyhow::Resu
                 .collect::<Vec<_>>()
                 .join(", ")
         ),
-        scenario: scenario.path.display().to_string(),
+        scenario: scenario.path.file_name().map_or_else(
+            || scenario.path.display().to_string(),
+            |f| f.to_string_lossy().into_owned(),
+        ),
         scene: SceneDoc {
             name: scenario.scene.name.clone(),
             panels: geometry::panels(&scenario.scene),
@@ -105,7 +108,7 @@ pub fn document(scenario: &Scenario, runs: &[PathBuf], fps: f64) -> anyhow::Resu
 /// Writes the replay of `runs` to `out` and returns what was written.
 ///
 /// # Errors
-/// As [`document`], or the file cannot be written.
+/// As [`document()`], or the file cannot be written.
 pub fn write(
     scenario: &Scenario,
     runs: &[PathBuf],

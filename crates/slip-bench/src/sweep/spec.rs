@@ -13,9 +13,10 @@
 //! instance therefore climb the same structure with the same noise, and nothing depends on the
 //! order in which episodes run or on how they are split.
 //!
-//! **Shards.** Shard `I/N` (1-based) holds the episodes with `e mod N = I - 1`: disjoint,
-//! covering, and balanced across the grid (neighbouring cells, which take similar times, go to
-//! different shards).
+//! **Shards.** Shard `I/N` (1-based) holds the episodes dealt to it by [`deal`]: a fixed
+//! shuffle of the episode indices dealt round-robin, so the shards are disjoint, covering,
+//! within one episode of the same size, and each gets a mix of controllers and cells (their
+//! episodes take very different times).
 //!
 //! **Sweep id.** The FNV-1a 64 hash of the inputs' JSON, which holds the scenario's fingerprint
 //! (the hash of the scenario file, its URDF and its scene, byte for byte). Shards carry it in
@@ -348,16 +349,16 @@ impl Shard {
         Ok(Self { index, count })
     }
 
-    /// Whether episode `e` belongs to this shard.
+    /// The episodes of this shard out of a sweep of `n` (sorted): the episodes whose place in
+    /// the fixed shuffle of `0..n` ([`deal`]) is `I - 1` modulo `N`.
     #[must_use]
-    pub fn contains(self, e: usize) -> bool {
-        e % self.count == self.index - 1
-    }
-
-    /// Number of the sweep's `n` episodes in this shard.
-    #[must_use]
-    pub fn len_of(self, n: usize) -> usize {
-        (0..n).filter(|&e| self.contains(e)).count()
+    pub fn episodes(self, n: usize) -> Vec<usize> {
+        deal(n, self.count)
+            .into_iter()
+            .enumerate()
+            .filter(|&(_, s)| s == self.index - 1)
+            .map(|(e, _)| e)
+            .collect()
     }
 
     /// The shard's file name, `shard-I-of-N.csv`.
@@ -371,6 +372,27 @@ impl fmt::Display for Shard {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}/{}", self.index, self.count)
     }
+}
+
+/// The 0-based shard of each of `n` episodes split into `count` shards: episode `e` goes to
+/// shard `pos(e) mod count`, where `pos` is a fixed pseudo-random permutation of `0..n`
+/// (Fisher-Yates with ChaCha8 seeded with 0). Disjoint and covering, the shard sizes differ by
+/// at most one, and unlike `e mod count` it does not alias with the grid's dimensions or the
+/// controller cycle (with 5 controllers, `e mod 10` would give each shard a single
+/// controller, and the controllers' episodes take very different times).
+#[must_use]
+pub fn deal(n: usize, count: usize) -> Vec<usize> {
+    let mut perm: Vec<usize> = (0..n).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        perm.swap(i, j);
+    }
+    let mut out = vec![0; n];
+    for (pos, &e) in perm.iter().enumerate() {
+        out[e] = pos % count.max(1);
+    }
+    out
 }
 
 #[cfg(test)]
@@ -426,14 +448,36 @@ mod tests {
     }
 
     #[test]
-    fn shards_partition_the_episodes() {
-        for n in 1..6 {
-            let shards: Vec<Shard> = (1..=n).map(|i| Shard { index: i, count: n }).collect();
-            for e in 0..50 {
-                assert_eq!(shards.iter().filter(|s| s.contains(e)).count(), 1);
+    fn shards_partition_the_episodes_evenly_and_mix_the_controllers() {
+        for n in [0, 1, 7, 47, 500] {
+            for count in 1..12 {
+                let mut seen = vec![0; n];
+                let mut sizes = Vec::new();
+                for index in 1..=count {
+                    let mine = Shard { index, count }.episodes(n);
+                    assert!(mine.windows(2).all(|w| w[0] < w[1]), "sorted");
+                    for &e in &mine {
+                        seen[e] += 1;
+                    }
+                    sizes.push(mine.len());
+                }
+                assert!(seen.iter().all(|&k| k == 1), "disjoint and covering");
+                let (lo, hi) = (sizes.iter().min(), sizes.iter().max());
+                assert!(hi.zip(lo).is_none_or(|(h, l)| h - l <= 1), "{sizes:?}");
             }
-            assert_eq!(shards.iter().map(|s| s.len_of(47)).sum::<usize>(), 47);
         }
+        // The default sweep (500 episodes, 5 controllers) in 10 shards: every shard holds
+        // every controller.
+        for index in 1..=10 {
+            let mine = Shard { index, count: 10 }.episodes(500);
+            for c in 0..5 {
+                assert!(
+                    mine.iter().filter(|&&e| e % 5 == c).count() >= 3,
+                    "shard {index}"
+                );
+            }
+        }
+        assert_eq!(deal(30, 4), deal(30, 4), "deterministic");
         assert_eq!(Shard::parse("2/8"), Ok(Shard { index: 2, count: 8 }));
         for bad in ["3/2", "0/2", "1/0", "x/2", "2", "-1/2"] {
             assert!(Shard::parse(bad).is_err(), "{bad}");

@@ -182,10 +182,11 @@ impl Table {
         }
         let n = inputs.n_episodes();
         let this = shard.unwrap_or(Shard::ALL);
+        let members = this.episodes(n);
         let mut last = None;
         for r in &rows {
             let e = episode_of(r)?;
-            if e >= n || !this.contains(e) {
+            if members.binary_search(&e).is_err() {
                 bail!("it holds episode {e}, which is not in shard {this} of {n} episodes");
             }
             if last.is_some_and(|l| e <= l) {
@@ -193,7 +194,7 @@ impl Table {
             }
             last = Some(e);
         }
-        let want = this.len_of(n);
+        let want = members.len();
         if rows.len() != want {
             bail!(
                 "it holds {} of the {want} episodes of shard {this} (truncated or still being written?)",
