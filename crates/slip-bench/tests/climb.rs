@@ -179,6 +179,26 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             }),
             vec!["negative_duration.toml", "durations[1]"],
         ),
+        (
+            "rim_points.toml",
+            Box::new(|t| format!("{t}\n[sim]\nrim_points = 2\n")),
+            vec!["rim_points.toml", "sim.rim_points", "at least 3"],
+        ),
+        (
+            "pad_radius.toml",
+            Box::new(|t| format!("{t}\n[sim]\npad_radius = -0.01\n")),
+            vec!["pad_radius.toml", "sim.pad_radius", "-0.01"],
+        ),
+        (
+            "cop.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\ncop_half_size = [0.02, nan]")),
+            vec!["cop.toml", "controller.cop_half_size[1]", "NaN"],
+        ),
+        (
+            "stiffness.toml",
+            Box::new(|t| t.replace("passive_stiffness = 5.0", "passive_stiffness = -1.0")),
+            vec!["stiffness.toml", "robot.passive_stiffness", "-1"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);

@@ -192,6 +192,8 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         seed: cfg.seed,
         noise: f.sim.noise.to_sensor_noise(),
         passive_stiffness: f.robot.passive_stiffness,
+        rim_points: f.sim.rim_points,
+        pad_radius: f.sim.pad_radius,
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(
@@ -219,6 +221,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         body: match f.controller.body {
             BodyChoice::Wbc => BodySettings::Wbc(WbcSettings {
                 passive_stiffness: f.robot.passive_stiffness,
+                pad_half_size: f.controller.cop_half_size,
                 ..WbcSettings::default()
             }),
             BodyChoice::JointPdHold => BodySettings::JointPdHold,

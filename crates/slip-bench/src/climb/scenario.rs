@@ -103,6 +103,15 @@ pub struct ControllerSection {
     /// Body backend: `wbc` (default) or `joint-pd-hold`.
     #[serde(default)]
     pub body: BodyChoice,
+    /// Half-sizes `[x, y]` of the rectangle the whole-body controller's contact wrench cone
+    /// keeps the centre of pressure in (`WbcSettings::pad_half_size`), m. Default the
+    /// authors' `[0.02, 0.02]`.
+    #[serde(default = "default_cop")]
+    pub cop_half_size: [f64; 2],
+}
+
+fn default_cop() -> [f64; 2] {
+    [0.02, 0.02]
 }
 
 fn default_mode() -> ControllerMode {
@@ -120,6 +129,7 @@ impl Default for ControllerSection {
             steady_slide: SteadySlide::default(),
             initial_hold: default_hold(),
             body: BodyChoice::default(),
+            cop_half_size: default_cop(),
         }
     }
 }
@@ -144,6 +154,21 @@ pub struct SimSection {
     /// Extra simulated time after the last step, s. Default 0.2.
     #[serde(default = "default_tail")]
     pub tail: f64,
+    /// Rim points per pad in the simulator's contact model (`SimSettings::rim_points`),
+    /// `>= 3`. Default 3.
+    #[serde(default = "default_rim_points")]
+    pub rim_points: usize,
+    /// Pad radius of the simulator's contact model, m (`SimSettings::pad_radius`). Default
+    /// 0.025.
+    #[serde(default = "default_pad_radius")]
+    pub pad_radius: f64,
+}
+
+fn default_rim_points() -> usize {
+    3
+}
+fn default_pad_radius() -> f64 {
+    0.025
 }
 
 fn default_loss() -> f64 {
@@ -164,6 +189,8 @@ impl Default for SimSection {
             contact_loss_distance: default_loss(),
             fall_distance: default_fall(),
             tail: default_tail(),
+            rim_points: default_rim_points(),
+            pad_radius: default_pad_radius(),
         }
     }
 }
@@ -361,6 +388,28 @@ impl Scenario {
                 "{}: robot.passive_stiffness = {k}: must be a finite stiffness >= 0 N m/rad",
                 path.display()
             );
+        }
+        if file.sim.rim_points < 3 {
+            bail!(
+                "{}: sim.rim_points = {}: a pad needs at least 3 rim points to stand",
+                path.display(),
+                file.sim.rim_points
+            );
+        }
+        let r = file.sim.pad_radius;
+        if !(r.is_finite() && r > 0.0) {
+            bail!(
+                "{}: sim.pad_radius = {r}: must be a finite radius > 0 m",
+                path.display()
+            );
+        }
+        for (i, v) in file.controller.cop_half_size.iter().enumerate() {
+            if !(v.is_finite() && *v > 0.0) {
+                bail!(
+                    "{}: controller.cop_half_size[{i}] = {v}: must be a finite half-size > 0 m",
+                    path.display()
+                );
+            }
         }
         let h = file.controller.initial_hold;
         if !(h.is_finite() && h >= 0.0) {
