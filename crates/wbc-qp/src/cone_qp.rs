@@ -32,6 +32,7 @@ pub(crate) fn solve_cone(
     dynamic.assemble(m, qdd_ref, pads, half, torque_limit);
     let nc = pads.len();
     let sp = &mut dynamic.spaces[nc];
+    sp.used_reduced = false;
     let p = &sp.problem;
     let (ny, n_eq, n_in) = (sp.ny, p.n_eq(), p.n_in());
     let nf0 = ny - 6 * nc;

@@ -14,26 +14,46 @@
 //! passive / actuated velocity coordinates. The passive rows have zero torque: they are
 //! constraints, not outputs.
 //!
-//! # Reduction
+//! # First reduction: the contact accelerations
 //! `xdd_c` is substituted (its definition is an equality): its cost becomes a quadratic in
 //! `dqdd`. What is left has `y = [dqdd; F_r]`, `n_v + 6 n_c` variables, the `n_p` passive rows
 //! as equalities and `18 n_c + 2 n_a` inequality rows (17 cone rows and the ramped normal-force
 //! limit per pad, and the torque limits). For Magneto that is 54 variables, 18 equalities and
 //! 96 inequalities in full support, and 48 / 18 / 78 in swing, against the authors' 78
 //! variables with 42 equalities (66 / 36 in swing). The Hessian is
-//! `blockdiag(W_q + J_c^T W_x J_c, W_f)`, so the QP is strictly convex.
+//! `blockdiag(W_q + J_c^T W_x J_c, W_f)`, so the QP is strictly convex. This is the
+//! *unreduced* form ([`DynamicLevel::assemble`]); the exact-cone variant and the fallback of
+//! the second reduction use it.
 //!
-//! The passive rows stay equalities on purpose. Solving them for the passive accelerations
-//! (`dqdd_P = M_PP^-1 (...)`, 36 variables and no equality) divides by the gimbals' inertia
-//! (about 1e-4 kg m^2): the Hessian's entries reached 1e11 against the force weights' 0.1, the
-//! dense solver and clarabel agreed on the objective to seven digits and disagreed on the
-//! solution by 1 (in N and rad/s^2), and a tick demanded 2.7 m/s^2 of contact acceleration
-//! where its neighbours demanded 0.09. The Goldfarb-Idnani solver adds equalities by
-//! orthogonal updates, which stay accurate however small the inertia rows are.
+//! # Second reduction: the passive rows, without dividing by the gimbal inertia
+//! Solving the passive rows for the passive accelerations (`dqdd_P = M_PP^-1 (...)`) divides by
+//! the gimbals' inertia (about 1e-4 kg m^2): we built that first, the Hessian's entries reached
+//! 1e11 against the force weights' 0.1 and the solution lost six digits. The rows are instead
+//! solved for variables whose coefficients are of order one:
+//! - the 3 gimbal rows of a stance leg, `M_G (qdd_ref + dqdd) + b_G = J_G^T F_r`, for that
+//!   pad's 3 moment components: their coefficient is `W^T`, `W` the gimbal axes in the foot
+//!   frame (3 x 3, orthonormal-ish away from gimbal lock; a pad whose axes' Hadamard ratio
+//!   `|det W| / prod |w_i|` is below [`GIMBAL_CONDITION_MIN`] keeps the unreduced form);
+//! - the 6 floating-base rows for the base acceleration, through the composite (locked)
+//!   inertia `M_bb` (about 8 kg; the gimbal rows couple in only through the foot links'
+//!   tiny inertia).
+//!
+//! The swing legs' gimbal rows stay equalities. With `e` the eliminated variables (`6 + 3 n_c`)
+//! and `z` the kept ones, the solved rows read `E_e e + E_z z + c = 0`, so `e = T_e z + t_e`
+//! (one pivoted LU of the `(6 + 3 n_c)`-square `E_e`) and `y = T z + t` with `T` the identity
+//! on the kept variables. The reduced Hessian is `T^T H T = diag(h_kept) + D^T D` with
+//! `D = [diag(h_e)^1/2 T_e; W_x^1/2 J_c T]` (`6 + 9 n_c` rows), never a dense `H T` product;
+//! the inequality rows become `A T` through the few eliminated columns they touch (3 moment
+//! columns per cone row; the base and moment columns of the torque rows). Magneto: **36
+//! variables, 0 equalities, 96 inequalities in full support; 33 / 3 / 78 in swing.** After the
+//! solve `y` is recovered in full, so the outputs (torques, reactions, residuals) are those of
+//! the unreduced QP to rounding (`tests/reduction.rs` checks it against clarabel on the
+//! unreduced form).
 //!
 //! The problem's dimensions depend on the number of stance pads, so one preallocated workspace
 //! and solver exists per contact count (`0..=n_feet`); the warm start of the dense solver lives
-//! within a phase and restarts at contact switches, where the active set changes anyway.
+//! within a phase and restarts at contact switches, where the active set changes anyway. The
+//! inequality rows keep their order in both forms, so the warm start's row ids mean the same.
 
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
@@ -47,6 +67,16 @@ use crate::contact::FootWeights;
 /// Rows per stance pad: the 17 wrench-cone rows and the maximum normal force.
 pub const ROWS_PER_PAD: usize = CWC_ROWS + 1;
 
+/// Smallest Hadamard ratio `|det W| / (|w_1| |w_2| |w_3|)` of a stance pad's gimbal axes `W`
+/// (foot frame) for which the gimbal rows are solved for the pad's moments (1 for orthogonal
+/// axes, 0 at gimbal lock). Below it the tick solves the unreduced QP, which keeps those rows
+/// as equalities. At 0.05 the moments' map is amplified by at most about 20.
+pub const GIMBAL_CONDITION_MIN: f64 = 0.05;
+
+/// Pivots of the eliminated block `E_e` below this fraction of its largest entry count as
+/// singular (the tick then solves the unreduced QP).
+const PIVOT_MIN: f64 = 1e-10;
+
 /// One stance pad's data for the QP.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct PadData {
@@ -54,6 +84,85 @@ pub(crate) struct PadData {
     pub pull: f64,
     pub max_normal: f64,
     pub weights: FootWeights,
+}
+
+/// The second reduction's workspace for one contact count (module doc).
+#[derive(Debug, Clone)]
+pub(crate) struct Reduced {
+    /// Kept variables `n_z` and eliminated ones `n_e = 6 + 3 n_c`.
+    pub nz: usize,
+    ne: usize,
+    /// `y` indices of the eliminated variables (base accelerations, then 3 moments per pad)
+    /// and of the kept ones (increasing).
+    elim: Vec<usize>,
+    kept: Vec<usize>,
+    /// Per `y` index: its position in `kept` or in `elim`, and whether it is eliminated.
+    pos: Vec<usize>,
+    is_elim: Vec<bool>,
+    /// Passive rows (indices into [`DynamicLevel::passive`]) solved for `elim`, and the rows
+    /// kept as equalities.
+    rows_elim: Vec<usize>,
+    rows_eq: Vec<usize>,
+    /// `E_e` (`n_e x n_e`), LU-factorised in place.
+    ee: DMatrix<f64>,
+    /// `[E_z | c]`, then `[T_e | t_e]` (`n_e x (n_z + 1)`).
+    te: DMatrix<f64>,
+    /// Coefficients of one passive row over `y` (scratch, `n_y`).
+    row: DVector<f64>,
+    /// Velocity index of each solved row, their constants `c` (then LU scratch), the LU's row
+    /// order, `h_e^1/2` and a scratch of `n_e`.
+    vrow: Vec<usize>,
+    cst: DVector<f64>,
+    perm: Vec<usize>,
+    sh: DVector<f64>,
+    re: DVector<f64>,
+    /// `D` (`(n_e + 6 n_c) x n_z`) and its offset `d` (`n_e + 6 n_c`): `T^T H T = diag + D^T D`.
+    d: DMatrix<f64>,
+    dv: DVector<f64>,
+    /// Reduced torque map `G T` (`n_a x n_z`) and offset `tau0 + G t`.
+    gz: DMatrix<f64>,
+    tau0z: DVector<f64>,
+    pub problem: QpProblem,
+    pub solver: DenseQpSolver,
+    pub z: DVector<f64>,
+}
+
+impl Reduced {
+    fn new(nc: usize, np: usize, na: usize, nv: usize, n_in: usize) -> Option<Self> {
+        let ny = nv + 6 * nc;
+        let ne = 6 + 3 * nc;
+        if np < ne || ny < ne {
+            return None;
+        }
+        let nz = ny - ne;
+        let n_eq = np - ne;
+        let nd = ne + 6 * nc;
+        Some(Self {
+            nz,
+            ne,
+            elim: Vec::with_capacity(ne),
+            kept: Vec::with_capacity(nz),
+            pos: vec![0; ny],
+            is_elim: vec![false; ny],
+            rows_elim: Vec::with_capacity(ne),
+            rows_eq: Vec::with_capacity(n_eq),
+            ee: DMatrix::zeros(ne, ne),
+            te: DMatrix::zeros(ne, nz + 1),
+            row: DVector::zeros(ny),
+            vrow: vec![0; ne],
+            cst: DVector::zeros(ne),
+            perm: vec![0; ne],
+            sh: DVector::zeros(ne),
+            re: DVector::zeros(ne),
+            d: DMatrix::zeros(nd, nz),
+            dv: DVector::zeros(nd),
+            gz: DMatrix::zeros(na, nz),
+            tau0z: DVector::zeros(na),
+            problem: QpProblem::new(nz, n_eq, n_in),
+            solver: DenseQpSolver::new(nz, n_eq, n_in),
+            z: DVector::zeros(nz),
+        })
+    }
 }
 
 /// The workspace of one contact count.
@@ -70,9 +179,15 @@ pub(crate) struct QpSpace {
     /// Torque map `G = [M_A., -J_cA^T]` (`n_a x n_y`) and offset `tau0 = M_A. qdd_ref + b_A`.
     pub g: DMatrix<f64>,
     pub tau0: DVector<f64>,
+    /// The unreduced QP over `y` and its solver.
     pub problem: QpProblem,
     pub solver: DenseQpSolver,
+    /// The solution `y = [dqdd; F_r]` of the last tick (from either form).
     pub y: DVector<f64>,
+    /// The second reduction (`None` when the passive rows are too few for it).
+    pub reduced: Option<Reduced>,
+    /// The last tick solved the reduced QP.
+    pub used_reduced: bool,
 }
 
 impl QpSpace {
@@ -90,6 +205,16 @@ impl QpSpace {
             problem: QpProblem::new(ny, np, n_in),
             solver: DenseQpSolver::new(ny, np, n_in),
             y: DVector::zeros(ny),
+            reduced: Reduced::new(nc, np, na, nv, n_in),
+            used_reduced: false,
+        }
+    }
+
+    /// The QP the last tick solved (reduced or not) and its solution.
+    pub fn solved_qp(&self) -> (&QpProblem, &DVector<f64>) {
+        match (&self.reduced, self.used_reduced) {
+            (Some(r), true) => (&r.problem, &r.z),
+            _ => (&self.problem, &self.y),
         }
     }
 }
@@ -99,10 +224,14 @@ impl QpSpace {
 pub(crate) struct DynamicLevel {
     pub nv: usize,
     pub na: usize,
-    /// Velocity indices of the passive coordinates (floating base first, then the passive
-    /// joints) and of the actuated joints.
+    /// Velocity indices of the passive coordinates (the floating base `0..6` first, then the
+    /// passive joints) and of the actuated joints.
     pub passive: Vec<usize>,
     pub actuated: Vec<usize>,
+    /// Per spec foot: the 3 passive rows (indices into `passive`) of the joints that carry that
+    /// foot alone (its gimbals); `None` for every foot when the robot's passive joints are not
+    /// 3 per foot, each carrying one foot (the second reduction is then off).
+    pub foot_rows: Vec<Option<[usize; 3]>>,
     /// Joint-space damping `D` diagonal (N m s/rad), from the model.
     pub damping: DVector<f64>,
     pub spaces: Vec<QpSpace>,
@@ -124,11 +253,12 @@ impl DynamicLevel {
         nv: usize,
         passive: Vec<usize>,
         actuated: Vec<usize>,
+        foot_rows: Vec<Option<[usize; 3]>>,
         damping: DVector<f64>,
-        n_feet: usize,
     ) -> Self {
         let np = passive.len();
         let na = actuated.len();
+        let n_feet = foot_rows.len();
         let spaces = (0..=n_feet)
             .map(|nc| QpSpace::new(nc, np, na, nv))
             .collect();
@@ -137,6 +267,7 @@ impl DynamicLevel {
             na,
             passive,
             actuated,
+            foot_rows,
             damping,
             spaces,
             b: DVector::zeros(nv),
@@ -144,29 +275,50 @@ impl DynamicLevel {
         }
     }
 
-    /// Assembles and solves (dense Goldfarb-Idnani) the QP of `nc = pads.len()` stance pads;
-    /// see [`DynamicLevel::assemble`]. On success `spaces[nc].y` holds the solution and the
-    /// solver's iteration count is returned.
+    /// Assembles and solves (dense Goldfarb-Idnani) the QP of `nc = pads.len()` stance pads
+    /// (`stance[f]`: the spec foot of pad `f`): the reduced form of the module doc when every
+    /// stance pad's gimbal axes are well conditioned, else the unreduced one
+    /// ([`DynamicLevel::assemble`]). On success `spaces[nc].y` holds the full solution
+    /// `y = [dqdd; F_r]` and the solver's iteration count is returned.
     pub fn solve(
         &mut self,
         m: &DMatrix<f64>,
         qdd_ref: &DVector<f64>,
         pads: &[PadData],
+        stance: &[usize],
         half: [f64; 2],
         torque_limit: f64,
     ) -> Result<usize, DynFailure> {
-        self.assemble(m, qdd_ref, pads, half, torque_limit);
-        let sp = &mut self.spaces[pads.len()];
-        match sp.solver.solve(&sp.problem, &mut sp.y) {
+        let nc = pads.len();
+        self.contact_cost(qdd_ref, pads);
+        self.torque_map(m, qdd_ref, nc);
+        let reduced = self.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit);
+        self.spaces[nc].used_reduced = reduced;
+        let out = if reduced {
+            let QpSpace { reduced, y, .. } = &mut self.spaces[nc];
+            let Some(rd) = reduced.as_mut() else {
+                return Err(DynFailure::Qp(QpStatus::NumericalError));
+            };
+            let out = rd.solver.solve(&rd.problem, &mut rd.z);
+            if matches!(out, Ok(o) if o.status.is_solved()) {
+                rd.recover(y);
+            }
+            out
+        } else {
+            self.assemble_unreduced(m, qdd_ref, pads, half, torque_limit);
+            let sp = &mut self.spaces[nc];
+            sp.solver.solve(&sp.problem, &mut sp.y)
+        };
+        match out {
             Ok(out) if out.status.is_solved() => Ok(out.iterations),
             Ok(out) => Err(DynFailure::Qp(out.status)),
             Err(_) => Err(DynFailure::Qp(QpStatus::NumericalError)),
         }
     }
 
-    /// Assembles the QP of `nc = pads.len()` stance pads into `spaces[nc].problem`. Inputs:
-    /// `m` (`M`), `self.b` and `self.wq` (filled by the caller), `spaces[nc].jc` / `.jdv`
-    /// (filled by the caller), `qdd_ref`, the pads (in stacking order).
+    /// Assembles the unreduced QP over `y` of `nc = pads.len()` stance pads into
+    /// `spaces[nc].problem`. Inputs: `m` (`M`), `self.b` and `self.wq` (filled by the caller),
+    /// `spaces[nc].jc` / `.jdv` (filled by the caller), `qdd_ref`, the pads (in stacking order).
     pub fn assemble(
         &mut self,
         m: &DMatrix<f64>,
@@ -175,11 +327,15 @@ impl DynamicLevel {
         half: [f64; 2],
         torque_limit: f64,
     ) {
-        let nc = pads.len();
-        let (na, nv) = (self.na, self.nv);
-        let sp = &mut self.spaces[nc];
-        let ny = sp.ny;
-        // Contact-acceleration cost: W_x^1/2 (J_c (qdd_ref + dqdd) + Jdot_c v).
+        self.contact_cost(qdd_ref, pads);
+        self.torque_map(m, qdd_ref, pads.len());
+        self.assemble_unreduced(m, qdd_ref, pads, half, torque_limit);
+    }
+
+    /// Contact-acceleration cost: `wj = W_x^1/2 J_c`, `wk = W_x^1/2 (J_c qdd_ref + Jdot_c v)`.
+    fn contact_cost(&mut self, qdd_ref: &DVector<f64>, pads: &[PadData]) {
+        let nv = self.nv;
+        let sp = &mut self.spaces[pads.len()];
         for (f, pad) in pads.iter().enumerate() {
             for d in 0..6 {
                 let c = 6 * f + d;
@@ -193,6 +349,40 @@ impl DynamicLevel {
                 sp.wk[c] = w * k0;
             }
         }
+    }
+
+    /// Torque map `G = [M_A., -J_cA^T]` and `tau0 = M_A. qdd_ref + b_A`.
+    fn torque_map(&mut self, m: &DMatrix<f64>, qdd_ref: &DVector<f64>, nc: usize) {
+        let nv = self.nv;
+        let sp = &mut self.spaces[nc];
+        for (aa, &a) in self.actuated.iter().enumerate() {
+            let mut t = self.b[a];
+            for j in 0..nv {
+                let maj = m[(a, j)];
+                sp.g[(aa, j)] = maj;
+                t += maj * qdd_ref[j];
+            }
+            for c in 0..6 * nc {
+                sp.g[(aa, nv + c)] = -sp.jc[(c, a)];
+            }
+            sp.tau0[aa] = t;
+        }
+    }
+
+    /// The unreduced problem's cost, equalities and inequalities (after `contact_cost` and
+    /// `torque_map`).
+    fn assemble_unreduced(
+        &mut self,
+        m: &DMatrix<f64>,
+        qdd_ref: &DVector<f64>,
+        pads: &[PadData],
+        half: [f64; 2],
+        torque_limit: f64,
+    ) {
+        let nc = pads.len();
+        let (na, nv) = (self.na, self.nv);
+        let sp = &mut self.spaces[nc];
+        let ny = sp.ny;
         let pr = &mut sp.problem;
         // H = blockdiag(W_q + (W_x^1/2 J_c)^T (W_x^1/2 J_c), W_f), g = [(W_x^1/2 J_c)^T wk; 0].
         pr.h.fill(0.0);
@@ -248,19 +438,6 @@ impl DynamicLevel {
             }
             pr.b_eq[r] = rhs;
         }
-        // Torque map.
-        for (aa, &a) in self.actuated.iter().enumerate() {
-            let mut t = self.b[a];
-            for j in 0..nv {
-                let maj = m[(a, j)];
-                sp.g[(aa, j)] = maj;
-                t += maj * qdd_ref[j];
-            }
-            for c in 0..6 * nc {
-                sp.g[(aa, nv + c)] = -sp.jc[(c, a)];
-            }
-            sp.tau0[aa] = t;
-        }
         // Inequalities.
         pr.a_in.fill(0.0);
         for (f, pad) in pads.iter().enumerate() {
@@ -292,4 +469,427 @@ impl DynamicLevel {
             pr.b_in[t0 + na + aa] = -torque_limit + sp.tau0[aa];
         }
     }
+
+    /// The reduced problem of the module doc (after `contact_cost` and `torque_map`) into
+    /// `spaces[nc].reduced`; `false` (nothing usable assembled) when the reduction does not
+    /// apply: no reduced workspace, a stance foot without its 3 gimbal rows, gimbal axes below
+    /// [`GIMBAL_CONDITION_MIN`], or a singular `E_e`.
+    ///
+    /// Every product runs over contiguous columns (all matrices are column-major): `T_e`'s
+    /// column `k` is the map of kept variable `k` into the eliminated ones.
+    fn assemble_reduced(
+        &mut self,
+        m: &DMatrix<f64>,
+        qdd_ref: &DVector<f64>,
+        pads: &[PadData],
+        stance: &[usize],
+        half: [f64; 2],
+        torque_limit: f64,
+    ) -> bool {
+        let nc = pads.len();
+        let (nv, na) = (self.nv, self.na);
+        let np = self.passive.len();
+        let (passive, b, wq) = (&self.passive, &self.b, &self.wq);
+        let sp = &mut self.spaces[nc];
+        let ny = sp.ny;
+        let QpSpace {
+            jc,
+            wj,
+            wk,
+            g,
+            tau0,
+            reduced,
+            ..
+        } = sp;
+        let Some(rd) = reduced.as_mut() else {
+            return false;
+        };
+        if stance.len() != nc || np < 6 {
+            return false;
+        }
+        let m6 = 6 * nc;
+        // Index maps: the base rows for the base accelerations, each stance pad's gimbal rows
+        // for its moments.
+        rd.elim.clear();
+        rd.rows_elim.clear();
+        for i in 0..6 {
+            rd.elim.push(i);
+            rd.rows_elim.push(i);
+        }
+        for (f, &k) in stance.iter().enumerate() {
+            let Some(rows) = self.foot_rows.get(k).copied().flatten() else {
+                return false;
+            };
+            // Gimbal axes in the foot frame: the angular rows of the pad's Jacobian at the
+            // gimbal columns.
+            let mut w = nalgebra::Matrix3::zeros();
+            for (c, &r) in rows.iter().enumerate() {
+                for d in 0..3 {
+                    w[(d, c)] = jc[(6 * f + 3 + d, passive[r])];
+                }
+            }
+            let norms = w.column(0).norm() * w.column(1).norm() * w.column(2).norm();
+            if !(norms > 0.0 && w.determinant().abs() >= GIMBAL_CONDITION_MIN * norms) {
+                return false;
+            }
+            for d in 3..6 {
+                rd.elim.push(nv + 6 * f + d);
+            }
+            rd.rows_elim.extend_from_slice(&rows);
+        }
+        let (ne, nz) = (rd.ne, rd.nz);
+        if rd.elim.len() != ne {
+            return false;
+        }
+        rd.is_elim.fill(false);
+        for (a, &i) in rd.elim.iter().enumerate() {
+            rd.is_elim[i] = true;
+            rd.pos[i] = a;
+        }
+        rd.kept.clear();
+        for i in 0..ny {
+            if !rd.is_elim[i] {
+                rd.pos[i] = rd.kept.len();
+                rd.kept.push(i);
+            }
+        }
+        rd.rows_eq.clear();
+        for r in 0..np {
+            if !rd.rows_elim.contains(&r) {
+                rd.rows_eq.push(r);
+            }
+        }
+        if rd.kept.len() != nz || rd.rows_eq.len() != rd.problem.n_eq() {
+            return false;
+        }
+        let (ms, jcs) = (m.as_slice(), jc.as_slice());
+        // E_e e + E_z z + c = 0 (rows: passive velocity index vrow[a]), column by column.
+        for a in 0..ne {
+            let i = passive[rd.rows_elim[a]];
+            rd.vrow[a] = i;
+            let mut c0 = b[i];
+            for j in 0..nv {
+                c0 += ms[j * nv + i] * qdd_ref[j];
+            }
+            rd.cst[a] = c0;
+        }
+        {
+            let (ees, tes) = (rd.ee.as_mut_slice(), rd.te.as_mut_slice());
+            for j in 0..ny {
+                let dst = if rd.is_elim[j] {
+                    &mut ees[rd.pos[j] * ne..][..ne]
+                } else {
+                    &mut tes[rd.pos[j] * ne..][..ne]
+                };
+                if j < nv {
+                    let mcol = &ms[j * nv..][..nv];
+                    for (x, &i) in dst.iter_mut().zip(&rd.vrow) {
+                        *x = mcol[i];
+                    }
+                } else {
+                    let c = j - nv;
+                    for (x, &i) in dst.iter_mut().zip(&rd.vrow) {
+                        *x = -jcs[i * m6 + c];
+                    }
+                }
+            }
+            tes[nz * ne..][..ne].copy_from_slice(rd.cst.as_slice());
+        }
+        // [T_e | t_e] = -E_e^-1 [E_z | c].
+        if !lu_solve_neg(&mut rd.ee, &mut rd.perm, &mut rd.te, &mut rd.cst) {
+            return false;
+        }
+        let tes = rd.te.as_slice();
+        let te_col = |k: usize| &tes[k * ne..(k + 1) * ne];
+        // Cost: diag(h_kept) + D^T D, g = D^T d, D = [h_e^1/2 T_e; W_x^1/2 J_c T]. The
+        // eliminated accelerations are the base's, `elim[..6] = 0..6`.
+        let h_of = |j: usize| -> f64 {
+            if j < nv {
+                wq[j]
+            } else {
+                let c = j - nv;
+                pads[c / 6].weights.w_f[c % 6]
+            }
+        };
+        for a in 0..ne {
+            rd.sh[a] = h_of(rd.elim[a]).sqrt();
+        }
+        let nd = ne + m6;
+        let wjs = wj.as_slice();
+        {
+            let ds = rd.d.as_mut_slice();
+            for k in 0..=nz {
+                let tk = te_col(k);
+                let dcol: &mut [f64] = if k < nz {
+                    &mut ds[k * nd..(k + 1) * nd]
+                } else {
+                    rd.dv.as_mut_slice()
+                };
+                for a in 0..ne {
+                    dcol[a] = rd.sh[a] * tk[a];
+                }
+                let lower = &mut dcol[ne..];
+                if k < nz && rd.kept[k] < nv {
+                    lower.copy_from_slice(&wjs[rd.kept[k] * m6..][..m6]);
+                } else if k < nz {
+                    lower.fill(0.0);
+                } else {
+                    lower.copy_from_slice(wk.as_slice());
+                }
+                for (a, &ta) in tk[..6].iter().enumerate() {
+                    if ta != 0.0 {
+                        for (x, &w) in lower.iter_mut().zip(&wjs[a * m6..][..m6]) {
+                            *x += w * ta;
+                        }
+                    }
+                }
+            }
+        }
+        let pr = &mut rd.problem;
+        matmul(
+            climb_core::convert::as_faer_mut(&mut pr.h),
+            Accum::Replace,
+            as_faer(&rd.d).transpose(),
+            as_faer(&rd.d),
+            1.0,
+            Par::Seq,
+        );
+        for j in 0..nz {
+            pr.h[(j, j)] += h_of(rd.kept[j]);
+            for i in 0..j {
+                let a = 0.5 * (pr.h[(i, j)] + pr.h[(j, i)]);
+                pr.h[(i, j)] = a;
+                pr.h[(j, i)] = a;
+            }
+        }
+        {
+            let ds = rd.d.as_slice();
+            for zk in 0..nz {
+                let col = &ds[zk * nd..(zk + 1) * nd];
+                pr.g[zk] = col.iter().zip(rd.dv.iter()).map(|(a, b)| a * b).sum();
+            }
+        }
+        // Equalities: the swing legs' gimbal rows over z.
+        for e in 0..rd.rows_eq.len() {
+            let c0 = passive_row(m, jc, qdd_ref, b, passive[rd.rows_eq[e]], &mut rd.row);
+            for a in 0..ne {
+                rd.re[a] = rd.row[rd.elim[a]];
+            }
+            let dot = |t: &[f64]| -> f64 { t.iter().zip(&rd.re).map(|(x, y)| x * y).sum() };
+            pr.b_eq[e] = -c0 - dot(te_col(nz));
+            for zk in 0..nz {
+                pr.a_eq[(e, zk)] = rd.row[rd.kept[zk]] + dot(te_col(zk));
+            }
+        }
+        // Torque map over z: G T = G[:, kept] + G[:, elim] T_e, tau0 + G[:, elim] t_e.
+        {
+            let gs = g.as_slice();
+            let gzs = rd.gz.as_mut_slice();
+            for k in 0..=nz {
+                let tk = te_col(k);
+                let col: &mut [f64] = if k < nz {
+                    let c = &mut gzs[k * na..(k + 1) * na];
+                    c.copy_from_slice(&gs[rd.kept[k] * na..][..na]);
+                    c
+                } else {
+                    rd.tau0z.as_mut_slice().copy_from_slice(tau0.as_slice());
+                    rd.tau0z.as_mut_slice()
+                };
+                for (a, &ta) in tk.iter().enumerate() {
+                    if ta != 0.0 {
+                        let ga = &gs[rd.elim[a] * na..][..na];
+                        for (x, &gv) in col.iter_mut().zip(ga) {
+                            *x += gv * ta;
+                        }
+                    }
+                }
+            }
+        }
+        // Inequalities, in the unreduced order: the kept force columns directly, the moments
+        // through their rows of T_e.
+        let n_in = pr.n_in();
+        pr.a_in.fill(0.0);
+        let ais = pr.a_in.as_mut_slice();
+        for (f, pad) in pads.iter().enumerate() {
+            let u = contact_wrench_cone_rows(pad.mu, half[0], half[1]);
+            let r0 = ROWS_PER_PAD * f;
+            let c0 = nv + 6 * f;
+            let mut ut = [[0.0; CWC_ROWS]; 6];
+            for (r, row) in u.iter().enumerate() {
+                for d in 0..6 {
+                    ut[d][r] = row[d];
+                }
+            }
+            let am = [rd.pos[c0 + 3], rd.pos[c0 + 4], rd.pos[c0 + 5]];
+            for k in 0..=nz {
+                let tk = te_col(k);
+                let (t3, t4, t5) = (tk[am[0]], tk[am[1]], tk[am[2]]);
+                if k < nz {
+                    let col = &mut ais[k * n_in + r0..][..CWC_ROWS];
+                    for r in 0..CWC_ROWS {
+                        col[r] = ut[3][r] * t3 + ut[4][r] * t4 + ut[5][r] * t5;
+                    }
+                } else {
+                    for r in 0..CWC_ROWS {
+                        let moment = ut[3][r] * t3 + ut[4][r] * t4 + ut[5][r] * t5;
+                        pr.b_in[r0 + r] = -pad.pull * ut[2][r] - moment;
+                    }
+                }
+            }
+            for d in 0..3 {
+                let col = &mut ais[rd.pos[c0 + d] * n_in + r0..][..CWC_ROWS];
+                for r in 0..CWC_ROWS {
+                    col[r] += ut[d][r];
+                }
+            }
+            ais[rd.pos[c0 + 2] * n_in + r0 + CWC_ROWS] = -1.0;
+            pr.b_in[r0 + CWC_ROWS] = -pad.max_normal;
+        }
+        let t0 = ROWS_PER_PAD * nc;
+        {
+            let gzs = rd.gz.as_slice();
+            for zk in 0..nz {
+                let src = &gzs[zk * na..(zk + 1) * na];
+                let col = &mut ais[zk * n_in + t0..][..2 * na];
+                for aa in 0..na {
+                    col[aa] = src[aa];
+                    col[na + aa] = -src[aa];
+                }
+            }
+        }
+        for aa in 0..na {
+            pr.b_in[t0 + aa] = -torque_limit - rd.tau0z[aa];
+            pr.b_in[t0 + na + aa] = -torque_limit + rd.tau0z[aa];
+        }
+        true
+    }
+}
+
+impl Reduced {
+    /// `y = T z + t` from the reduced solution.
+    fn recover(&mut self, y: &mut DVector<f64>) {
+        let (nz, ne) = (self.nz, self.ne);
+        let tes = self.te.as_slice();
+        let acc = &mut self.re.as_mut_slice()[..ne];
+        acc.copy_from_slice(&tes[nz * ne..(nz + 1) * ne]);
+        for (zk, &j) in self.kept.iter().enumerate() {
+            let zv = self.z[zk];
+            y[j] = zv;
+            for (x, &t) in acc.iter_mut().zip(&tes[zk * ne..(zk + 1) * ne]) {
+                *x += t * zv;
+            }
+        }
+        for (a, &j) in self.elim.iter().enumerate() {
+            y[j] = acc[a];
+        }
+    }
+}
+
+/// One passive row `M_i. (qdd_ref + dqdd) + b_i - J_c[:, i]^T F_r = 0` of velocity index `i`:
+/// its coefficients over `y` into `row[..n_y]`; returns the constant `M_i. qdd_ref + b_i`.
+fn passive_row(
+    m: &DMatrix<f64>,
+    jc: &DMatrix<f64>,
+    qdd_ref: &DVector<f64>,
+    b: &DVector<f64>,
+    i: usize,
+    row: &mut DVector<f64>,
+) -> f64 {
+    let nv = m.ncols();
+    let mut c0 = b[i];
+    for j in 0..nv {
+        let mij = m[(i, j)];
+        row[j] = mij;
+        c0 += mij * qdd_ref[j];
+    }
+    for c in 0..jc.nrows() {
+        row[nv + c] = -jc[(c, i)];
+    }
+    c0
+}
+
+/// Solves `A X = -B` in place: LU with partial pivoting of the square `A` (factors left in it,
+/// row order in `perm`), then `B <- -A^-1 B` column by column (`tmp`: scratch of `n`). `false`
+/// when a pivot is below [`PIVOT_MIN`] times the largest entry of `A`.
+fn lu_solve_neg(
+    a: &mut DMatrix<f64>,
+    perm: &mut [usize],
+    b: &mut DMatrix<f64>,
+    tmp: &mut DVector<f64>,
+) -> bool {
+    let n = a.nrows();
+    let nb = b.ncols();
+    let scale = a.amax();
+    if !(scale > 0.0 && scale.is_finite()) {
+        return false;
+    }
+    let s = a.as_mut_slice();
+    for (k, p) in perm.iter_mut().enumerate().take(n) {
+        *p = k;
+    }
+    for k in 0..n {
+        let col = &s[k * n..(k + 1) * n];
+        let (mut p, mut best) = (k, col[k].abs());
+        for (i, &v) in col.iter().enumerate().skip(k + 1) {
+            if v.abs() > best {
+                best = v.abs();
+                p = i;
+            }
+        }
+        if !(best > PIVOT_MIN * scale) {
+            return false;
+        }
+        if p != k {
+            for c in 0..n {
+                s.swap(c * n + k, c * n + p);
+            }
+            perm.swap(k, p);
+        }
+        let inv = 1.0 / s[k * n + k];
+        for x in &mut s[k * n + k + 1..(k + 1) * n] {
+            *x *= inv;
+        }
+        let (left, right) = s.split_at_mut((k + 1) * n);
+        let lk = &left[k * n..];
+        for c in 0..(n - k - 1) {
+            let colc = &mut right[c * n..(c + 1) * n];
+            let u = colc[k];
+            if u != 0.0 {
+                for i in k + 1..n {
+                    colc[i] -= lk[i] * u;
+                }
+            }
+        }
+    }
+    let bs = b.as_mut_slice();
+    let t = &mut tmp.as_mut_slice()[..n];
+    for j in 0..nb {
+        let col = &mut bs[j * n..(j + 1) * n];
+        for i in 0..n {
+            t[i] = col[perm[i]];
+        }
+        for k in 0..n {
+            let xk = t[k];
+            if xk != 0.0 {
+                let lk = &s[k * n..(k + 1) * n];
+                for i in k + 1..n {
+                    t[i] -= lk[i] * xk;
+                }
+            }
+        }
+        for k in (0..n).rev() {
+            let xk = t[k] / s[k * n + k];
+            t[k] = xk;
+            if xk != 0.0 {
+                let uk = &s[k * n..k * n + k];
+                for i in 0..k {
+                    t[i] -= uk[i] * xk;
+                }
+            }
+        }
+        for (x, &v) in col.iter_mut().zip(t.iter()) {
+            *x = -v;
+        }
+    }
+    true
 }

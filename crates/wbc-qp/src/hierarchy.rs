@@ -78,6 +78,8 @@ pub struct TaskHierarchy {
     /// Cholesky factor of `R R^T` for rank-deficient tasks (`max_m x max_m`).
     gram: Vec<f64>,
     y: Vec<f64>,
+    /// One task row, gathered (`n`).
+    jrow: Vec<f64>,
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
@@ -106,6 +108,7 @@ impl TaskHierarchy {
             u: vec![0.0; m],
             gram: vec![0.0; m * m],
             y: vec![0.0; n],
+            jrow: vec![0.0; n],
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
@@ -224,13 +227,11 @@ impl TaskHierarchy {
         } else {
             for j in 0..m {
                 let row = row0 + j;
+                for c in 0..n {
+                    self.jrow[c] = js[c * ldj + row];
+                }
                 for i in 0..r {
-                    let zc = &self.z[i * n..i * n + n];
-                    let mut s = 0.0;
-                    for c in 0..n {
-                        s += js[c * ldj + row] * zc[c];
-                    }
-                    self.a[j * n + i] = s;
+                    self.a[j * n + i] = dot(&self.jrow, &self.z[i * n..i * n + n]);
                 }
             }
         }
@@ -385,7 +386,7 @@ impl TaskHierarchy {
             let (mut best, mut best_norm) = (j, -1.0);
             for k in j..m {
                 let col = &self.a[k * n + j..k * n + r];
-                let s: f64 = col.iter().map(|x| x * x).sum();
+                let s = dot(col, col);
                 self.norms[k] = s;
                 if s > best_norm {
                     best_norm = s;
@@ -417,11 +418,7 @@ impl TaskHierarchy {
             let v = &head[j * n..j * n + r];
             for k in 0..(m - j - 1) {
                 let col = &mut tail[k * n..k * n + r];
-                let mut s = col[j];
-                for i in j + 1..r {
-                    s += v[i] * col[i];
-                }
-                s *= tau;
+                let s = tau * (col[j] + dot(&v[j + 1..r], &col[j + 1..r]));
                 col[j] -= s;
                 for i in j + 1..r {
                     col[i] -= s * v[i];
@@ -437,14 +434,31 @@ impl TaskHierarchy {
 fn apply_q(a: &[f64], tau: &[f64], n: usize, r: usize, p: usize, y: &mut [f64]) {
     for k in (0..p).rev() {
         let v = &a[k * n..k * n + r];
-        let mut s = y[k];
-        for i in k + 1..r {
-            s += v[i] * y[i];
-        }
-        s *= tau[k];
+        let s = tau[k] * (y[k] + dot(&v[k + 1..r], &y[k + 1..r]));
         y[k] -= s;
         for i in k + 1..r {
             y[i] -= s * v[i];
         }
     }
+}
+
+/// `a . b` over the common length with four partial sums (the serial sum's add latency, not
+/// the multiplies, bounds the plain loop).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0_f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }

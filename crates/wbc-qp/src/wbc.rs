@@ -276,7 +276,8 @@ impl Wbc {
         let max_rows = (6 * nf).max(na).max(6);
         let data = Data::new(&model);
         let damping = model.damping.clone();
-        let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), damping, nf);
+        let foot_rows = gimbal_rows(&model, &spec);
+        let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
         let output = WbcOutput {
             tau_ff: DVector::zeros(na),
             q_des: DVector::zeros(na),
@@ -384,11 +385,35 @@ impl Wbc {
         &self.output
     }
 
-    /// The QP of the last tick with `n_c` stance pads and its solution `y = [dqdd; F_r]` (for
-    /// cross-checks against another solver).
+    /// The QP the dense solver solved in the last tick with `n_c` stance pads and its solution
+    /// (for cross-checks against another solver): the reduced QP over `z` of `docs/wbc.md`
+    /// section 2 when the tick used it, else the unreduced one over `y = [dqdd; F_r]`. Its
+    /// size is [`TickReport::qp_size`].
     #[must_use]
     pub fn last_qp(&self, n_c: usize) -> Option<(&QpProblem, &DVector<f64>)> {
-        self.dynamic.spaces.get(n_c).map(|s| (&s.problem, &s.y))
+        self.dynamic.spaces.get(n_c).map(|s| s.solved_qp())
+    }
+
+    /// The unreduced QP over `y = [dqdd; F_r]` (`n_v + 6 n_c` variables, the `n_p` passive
+    /// rows as equalities; `docs/wbc.md` section 2) of the last tick, assembled from that
+    /// tick's data, with the tick's solution `y` (recovered from the reduced solution when the
+    /// reduced QP was solved). For cross-checks of the reduction; `None` before the first tick
+    /// or with [`FrictionModel::SecondOrderCone`]. Not allocation-free on its first call.
+    pub fn last_unreduced_qp(&mut self) -> Option<(&QpProblem, &DVector<f64>)> {
+        let nc = self.last_nc?;
+        if self.settings.friction != FrictionModel::Pyramid {
+            return None;
+        }
+        let st = self.settings;
+        self.dynamic.assemble(
+            &self.data.M,
+            &self.qdd_ref,
+            &self.pads,
+            st.pad_half_size,
+            st.torque_limit,
+        );
+        let sp = &self.dynamic.spaces[nc];
+        Some((&sp.problem, &sp.y))
     }
 
     /// Number of stance pads of the last tick.
@@ -734,6 +759,7 @@ impl Wbc {
                 &self.data.M,
                 &self.qdd_ref,
                 &self.pads,
+                &self.stance_feet,
                 st.pad_half_size,
                 st.torque_limit,
             ),
@@ -753,7 +779,8 @@ impl Wbc {
         rep.tasks = tasks;
         rep.n_contacts = nc;
         let sp = &self.dynamic.spaces[nc];
-        rep.qp_size = (sp.ny, sp.problem.n_eq(), sp.problem.n_in());
+        let solved = sp.solved_qp().0;
+        rep.qp_size = (solved.n(), solved.n_eq(), solved.n_in());
         rep.weights.copy_from_slice(&self.weights);
         for k in 0..self.nf {
             rep.reaction[k] = [0.0; 6];
@@ -869,4 +896,29 @@ impl Wbc {
         }
         Ok(&self.output)
     }
+}
+
+/// Per spec foot, the passive rows (indices into the dynamic level's passive list: the
+/// floating base's 6, then `spec.passive` in order) of the 3 passive joints that carry that foot
+/// and no other (its gimbals). `None` for every foot unless each passive joint carries exactly
+/// one foot and each foot has exactly 3 (the second reduction of `docs/wbc.md` section 2 is then
+/// off).
+fn gimbal_rows(model: &Model, spec: &RobotSpec) -> Vec<Option<[usize; 3]>> {
+    let nf = spec.feet.len();
+    let carries = |j: usize, k: usize| {
+        let parent = model.frames[spec.feet[k].frame].parent;
+        j <= parent && parent < model.subtree_end[j]
+    };
+    let mut rows: Vec<Vec<usize>> = vec![Vec::new(); nf];
+    for (p, &j) in spec.passive.iter().enumerate() {
+        let feet: Vec<usize> = (0..nf).filter(|&k| carries(j, k)).collect();
+        if feet.len() != 1 {
+            return vec![None; nf];
+        }
+        rows[feet[0]].push(6 + p);
+    }
+    if rows.iter().any(|r| r.len() != 3) {
+        return vec![None; nf];
+    }
+    rows.iter().map(|r| Some([r[0], r[1], r[2]])).collect()
 }

@@ -85,7 +85,11 @@ pub struct DenseQpSolver {
     h_cache: DMatrix<f64>,
     j0: DMatrix<f64>,
     h_cached: bool,
-    /// Scratch for the Cholesky factor `L`.
+    /// `j0` is current for the cached factor.
+    j0_valid: bool,
+    /// The cached `H` is diagonal (`J0 = H^{-1/2}` then, and no Cholesky factor).
+    h_diagonal: bool,
+    /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major).
     l: DMatrix<f64>,
     /// `J = L^{-T} Q`, `n x n`, column-major.
     j: DMatrix<f64>,
@@ -124,6 +128,8 @@ impl DenseQpSolver {
             h_cache: DMatrix::zeros(n, n),
             j0: DMatrix::zeros(n, n),
             h_cached: false,
+            j0_valid: false,
+            h_diagonal: false,
             l: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
             r: DMatrix::zeros(n, n),
@@ -187,13 +193,17 @@ impl DenseQpSolver {
         }
     }
 
-    /// Computes `J0 = L^{-T}` for `H = L L^T` (or reuses it when `H` is unchanged).
+    /// Factorises `H = U^T U` (`U = L^T`, upper triangular, in `self.l`) or reuses the factor
+    /// when `H` is unchanged. A diagonal `H` gets `J0 = H^{-1/2}` at once; otherwise
+    /// `J0 = U^{-1} = L^{-T}` is formed only when a constraint is added ([`Self::ensure_j0`]),
+    /// so a solve whose unconstrained minimum is feasible never pays for it.
     fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), CoreError> {
         let n = self.n;
         if self.h_cached && self.h_cache.as_slice() == h.as_slice() {
             return Ok(());
         }
         self.h_cached = false;
+        self.j0_valid = false;
         let hs = h.as_slice();
         let mut diagonal = true;
         'outer: for c in 0..n {
@@ -207,9 +217,9 @@ impl DenseQpSolver {
         let singular = CoreError::Singular {
             what: "qp.h (not positive definite)",
         };
-        let j0 = self.j0.as_mut_slice();
-        j0.fill(0.0);
         if diagonal {
+            let j0 = self.j0.as_mut_slice();
+            j0.fill(0.0);
             for i in 0..n {
                 let hii = hs[i * n + i];
                 if !(hii > 0.0) {
@@ -217,44 +227,99 @@ impl DenseQpSolver {
                 }
                 j0[i * n + i] = 1.0 / hii.sqrt();
             }
+            self.j0_valid = true;
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
-            let l = self.l.as_mut_slice();
-            l.fill(0.0);
-            // Cholesky H = L L^T, column by column (lower triangle of H is read).
-            for c in 0..n {
-                let mut diag = hs[c * n + c];
-                for k in 0..c {
-                    diag -= l[k * n + c] * l[k * n + c];
+            // Cholesky H = U^T U by columns of U (U[.., j] solves U^T x = H[.., j]); the lower
+            // triangle of H is read. Column-major: u[j * n + i] = U[i, j] = L[j, i].
+            let u = self.l.as_mut_slice();
+            u.fill(0.0);
+            for j in 0..n {
+                let (prev, cur) = u.split_at_mut(j * n);
+                let uj = &mut cur[..n];
+                for i in 0..j {
+                    let v = hs[i * n + j] - dot(&prev[i * n..i * n + i], &uj[..i]);
+                    uj[i] = v / prev[i * n + i];
                 }
+                let diag = hs[j * n + j] - dot(&uj[..j], &uj[..j]);
                 if !(diag > 1e-14 * scale) {
                     return Err(singular);
                 }
-                let lcc = diag.sqrt();
-                l[c * n + c] = lcc;
-                for r in (c + 1)..n {
-                    let mut v = hs[c * n + r];
-                    for k in 0..c {
-                        v -= l[k * n + r] * l[k * n + c];
-                    }
-                    l[c * n + r] = v / lcc;
-                }
-            }
-            // J0 = L^{-T}: column c of L^{-1} (forward substitution) is row c of J0.
-            for c in 0..n {
-                for r in c..n {
-                    let mut v = if r == c { 1.0 } else { 0.0 };
-                    for k in c..r {
-                        // y_k = (L^{-1})_{k c} = J0_{c k}
-                        v -= l[k * n + r] * j0[k * n + c];
-                    }
-                    j0[r * n + c] = v / l[r * n + r];
-                }
+                uj[j] = diag.sqrt();
             }
         }
+        self.h_diagonal = diagonal;
         self.h_cache.copy_from(h);
         self.h_cached = true;
         Ok(())
+    }
+
+    /// Forms `J0 = U^{-1}` from the Cholesky factor when it is not current: column `c` solves
+    /// `U x = e_c` by back substitution over the contiguous columns of `U`.
+    fn ensure_j0(&mut self) {
+        if self.j0_valid {
+            return;
+        }
+        let n = self.n;
+        let (u, j0) = (self.l.as_slice(), self.j0.as_mut_slice());
+        j0.fill(0.0);
+        for c in 0..n {
+            let t = &mut j0[c * n..c * n + c + 1];
+            t[c] = 1.0;
+            for k in (0..=c).rev() {
+                let tk = t[k] / u[k * n + k];
+                t[k] = tk;
+                if tk != 0.0 {
+                    for (x, &a) in t[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+                        *x -= a * tk;
+                    }
+                }
+            }
+        }
+        self.j0_valid = true;
+    }
+
+    /// `x = -H^{-1} g`, the unconstrained minimum: through `J0` for a diagonal `H` (`x = -J0
+    /// J0^T g`), else by the two triangular solves `U^T w = g`, `U x = -w`.
+    fn unconstrained(&mut self, g: &[f64], x: &mut [f64]) {
+        let n = self.n;
+        if self.h_diagonal {
+            let j0 = self.j0.as_slice();
+            let d = self.d.as_mut_slice();
+            for c in 0..n {
+                d[c] = (0..n).map(|k| j0[c * n + k] * g[k]).sum();
+            }
+            x.fill(0.0);
+            for c in 0..n {
+                for k in 0..n {
+                    x[k] -= j0[c * n + k] * d[c];
+                }
+            }
+            return;
+        }
+        let u = self.l.as_slice();
+        for i in 0..n {
+            let w = (g[i] - dot(&u[i * n..i * n + i], &x[..i])) / u[i * n + i];
+            x[i] = w;
+        }
+        for k in (0..n).rev() {
+            let xk = x[k] / u[k * n + k];
+            x[k] = xk;
+            if xk != 0.0 {
+                for (v, &a) in x[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+                    *v -= a * xk;
+                }
+            }
+        }
+        for v in x.iter_mut() {
+            *v = -*v;
+        }
+    }
+
+    /// `J = J0` (after [`Self::ensure_j0`]): the start of the active-set iterations.
+    fn load_j(&mut self) {
+        self.ensure_j0();
+        self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
     }
 
     /// Loads the normal of constraint `id` into `np` and returns its right-hand side.
@@ -566,10 +631,16 @@ fn directions_kernel<const N: usize>(
     let mut dd2 = 0.0;
     for c in 0..n {
         let col = &j[c * n..(c + 1) * n];
-        let mut v = 0.0;
-        for k in 0..n {
-            v += col[k] * np[k];
-        }
+        let v = if N == 0 {
+            // Run-time sizes are the larger problems: four partial sums.
+            dot(col, np)
+        } else {
+            let mut v = 0.0;
+            for k in 0..n {
+                v += col[k] * np[k];
+            }
+            v
+        };
         d[c] = v;
         dd += v * v;
         if c >= q {
@@ -636,26 +707,16 @@ impl QpSolver for DenseQpSolver {
             *x = DVector::zeros(n);
         }
         self.factor(&p.h)?;
-        self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
         self.active.clear();
         let tol = self.settings.tolerance;
         let max_it = self.settings.max_iterations;
 
-        // Unconstrained minimum x = -J0 J0^T g.
-        {
-            let j0 = self.j0.as_slice();
-            let g = p.g.as_slice();
-            let d = self.d.as_mut_slice();
-            for c in 0..n {
-                d[c] = (0..n).map(|k| j0[c * n + k] * g[k]).sum();
-            }
-            let xs = x.as_mut_slice();
-            xs.fill(0.0);
-            for c in 0..n {
-                for k in 0..n {
-                    xs[k] -= j0[c * n + k] * d[c];
-                }
-            }
+        // Unconstrained minimum x = -H^{-1} g.
+        self.unconstrained(p.g.as_slice(), x.as_mut_slice());
+        let mut j_loaded = false;
+        if ne > 0 {
+            self.load_j();
+            j_loaded = true;
         }
 
         let mut it = 0usize;
@@ -692,6 +753,10 @@ impl QpSolver for DenseQpSolver {
             let Some((pid, mut sp)) = self.most_violated(p, x.as_slice()) else {
                 return Ok(self.finish(p, x, QpStatus::Solved, it));
             };
+            if !j_loaded {
+                self.load_j();
+                j_loaded = true;
+            }
             // The right-hand side is already folded into `sp` by the scan.
             self.load_normal(p, pid);
             let mut u_new = 0.0;
@@ -758,4 +823,25 @@ impl QpSolver for DenseQpSolver {
             }
         }
     }
+}
+
+/// `a . b` over the common length with four partial sums (the serial sum's add latency, not
+/// the multiplies, bounds the plain loop).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0_f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }
