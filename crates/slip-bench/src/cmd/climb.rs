@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use crate::climb::output::{Summary, summary, write_csv};
 use crate::climb::plots::{COLORS, Series, Subplot, draw, runs};
 use crate::climb::run::{RunConfig, RunResult, run};
-use crate::climb::scenario::{ContactSpec, Scenario};
+use crate::climb::scenario::{BodyChoice, ContactSpec, Scenario};
 
 /// `--structure`: which shipped unknown-parameter scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -552,7 +552,7 @@ fn draw_weights(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> {
         title: if has_weights {
             format!("{poor}: adapted reaction weights (eq. 25)")
         } else {
-            format!("{poor}: adapted weights not available (joint PD hold in place of the WBC)")
+            format!("{poor}: adapted weights not available (joint PD hold body backend)")
         },
         y_desc: "weight".into(),
         series: vec![
@@ -645,11 +645,20 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
     );
     let _ = writeln!(
         md,
-        "Scenario `{}`, structure `{}`, seed {}. Body backend: joint PD hold (the whole-body \
-         controller of `wbc-qp` is not wired in yet, see `docs/climbing.md`).\n",
+        "Scenario `{}`, structure `{}`, seed {}. Body backend: {}.{}\n",
         sc.path.display(),
         s.structure,
-        s.seed
+        s.seed,
+        body_backend(sc),
+        if matches!(sc.file.controller.body, BodyChoice::Wbc) {
+            format!(
+                " Whole-body QP ticks with a stance pad let accelerate (`not-held`, torques \
+                 applied): {}; on the fallback command: {}; early touchdowns: {}.",
+                r.contacts_not_held_ticks, r.fallback_ticks, r.early_touchdowns
+            )
+        } else {
+            String::new()
+        }
     );
     let _ = writeln!(
         md,
@@ -735,14 +744,15 @@ fn comparison_report(
     );
     let _ = writeln!(
         md,
-        "True contact: {}. Body backend: joint PD hold (see `docs/climbing.md`).\n",
+        "True contact: {}. Body backend: {} (see `docs/climbing.md`).\n",
         results[0]
             .feet
             .iter()
             .zip(&results[0].true_contact)
             .map(|(f, c)| format!("{f} {} / {} N", c.mu, c.f_m))
             .collect::<Vec<_>>()
-            .join(", ")
+            .join(", "),
+        body_backend(sc)
     );
     let _ = writeln!(md, "![Figure 8](figure8.svg)\n");
     let _ = writeln!(
@@ -771,4 +781,16 @@ fn comparison_report(
         );
     }
     md
+}
+
+/// The report's one-line description of the scenario's body backend.
+fn body_backend(sc: &Scenario) -> String {
+    match sc.file.controller.body {
+        BodyChoice::Wbc => format!(
+            "the whole-body controller of `wbc-qp` (gimbal spring {} N m/rad modelled, CoP \
+             half-sizes {:?} m)",
+            sc.file.robot.passive_stiffness, sc.file.controller.cop_half_size
+        ),
+        BodyChoice::JointPdHold => "the joint PD hold (no whole-body control)".into(),
+    }
 }
