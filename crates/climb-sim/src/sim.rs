@@ -71,6 +71,10 @@ pub struct SimSettings {
     /// every direction; their triangle's inradius is half the pad radius). 4 gives a square
     /// support polygon at about 20 % more step time.
     pub rim_points: usize,
+    /// Angle of the first rim point from `+x_F` about `z_F`, rad (default 0). With 4 rim points
+    /// at radius `sqrt(2) a` and phase `pi/4` the pad is the square `[-a, a]^2`: the contact
+    /// wrench cone rectangle of a whole-body controller with half-sizes `a`.
+    pub rim_phase: f64,
     /// A rim point closer than this to a panel (m) is a contact candidate (default 0.002).
     pub contact_margin: f64,
     /// How deep behind a panel a point still counts as touching it, m (default 0.02).
@@ -116,6 +120,7 @@ impl Default for SimSettings {
             solver: SolverSettings::default(),
             pad_radius: 0.025,
             rim_points: 3,
+            rim_phase: 0.0,
             contact_margin: 0.002,
             contact_depth: 0.02,
             baumgarte: 0.2,
@@ -311,7 +316,7 @@ impl Simulator {
         let np = settings.rim_points;
         let rim_F = (0..np)
             .map(|k| {
-                let a = std::f64::consts::TAU * k as f64 / np as f64;
+                let a = settings.rim_phase + std::f64::consts::TAU * k as f64 / np as f64;
                 Vector3::new(
                     settings.pad_radius * a.cos(),
                     settings.pad_radius * a.sin(),
@@ -1443,6 +1448,13 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
             reason: "must be in [0, 1]",
         });
     }
+    if !s.rim_phase.is_finite() {
+        return Err(SimError::InvalidParameter {
+            name: "rim_phase",
+            value: s.rim_phase,
+            reason: "must be finite",
+        });
+    }
     if s.rim_points < 1 {
         return Err(SimError::InvalidParameter {
             name: "rim_points",
@@ -1508,6 +1520,47 @@ mod tests {
     use super::*;
     use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
+
+    /// `rim_phase` turns the rim: 4 points at radius `sqrt(2) a` and phase `pi/4` are the
+    /// corners of the square `[-a, a]^2`; a phase that is not finite is rejected by name.
+    #[test]
+    fn rim_phase_places_a_square_pad() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+        let model = Model::from_urdf_file(path).unwrap();
+        let spec = RobotSpec::magneto(&model).unwrap();
+        let a = 0.02;
+        let settings = SimSettings {
+            rim_points: 4,
+            pad_radius: a * std::f64::consts::SQRT_2,
+            rim_phase: std::f64::consts::FRAC_PI_4,
+            ..SimSettings::default()
+        };
+        let scene = Scene::try_from_spec(Scene::slope()).unwrap();
+        let sim = Simulator::new(model.clone(), spec.clone(), scene.clone(), settings).unwrap();
+        let mut corners: Vec<[i8; 2]> = sim
+            .rim_F
+            .iter()
+            .map(|p| {
+                assert!(
+                    p.z == 0.0 && (p.x.abs() - a).abs() < 1e-15 && (p.y.abs() - a).abs() < 1e-15
+                );
+                [p.x.signum() as i8, p.y.signum() as i8]
+            })
+            .collect();
+        corners.sort_unstable();
+        assert_eq!(corners, [[-1, -1], [-1, 1], [1, -1], [1, 1]]);
+        let bad = SimSettings {
+            rim_phase: f64::NAN,
+            ..SimSettings::default()
+        };
+        assert!(matches!(
+            Simulator::new(model, spec, scene, bad),
+            Err(SimError::InvalidParameter {
+                name: "rim_phase",
+                ..
+            })
+        ));
+    }
 
     /// The stabilisation bias of each pad is the velocity field of one rigid twist (so it lies
     /// in the range of the pad's rigid motion), its normal part reproduces the per-point gap

@@ -72,6 +72,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         "base_goal_z_m",
         "replanned",
         "wbc_status",
+        "sim_solver_sweeps",
     ])?;
     for t in &r.ticks {
         let mut row = vec![
@@ -85,6 +86,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
         }
         row.push(u8::from(t.replanned).to_string());
         row.push(status_name(t.body_status).into());
+        row.push(t.solver_sweeps.to_string());
         w.write_record(&row)?;
     }
     w.flush()?;

@@ -11,7 +11,7 @@ use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase,
 };
 use climb_sim::panel::nearest_panel;
-use climb_sim::{SimSettings, Simulator};
+use climb_sim::{SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
 use wbc_qp::{TickStatus, WbcSettings};
@@ -109,6 +109,10 @@ pub struct TickSample {
     pub replanned: bool,
     /// The whole-body controller's outcome (`None` with the PD hold).
     pub body_status: Option<TickStatus>,
+    /// Gauss-Seidel sweeps of the simulator's contact solve of this tick (0 without contact).
+    pub solver_sweeps: usize,
+    /// Whether that solve stopped at its sweep cap (`SolveStatus::MaxIterations`).
+    pub solver_capped: bool,
 }
 
 /// A run's event.
@@ -168,6 +172,8 @@ pub struct RunResult {
     pub fallback_ticks: usize,
     /// Swings ended by early touchdown.
     pub early_touchdowns: usize,
+    /// Ticks whose contact solve in the simulator stopped at its sweep cap.
+    pub solver_capped_ticks: usize,
     /// Simulated time, s.
     pub sim_time: f64,
     /// Wall time, s.
@@ -194,6 +200,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         passive_stiffness: f.robot.passive_stiffness,
         rim_points: f.sim.rim_points,
         pad_radius: f.sim.pad_radius,
+        rim_phase: f.sim.rim_phase,
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(
@@ -266,6 +273,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         contacts_not_held_ticks: 0,
         fallback_ticks: 0,
         early_touchdowns: 0,
+        solver_capped_ticks: 0,
         sim_time: 0.0,
         wall_time: 0.0,
     };
@@ -291,6 +299,12 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         }
         bar.inc(1);
         let rep = adapter.controller.report();
+        let (solver_sweeps, solver_capped) = match sim.last_solve() {
+            SolveStatus::Empty => (0, false),
+            SolveStatus::Converged { iterations } => (iterations, false),
+            SolveStatus::MaxIterations { iterations, .. } => (iterations, true),
+        };
+        result.solver_capped_ticks += usize::from(solver_capped);
         let sensors = sim.sensors();
         let t = (sensors.step as f64) * dt;
         // A step finished this tick: completed if the moving pad touches its panel.
@@ -344,6 +358,8 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             feet: Vec::with_capacity(nf),
             replanned: rep.replan.is_some(),
             body_status: rep.body_status,
+            solver_sweeps,
+            solver_capped,
         };
         let mut lost = None;
         for k in 0..nf {

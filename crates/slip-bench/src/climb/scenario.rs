@@ -162,6 +162,10 @@ pub struct SimSection {
     /// 0.025.
     #[serde(default = "default_pad_radius")]
     pub pad_radius: f64,
+    /// Angle of the first rim point from the foot frame's `x` axis, rad
+    /// (`SimSettings::rim_phase`). Default 0.
+    #[serde(default)]
+    pub rim_phase: f64,
 }
 
 fn default_rim_points() -> usize {
@@ -191,6 +195,7 @@ impl Default for SimSection {
             tail: default_tail(),
             rim_points: default_rim_points(),
             pad_radius: default_pad_radius(),
+            rim_phase: 0.0,
         }
     }
 }
@@ -401,6 +406,13 @@ impl Scenario {
             bail!(
                 "{}: sim.pad_radius = {r}: must be a finite radius > 0 m",
                 path.display()
+            );
+        }
+        if !file.sim.rim_phase.is_finite() {
+            bail!(
+                "{}: sim.rim_phase = {}: must be a finite angle (rad)",
+                path.display(),
+                file.sim.rim_phase
             );
         }
         for (i, v) in file.controller.cop_half_size.iter().enumerate() {

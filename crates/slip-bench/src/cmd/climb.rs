@@ -653,8 +653,12 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
         if matches!(sc.file.controller.body, BodyChoice::Wbc) {
             format!(
                 " Whole-body QP ticks with a stance pad let accelerate (`not-held`, torques \
-                 applied): {}; on the fallback command: {}; early touchdowns: {}.",
-                r.contacts_not_held_ticks, r.fallback_ticks, r.early_touchdowns
+                 applied): {}; on the fallback command: {}; early touchdowns: {}; simulator \
+                 contact solves stopped at the sweep cap: {}.",
+                r.contacts_not_held_ticks,
+                r.fallback_ticks,
+                r.early_touchdowns,
+                r.solver_capped_ticks
             )
         } else {
             String::new()
