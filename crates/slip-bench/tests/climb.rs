@@ -195,6 +195,11 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             vec!["cop.toml", "controller.cop_half_size[1]", "NaN"],
         ),
         (
+            "friction_normalised.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\nfriction_normalised = 0.0")),
+            vec!["friction_normalised.toml", "controller.friction_normalised", "> 0"],
+        ),
+        (
             "stiffness.toml",
             Box::new(|t| t.replace("passive_stiffness = 5.0", "passive_stiffness = -1.0")),
             vec!["stiffness.toml", "robot.passive_stiffness", "-1"],

@@ -161,9 +161,15 @@ pub fn foot_weights(
         }
         let wz = lerp(weights.rf_normal_released, weights.rf_normal, c.blend);
         let xz = lerp(weights.xddot_normal_released, weights.xddot, c.blend);
+        // mu may be 0 (validated >= 0): the ratio is capped at 100 (weight x 1e4).
+        let wt = weights
+            .friction_normalised
+            .map_or(weights.rf_tangential, |m| {
+                weights.rf_tangential * (m / c.mu.max(0.01 * m)).powi(2)
+            });
         w.w_f = [
-            weights.rf_tangential,
-            weights.rf_tangential,
+            wt,
+            wt,
             wz,
             weights.rf_moment,
             weights.rf_moment,

@@ -34,6 +34,15 @@ pub struct QpWeights {
     pub rf_normal: f64,
     /// `W_f` on the normal reaction of a foot in no-contact state. Default `0.5`.
     pub rf_normal_released: f64,
+    /// Friction-normalised tangential weights (ours; `None`, the authors' uniform `W_f`, is
+    /// the default). With `Some(mu_ref)` a stance foot of believed friction `mu` gets
+    /// `W_f,xy = rf_tangential (mu_ref / mu)^2`: the cost then weighs each pad's friction
+    /// *usage* `f_t / mu` instead of its force, so the minimum-norm distribution loads the
+    /// feet in proportion to their friction (a pad of `mu` 0.3 beside three of 0.5 carries
+    /// 0.6x their tangential load instead of the same, which puts it on its cone). Applied
+    /// before the slip adaptation of eq. 25, which scales on top of it. `mu_ref > 0`; the ratio
+    /// `mu_ref / mu` is capped at 100 (a foot believed frictionless).
+    pub friction_normalised: Option<f64>,
 }
 
 impl Default for QpWeights {
@@ -47,6 +56,7 @@ impl Default for QpWeights {
             rf_moment: 1.0,
             rf_normal: 0.1,
             rf_normal_released: 0.5,
+            friction_normalised: None,
         }
     }
 }
@@ -195,6 +205,15 @@ impl WbcSettings {
                     name: name.into(),
                     value: v,
                     reason: "QP weights must be finite and > 0",
+                });
+            }
+        }
+        if let Some(m) = w.friction_normalised {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: "weights.friction_normalised".into(),
+                    value: m,
+                    reason: "the reference friction coefficient must be finite and > 0",
                 });
             }
         }

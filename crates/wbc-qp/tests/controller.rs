@@ -131,6 +131,45 @@ fn eq_25_paper_and_authors_rules() {
     close(out[2].w_x[2], w.xddot_normal_released);
 }
 
+/// Friction-normalised tangential weights: `W_f,xy = w (mu_ref / mu)^2`, so that the
+/// minimum-norm cost weighs friction usage; eq. 25 scales on top; a frictionless foot is capped
+/// at 100^2; a bad reference is a typed error naming the field. In the closed loop the poor
+/// foot's hold load drops from its cone's edge to half of it (docs/climbing.md section 11).
+#[test]
+fn friction_normalised_weights_weigh_friction_usage() {
+    let w = QpWeights {
+        friction_normalised: Some(0.5),
+        ..QpWeights::default()
+    };
+    let mut contacts = vec![FootContact::stance(0.5, 70.0); 4];
+    contacts[1].mu = 0.3;
+    contacts[3].mu = 0.0;
+    let mut out = vec![FootWeights::default(); 4];
+    foot_weights(&w, AdaptationRule::Off, &contacts, &mut out);
+    close(out[0].w_f[0], w.rf_tangential);
+    close(out[1].w_f[0], w.rf_tangential * (0.5f64 / 0.3).powi(2));
+    close(out[1].w_f[1], out[1].w_f[0]);
+    close(out[1].w_f[2], w.rf_normal); // the normal and moment weights are untouched
+    close(out[3].w_f[0], w.rf_tangential * 1e4);
+    contacts[1].alpha_s = 2.0;
+    foot_weights(&w, AdaptationRule::Paper, &contacts, &mut out);
+    close(
+        out[1].w_f[0],
+        2.0 * w.rf_tangential * (0.5f64 / 0.3).powi(2),
+    );
+    for bad in [0.0, -0.5, f64::NAN] {
+        let s = WbcSettings {
+            weights: QpWeights {
+                friction_normalised: Some(bad),
+                ..QpWeights::default()
+            },
+            ..WbcSettings::default()
+        };
+        let err = s.validate().unwrap_err().to_string();
+        assert!(err.contains("weights.friction_normalised"), "{err}");
+    }
+}
+
 #[test]
 fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
     let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);

@@ -14,7 +14,7 @@ use climb_sim::panel::nearest_panel;
 use climb_sim::{SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
-use wbc_qp::{TickStatus, WbcSettings};
+use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
 use super::scenario::{BodyChoice, ContactSpec, Scenario};
@@ -229,6 +229,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             BodyChoice::Wbc => BodySettings::Wbc(WbcSettings {
                 passive_stiffness: f.robot.passive_stiffness,
                 pad_half_size: f.controller.cop_half_size,
+                weights: QpWeights {
+                    friction_normalised: f.controller.friction_normalised,
+                    ..QpWeights::default()
+                },
                 ..WbcSettings::default()
             }),
             BodyChoice::JointPdHold => BodySettings::JointPdHold,

@@ -108,6 +108,11 @@ pub struct ControllerSection {
     /// authors' `[0.02, 0.02]`.
     #[serde(default = "default_cop")]
     pub cop_half_size: [f64; 2],
+    /// Friction-normalised tangential weights of the whole-body QP
+    /// (`QpWeights::friction_normalised`): the reference `mu`, or absent for the authors'
+    /// uniform weights (default).
+    #[serde(default)]
+    pub friction_normalised: Option<f64>,
 }
 
 fn default_cop() -> [f64; 2] {
@@ -130,6 +135,7 @@ impl Default for ControllerSection {
             initial_hold: default_hold(),
             body: BodyChoice::default(),
             cop_half_size: default_cop(),
+            friction_normalised: None,
         }
     }
 }
@@ -414,6 +420,14 @@ impl Scenario {
                 path.display(),
                 file.sim.rim_phase
             );
+        }
+        if let Some(m) = file.controller.friction_normalised {
+            if !(m.is_finite() && m > 0.0) {
+                bail!(
+                    "{}: controller.friction_normalised = {m}: must be a finite friction coefficient > 0",
+                    path.display()
+                );
+            }
         }
         for (i, v) in file.controller.cop_half_size.iter().enumerate() {
             if !(v.is_finite() && *v > 0.0) {
