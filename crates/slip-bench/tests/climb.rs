@@ -197,7 +197,11 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         (
             "friction_normalised.toml",
             Box::new(|t| t.replace("[controller]", "[controller]\nfriction_normalised = 0.0")),
-            vec!["friction_normalised.toml", "controller.friction_normalised", "> 0"],
+            vec![
+                "friction_normalised.toml",
+                "controller.friction_normalised",
+                "> 0",
+            ],
         ),
         (
             "stiffness.toml",
