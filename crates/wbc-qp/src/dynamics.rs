@@ -59,13 +59,17 @@ use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
 use climb_core::qp::{DenseQpSolver, QpProblem, QpSolver, QpStatus};
 use faer::linalg::matmul::matmul;
+use faer::linalg::matmul::triangular::BlockStructure;
 use faer::{Accum, Par};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix3x6, Matrix6, Matrix6x3};
 
 use crate::contact::FootWeights;
 
 /// Rows per stance pad: the 17 wrench-cone rows and the maximum normal force.
 pub const ROWS_PER_PAD: usize = CWC_ROWS + 1;
+
+/// Stance pads whose contact-cost scratch lives on the stack (more take a slower loop).
+const MAX_PADS: usize = 8;
 
 /// Smallest Hadamard ratio `|det W| / (|w_1| |w_2| |w_3|)` of a stance pad's gimbal axes `W`
 /// (foot frame) for which the gimbal rows are solved for the pad's moments (1 for orthogonal
@@ -103,9 +107,21 @@ pub(crate) struct Reduced {
     /// kept as equalities.
     rows_elim: Vec<usize>,
     rows_eq: Vec<usize>,
-    /// `E_e` (`n_e x n_e`), LU-factorised in place.
+    /// `E_e` (`n_e x n_e`), LU-factorised in place, and `-E_e^-1`.
     ee: DMatrix<f64>,
-    /// `[E_z | c]`, then `[T_e | t_e]` (`n_e x (n_z + 1)`).
+    einv: DMatrix<f64>,
+    /// `[E_z | c]` (`n_e x (n_z + 1)`).
+    ez: DMatrix<f64>,
+    /// `G[:, elim]` (`n_a x n_e`).
+    ge: DMatrix<f64>,
+    /// Block inverse of `E_e`: per pad `D_f^-1`, `D_f^-1 C_f`, `B_f D_f^-1`; the Schur
+    /// complement `S` (LU in place) and `-S^-1`.
+    di: Vec<Matrix3<f64>>,
+    dic: Vec<Matrix3x6<f64>>,
+    bdi: Vec<Matrix6x3<f64>>,
+    s6: DMatrix<f64>,
+    s6inv: DMatrix<f64>,
+    /// `[T_e | t_e]` (`n_e x (n_z + 1)`).
     te: DMatrix<f64>,
     /// Coefficients of one passive row over `y` (scratch, `n_y`).
     row: DVector<f64>,
@@ -147,6 +163,14 @@ impl Reduced {
             rows_elim: Vec::with_capacity(ne),
             rows_eq: Vec::with_capacity(n_eq),
             ee: DMatrix::zeros(ne, ne),
+            einv: DMatrix::zeros(ne, ne),
+            ez: DMatrix::zeros(ne, nz + 1),
+            ge: DMatrix::zeros(na, ne),
+            di: vec![Matrix3::zeros(); nc],
+            dic: vec![Matrix3x6::zeros(); nc],
+            bdi: vec![Matrix6x3::zeros(); nc],
+            s6: DMatrix::zeros(6, 6),
+            s6inv: DMatrix::zeros(6, 6),
             te: DMatrix::zeros(ne, nz + 1),
             row: DVector::zeros(ny),
             vrow: vec![0; ne],
@@ -336,18 +360,40 @@ impl DynamicLevel {
     fn contact_cost(&mut self, qdd_ref: &DVector<f64>, pads: &[PadData]) {
         let nv = self.nv;
         let sp = &mut self.spaces[pads.len()];
+        let m6 = sp.jc.nrows();
+        let (jcs, wjs) = (sp.jc.as_slice(), sp.wj.as_mut_slice());
+        let wk = sp.wk.as_mut_slice();
         for (f, pad) in pads.iter().enumerate() {
             for d in 0..6 {
-                let c = 6 * f + d;
-                let w = pad.weights.w_x[d].sqrt();
-                let mut k0 = sp.jdv[c];
-                for j in 0..nv {
-                    let v = sp.jc[(c, j)];
-                    sp.wj[(c, j)] = w * v;
-                    k0 += v * qdd_ref[j];
-                }
-                sp.wk[c] = w * k0;
+                wk[6 * f + d] = pad.weights.w_x[d].sqrt();
             }
+        }
+        // k0 = J_c qdd_ref + Jdot_c v, column by column; wj = W_x^1/2 J_c.
+        let mut k0 = [0.0; 6 * MAX_PADS];
+        let k0 = &mut k0[..m6.min(6 * MAX_PADS)];
+        if k0.len() < m6 {
+            // More pads than the stack buffer: the plain loops.
+            for c in 0..m6 {
+                let mut s = sp.jdv[c];
+                for j in 0..nv {
+                    s += jcs[j * m6 + c] * qdd_ref[j];
+                    wjs[j * m6 + c] = wk[c] * jcs[j * m6 + c];
+                }
+                wk[c] *= s;
+            }
+            return;
+        }
+        k0.copy_from_slice(sp.jdv.as_slice());
+        for j in 0..nv {
+            let (col, wcol) = (&jcs[j * m6..(j + 1) * m6], &mut wjs[j * m6..(j + 1) * m6]);
+            let qj = qdd_ref[j];
+            for c in 0..m6 {
+                k0[c] += col[c] * qj;
+                wcol[c] = wk[c] * col[c];
+            }
+        }
+        for c in 0..m6 {
+            wk[c] *= k0[c];
         }
     }
 
@@ -355,17 +401,25 @@ impl DynamicLevel {
     fn torque_map(&mut self, m: &DMatrix<f64>, qdd_ref: &DVector<f64>, nc: usize) {
         let nv = self.nv;
         let sp = &mut self.spaces[nc];
+        let na = self.na;
+        let (ms, jcs, gs) = (m.as_slice(), sp.jc.as_slice(), sp.g.as_mut_slice());
+        let m6 = 6 * nc;
         for (aa, &a) in self.actuated.iter().enumerate() {
-            let mut t = self.b[a];
-            for j in 0..nv {
-                let maj = m[(a, j)];
-                sp.g[(aa, j)] = maj;
-                t += maj * qdd_ref[j];
+            sp.tau0[aa] = self.b[a];
+        }
+        for j in 0..nv {
+            let (mcol, gcol) = (&ms[j * nv..(j + 1) * nv], &mut gs[j * na..(j + 1) * na]);
+            let qj = qdd_ref[j];
+            for (aa, &a) in self.actuated.iter().enumerate() {
+                gcol[aa] = mcol[a];
+                sp.tau0[aa] += mcol[a] * qj;
             }
-            for c in 0..6 * nc {
-                sp.g[(aa, nv + c)] = -sp.jc[(c, a)];
+        }
+        for (aa, &a) in self.actuated.iter().enumerate() {
+            let jcol = &jcs[a * m6..(a + 1) * m6];
+            for c in 0..m6 {
+                gs[(nv + c) * na + aa] = -jcol[c];
             }
-            sp.tau0[aa] = t;
         }
     }
 
@@ -522,7 +576,7 @@ impl DynamicLevel {
             };
             // Gimbal axes in the foot frame: the angular rows of the pad's Jacobian at the
             // gimbal columns.
-            let mut w = nalgebra::Matrix3::zeros();
+            let mut w = Matrix3::zeros();
             for (c, &r) in rows.iter().enumerate() {
                 for d in 0..3 {
                     w[(d, c)] = jc[(6 * f + 3 + d, passive[r])];
@@ -574,7 +628,7 @@ impl DynamicLevel {
             rd.cst[a] = c0;
         }
         {
-            let (ees, tes) = (rd.ee.as_mut_slice(), rd.te.as_mut_slice());
+            let (ees, tes) = (rd.ee.as_mut_slice(), rd.ez.as_mut_slice());
             for j in 0..ny {
                 let dst = if rd.is_elim[j] {
                     &mut ees[rd.pos[j] * ne..][..ne]
@@ -595,10 +649,22 @@ impl DynamicLevel {
             }
             tes[nz * ne..][..ne].copy_from_slice(rd.cst.as_slice());
         }
-        // [T_e | t_e] = -E_e^-1 [E_z | c].
-        if !lu_solve_neg(&mut rd.ee, &mut rd.perm, &mut rd.te, &mut rd.cst) {
-            return false;
+        // [T_e | t_e] = -E_e^-1 [E_z | c]: the (negated) inverse by one pivoted LU, then one
+        // product.
+        if !rd.block_inverse_neg(nc) {
+            rd.einv.fill_with_identity();
+            if !lu_solve_neg(&mut rd.ee, &mut rd.perm, &mut rd.einv, &mut rd.cst) {
+                return false;
+            }
         }
+        matmul(
+            climb_core::convert::as_faer_mut(&mut rd.te),
+            Accum::Replace,
+            as_faer(&rd.einv),
+            as_faer(&rd.ez),
+            1.0,
+            Par::Seq,
+        );
         let tes = rd.te.as_slice();
         let te_col = |k: usize| &tes[k * ne..(k + 1) * ne];
         // Cost: diag(h_kept) + D^T D, g = D^T d, D = [h_e^1/2 T_e; W_x^1/2 J_c T]. The
@@ -635,31 +701,50 @@ impl DynamicLevel {
                     lower.fill(0.0);
                 } else {
                     lower.copy_from_slice(wk.as_slice());
-                }
-                for (a, &ta) in tk[..6].iter().enumerate() {
-                    if ta != 0.0 {
+                    for (a, &ta) in tk[..6].iter().enumerate() {
                         for (x, &w) in lower.iter_mut().zip(&wjs[a * m6..][..m6]) {
                             *x += w * ta;
                         }
                     }
                 }
             }
+            // D[n_e.., :] += (W_x^1/2 J_c)[:, base] T_e[base, :].
+            if m6 > 0 {
+                matmul(
+                    faer::MatMut::from_column_major_slice_with_stride_mut(
+                        &mut ds[ne..],
+                        m6,
+                        nz,
+                        nd,
+                    ),
+                    Accum::Add,
+                    faer::MatRef::from_column_major_slice(&wjs[..6 * m6], m6, 6),
+                    faer::MatRef::from_column_major_slice_with_stride(tes, 6, nz, ne),
+                    1.0,
+                    Par::Seq,
+                );
+            }
         }
         let pr = &mut rd.problem;
-        matmul(
+        // The lower triangle of D^T D, then mirrored (exactly symmetric).
+        faer::linalg::matmul::triangular::matmul(
             climb_core::convert::as_faer_mut(&mut pr.h),
+            BlockStructure::TriangularLower,
             Accum::Replace,
             as_faer(&rd.d).transpose(),
+            BlockStructure::Rectangular,
             as_faer(&rd.d),
+            BlockStructure::Rectangular,
             1.0,
             Par::Seq,
         );
-        for j in 0..nz {
-            pr.h[(j, j)] += h_of(rd.kept[j]);
-            for i in 0..j {
-                let a = 0.5 * (pr.h[(i, j)] + pr.h[(j, i)]);
-                pr.h[(i, j)] = a;
-                pr.h[(j, i)] = a;
+        {
+            let hs = pr.h.as_mut_slice();
+            for j in 0..nz {
+                hs[j * nz + j] += h_of(rd.kept[j]);
+                for i in j + 1..nz {
+                    hs[i * nz + j] = hs[j * nz + i];
+                }
             }
         }
         {
@@ -684,57 +769,72 @@ impl DynamicLevel {
         // Torque map over z: G T = G[:, kept] + G[:, elim] T_e, tau0 + G[:, elim] t_e.
         {
             let gs = g.as_slice();
+            let ges = rd.ge.as_mut_slice();
+            for (a, &j) in rd.elim.iter().enumerate() {
+                ges[a * na..(a + 1) * na].copy_from_slice(&gs[j * na..][..na]);
+            }
             let gzs = rd.gz.as_mut_slice();
-            for k in 0..=nz {
-                let tk = te_col(k);
-                let col: &mut [f64] = if k < nz {
-                    let c = &mut gzs[k * na..(k + 1) * na];
-                    c.copy_from_slice(&gs[rd.kept[k] * na..][..na]);
-                    c
-                } else {
-                    rd.tau0z.as_mut_slice().copy_from_slice(tau0.as_slice());
-                    rd.tau0z.as_mut_slice()
-                };
-                for (a, &ta) in tk.iter().enumerate() {
-                    if ta != 0.0 {
-                        let ga = &gs[rd.elim[a] * na..][..na];
-                        for (x, &gv) in col.iter_mut().zip(ga) {
-                            *x += gv * ta;
-                        }
-                    }
+            for (k, &j) in rd.kept.iter().enumerate() {
+                gzs[k * na..(k + 1) * na].copy_from_slice(&gs[j * na..][..na]);
+            }
+            rd.tau0z.copy_from(tau0);
+            let tk = te_col(nz);
+            for a in 0..ne {
+                for (x, &gv) in rd.tau0z.iter_mut().zip(&ges[a * na..(a + 1) * na]) {
+                    *x += gv * tk[a];
                 }
             }
+            matmul(
+                climb_core::convert::as_faer_mut(&mut rd.gz),
+                Accum::Add,
+                as_faer(&rd.ge),
+                faer::MatRef::from_column_major_slice_with_stride(tes, ne, nz, ne),
+                1.0,
+                Par::Seq,
+            );
         }
         // Inequalities, in the unreduced order: the kept force columns directly, the moments
         // through their rows of T_e.
         let n_in = pr.n_in();
-        pr.a_in.fill(0.0);
         let ais = pr.a_in.as_mut_slice();
         for (f, pad) in pads.iter().enumerate() {
             let u = contact_wrench_cone_rows(pad.mu, half[0], half[1]);
             let r0 = ROWS_PER_PAD * f;
             let c0 = nv + 6 * f;
+            // ut[d] = column d of the cone rows U (17 x 6).
             let mut ut = [[0.0; CWC_ROWS]; 6];
             for (r, row) in u.iter().enumerate() {
                 for d in 0..6 {
                     ut[d][r] = row[d];
                 }
             }
-            let am = [rd.pos[c0 + 3], rd.pos[c0 + 4], rd.pos[c0 + 5]];
-            for k in 0..=nz {
-                let tk = te_col(k);
-                let (t3, t4, t5) = (tk[am[0]], tk[am[1]], tk[am[2]]);
-                if k < nz {
-                    let col = &mut ais[k * n_in + r0..][..CWC_ROWS];
-                    for r in 0..CWC_ROWS {
-                        col[r] = ut[3][r] * t3 + ut[4][r] * t4 + ut[5][r] * t5;
-                    }
-                } else {
-                    for r in 0..CWC_ROWS {
-                        let moment = ut[3][r] * t3 + ut[4][r] * t4 + ut[5][r] * t5;
-                        pr.b_in[r0 + r] = -pad.pull * ut[2][r] - moment;
-                    }
-                }
+            // The pad's moments are consecutive among the eliminated variables.
+            let a0 = rd.pos[c0 + 3];
+            if rd.pos[c0 + 4] != a0 + 1 || rd.pos[c0 + 5] != a0 + 2 {
+                return false;
+            }
+            let tk = te_col(nz);
+            for r in 0..CWC_ROWS {
+                let moment = ut[3][r] * tk[a0] + ut[4][r] * tk[a0 + 1] + ut[5][r] * tk[a0 + 2];
+                pr.b_in[r0 + r] = -pad.pull * ut[2][r] - moment;
+            }
+            // Rows r0..r0 + 17 = U[:, moments] T_e[moments, :], then the kept force columns.
+            let un = [ut[3], ut[4], ut[5]];
+            matmul(
+                faer::MatMut::from_column_major_slice_with_stride_mut(
+                    &mut ais[r0..],
+                    CWC_ROWS,
+                    nz,
+                    n_in,
+                ),
+                Accum::Replace,
+                faer::MatRef::from_column_major_slice(un.as_flattened(), CWC_ROWS, 3),
+                faer::MatRef::from_column_major_slice_with_stride(&tes[a0..], 3, nz, ne),
+                1.0,
+                Par::Seq,
+            );
+            for k in 0..nz {
+                ais[k * n_in + r0 + CWC_ROWS] = 0.0;
             }
             for d in 0..3 {
                 let col = &mut ais[rd.pos[c0 + d] * n_in + r0..][..CWC_ROWS];
@@ -766,6 +866,72 @@ impl DynamicLevel {
 }
 
 impl Reduced {
+    /// `einv = -E_e^-1` by blocks when the moment block of `E_e` is block diagonal (3 x 3 per
+    /// pad: `D_f = -W_f^T`, the pad's gimbal axes, whose conditioning was checked), as it is
+    /// when each gimbal carries one pad: with `E_e = [A B; C D]` (`A = M_bb`, 6 x 6) and the
+    /// Schur complement `S = A - B D^-1 C` (the base's composite inertia corrected by the foot
+    /// links' coupling),
+    /// `E_e^-1 = [S^-1, -S^-1 B D^-1; -D^-1 C S^-1, D^-1 + D^-1 C S^-1 B D^-1]`.
+    /// `false` (nothing written) when `D` is not block diagonal or a block is singular.
+    fn block_inverse_neg(&mut self, nc: usize) -> bool {
+        let ee = &self.ee;
+        for f in 0..nc {
+            for g in 0..nc {
+                if f != g
+                    && ee
+                        .view((6 + 3 * f, 6 + 3 * g), (3, 3))
+                        .iter()
+                        .any(|&v| v != 0.0)
+                {
+                    return false;
+                }
+            }
+        }
+        let mut s: Matrix6<f64> = ee.fixed_view::<6, 6>(0, 0).into_owned();
+        for f in 0..nc {
+            let o = 6 + 3 * f;
+            let d: Matrix3<f64> = ee.fixed_view::<3, 3>(o, o).into_owned();
+            let Some(di) = d.try_inverse() else {
+                return false;
+            };
+            let c: Matrix3x6<f64> = ee.fixed_view::<3, 6>(o, 0).into_owned();
+            let b: Matrix6x3<f64> = ee.fixed_view::<6, 3>(0, o).into_owned();
+            self.dic[f] = di * c;
+            self.bdi[f] = b * di;
+            self.di[f] = di;
+            s -= b * self.dic[f];
+        }
+        // -S^-1 by the pivoted LU.
+        self.s6.copy_from(&s);
+        self.s6inv.fill_with_identity();
+        if !lu_solve_neg(
+            &mut self.s6,
+            &mut self.perm[..6],
+            &mut self.s6inv,
+            &mut self.cst,
+        ) {
+            return false;
+        }
+        let nsi: Matrix6<f64> = self.s6inv.fixed_view::<6, 6>(0, 0).into_owned();
+        let e = &mut self.einv;
+        e.fixed_view_mut::<6, 6>(0, 0).copy_from(&nsi);
+        for f in 0..nc {
+            let o = 6 + 3 * f;
+            e.fixed_view_mut::<6, 3>(0, o)
+                .copy_from(&(-(nsi * self.bdi[f])));
+            let dn = self.dic[f] * nsi;
+            e.fixed_view_mut::<3, 6>(o, 0).copy_from(&(-dn));
+            for g in 0..nc {
+                let mut br = dn * self.bdi[g];
+                if f == g {
+                    br -= self.di[f];
+                }
+                e.fixed_view_mut::<3, 3>(o, 6 + 3 * g).copy_from(&br);
+            }
+        }
+        true
+    }
+
     /// `y = T z + t` from the reduced solution.
     fn recover(&mut self, y: &mut DVector<f64>) {
         let (nz, ne) = (self.nz, self.ne);

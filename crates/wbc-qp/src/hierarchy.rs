@@ -80,6 +80,8 @@ pub struct TaskHierarchy {
     y: Vec<f64>,
     /// One task row, gathered (`n`).
     jrow: Vec<f64>,
+    /// With `Z = I`: the coordinates the task touches.
+    live: Vec<usize>,
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
@@ -109,6 +111,7 @@ impl TaskHierarchy {
             gram: vec![0.0; m * m],
             y: vec![0.0; n],
             jrow: vec![0.0; n],
+            live: Vec::with_capacity(n),
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
@@ -204,10 +207,13 @@ impl TaskHierarchy {
         let js = jac.as_slice();
         let ldj = jac.nrows();
         // Right-hand sides b = target - J * accumulated, for the three levels.
+        // The first task sees zero accumulated increments (nothing pushed yet): J * 0 needs no
+        // loop.
+        let n_acc = if self.z_identity { 0 } else { n };
         for i in 0..m {
             let row = row0 + i;
             let (mut s0, mut s1, mut s2) = (0.0, 0.0, 0.0);
-            for c in 0..n {
+            for c in 0..n_acc {
                 let jv = js[c * ldj + row];
                 s0 += jv * self.dq[c];
                 s1 += jv * self.dqd[c];
@@ -217,14 +223,27 @@ impl TaskHierarchy {
             self.rhs[m + i] = xd[i] - s1;
             self.rhs[2 * m + i] = xdd_minus_bias[i] - s2;
         }
-        // a = (J Z)^T, r x m (leading dimension n).
-        if self.z_identity {
-            for j in 0..m {
-                for i in 0..n {
-                    self.a[j * n + i] = js[i * ldj + row0 + j];
+        // a = (J Z)^T, rq x m (leading dimension n). With Z = I, only the coordinates the task
+        // touches (`live`) enter the QR: the others are exact zero rows, whose unit vectors
+        // belong to the null space as they are (the next basis is then another orthonormal
+        // basis of the same null space, which changes no later result beyond rounding).
+        let rq = if self.z_identity {
+            self.live.clear();
+            for c in 0..n {
+                if (0..m).any(|j| js[c * ldj + row0 + j] != 0.0) {
+                    self.live.push(c);
                 }
             }
+            for j in 0..m {
+                for (i, &c) in self.live.iter().enumerate() {
+                    self.a[j * n + i] = js[c * ldj + row0 + j];
+                }
+            }
+            self.live.len()
         } else {
+            r
+        };
+        if !self.z_identity {
             for j in 0..m {
                 let row = row0 + j;
                 for c in 0..n {
@@ -235,7 +254,7 @@ impl TaskHierarchy {
                 }
             }
         }
-        let p = self.pivoted_qr(r, m);
+        let p = self.pivoted_qr(rq, m);
         // Rank-deficient task: the least-squares solution over its rank-p part needs the Gram
         // matrix R R^T (p x p, R = the first p rows of the trapezoidal factor), Cholesky in place.
         if p < m {
@@ -267,6 +286,14 @@ impl TaskHierarchy {
         }
         // Solve each level and accumulate Z y.
         for level in 0..3 {
+            if self.rhs[level * m..(level + 1) * m]
+                .iter()
+                .all(|&b| b == 0.0)
+            {
+                // Nothing to correct at this level (the contact task's positions and
+                // velocities): the increment is exactly zero.
+                continue;
+            }
             if p == m {
                 for i in 0..p {
                     // R_11^T u = P^T b, forward substitution (R stored in a's upper part).
@@ -302,18 +329,18 @@ impl TaskHierarchy {
                     self.u[i] = v / self.gram[i * ld + i];
                 }
             }
-            let y = &mut self.y[..r];
+            let y = &mut self.y[..rq];
             y.fill(0.0);
             y[..p].copy_from_slice(&self.u[..p]);
-            apply_q(&self.a, &self.tau, n, r, p, y);
+            apply_q(&self.a, &self.tau, n, rq, p, y);
             let acc = match level {
                 0 => &mut self.dq,
                 1 => &mut self.dqd,
                 _ => &mut self.dqdd,
             };
             if self.z_identity {
-                for i in 0..n {
-                    acc[i] += self.y[i];
+                for (i, &c) in self.live.iter().enumerate() {
+                    acc[c] += self.y[i];
                 }
             } else {
                 for k in 0..r {
@@ -327,17 +354,33 @@ impl TaskHierarchy {
                 }
             }
         }
-        // Next basis Z Q_2.
+        // Next basis Z Q_2 (Q_2: the last rq - p columns of Q).
         let rn = r - p;
-        for c in 0..rn {
-            let col = &mut self.q2[c * n..c * n + r];
+        let rqn = rq - p;
+        for c in 0..rqn {
+            let col = &mut self.q2[c * n..c * n + rq];
             col.fill(0.0);
             col[p + c] = 1.0;
-            apply_q(&self.a, &self.tau, n, r, p, col);
+            apply_q(&self.a, &self.tau, n, rq, p, col);
         }
         if self.z_identity {
-            self.z[..n * rn].copy_from_slice(&self.q2[..n * rn]);
-            // q2 has leading dimension n and r = n rows here, so the copy is the basis.
+            // Q_2 on the live coordinates, then the unit vectors of the untouched ones.
+            self.z[..n * rn].fill(0.0);
+            for c in 0..rqn {
+                for (i, &lc) in self.live.iter().enumerate() {
+                    self.z[c * n + lc] = self.q2[c * n + i];
+                }
+            }
+            let mut c = rqn;
+            let mut next_live = self.live.iter().peekable();
+            for i in 0..n {
+                if next_live.peek() == Some(&&i) {
+                    next_live.next();
+                } else {
+                    self.z[c * n + i] = 1.0;
+                    c += 1;
+                }
+            }
         } else {
             for c in 0..rn {
                 let (zn, qc) = (
@@ -381,13 +424,16 @@ impl TaskHierarchy {
             self.perm[j] = j;
         }
         let kmax = r.min(m);
+        // Squared norms of the remaining columns over the remaining rows: computed exactly
+        // (never downdated), first here, then while each reflector is applied.
+        for k in 0..m {
+            let col = &self.a[k * n..k * n + r];
+            self.norms[k] = dot(col, col);
+        }
         for j in 0..kmax {
-            // Remaining column norms (recomputed: exact, and O(r m) per pivot).
             let (mut best, mut best_norm) = (j, -1.0);
             for k in j..m {
-                let col = &self.a[k * n + j..k * n + r];
-                let s = dot(col, col);
-                self.norms[k] = s;
+                let s = self.norms[k];
                 if s > best_norm {
                     best_norm = s;
                     best = k;
@@ -401,6 +447,7 @@ impl TaskHierarchy {
                     self.a.swap(j * n + i, best * n + i);
                 }
                 self.perm.swap(j, best);
+                self.norms.swap(j, best);
             }
             // Householder vector of a[j..r, j].
             let x0 = self.a[j * n + j];
@@ -413,16 +460,15 @@ impl TaskHierarchy {
             }
             self.a[j * n + j] = beta;
             self.tau[j] = tau;
-            // Apply to the remaining columns.
+            // Apply to the remaining columns, and recompute their norms over rows j+1..r.
             let (head, tail) = self.a.split_at_mut((j + 1) * n);
-            let v = &head[j * n..j * n + r];
+            let v = &head[j * n + j + 1..j * n + r];
             for k in 0..(m - j - 1) {
-                let col = &mut tail[k * n..k * n + r];
-                let s = tau * (col[j] + dot(&v[j + 1..r], &col[j + 1..r]));
-                col[j] -= s;
-                for i in j + 1..r {
-                    col[i] -= s * v[i];
-                }
+                let col = &mut tail[k * n + j..k * n + r];
+                let (c0, rest) = col.split_at_mut(1);
+                let s = tau * (c0[0] + dot(v, rest));
+                c0[0] -= s;
+                self.norms[j + 1 + k] = axpy_norm(rest, v, s);
             }
         }
         kmax
@@ -461,4 +507,28 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
         s += x * y;
     }
     s
+}
+
+/// `x <- x - s v` over the common length; returns `|x|^2` of the result (four partial sums).
+#[inline(always)]
+fn axpy_norm(x: &mut [f64], v: &[f64], s: f64) -> f64 {
+    let n = x.len().min(v.len());
+    let (x, v) = (&mut x[..n], &v[..n]);
+    let mut acc = [0.0_f64; 4];
+    let mut cx = x.chunks_exact_mut(4);
+    let mut cv = v.chunks_exact(4);
+    for (a, b) in (&mut cx).zip(&mut cv) {
+        for k in 0..4 {
+            let y = a[k] - s * b[k];
+            a[k] = y;
+            acc[k] += y * y;
+        }
+    }
+    let mut t = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (a, b) in cx.into_remainder().iter_mut().zip(cv.remainder()) {
+        let y = *a - s * b;
+        *a = y;
+        t += y * y;
+    }
+    t
 }

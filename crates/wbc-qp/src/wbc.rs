@@ -231,6 +231,9 @@ pub struct Wbc {
     /// carries (0 when none).
     passive_blend: Vec<f64>,
     weights: Vec<FootWeights>,
+    /// Scratch of `max(6 n_feet, n_a)` and of `n_v` for the outputs.
+    scratch: Vec<f64>,
+    scratch_nv: Vec<f64>,
     last_tau: DVector<f64>,
     last_q_des: DVector<f64>,
     have_solution: bool,
@@ -312,6 +315,8 @@ impl Wbc {
             unsupported: Vec::with_capacity(nv),
             passive_blend: vec![0.0; nv],
             weights: vec![FootWeights::default(); nf],
+            scratch: vec![0.0; (6 * nf).max(na)],
+            scratch_nv: vec![0.0; nv],
             last_tau: DVector::zeros(na),
             last_q_des: DVector::zeros(na),
             have_solution: false,
@@ -580,10 +585,8 @@ impl Wbc {
         // 1. Contacts rigid (6-D per stance pad, foot frames): e = 0, xd = 0, xdd = 0.
         let nc = self.stance_feet.len();
         for (i, &k) in self.stance_feet.iter().enumerate() {
+            copy_rows(&self.foot_jac[k], &mut self.jt, 6 * i);
             for r in 0..6 {
-                for c in 0..nv {
-                    self.jt[(6 * i + r, c)] = self.foot_jac[k][(r, c)];
-                }
                 self.e_pos[6 * i + r] = 0.0;
                 self.e_vel[6 * i + r] = 0.0;
                 self.e_acc[6 * i + r] = -self.foot_bias[k][r];
@@ -646,10 +649,8 @@ impl Wbc {
             let k = s.foot;
             let e_p = s.pose.translation - X_WF.translation;
             let e_r = log3(&(s.pose.rotation * X_WF.rotation.transpose()));
+            copy_rows(&self.foot_jac[k], &mut self.jt, 0);
             for r in 0..6 {
-                for c in 0..nv {
-                    self.jt[(r, c)] = self.foot_jac[k][(r, c)];
-                }
                 let (e, vd, ad) = if r < 3 {
                     (e_p[r], s.linear_velocity[r], s.linear_acceleration[r])
                 } else {
@@ -746,10 +747,8 @@ impl Wbc {
                     max_normal: c.max_normal_force(&st),
                     weights: self.weights[k],
                 });
+                copy_rows(&self.foot_jac[k], &mut sp.jc, 6 * i);
                 for r in 0..6 {
-                    for col in 0..nv {
-                        sp.jc[(6 * i + r, col)] = self.foot_jac[k][(r, col)];
-                    }
                     sp.jdv[6 * i + r] = self.foot_bias[k][r];
                 }
             }
@@ -812,30 +811,43 @@ impl Wbc {
             for i in 0..nv {
                 rep.qdd[i] = self.qdd_ref[i] + y[i];
             }
-            // Reactions and contact accelerations xdd_c = J_c qdd + Jdot_c v.
+            // Reactions and contact accelerations xdd_c = J_c qdd + Jdot_c v (by columns).
+            let m6 = 6 * nc;
+            let jcs = sp.jc.as_slice();
+            let acc = &mut self.scratch[..m6];
+            acc.copy_from_slice(sp.jdv.as_slice());
+            for j in 0..nv {
+                let qj = rep.qdd[j];
+                for (a, &v) in acc.iter_mut().zip(&jcs[j * m6..(j + 1) * m6]) {
+                    *a += v * qj;
+                }
+            }
             for (i, &k) in self.stance_feet.iter().enumerate() {
                 for r in 0..6 {
                     let c = 6 * i + r;
                     rep.reaction[k][r] = y[nv + c];
-                    let mut a = sp.jdv[c];
-                    for j in 0..nv {
-                        a += sp.jc[(c, j)] * rep.qdd[j];
-                    }
-                    rep.contact_acceleration[k][r] = a;
+                    rep.contact_acceleration[k][r] = acc[c];
                 }
             }
-            // Passive dynamics residual M_P. qdd + b_P - J_cP^T F_r.
-            let m = &self.data.M;
+            // Passive dynamics residual M_P. qdd + b_P - J_cP^T F_r (M qdd by columns).
+            let ms = self.data.M.as_slice();
+            let mq = &mut self.scratch_nv[..nv];
+            mq.copy_from_slice(self.dynamic.b.as_slice());
+            for j in 0..nv {
+                let qj = rep.qdd[j];
+                for (a, &v) in mq.iter_mut().zip(&ms[j * nv..(j + 1) * nv]) {
+                    *a += v * qj;
+                }
+            }
+            let f = &y.as_slice()[nv..nv + m6];
             let mut res: f64 = 0.0;
             for &i in &self.dynamic.passive {
-                let mut s = self.dynamic.b[i];
-                for k in 0..nv {
-                    s += m[(i, k)] * rep.qdd[k];
-                }
-                for c in 0..6 * nc {
-                    s -= sp.jc[(c, i)] * y[nv + c];
-                }
-                res = res.max(s.abs());
+                let jf: f64 = jcs[i * m6..(i + 1) * m6]
+                    .iter()
+                    .zip(f)
+                    .map(|(a, b)| a * b)
+                    .sum();
+                res = res.max((mq[i] - jf).abs());
             }
             rep.dynamics_residual = res;
             // Contacts held?
@@ -862,11 +874,18 @@ impl Wbc {
         rep.status = status;
         if status.is_applied() {
             let mut clamped = 0;
-            for aa in 0..na {
-                let mut t = sp.tau0[aa];
-                for j in 0..sp.ny {
-                    t += sp.g[(aa, j)] * sp.y[j];
+            // tau = tau0 + G y, by columns of G.
+            let tau = &mut self.scratch[..na];
+            tau.copy_from_slice(sp.tau0.as_slice());
+            let gs = sp.g.as_slice();
+            for j in 0..sp.ny {
+                let yj = sp.y[j];
+                for (t, &gv) in tau.iter_mut().zip(&gs[j * na..(j + 1) * na]) {
+                    *t += gv * yj;
                 }
+            }
+            for aa in 0..na {
+                let t = tau[aa];
                 let c = t.clamp(-st.torque_limit, st.torque_limit);
                 if c != t {
                     clamped += 1;
@@ -921,4 +940,15 @@ fn gimbal_rows(model: &Model, spec: &RobotSpec) -> Vec<Option<[usize; 3]>> {
         return vec![None; nf];
     }
     rows.iter().map(|r| Some([r[0], r[1], r[2]])).collect()
+}
+
+/// Copies the 6 rows of `src` (`6 x n`) into rows `row0..row0 + 6` of `dst` (same columns),
+/// one contiguous 6-run per column.
+fn copy_rows(src: &Matrix6xX<f64>, dst: &mut DMatrix<f64>, row0: usize) {
+    let n = src.ncols();
+    let ld = dst.nrows();
+    let (s, d) = (src.as_slice(), dst.as_mut_slice());
+    for c in 0..n {
+        d[c * ld + row0..c * ld + row0 + 6].copy_from_slice(&s[c * 6..c * 6 + 6]);
+    }
 }

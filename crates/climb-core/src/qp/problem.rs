@@ -129,6 +129,20 @@ impl QpProblem {
                 });
             }
         }
+        // Fast pass over the column-major data (no early exit, no bounds checks in the inner
+        // loop); the first asymmetric pair is looked up only when there is one.
+        let hs = self.h.as_slice();
+        let mut asymmetric = false;
+        for j in 0..n {
+            let col = &hs[j * n..(j + 1) * n];
+            for (i, &a) in col.iter().enumerate().skip(j + 1) {
+                let b = hs[i * n + j];
+                asymmetric |= (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs()));
+            }
+        }
+        if !asymmetric {
+            return Ok(());
+        }
         for j in 0..n {
             for i in (j + 1)..n {
                 let a = self.h[(i, j)];
