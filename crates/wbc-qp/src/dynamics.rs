@@ -751,7 +751,7 @@ impl DynamicLevel {
             let ds = rd.d.as_slice();
             for zk in 0..nz {
                 let col = &ds[zk * nd..(zk + 1) * nd];
-                pr.g[zk] = col.iter().zip(rd.dv.iter()).map(|(a, b)| a * b).sum();
+                pr.g[zk] = dot(col, rd.dv.as_slice());
             }
         }
         // Equalities: the swing legs' gimbal rows over z.
@@ -760,7 +760,8 @@ impl DynamicLevel {
             for a in 0..ne {
                 rd.re[a] = rd.row[rd.elim[a]];
             }
-            let dot = |t: &[f64]| -> f64 { t.iter().zip(&rd.re).map(|(x, y)| x * y).sum() };
+            let re = &rd.re.as_slice()[..ne];
+            let dot = |t: &[f64]| -> f64 { dot(t, re) };
             pr.b_eq[e] = -c0 - dot(te_col(nz));
             for zk in 0..nz {
                 pr.a_eq[(e, zk)] = rd.row[rd.kept[zk]] + dot(te_col(zk));
@@ -780,7 +781,12 @@ impl DynamicLevel {
             rd.tau0z.copy_from(tau0);
             let tk = te_col(nz);
             for a in 0..ne {
-                for (x, &gv) in rd.tau0z.iter_mut().zip(&ges[a * na..(a + 1) * na]) {
+                for (x, &gv) in rd
+                    .tau0z
+                    .as_mut_slice()
+                    .iter_mut()
+                    .zip(&ges[a * na..(a + 1) * na])
+                {
                     *x += gv * tk[a];
                 }
             }
@@ -1058,4 +1064,24 @@ fn lu_solve_neg(
         }
     }
     true
+}
+
+/// `a . b` over the common length with four partial sums.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut acc = [0.0_f64; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
 }

@@ -42,6 +42,8 @@
 // `!(x > y)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use faer::linalg::matmul::matmul;
+use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
 
 /// Result of one [`TaskHierarchy::push`].
@@ -78,8 +80,6 @@ pub struct TaskHierarchy {
     /// Cholesky factor of `R R^T` for rank-deficient tasks (`max_m x max_m`).
     gram: Vec<f64>,
     y: Vec<f64>,
-    /// One task row, gathered (`n`).
-    jrow: Vec<f64>,
     /// With `Z = I`: the coordinates the task touches.
     live: Vec<usize>,
     dq: Vec<f64>,
@@ -110,7 +110,6 @@ impl TaskHierarchy {
             u: vec![0.0; m],
             gram: vec![0.0; m * m],
             y: vec![0.0; n],
-            jrow: vec![0.0; n],
             live: Vec::with_capacity(n),
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
@@ -244,15 +243,15 @@ impl TaskHierarchy {
             r
         };
         if !self.z_identity {
-            for j in 0..m {
-                let row = row0 + j;
-                for c in 0..n {
-                    self.jrow[c] = js[c * ldj + row];
-                }
-                for i in 0..r {
-                    self.a[j * n + i] = dot(&self.jrow, &self.z[i * n..i * n + n]);
-                }
-            }
+            // (J Z)^T = Z^T J^T, one product (J's rows row0.. as an m x n view).
+            matmul(
+                MatMut::from_column_major_slice_with_stride_mut(&mut self.a, r, m, n),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.z[..n * r], n, r).transpose(),
+                MatRef::from_column_major_slice_with_stride(&js[row0..], m, n, ldj).transpose(),
+                1.0,
+                Par::Seq,
+            );
         }
         let p = self.pivoted_qr(rq, m);
         // Rank-deficient task: the least-squares solution over its rank-p part needs the Gram
@@ -381,23 +380,16 @@ impl TaskHierarchy {
                     c += 1;
                 }
             }
-        } else {
-            for c in 0..rn {
-                let (zn, qc) = (
-                    &mut self.z_new[c * n..c * n + n],
-                    &self.q2[c * n..c * n + r],
-                );
-                zn.fill(0.0);
-                for k in 0..r {
-                    let qk = qc[k];
-                    if qk != 0.0 {
-                        let zc = &self.z[k * n..k * n + n];
-                        for i in 0..n {
-                            zn[i] += zc[i] * qk;
-                        }
-                    }
-                }
-            }
+        } else if rn > 0 {
+            // Z Q_2, one product.
+            matmul(
+                MatMut::from_column_major_slice_mut(&mut self.z_new[..n * rn], n, rn),
+                Accum::Replace,
+                MatRef::from_column_major_slice(&self.z[..n * r], n, r),
+                MatRef::from_column_major_slice_with_stride(&self.q2, r, rn, n),
+                1.0,
+                Par::Seq,
+            );
             std::mem::swap(&mut self.z, &mut self.z_new);
         }
         self.r = rn;

@@ -229,17 +229,15 @@ impl QpProblem {
 
 /// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
 fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
-    // Fast path: `v * 0` is 0 for finite `v` and NaN for NaN/inf, so the (vectorisable,
-    // four-lane) sum of `v * 0` is 0 exactly when every entry is finite.
-    let mut acc = [0.0_f64; 4];
-    let mut chunks = data.chunks_exact(4);
-    for c in &mut chunks {
-        for k in 0..4 {
-            acc[k] += c[k] * 0.0;
-        }
+    // Fast path: a value is NaN or infinite exactly when its exponent bits are all ones; an
+    // integer OR over the whole slice (no floating-point dependency chain, vectorisable)
+    // tells whether any is.
+    const EXP: u64 = 0x7ff0_0000_0000_0000;
+    let mut bad = 0_u64;
+    for &v in data {
+        bad |= u64::from(v.to_bits() & EXP == EXP);
     }
-    let tail: f64 = chunks.remainder().iter().map(|v| v * 0.0).sum();
-    if (acc[0] + acc[1] + acc[2] + acc[3] + tail) == 0.0 {
+    if bad == 0 {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
