@@ -22,7 +22,7 @@
 //! 96 inequalities in full support, and 48 / 18 / 78 in swing, against the authors' 78
 //! variables with 42 equalities (66 / 36 in swing). The Hessian is
 //! `blockdiag(W_q + J_c^T W_x J_c, W_f)`, so the QP is strictly convex. This is the
-//! *unreduced* form ([`DynamicLevel::assemble`]); the exact-cone variant and the fallback of
+//! *unreduced* form (`DynamicLevel::assemble`); the exact-cone variant and the fallback of
 //! the second reduction use it.
 //!
 //! # Second reduction: the passive rows, without dividing by the gimbal inertia
@@ -691,8 +691,8 @@ impl DynamicLevel {
                 } else {
                     rd.dv.as_mut_slice()
                 };
-                for a in 0..ne {
-                    dcol[a] = rd.sh[a] * tk[a];
+                for ((x, &s), &t) in dcol[..ne].iter_mut().zip(&rd.sh.as_slice()[..ne]).zip(tk) {
+                    *x = s * t;
                 }
                 let lower = &mut dcol[ne..];
                 if k < nz && rd.kept[k] < nv {
