@@ -602,10 +602,14 @@ impl Wbc {
             &self.e_acc[..m6],
         );
         // 2. CoM (world).
-        for r in 0..3 {
+        {
+            let (ld, src) = (self.jt.nrows(), self.data.Jcom.as_slice());
+            let dst = self.jt.as_mut_slice();
             for c in 0..nv {
-                self.jt[(r, c)] = self.data.Jcom[(r, c)];
+                dst[c * ld..c * ld + 3].copy_from_slice(&src[c * 3..c * 3 + 3]);
             }
+        }
+        for r in 0..3 {
             self.e_pos[r] = input.com.position[r] - p_WG[r];
             self.e_vel[r] = input.com.velocity[r];
             self.e_acc[r] = input.com.acceleration[r] - com_bias[r];
@@ -625,10 +629,8 @@ impl Wbc {
         let R_WB = X_WB.rotation;
         let e_ori =
             log3(&(input.base_orientation.to_rotation_matrix().into_inner() * R_WB.transpose()));
+        zero_rows(&mut self.jt, 3);
         for r in 0..3 {
-            for c in 0..nv {
-                self.jt[(r, c)] = 0.0;
-            }
             for c in 0..3 {
                 self.jt[(r, 3 + c)] = R_WB[(r, c)];
             }
@@ -687,10 +689,8 @@ impl Wbc {
             );
         }
         // 5. Joint posture of the actuated joints.
+        zero_rows(&mut self.jt, na);
         for (i, (&iv, &iq)) in self.act_v.iter().zip(&self.act_q).enumerate() {
-            for c in 0..nv {
-                self.jt[(i, c)] = 0.0;
-            }
             self.jt[(i, iv)] = 1.0;
             self.e_pos[i] = input.posture.map_or(0.0, |p| p[i] - q[iq]);
             self.e_vel[i] = 0.0;
@@ -950,5 +950,13 @@ fn copy_rows(src: &Matrix6xX<f64>, dst: &mut DMatrix<f64>, row0: usize) {
     let (s, d) = (src.as_slice(), dst.as_mut_slice());
     for c in 0..n {
         d[c * ld + row0..c * ld + row0 + 6].copy_from_slice(&s[c * 6..c * 6 + 6]);
+    }
+}
+
+/// Zeroes rows `0..m` of `dst` (a contiguous run per column).
+fn zero_rows(dst: &mut DMatrix<f64>, m: usize) {
+    let ld = dst.nrows();
+    for col in dst.as_mut_slice().chunks_exact_mut(ld) {
+        col[..m].fill(0.0);
     }
 }

@@ -516,7 +516,7 @@ impl DenseQpSolver {
         let mut objective = 0.0;
         for c in 0..n {
             let col = &h[c * n..(c + 1) * n];
-            let hx: f64 = col.iter().zip(xs).map(|(a, b)| a * b).sum();
+            let hx = dot(col, xs);
             objective += xs[c] * (0.5 * hx + g[c]);
         }
         QpOutput {

@@ -129,18 +129,18 @@ impl QpProblem {
                 });
             }
         }
-        // Fast pass over the column-major data (no early exit, no bounds checks in the inner
-        // loop); the first asymmetric pair is looked up only when there is one.
+        // Fast pass over the column-major data (no early exit): an exactly symmetric H (the
+        // usual case: callers mirror one triangle) passes at once; otherwise the pairs are
+        // checked against the tolerance below.
         let hs = self.h.as_slice();
-        let mut asymmetric = false;
+        let mut differs = false;
         for j in 0..n {
             let col = &hs[j * n..(j + 1) * n];
             for (i, &a) in col.iter().enumerate().skip(j + 1) {
-                let b = hs[i * n + j];
-                asymmetric |= (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs()));
+                differs |= a != hs[i * n + j];
             }
         }
-        if !asymmetric {
+        if !differs {
             return Ok(());
         }
         for j in 0..n {
