@@ -22,7 +22,7 @@
 //! | module | contents |
 //! | --- | --- |
 //! | [`hierarchy`] | eqs. 2-3 by an orthonormal null-space basis and pivoted QR (no SVD) |
-//! | [`dynamics`] | eq. 4 reduced to `n_a + 6 n_c` variables without equalities, dense solve |
+//! | [`dynamics`] | eq. 4 reduced to `n_v - 6 + 3 n_c` variables (stance gimbal rows solved for the pad moments, base rows for the base acceleration; the swing legs' gimbal rows stay equalities), dense solve |
 //! | [`contact`] | per-foot input, phase blends of the weights, eq. 25 |
 //! | [`phase`] | the four phases, the authors' cosine blends, early touchdown |
 //! | [`swing`] | swing-foot trajectory: two Hermite pieces through a raised mid point |
