@@ -55,6 +55,9 @@
 //! within a phase and restarts at contact switches, where the active set changes anyway. The
 //! inequality rows keep their order in both forms, so the warm start's row ids mean the same.
 
+// `!(x > y)` is used on purpose: it is also true for NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
 use climb_core::qp::{DenseQpSolver, QpProblem, QpSolver, QpStatus};
