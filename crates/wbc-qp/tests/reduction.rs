@@ -11,7 +11,7 @@ use common::{base_rotation, com_of, sim};
 use nalgebra::{DVector, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use wbc_qp::{CoMReference, FootContact, Wbc, WbcInput};
+use wbc_qp::{CoMReference, FootContact, Wbc, WbcInput, WbcSettings};
 
 #[test]
 fn reduced_qp_solution_equals_the_unreduced_one() {
@@ -173,4 +173,64 @@ fn reduced_qp_solution_equals_the_unreduced_one() {
     );
     assert!(cases >= 16);
     assert!(active_rows > 0, "some cases should bind inequality rows");
+}
+
+/// Near gimbal lock a stance pad's gimbal axes are ill-conditioned: the tick keeps that pad's
+/// gimbal rows as equalities (the unreduced form) and still solves the dynamics exactly.
+#[test]
+fn gimbal_lock_falls_back_to_the_unreduced_form() {
+    let mut s = sim(Scene::slope());
+    let mut hold = s.pd_hold_here(20.0, 3.0);
+    for _ in 0..300 {
+        s.step_with(&mut hold).unwrap();
+    }
+    let spec = s.spec().clone();
+    let model = s.model().clone();
+    let nf = spec.feet.len();
+    let q0 = s.q().clone();
+    let v = DVector::zeros(model.nv);
+    let com = com_of(&s);
+    let base = base_rotation(&q0);
+    let contacts = vec![FootContact::stance(0.5, 70.0); nf];
+    let mut fell_back = 0;
+    // Turn each passive joint in turn to a right angle: one of each leg's three is the middle
+    // gimbal, whose right angle aligns the outer two axes.
+    for &j in &spec.passive {
+        let mut q = q0.clone();
+        q[model.joints[j].idx_q] = 0.02_f64.acos(); // Hadamard ratio about 0.02 < 0.05
+        // Without the gimbal spring (at this angle it would pull 7.8 N m, beyond what a pad's
+        // wrench cone allows, and the QP would be infeasible).
+        let mut wbc = Wbc::new(model.clone(), spec.clone(), WbcSettings::default()).unwrap();
+        let input = WbcInput {
+            q: &q,
+            v: &v,
+            contacts: &contacts,
+            com: CoMReference::hold(com),
+            base_orientation: base,
+            swing: None,
+            posture: None,
+        };
+        let out = wbc.compute(&input).unwrap().clone();
+        if out.report.qp_size != (54, 18, 96) {
+            assert_eq!(out.report.qp_size, (36, 0, 96));
+            continue;
+        }
+        fell_back += 1;
+        assert!(out.report.status.is_applied(), "{:?}", out.report.status);
+        assert!(out.report.dynamics_residual < 1e-8);
+        let (p, y) = wbc.last_unreduced_qp().unwrap();
+        let mut yc = DVector::zeros(p.n());
+        let oc = ClarabelQpSolver::new().solve(p, &mut yc).unwrap();
+        println!(
+            "joint {j}: {:?}, clarabel {:?}, |y - y_clarabel| {:.1e}, |y| {:.1e}, {} iterations",
+            out.report.status,
+            oc.status,
+            (y - &yc).amax(),
+            y.amax(),
+            out.report.qp_iterations
+        );
+        assert!(oc.status.is_solved());
+        assert!((y - &yc).amax() < 1e-5 * (1.0 + y.amax()));
+    }
+    assert!(fell_back >= nf, "every leg has a gimbal lock: {fell_back}");
 }
