@@ -13,9 +13,10 @@
 //! The screenshot's pixels are decoded by the browser itself (the PNG is drawn on a 2-D
 //! canvas) and analysed here. Without Chromium the test prints why and passes, unless
 //! `SLIP_BENCH_BROWSER=require` (set by `.ci/run`, which installs Debian's `chromium`).
-//! `CHROMIUM=/path` picks the browser. The screenshot is kept in `CARGO_TARGET_TMPDIR`;
-//! the ignored test `default_run_screenshot` renders the default run (`climb --replay`, eight
-//! steps, four controllers) into `docs/replay.png`.
+//! `CHROMIUM=/path` picks the browser. The screenshots are kept in `CARGO_TARGET_TMPDIR`;
+//! `default_run_screenshot` runs the same checks on the default run (`climb --replay`, eight
+//! steps, four controllers) and with `CLIMB_BLESS=1` writes its screenshot to
+//! `docs/replay.png`.
 
 mod replay_support;
 
@@ -557,14 +558,19 @@ fn check_page(exe: &Path, page: &Path, first_run: &Path, png: &Path) {
             );
         }
     }
-    // Play at 4x advances the time, pause stops it.
+    // Play at 4x advances the time, pause stops it. Polled: a loaded machine (two browsers and
+    // a build) can hold back the page's animation frames for well over the 600 ms that an
+    // idle one needs.
     let t0 = b.eval("(replay.seek(0), replay.setSpeed(4), replay.play(), replay.state().t)");
-    std::thread::sleep(Duration::from_millis(600));
-    let t1 = b.eval("(replay.pause(), replay.state().t)");
-    assert!(
-        t1.as_f64().expect("t") > t0.as_f64().expect("t"),
-        "play did not advance: {t0} -> {t1}"
-    );
+    let t0 = t0.as_f64().expect("t");
+    let start = Instant::now();
+    let mut t1 = t0;
+    while t1 <= t0 && start.elapsed() < Duration::from_secs(20) {
+        std::thread::sleep(Duration::from_millis(200));
+        t1 = b.eval("replay.state().t").as_f64().expect("t");
+    }
+    b.eval("(replay.pause(), true)");
+    assert!(t1 > t0, "play did not advance in 20 s: {t0} -> {t1}");
     // The side-by-side layout renders every run.
     b.eval("(replay.setLayout('grid'), true)");
     let errors = b.errors();
@@ -592,10 +598,12 @@ fn replay_page_in_headless_chromium() {
 
 /// The default run (`slip-bench climb --replay`: slope-unknown, eight steps, four
 /// controllers), checked like the quick one, its screenshot kept in `docs/replay.png`.
-/// Slow (minutes); run by hand:
-/// `cargo test --release -p slip-bench --test replay_browser -- --ignored`.
+/// The test proper: the default run (`climb --replay`, eight steps, four controllers)
+/// opened in Chromium, with every check of `check_page`. About 10 s in a debug build today,
+/// because every run ends at its contact loss; runs that climb all eight steps take longer.
+/// The screenshot goes to `CARGO_TARGET_TMPDIR`; with `CLIMB_BLESS=1` it replaces
+/// `docs/replay.png` (the README's picture).
 #[test]
-#[ignore = "slow: the full default run; writes docs/replay.png"]
 fn default_run_screenshot() {
     let Some(exe) = chromium_or_skip("default_run_screenshot") else {
         return;
@@ -615,10 +623,10 @@ fn default_run_screenshot() {
     let page = dir.path().join("replay.html");
     let size = std::fs::metadata(&page).expect("the page").len();
     eprintln!("default run's replay.html: {size} bytes");
-    check_page(
-        &exe,
-        &page,
-        &dir.path().join("none"),
-        &asset("docs/replay.png"),
-    );
+    let shot = if std::env::var_os("CLIMB_BLESS").is_some_and(|v| v == "1") {
+        asset("docs/replay.png")
+    } else {
+        PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("default-run-replay.png")
+    };
+    check_page(&exe, &page, &dir.path().join("none"), &shot);
 }
