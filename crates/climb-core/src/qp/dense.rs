@@ -53,8 +53,10 @@ const DEPENDENCE_TOL: f64 = 1e-10;
 ///
 /// taking the smaller of the full step `t_2 = -s_p / (z^T n_p)` (which makes `p` active) and
 /// the partial step `t_1 = min_{r_k > 0} u_k / r_k` (which drops the active inequality that
-/// would lose dual feasibility). Adding and dropping constraints update `J` and `R` with Givens
-/// rotations (`O(n^2)` each), never re-factorising. When no step is possible (`z = 0` and no
+/// would lose dual feasibility). Adding and dropping constraints update `J` and `R` with
+/// orthogonal transformations (`O(n^2)` each: one Householder reflection to add a constraint
+/// when `n > 6`, Givens rotations otherwise and to drop one), never re-factorising. When no
+/// step is possible (`z = 0` and no
 /// `r_k > 0`) the constraints are infeasible and `p` is the culprit.
 ///
 /// # Cost and allocation
@@ -98,6 +100,8 @@ pub struct DenseQpSolver {
     d: DVector<f64>,
     z: DVector<f64>,
     rr: DVector<f64>,
+    /// Scratch `J_2 v` of the Householder update (`n`).
+    w: DVector<f64>,
     np: DVector<f64>,
     /// Multipliers of the active constraints.
     u: DVector<f64>,
@@ -136,6 +140,7 @@ impl DenseQpSolver {
             d: DVector::zeros(n),
             z: DVector::zeros(n),
             rr: DVector::zeros(n),
+            w: DVector::zeros(n),
             np: DVector::zeros(n),
             u: DVector::zeros(n),
             active: Vec::with_capacity(n),
@@ -374,8 +379,68 @@ impl DenseQpSolver {
         }
     }
 
-    /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`.
+    /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`: an
+    /// orthogonal transformation of `J`'s columns `q..n` maps `d[q..n]` onto `(h, 0, ..., 0)`.
+    /// Small problems (`n <= 6`, the planner's) use Givens rotations from the bottom up; larger
+    /// ones one Householder reflection (two passes over `J_2` instead of `n - q - 1` rotations,
+    /// each with its square root; `h` may then be negative, which the method does not mind:
+    /// `J^T N = [R; 0]` holds with any signs).
     fn add_constraint(&mut self, q: usize) {
+        let n = self.n;
+        if n > 6 && q + 1 < n {
+            self.add_constraint_householder(q);
+        } else {
+            self.add_constraint_givens(q);
+        }
+        let (d, r) = (self.d.as_slice(), self.r.as_mut_slice());
+        r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+    }
+
+    /// [`Self::add_constraint`] by one Householder reflection `I - tau v v^T`,
+    /// `v = [1; d[q+1..n] / v0]`.
+    fn add_constraint_householder(&mut self, q: usize) {
+        let n = self.n;
+        let d = self.d.as_mut_slice();
+        let sigma = dot(&d[q + 1..n], &d[q + 1..n]);
+        if !(sigma > 0.0) {
+            return; // already (h, 0, ..., 0)
+        }
+        let alpha = d[q];
+        let norm = (alpha * alpha + sigma).sqrt();
+        let beta = if alpha > 0.0 { -norm } else { norm };
+        let v0 = alpha - beta; // |v0| = |alpha| + norm > 0
+        let tau = (beta - alpha) / beta;
+        let inv = 1.0 / v0;
+        let j = self.j.as_mut_slice();
+        let w = self.w.as_mut_slice();
+        // w = J_2 v.
+        w.copy_from_slice(&j[q * n..(q + 1) * n]);
+        for k in q + 1..n {
+            let vk = d[k] * inv;
+            if vk != 0.0 {
+                for (x, &a) in w.iter_mut().zip(&j[k * n..(k + 1) * n]) {
+                    *x += a * vk;
+                }
+            }
+        }
+        // J_2 <- J_2 - tau w v^T.
+        for (a, &x) in j[q * n..(q + 1) * n].iter_mut().zip(w.iter()) {
+            *a -= tau * x;
+        }
+        for k in q + 1..n {
+            let tv = tau * d[k] * inv;
+            if tv != 0.0 {
+                for (a, &x) in j[k * n..(k + 1) * n].iter_mut().zip(w.iter()) {
+                    *a -= tv * x;
+                }
+            }
+            d[k] = 0.0;
+        }
+        d[q] = beta;
+    }
+
+    /// [`Self::add_constraint`] by Givens rotations from the bottom up.
+    fn add_constraint_givens(&mut self, q: usize) {
         let n = self.n;
         let d = self.d.as_mut_slice();
         let j = self.j.as_mut_slice();
@@ -389,8 +454,6 @@ impl DenseQpSolver {
             d[i + 1] = 0.0;
             rotate_columns(j, n, i, c, s);
         }
-        let r = self.r.as_mut_slice();
-        r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
     }
 
     /// Removes active constraint at position `l` (of `q`), restoring `R` to triangular form.
