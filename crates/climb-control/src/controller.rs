@@ -101,6 +101,52 @@ pub struct ClimbSettings {
     /// N) exceeds the threshold after a fraction of the swing. Default
     /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
     pub early_touchdown: Option<EarlyTouchdown>,
+    /// Rejects estimates from slides that are mostly a spin of the pad about its normal
+    /// (default `Some(SpinGate::default())`; `None` accepts every estimate the estimator's
+    /// gate accepts, as the authors). See [`SpinGate`].
+    pub spin_gate: Option<SpinGate>,
+}
+
+/// The estimator models a translational friction slide, `f_t = mu (f_z + f_m)` at the pad
+/// centre (eqs. 16-21). A pad that tips onto its rim and spins about its normal also "slips"
+/// at its centre, at up to `|omega_z| r`, while its friction is not exhausted; an estimate
+/// from such a slide is wrong (measured in the loop: every accepted estimate of the shipped
+/// `slope-unknown` run came from a slide with `|omega_z| r` at or above the slip speed,
+/// giving AR `mu` 0.10 with `f_m` 0 N and BR `f_m` 117 N; `docs/climbing.md` section 11).
+///
+/// Each tick the controller low-passes the measured spin speed `|omega_C,z| r` and the
+/// translational pad speed `|v_C,xy|` (`PadMeasurement`, m/s) with the factor
+/// [`SpinGate::smoothing`] per tick (0.05: a 20 ms time constant at 1 kHz, about the
+/// estimator's window). An estimate accepted by the estimator's gate is rejected, and the
+/// estimator's prior restored, when `spin > max_ratio * translation` at that tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpinGate {
+    /// Pad radius `r`, m: the lever of the spin's speed at the rim. Default 0.025 (the
+    /// simulator's pad). `> 0`.
+    pub pad_radius: f64,
+    /// Largest accepted ratio of the spin speed to the translational speed. Default 0.5.
+    /// `> 0`.
+    pub max_ratio: f64,
+    /// Low-pass factor per tick in `(0, 1]` (1: no smoothing). Default 0.05.
+    pub smoothing: f64,
+}
+
+impl Default for SpinGate {
+    fn default() -> Self {
+        Self {
+            pad_radius: 0.025,
+            max_ratio: 0.5,
+            smoothing: 0.05,
+        }
+    }
+}
+
+impl SpinGate {
+    /// Whether a slide with these (smoothed) speeds, m/s, is mostly spin.
+    #[must_use]
+    pub fn spin_dominated(&self, spin: f64, translation: f64) -> bool {
+        spin > self.max_ratio * translation
+    }
 }
 
 impl Default for ClimbSettings {
@@ -122,6 +168,7 @@ impl Default for ClimbSettings {
             torque_limit: 5.0,
             touchdown_depth: 0.01,
             early_touchdown: Some(EarlyTouchdown::default()),
+            spin_gate: Some(SpinGate::default()),
         }
     }
 }
@@ -196,6 +243,8 @@ pub struct FootReport {
     pub believed: ContactParameters,
     /// Whether an estimate was accepted this tick.
     pub accepted: bool,
+    /// Whether an estimate was rejected this tick by [`ClimbSettings::spin_gate`].
+    pub spin_rejected: bool,
     /// The body backend's adapted weights for this foot, if it has any.
     pub weights: Option<FootWeights>,
     /// The whole-body QP's reaction wrench for this foot, `F_r = F_c + F_m` (foot frame,
@@ -320,6 +369,8 @@ pub struct ClimbController {
     R_WC: Vec<Matrix3<f64>>,
     believed: Vec<ContactParameters>,
     mu_only: Vec<MuOnlyState>,
+    /// Per foot, the smoothed `(|omega_z| r, |v_xy|)`, m/s (see [`SpinGate`]).
+    slide_speeds: Vec<(f64, f64)>,
     step: StepState,
     request: BodyRequest,
     body: BodyOutput,
@@ -355,6 +406,23 @@ impl ClimbController {
         ] {
             if !(v.is_finite() && v >= lo) {
                 return Err(ControlError::invalid(name, v, "must be finite and >= 0"));
+            }
+        }
+        if let Some(g) = settings.spin_gate {
+            for (name, v) in [
+                ("settings.spin_gate.pad_radius", g.pad_radius),
+                ("settings.spin_gate.max_ratio", g.max_ratio),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(ControlError::invalid(name, v, "must be finite and > 0"));
+                }
+            }
+            if !(g.smoothing > 0.0 && g.smoothing <= 1.0) {
+                return Err(ControlError::invalid(
+                    "settings.spin_gate.smoothing",
+                    g.smoothing,
+                    "must lie in (0, 1]",
+                ));
             }
         }
         if !(settings.torque_limit.is_finite() && settings.torque_limit > 0.0) {
@@ -490,6 +558,7 @@ impl ClimbController {
             mu_only: None,
             believed: settings.assumed,
             accepted: false,
+            spin_rejected: false,
             weights: None,
             planned_reaction: None,
             stance: true,
@@ -555,6 +624,7 @@ impl ClimbController {
             poses: vec![Se3::identity(); nf],
             R_WC: vec![Matrix3::identity(); nf],
             mu_only: vec![MuOnlyState::default(); nf],
+            slide_speeds: vec![(0.0, 0.0); nf],
             believed,
             model,
             spec,
@@ -803,11 +873,27 @@ impl ClimbController {
                 _ => None,
             };
             r.accepted = false;
+            r.spin_rejected = false;
             r.mu_only = None;
             if out.slip.event != SlipEvent::None || !out.slip.slipping {
                 self.mu_only[k].reset();
             }
-            if !estimates {
+            let mut spin_dominated = false;
+            if let Some(g) = self.settings.spin_gate {
+                let sp = &mut self.slide_speeds[k];
+                let spin = m.omega_C.z.abs() * g.pad_radius;
+                let trans = m.v_C.x.hypot(m.v_C.y);
+                // The readings are checked finite at the top of the tick.
+                sp.0 += g.smoothing * (spin - sp.0);
+                sp.1 += g.smoothing * (trans - sp.1);
+                spin_dominated = g.spin_dominated(sp.0, sp.1);
+            }
+            // A spinning pad's slide is no friction slide: its estimate is rejected like one
+            // outside the estimating modes (below, the gate's prior is undone).
+            r.spin_rejected = estimates
+                && spin_dominated
+                && matches!(out.decision, Some(Decision::Accepted { .. }));
+            if !estimates || spin_dominated {
                 if let Some(Decision::Accepted { .. }) = out.decision {
                     // The acceptance gate wrote its estimate into the estimator's prior: undo.
                     self.estimator

@@ -48,7 +48,7 @@ pub mod sensing;
 
 pub use body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights, adaptation_rule};
 pub use controller::{
-    ClimbController, ClimbSettings, Commands, FootReport, Replan, Stage, TickReport,
+    ClimbController, ClimbSettings, Commands, FootReport, Replan, SpinGate, Stage, TickReport,
 };
 pub use error::ControlError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};

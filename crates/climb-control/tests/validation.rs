@@ -4,7 +4,7 @@ mod common;
 
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, Commands, ControlError, MotionScript,
-    SensorReadings,
+    SensorReadings, SpinGate,
 };
 use contact_estimator::ContactParameters;
 use wbc_qp::{EarlyTouchdown, WbcSettings};
@@ -179,5 +179,54 @@ fn time_going_backwards_is_an_error_and_leaves_the_commands_alone() {
     assert!(
         commands.tau.iter().all(|&t| t == 1.25),
         "commands unchanged"
+    );
+}
+
+/// The spin gate: a slide whose smoothed spin speed `|omega_z| r` exceeds `max_ratio` times
+/// its translational speed is spin-dominated; bad gate settings name the field.
+#[test]
+fn spin_gate_classifies_slides_and_rejects_bad_settings() {
+    let g = SpinGate::default();
+    assert_eq!((g.pad_radius, g.max_ratio, g.smoothing), (0.025, 0.5, 0.05));
+    // AR in the shipped slope-unknown run: 1.49 rad/s x 25 mm = 37 mm/s of spin against
+    // 34 mm/s of translation: spin. A plain slide at 30 mm/s with 0.2 rad/s: friction.
+    assert!(g.spin_dominated(1.49 * g.pad_radius, 0.034));
+    assert!(!g.spin_dominated(0.2 * g.pad_radius, 0.030));
+    assert!(!g.spin_dominated(0.0, 0.0), "at rest: nothing to reject");
+    for (field, gate) in [
+        (
+            "settings.spin_gate.pad_radius",
+            SpinGate {
+                pad_radius: 0.0,
+                ..g
+            },
+        ),
+        (
+            "settings.spin_gate.max_ratio",
+            SpinGate {
+                max_ratio: f64::NAN,
+                ..g
+            },
+        ),
+        (
+            "settings.spin_gate.smoothing",
+            SpinGate {
+                smoothing: 1.5,
+                ..g
+            },
+        ),
+    ] {
+        let e = err_text(ClimbSettings {
+            spin_gate: Some(gate),
+            ..ClimbSettings::default()
+        });
+        assert!(e.contains(field), "{field}: {e}");
+    }
+    assert!(
+        build(ClimbSettings {
+            spin_gate: None,
+            ..ClimbSettings::default()
+        })
+        .is_ok()
     );
 }
