@@ -372,7 +372,7 @@ fn estimate_and_weights_write_their_figures() {
     }
 }
 
-// ---- Outcomes (need the whole-body controller; switch on when wbc-qp is the backend) ----
+// ---- Outcomes with the whole-body controller (docs/climbing.md section 11) ----
 
 fn full_run(args: &[&str]) -> Vec<Value> {
     let dir = tempfile::tempdir().unwrap();
@@ -390,8 +390,9 @@ fn full_run(args: &[&str]) -> Vec<Value> {
         .clone()
 }
 
+/// Known parameters: eight steps, no contact loss, no fall (measured: 8/8). About a minute in
+/// a debug build.
 #[test]
-#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
 fn known_parameters_complete_eight_steps() {
     let scenario = asset("assets/scenarios/slope-known.toml");
     let runs = full_run(&[
@@ -407,8 +408,28 @@ fn known_parameters_complete_eight_steps() {
     assert_eq!(r["fell"], false);
 }
 
+/// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
+/// slip threshold. Fails today: the stance pads tip and slide (27-72 mm over the run, up to
+/// 0.27 m/s) while their friction is not exhausted.
 #[test]
-#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
+#[ignore = "open (issue 12): stance pads tip onto their rim and slide under the WBC, docs/climbing.md section 11"]
+fn known_parameters_keep_every_pad_within_the_slip_threshold() {
+    let scenario = asset("assets/scenarios/slope-known.toml");
+    let runs = full_run(&[
+        "climb",
+        "--controller",
+        "none",
+        "--scenario",
+        scenario.to_str().unwrap(),
+    ]);
+    for (foot, f) in runs[0]["feet"].as_object().unwrap() {
+        let v = f["max_slip_speed_mps"].as_f64().unwrap();
+        assert!(v <= 0.005, "{foot} slid at {v} m/s");
+    }
+}
+
+#[test]
+#[ignore = "open (issue 12): every controller loses a foot within two steps (tipping pads), docs/climbing.md section 11"]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
@@ -419,7 +440,7 @@ fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
 }
 
 #[test]
-#[ignore = "needs the wbc-qp whole-body controller as the body backend (issue 11)"]
+#[ignore = "open (issue 12): measured 0.378 at the first acceptance and 0.239 at the end for 0.3 (26 % and 20.4 % off), docs/climbing.md section 11"]
 fn first_accepted_mu_estimate_is_within_20_percent() {
     let runs = full_run(&["estimate"]);
     let mu = runs[0]["feet"]["AR"]["final_mu_estimate"]
