@@ -33,6 +33,7 @@ pub mod cone;
 pub mod convert;
 pub mod error;
 pub mod filter;
+pub mod linalg;
 pub mod pinv;
 pub mod qp;
 pub mod quadratic;

@@ -42,6 +42,7 @@
 // `!(x > y)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+use climb_core::linalg::dot;
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
@@ -478,27 +479,6 @@ fn apply_q(a: &[f64], tau: &[f64], n: usize, r: usize, p: usize, y: &mut [f64]) 
             y[i] -= s * v[i];
         }
     }
-}
-
-/// `a . b` over the common length with four partial sums (the serial sum's add latency, not
-/// the multiplies, bounds the plain loop).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0_f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
 }
 
 /// `x <- x - s v` over the common length; returns `|x|^2` of the result (four partial sums).

@@ -5,6 +5,7 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
+use crate::linalg::dot;
 use nalgebra::{DMatrix, DVector};
 
 /// Settings of [`DenseQpSolver`].
@@ -886,25 +887,4 @@ impl QpSolver for DenseQpSolver {
             }
         }
     }
-}
-
-/// `a . b` over the common length with four partial sums (the serial sum's add latency, not
-/// the multiplies, bounds the plain loop).
-#[inline(always)]
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len().min(b.len());
-    let (a, b) = (&a[..n], &b[..n]);
-    let mut acc = [0.0_f64; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let (ra, rb) = (ca.remainder(), cb.remainder());
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
-    for (x, y) in ra.iter().zip(rb) {
-        s += x * y;
-    }
-    s
 }
