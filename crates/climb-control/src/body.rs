@@ -24,8 +24,8 @@
 use magneto_model::{Model, RobotSpec};
 use nalgebra::{DVector, UnitQuaternion};
 use wbc_qp::{
-    AdaptationRule, CoMReference, FootContact, SwingReference, TaskOutcome, TickReport, TickStatus,
-    Wbc, WbcInput, WbcOutput, WbcSettings,
+    AdaptationRule, CoMReference, FootContact, SwingReference, TickStatus, Wbc, WbcInput,
+    WbcOutput, WbcSettings,
 };
 
 use crate::error::ControlError;
@@ -182,24 +182,7 @@ impl BodyBackend {
             }
             BodySettings::JointPdHold => {
                 let (na, nf) = (spec.actuated.len(), spec.feet.len());
-                Self::JointPdHold(Box::new(WbcOutput {
-                    tau_ff: DVector::zeros(na),
-                    q_des: DVector::zeros(na),
-                    qdot_des: DVector::zeros(na),
-                    report: TickReport {
-                        status: TickStatus::Solved,
-                        qp_iterations: 0,
-                        n_contacts: 0,
-                        qp_size: (0, 0, 0),
-                        clamped: 0,
-                        dynamics_residual: 0.0,
-                        reaction: vec![[0.0; 6]; nf],
-                        contact_acceleration: vec![[0.0; 6]; nf],
-                        weights: vec![wbc_qp::FootWeights::default(); nf],
-                        tasks: [TaskOutcome::default(); 6],
-                        qdd: DVector::zeros(model.nv),
-                    },
-                }))
+                Self::JointPdHold(Box::new(WbcOutput::zeros(na, model.nv, nf)))
             }
         })
     }

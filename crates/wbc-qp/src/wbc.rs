@@ -165,6 +165,31 @@ pub struct WbcOutput {
 }
 
 impl WbcOutput {
+    /// A zeroed output for `na` actuated joints, `nv` velocity coordinates and `nf` feet
+    /// (status `Solved`, no contacts): the preallocated value a controller overwrites each
+    /// tick, and the output of a backend that does no whole-body control.
+    #[must_use]
+    pub fn zeros(na: usize, nv: usize, nf: usize) -> Self {
+        Self {
+            tau_ff: DVector::zeros(na),
+            q_des: DVector::zeros(na),
+            qdot_des: DVector::zeros(na),
+            report: TickReport {
+                status: TickStatus::Solved,
+                qp_iterations: 0,
+                n_contacts: 0,
+                qp_size: (0, 0, 0),
+                clamped: 0,
+                dynamics_residual: 0.0,
+                reaction: vec![[0.0; 6]; nf],
+                contact_acceleration: vec![[0.0; 6]; nf],
+                weights: vec![FootWeights::default(); nf],
+                tasks: [TaskOutcome::default(); 6],
+                qdd: DVector::zeros(nv),
+            },
+        }
+    }
+
     /// The torque a joint-level PD applies on top of the feed-forward (the authors' simulator,
     /// PAPER-NOTES 5): `tau = clamp(tau_ff + kp (q_des - q) + kd (qd_des - qd), +-limit)`, with
     /// `q_act`, `v_act` the actuated joints' positions and rates (spec order). Returns the
@@ -281,24 +306,7 @@ impl Wbc {
         let damping = model.damping.clone();
         let foot_rows = gimbal_rows(&model, &spec);
         let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
-        let output = WbcOutput {
-            tau_ff: DVector::zeros(na),
-            q_des: DVector::zeros(na),
-            qdot_des: DVector::zeros(na),
-            report: TickReport {
-                status: TickStatus::Solved,
-                qp_iterations: 0,
-                n_contacts: 0,
-                qp_size: (0, 0, 0),
-                clamped: 0,
-                dynamics_residual: 0.0,
-                reaction: vec![[0.0; 6]; nf],
-                contact_acceleration: vec![[0.0; 6]; nf],
-                weights: vec![FootWeights::default(); nf],
-                tasks: [TaskOutcome::default(); 6],
-                qdd: DVector::zeros(nv),
-            },
-        };
+        let output = WbcOutput::zeros(na, nv, nf);
         Ok(Self {
             hierarchy: TaskHierarchy::new(nv, max_rows, settings.task_rank_tolerance),
             foot_jac: vec![Matrix6xX::zeros(nv); nf],
