@@ -206,14 +206,7 @@ pub fn run(args: &AllArgs) -> anyhow::Result<()> {
             runs.push((name.clone(), what, study, path.clone(), dir));
         }
     }
-    let jobs = args.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, usize::from),
-        |j| j as usize,
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("starting the worker threads")?;
+    let pool = super::worker_pool(args.jobs)?;
     let outcomes: Vec<(f64, anyhow::Result<Vec<String>>)> = pool.install(|| {
         runs.par_iter()
             .map(|(name, what, study, path, dir)| {

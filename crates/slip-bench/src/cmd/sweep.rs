@@ -310,14 +310,8 @@ pub fn run_sweep(a: &SweepRunArgs) -> anyhow::Result<SweepOutput> {
         ))
     });
     std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
-    let jobs = a.jobs.map_or_else(
-        || std::thread::available_parallelism().map_or(1, usize::from),
-        |j| j as usize,
-    );
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .build()
-        .context("starting the worker threads")?;
+    let pool = super::worker_pool(a.jobs)?;
+    let jobs = pool.current_num_threads();
     let what = a
         .shard
         .map_or_else(|| "sweep".to_string(), |s| format!("shard {s}"));
