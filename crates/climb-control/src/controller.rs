@@ -47,8 +47,9 @@ use magneto_model::{
 };
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
-    CoMReference, EarlyTouchdown, FootContact as WbcFootContact, PhaseDurations as WbcDurations,
-    PhaseEvent, StepTimer, SwingReference, SwingTrajectory, TickStatus, cosine_blend,
+    CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing,
+    PhaseDurations as WbcDurations, PhaseEvent, StepTimer, SwingReference, SwingTrajectory,
+    TickStatus, cosine_blend,
 };
 
 use crate::body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights};
@@ -97,6 +98,10 @@ pub struct ClimbSettings {
     /// Depth below the surface of the swing target along the normal, m (the authors land 1 cm
     /// "into" the panel so that the pad presses on it; PAPER-NOTES 2.10). Default 0.01.
     pub touchdown_depth: f64,
+    /// The swing's set-down ([`Landing`], ours): the tangential motion done before the pad
+    /// comes down, slowly, on the panel. `None`: the authors' two Hermite pieces aimed
+    /// `touchdown_depth` into the panel. Default `Some(Landing::default())`.
+    pub landing: Option<Landing>,
     /// Early touchdown: the swing ends when the moving foot's sensed normal force (F/T `z`,
     /// N) exceeds the threshold after a fraction of the swing. Default
     /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
@@ -167,6 +172,7 @@ impl Default for ClimbSettings {
             kd: 3.0,
             torque_limit: 5.0,
             touchdown_depth: 0.01,
+            landing: Some(Landing::default()),
             early_touchdown: Some(EarlyTouchdown::default()),
             spin_gate: Some(SpinGate::default()),
         }
@@ -407,6 +413,9 @@ impl ClimbController {
             if !(v.is_finite() && v >= lo) {
                 return Err(ControlError::invalid(name, v, "must be finite and >= 0"));
             }
+        }
+        if let Some(l) = settings.landing {
+            l.validate()?;
         }
         if let Some(g) = settings.spin_gate {
             for (name, v) in [
@@ -817,13 +826,16 @@ impl ClimbController {
         if phase == Some(StepPhase::Swing) && self.step.swing.is_none() {
             let st = &mut self.step;
             let X_WF = self.data.oMf[self.frames[st.moving]];
-            st.swing = Some(SwingTrajectory::new(
-                st.moving,
-                X_WF,
-                st.swing_target,
+            let (h, ts) = (
                 self.settings.script.swing_height,
                 self.settings.script.durations[2],
-            )?);
+            );
+            st.swing = Some(match self.settings.landing {
+                Some(l) => {
+                    SwingTrajectory::with_landing(st.moving, X_WF, st.swing_target, h, ts, l)?
+                }
+                None => SwingTrajectory::new(st.moving, X_WF, st.swing_target, h, ts)?,
+            });
         }
 
         // 3. Estimator on every foot. It runs from the first tick (its filters converge during
@@ -1165,12 +1177,16 @@ impl ClimbController {
         for (a, &iq) in self.act_q.iter().enumerate() {
             st.q_hold[a] = q[iq];
         }
-        // The swing target: the pad at its step, orientation unchanged (PAPER-NOTES 2.3),
-        // aimed `touchdown_depth` into the panel as the authors (PAPER-NOTES 2.10).
+        // The swing target: the pad at its step, orientation unchanged (PAPER-NOTES 2.3), on the
+        // panel with a [`Landing`], else aimed `touchdown_depth` into it as the authors
+        // (PAPER-NOTES 2.10).
         let h = s.script.swing_height;
         let p_mid = 0.5 * (p0 + p1) + n * h;
         let p_land = p1 - n * s.touchdown_depth;
-        st.swing_target = Se3::new(self.poses[moving].rotation, p_land);
+        st.swing_target = Se3::new(
+            self.poses[moving].rotation,
+            if s.landing.is_some() { p1 } else { p_land },
+        );
         st.swing = None;
         // The joint PD hold's swing-leg solutions (base fixed): lifted mid point and target.
         for (target, out) in [(p_mid, 0usize), (p_land, 1usize)] {

@@ -89,6 +89,12 @@ pub struct SimSettings {
     pub torque_limit: f64,
     /// Passive joint spring towards 0, N m/rad (default 0; the authors used 5 on the gimbals).
     pub passive_stiffness: f64,
+    /// Spring of the passive joint that carries each foot frame (Magneto's third gimbal, the
+    /// pad's rotation about its normal), N m/rad, in place of `passive_stiffness` on that
+    /// joint; `None` (default) uses `passive_stiffness`. See docs/climbing.md section 11: in
+    /// stance this joint turns with the coxa, so its spring loads the pad in yaw by the
+    /// stiffness times the leg's sweep.
+    pub pad_yaw_stiffness: Option<f64>,
     /// Enforce joint position limits as constraints (default `true`).
     pub joint_limits: bool,
     /// A joint closer than this to a limit (rad or m) gets a limit row (default 0.02).
@@ -127,6 +133,7 @@ impl Default for SimSettings {
             penetration_slop: 1e-6,
             torque_limit: 5.0,
             passive_stiffness: 0.0,
+            pad_yaw_stiffness: None,
             joint_limits: true,
             limit_margin: 0.02,
             contact_flag_distance: 0.005,
@@ -172,6 +179,8 @@ pub struct Simulator {
     act_q: Vec<usize>,
     act_v: Vec<usize>,
     passive_q: Vec<usize>,
+    /// Spring of each passive joint (order of `passive_q`), N m/rad.
+    passive_k: Vec<f64>,
     passive_v: Vec<usize>,
     /// 1-dof joints with finite limits: (idx_q, idx_v, lower, upper).
     limited: Vec<(usize, usize, f64, f64)>,
@@ -280,6 +289,12 @@ impl Simulator {
             .map(|&j| model.joints[j].idx_q)
             .collect();
         let passive_v = spec.passive_v_indices(&model);
+        let passive_k = passive_spring(
+            &model,
+            &spec,
+            settings.passive_stiffness,
+            settings.pad_yaw_stiffness,
+        );
         let mut limited = Vec::new();
         for j in &model.joints[1..] {
             let finite = matches!(
@@ -429,6 +444,7 @@ impl Simulator {
             act_q,
             act_v,
             passive_q,
+            passive_k,
             passive_v,
             limited,
             rim_F,
@@ -913,10 +929,14 @@ impl Simulator {
         for (k, &iv) in self.act_v.iter().enumerate() {
             self.tau[iv] = tau[k].clamp(-lim, lim);
         }
-        let ks = self.settings.passive_stiffness;
-        if ks != 0.0 {
-            for (&iq, &iv) in self.passive_q.iter().zip(&self.passive_v) {
-                self.tau[iv] -= ks * self.q[iq];
+        for ((&iq, &iv), &k) in self
+            .passive_q
+            .iter()
+            .zip(&self.passive_v)
+            .zip(&self.passive_k)
+        {
+            if k != 0.0 {
+                self.tau[iv] -= k * self.q[iq];
             }
         }
         for k in 0..self.spec.feet.len() {
@@ -1417,6 +1437,21 @@ fn check_vec(what: &'static str, x: &DVector<f64>, n: usize) -> Result<(), SimEr
     Ok(())
 }
 
+/// The spring of each passive joint of `spec` (its order): `pad_yaw` on a joint that carries a
+/// foot frame, `k` on the others.
+fn passive_spring(model: &Model, spec: &RobotSpec, k: f64, pad_yaw: Option<f64>) -> Vec<f64> {
+    spec.passive
+        .iter()
+        .map(|&j| {
+            let carries_foot = spec.feet.iter().any(|f| model.frames[f.frame].parent == j);
+            match pad_yaw {
+                Some(y) if carries_foot => y,
+                _ => k,
+            }
+        })
+        .collect()
+}
+
 fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
     let pos = |name: &'static str, v: f64| {
         if v > 0.0 && v.is_finite() {
@@ -1434,6 +1469,20 @@ fn validate_settings(s: &SimSettings) -> Result<(), SimError> {
     pos("contact_margin", s.contact_margin)?;
     pos("contact_depth", s.contact_depth)?;
     pos("max_velocity", s.max_velocity)?;
+    for (name, v) in [
+        ("passive_stiffness", Some(s.passive_stiffness)),
+        ("pad_yaw_stiffness", s.pad_yaw_stiffness),
+    ] {
+        if let Some(v) = v
+            && !(v.is_finite() && v >= 0.0)
+        {
+            return Err(SimError::InvalidParameter {
+                name,
+                value: v,
+                reason: "must be finite and >= 0 N m/rad",
+            });
+        }
+    }
     if s.torque_limit.is_nan() || s.torque_limit < 0.0 {
         return Err(SimError::InvalidParameter {
             name: "torque_limit",
@@ -1557,6 +1606,75 @@ mod tests {
             Simulator::new(model, spec, scene, bad),
             Err(SimError::InvalidParameter {
                 name: "rim_phase",
+                ..
+            })
+        ));
+    }
+
+    /// `pad_yaw_stiffness` replaces `passive_stiffness` on exactly the passive joints that carry
+    /// a foot frame (Magneto's `*_foot_joint_3`, the pad's yaw about its normal), and the step
+    /// applies `-k q` on each passive joint with its own `k`; a negative or NaN stiffness is
+    /// rejected by name.
+    #[test]
+    fn pad_yaw_stiffness_springs_only_the_pad_yaw_joints() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+        let model = Model::from_urdf_file(path).unwrap();
+        let spec = RobotSpec::magneto(&model).unwrap();
+        let scene = Scene::try_from_spec(Scene::slope()).unwrap();
+        let settings = SimSettings {
+            passive_stiffness: 1.5,
+            pad_yaw_stiffness: Some(0.25),
+            ..SimSettings::default()
+        };
+        let mut sim = Simulator::new(model.clone(), spec.clone(), scene.clone(), settings).unwrap();
+        let mut yaw = 0;
+        for (&j, &k) in spec.passive.iter().zip(&sim.passive_k) {
+            let name = &model.joints[j].name;
+            if name.ends_with("foot_joint_3") {
+                yaw += 1;
+                assert_eq!(k, 0.25, "{name}");
+            } else {
+                assert_eq!(k, 1.5, "{name}");
+            }
+        }
+        assert_eq!(yaw, 4);
+        // Deflect every gimbal, switch the magnets off: the passive generalised forces of the
+        // step are the springs alone.
+        let mut q = sim.q().clone();
+        for (i, &iq) in sim.passive_q.clone().iter().enumerate() {
+            q[iq] = 0.01 * (i as f64 + 1.0);
+        }
+        let v = DVector::zeros(model.nv);
+        sim.set_state(&q, &v).unwrap();
+        for k in 0..spec.feet.len() {
+            sim.set_magnet(k, false).unwrap();
+        }
+        sim.step1().unwrap();
+        sim.step2(&DVector::zeros(spec.actuated.len())).unwrap();
+        for ((&iq, &iv), &k) in sim.passive_q.iter().zip(&sim.passive_v).zip(&sim.passive_k) {
+            assert!((sim.tau[iv] + k * q[iq]).abs() < 1e-15, "joint v {iv}");
+        }
+        for bad in [-1.0, f64::NAN] {
+            let s = SimSettings {
+                pad_yaw_stiffness: Some(bad),
+                ..SimSettings::default()
+            };
+            assert!(matches!(
+                Simulator::new(model.clone(), spec.clone(), scene.clone(), s),
+                Err(SimError::InvalidParameter {
+                    name: "pad_yaw_stiffness",
+                    ..
+                })
+            ));
+        }
+        let s = SimSettings {
+            passive_stiffness: -2.0,
+            ..SimSettings::default()
+        };
+        assert!(matches!(
+            Simulator::new(model, spec, scene, s),
+            Err(SimError::InvalidParameter {
+                name: "passive_stiffness",
                 ..
             })
         ));

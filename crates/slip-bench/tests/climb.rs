@@ -181,12 +181,12 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "rim_points.toml",
-            Box::new(|t| format!("{t}\n[sim]\nrim_points = 2\n")),
+            Box::new(|t| t.replace("rim_points = 4", "rim_points = 2")),
             vec!["rim_points.toml", "sim.rim_points", "at least 3"],
         ),
         (
             "pad_radius.toml",
-            Box::new(|t| format!("{t}\n[sim]\npad_radius = -0.01\n")),
+            Box::new(|t| t.replace("pad_radius = 0.028284271247461905", "pad_radius = -0.01")),
             vec!["pad_radius.toml", "sim.pad_radius", "-0.01"],
         ),
         (
@@ -205,8 +205,37 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "stiffness.toml",
-            Box::new(|t| t.replace("passive_stiffness = 5.0", "passive_stiffness = -1.0")),
+            Box::new(|t| t.replace("passive_stiffness = 1.0", "passive_stiffness = -1.0")),
             vec!["stiffness.toml", "robot.passive_stiffness", "-1"],
+        ),
+        (
+            "yaw_stiffness.toml",
+            Box::new(|t| t.replace("pad_yaw_stiffness = 0.0", "pad_yaw_stiffness = nan")),
+            vec!["yaw_stiffness.toml", "robot.pad_yaw_stiffness", "NaN"],
+        ),
+        (
+            "landing.toml",
+            Box::new(|t| {
+                t.replace(
+                    "approach_speed = 0.1",
+                    "approach_speed = 0.1\ntangential_fraction = 1.5",
+                )
+            }),
+            vec![
+                "landing.toml",
+                "controller.landing",
+                "landing.tangential_fraction",
+            ],
+        ),
+        (
+            "landing_key.toml",
+            Box::new(|t| t.replace("approach_speed = 0.1", "approach_sped = 0.1")),
+            vec!["landing_key.toml", "approach_sped"],
+        ),
+        (
+            "magnet.toml",
+            Box::new(|t| t.replace("magnet = \"constant\"", "magnet = \"sticky\"")),
+            vec!["magnet.toml", "sticky", "constant"],
         ),
     ];
     for (name, edit, needles) in cases {
@@ -267,8 +296,11 @@ fn short_run(scenario: &Path, out: &Path, seed: &str) -> Value {
 fn same_seed_same_csv_bytes_and_the_summary_fields() {
     let dir = tempfile::tempdir().unwrap();
     let noisy = scenario_with(dir.path(), "noisy.toml", |t| {
-        format!("{t}\n[sim]\nnoise = {{ joint_velocity = 0.002, force = 0.05 }}\n")
-            .replace("initial_hold = 0.5", "initial_hold = 0.05")
+        t.replace(
+            "[sim]\n",
+            "[sim]\nnoise = { joint_velocity = 0.002, force = 0.05 }\n",
+        )
+        .replace("initial_hold = 0.5", "initial_hold = 0.05")
     });
     let (a, b, c) = (
         dir.path().join("a"),
@@ -409,10 +441,11 @@ fn known_parameters_complete_eight_steps() {
 }
 
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
-/// slip threshold. Fails today: the stance pads tip and slide (27-72 mm over the run, up to
-/// 0.27 m/s) while their friction is not exhausted.
+/// slip threshold. Fails today: the stance pads slide 1.7-6.7 mm over the run (they slid 27-72
+/// mm with the authors' gimbal springs), but in short bursts up to 0.08-0.11 m/s, most of it
+/// while a landed pad seats from a corner.
 #[test]
-#[ignore = "open (issue 12): stance pads tip onto their rim and slide under the WBC, docs/climbing.md section 11"]
+#[ignore = "open (issue 12): stance pads slide 1.7-6.7 mm in bursts up to 0.11 m/s (landed pads seating from a corner), docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let scenario = asset("assets/scenarios/slope-known.toml");
     let runs = full_run(&[
@@ -428,8 +461,31 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     }
 }
 
+/// What holds of the paper's unknown-parameter outcome (measured: `none` loses AR at 3.45 s
+/// after 4 of 8 steps, the paper's "after about four steps"; `weights` climbs all 8 steps).
+/// About two minutes in a debug build.
 #[test]
-#[ignore = "open (issue 12): every controller loses a foot within two steps (tipping pads), docs/climbing.md section 11"]
+fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() {
+    let none = &full_run(&["climb", "--controller", "none"])[0];
+    let loss = none["contact_loss"].as_array().unwrap();
+    assert!(
+        loss.iter().any(|l| l["foot"] == "AR"),
+        "none: contact loss {loss:?}"
+    );
+    let steps = none["steps_completed"].as_u64().unwrap();
+    assert!((3..8).contains(&steps), "none: {steps} steps");
+    let weights = &full_run(&["climb", "--controller", "weights"])[0];
+    assert_eq!(weights["steps_completed"], 8);
+    assert!(weights["contact_loss"].as_array().unwrap().is_empty());
+    assert_eq!(weights["fell"], false);
+}
+
+/// The rest of it: each method alone reduces the poor foot's slip and both slip least. The
+/// estimation modes lose AR early (estimation 3/8 steps, both 2/8; a wrong BR estimate of
+/// `mu` 0.21 / `f_m` 85 N in one measured run), and the outcome moves with details as small
+/// as a 16 um change of the pad size (estimation 1/8, both 5/8): docs/climbing.md section 11.
+#[test]
+#[ignore = "open (issue 12): estimation 3/8 and both 2/8 steps against none 4/8 and weights 8/8, docs/climbing.md section 11"]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
@@ -439,12 +495,31 @@ fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     assert!(slip(3) <= slip(1).min(slip(2)));
 }
 
+/// The issue's estimation outcome: the poor foot's first accepted `mu` estimate is within 20 %
+/// of the truth (measured: 0.3037 / 19.5 N at 0.501 s for 0.3 / 20 N; the last one of the
+/// 8-step run is 0.22, 27 % off, after the re-plans). Two steps suffice.
 #[test]
-#[ignore = "open (issue 12): measured 0.378 at the first acceptance and 0.239 at the end for 0.3 (26 % and 20.4 % off), docs/climbing.md section 11"]
 fn first_accepted_mu_estimate_is_within_20_percent() {
-    let runs = full_run(&["estimate"]);
-    let mu = runs[0]["feet"]["AR"]["final_mu_estimate"]
-        .as_f64()
-        .expect("estimated");
-    assert!((mu - 0.3).abs() <= 0.2 * 0.3, "mu estimate {mu}");
+    let dir = tempfile::tempdir().unwrap();
+    succeeds(
+        bench()
+            .args(["estimate", "--steps", "2", "--out"])
+            .arg(dir.path()),
+    );
+    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
+    let first = events
+        .lines()
+        .find(|l| l.contains(",accepted-estimate,AR,"))
+        .expect("an accepted AR estimate");
+    // `t,accepted-estimate,AR,"mu 0.3037, f_m 19.53 N"`
+    let mu: f64 = first
+        .split("mu ")
+        .nth(1)
+        .and_then(|r| r.split(',').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no mu in {first}"));
+    assert!(
+        (mu - 0.3).abs() <= 0.2 * 0.3,
+        "first accepted mu {mu}: {first}"
+    );
 }

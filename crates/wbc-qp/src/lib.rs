@@ -83,5 +83,5 @@ pub use error::WbcError;
 pub use hierarchy::{TaskHierarchy, TaskOutcome};
 pub use phase::{EarlyTouchdown, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend};
 pub use settings::{AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, WbcSettings};
-pub use swing::{SwingReference, SwingTrajectory};
+pub use swing::{Landing, SwingReference, SwingTrajectory};
 pub use wbc::{CoMReference, FallbackReason, TickReport, TickStatus, Wbc, WbcInput, WbcOutput};

@@ -150,6 +150,10 @@ pub struct WbcSettings {
     /// (`b += k q` on those rows). The authors' simulator has 5 on Magneto's gimbals and their
     /// controller ignores it; set it to the simulator's `passive_stiffness`. Default `0`.
     pub passive_stiffness: f64,
+    /// Spring of the passive joint that carries each foot frame (Magneto's pad yaw gimbal), in
+    /// place of `passive_stiffness` on it, N m/rad; `None` (default) uses `passive_stiffness`.
+    /// Set it to the simulator's `pad_yaw_stiffness`.
+    pub pad_yaw_stiffness: Option<f64>,
     /// A solved tick whose contact accelerations `xdd_c` exceed this on any stance pad (norm of
     /// the linear part, m/s^2) does not hold its contacts under the believed parameters (see
     /// [`WbcSettings::contacts_not_held`]). The acceleration references are
@@ -174,6 +178,7 @@ impl Default for WbcSettings {
             adaptation: AdaptationRule::Paper,
             task_rank_tolerance: 0.005,
             passive_stiffness: 0.0,
+            pad_yaw_stiffness: None,
             max_contact_acceleration: 5.0,
             contacts_not_held: ContactsNotHeldPolicy::BestEffort,
         }
@@ -225,6 +230,14 @@ impl WbcSettings {
             0.0,
             "stiffness must be finite and >= 0 N m/rad",
         )?;
+        if let Some(y) = self.pad_yaw_stiffness {
+            check_at_least(
+                "pad_yaw_stiffness",
+                y,
+                0.0,
+                "stiffness must be finite and >= 0 N m/rad",
+            )?;
+        }
         for (name, v) in [
             ("torque_limit", self.torque_limit),
             ("pad_half_size[0]", self.pad_half_size[0]),

@@ -5,6 +5,14 @@
 //! `(p_g - p_0) / T_s`, to the target `p_g` (at rest); `n` is the target panel's normal (the
 //! target orientation's `z` axis) and `h` the swing height, as the authors do.
 //!
+//! [`SwingTrajectory::with_landing`] (ours) shapes the set-down instead ([`Landing`]): the
+//! tangential motion (a smooth step, zero velocity at both ends) is done by
+//! `tangential_fraction * T_s`; along the normal the pad rises to `h` at `T_s / 2` and comes
+//! down to the panel at `T_s` with the slow `approach_speed`, then keeps pressing in at that
+//! speed down to `press_depth`. The authors' pieces cross the panel at about `0.87 T_s` at
+//! 0.55 m/s along the normal (h 0.05 m, aimed 0.01 m in, T_s 0.25 s) while still moving 0.1-0.2
+//! m/s along it: an early touchdown there lands the pad short of its target and it slides.
+//!
 //! Orientation: from the lift-off orientation `R_0` to the target `R_g` along the geodesic,
 //! `R(t) = R_0 exp(sigma(t) log(R_0^T R_g))` with the smooth-step `sigma = 3 tau^2 - 2 tau^3`,
 //! so the pad's normal ends aligned with the panel's and the angular velocity is zero at both
@@ -37,13 +45,88 @@ pub struct SwingReference {
     pub angular_acceleration: Vector3<f64>,
 }
 
+/// The set-down of [`SwingTrajectory::with_landing`] (see the module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Landing {
+    /// Fraction of the swing by which the tangential motion is done, in `(0, 1]`. Default 0.8.
+    pub tangential_fraction: f64,
+    /// Speed along the normal at which the pad reaches the panel at the end of the swing and
+    /// keeps pressing in, m/s (`>= 0`). Default 0.05.
+    pub approach_speed: f64,
+    /// How far behind the panel the pressing stops, m (`>= 0`; the authors aim 0.01 in).
+    /// Default 0.01.
+    pub press_depth: f64,
+}
+
+impl Default for Landing {
+    fn default() -> Self {
+        Self {
+            tangential_fraction: 0.8,
+            approach_speed: 0.05,
+            press_depth: 0.01,
+        }
+    }
+}
+
+impl Landing {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] naming the field.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        let f = self.tangential_fraction;
+        if !(f.is_finite() && f > 0.0 && f <= 1.0) {
+            return Err(WbcError::InvalidParameter {
+                name: "landing.tangential_fraction".into(),
+                value: f,
+                reason: "must lie in (0, 1]",
+            });
+        }
+        crate::error::check_at_least(
+            "landing.approach_speed",
+            self.approach_speed,
+            0.0,
+            "must be finite and >= 0 m/s",
+        )?;
+        crate::error::check_at_least(
+            "landing.press_depth",
+            self.press_depth,
+            0.0,
+            "must be finite and >= 0 m",
+        )
+    }
+}
+
+/// Position profile of a swing.
+#[derive(Debug, Clone, PartialEq)]
+enum Profile {
+    /// The authors' two 3-D Hermite pieces.
+    Authors {
+        lift: HermitePiece<3>,
+        lower: HermitePiece<3>,
+    },
+    /// [`Landing`]: tangential smooth step plus a normal profile.
+    Landing {
+        p0: Vector3<f64>,
+        /// Tangential displacement (orthogonal to `n`), m.
+        delta: Vector3<f64>,
+        /// Panel normal (unit).
+        n: Vector3<f64>,
+        /// End of the tangential motion, s.
+        t_tangential: f64,
+        /// Normal coordinate (along `n`, from `p0`) over `[0, T_s / 2]` and `[T_s / 2, T_s]`.
+        lift: HermitePiece<1>,
+        lower: HermitePiece<1>,
+        landing: Landing,
+    },
+}
+
 /// Swing-foot trajectory of one step (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SwingTrajectory {
     foot: usize,
     duration: f64,
-    lift: HermitePiece<3>,
-    lower: HermitePiece<3>,
+    profile: Profile,
     r0: Matrix3<f64>,
     /// `log(R_0^T R_g)`, in the lift-off frame's axes.
     rot: Vector3<f64>,
@@ -86,18 +169,82 @@ impl SwingTrajectory {
         let half = 0.5 * duration;
         let lift = HermitePiece::new(half, p0, Vector3::zeros(), mid, v_mid)?;
         let lower = HermitePiece::new(half, mid, v_mid, pg, Vector3::zeros())?;
+        Ok(Self::from_profile(
+            foot,
+            start,
+            target,
+            duration,
+            Profile::Authors { lift, lower },
+        ))
+    }
+
+    /// The trajectory of `foot` from `start` to the pad pose `target` *on* its panel (`X_WF`;
+    /// the panel's normal is the target's `z` axis) with the set-down `landing` (see the
+    /// module documentation). After `duration` the pad keeps pressing in along the normal at
+    /// `approach_speed` until `press_depth` behind the target.
+    ///
+    /// # Errors
+    /// As [`SwingTrajectory::new`], and [`Landing::validate`].
+    pub fn with_landing(
+        foot: usize,
+        start: Se3,
+        target: Se3,
+        height: f64,
+        duration: f64,
+        landing: Landing,
+    ) -> Result<Self, WbcError> {
+        // The same checks as the authors' shape.
+        Self::new(foot, start, target, height, duration)?;
+        landing.validate()?;
+        let p0 = start.translation;
+        let n = target.rotation.column(2).into_owned();
+        let d = target.translation - p0;
+        let z_goal = n.dot(&d);
+        let delta = d - n * z_goal;
+        let half = 0.5 * duration;
+        let lift = HermitePiece::new(
+            half,
+            [0.0].into(),
+            [0.0].into(),
+            [z_goal.max(0.0) + height].into(),
+            [0.0].into(),
+        )?;
+        let lower = HermitePiece::new(
+            half,
+            [z_goal.max(0.0) + height].into(),
+            [0.0].into(),
+            [z_goal].into(),
+            [-landing.approach_speed].into(),
+        )?;
+        Ok(Self::from_profile(
+            foot,
+            start,
+            target,
+            duration,
+            Profile::Landing {
+                p0,
+                delta,
+                n,
+                t_tangential: landing.tangential_fraction * duration,
+                lift,
+                lower,
+                landing,
+            },
+        ))
+    }
+
+    fn from_profile(foot: usize, start: Se3, target: Se3, duration: f64, profile: Profile) -> Self {
         let r0 = start.rotation;
         let rot = log3(&(r0.transpose() * target.rotation));
-        Ok(Self {
+        Self {
             foot,
             duration,
-            lift,
-            lower,
+            profile,
             r0,
             rot,
             start,
             target,
-        })
+        }
     }
 
     /// The moving foot.
@@ -125,15 +272,65 @@ impl SwingTrajectory {
     }
 
     /// The reference at time `t` s since lift-off (clamped to `[0, duration]`: at rest at
-    /// the ends).
+    /// the ends; with a [`Landing`] the pressing-in continues after `duration`).
     #[must_use]
     pub fn sample(&self, t: f64) -> SwingReference {
+        let t_raw = t.max(0.0);
         let t = t.clamp(0.0, self.duration);
         let half = 0.5 * self.duration;
-        let s = if t < half {
-            self.lift.state(t)
-        } else {
-            self.lower.state(t - half)
+        let (position, velocity, acceleration) = match &self.profile {
+            Profile::Authors { lift, lower } => {
+                let s = if t < half {
+                    lift.state(t)
+                } else {
+                    lower.state(t - half)
+                };
+                (s.position, s.velocity, s.acceleration)
+            }
+            Profile::Landing {
+                p0,
+                delta,
+                n,
+                t_tangential,
+                lift,
+                lower,
+                landing,
+            } => {
+                // Tangential: smooth step 3x^2 - 2x^3 over [0, t_tangential].
+                let x = (t / t_tangential).min(1.0);
+                let (sg, dsg, ddsg) = if x < 1.0 {
+                    (
+                        x * x * (3.0 - 2.0 * x),
+                        6.0 * x * (1.0 - x) / t_tangential,
+                        (6.0 - 12.0 * x) / (t_tangential * t_tangential),
+                    )
+                } else {
+                    (1.0, 0.0, 0.0)
+                };
+                let z = if t < half {
+                    lift.state(t)
+                } else {
+                    lower.state(t - half)
+                };
+                let (mut zp, mut zv, za) = (z.position[0], z.velocity[0], z.acceleration[0]);
+                if t_raw > self.duration {
+                    // Pressing in at the approach speed, down to the press depth.
+                    let z_goal = lower.state(half).position[0];
+                    let extra = landing.approach_speed * (t_raw - self.duration);
+                    if extra < landing.press_depth {
+                        zp = z_goal - extra;
+                        zv = -landing.approach_speed;
+                    } else {
+                        zp = z_goal - landing.press_depth;
+                        zv = 0.0;
+                    }
+                }
+                (
+                    p0 + delta * sg + n * zp,
+                    delta * dsg + n * zv,
+                    delta * ddsg + n * if t_raw > self.duration { 0.0 } else { za },
+                )
+            }
         };
         let tau = t / self.duration;
         let sigma = tau * tau * (3.0 - 2.0 * tau);
@@ -145,10 +342,10 @@ impl SwingTrajectory {
         let axis_w = self.r0 * self.rot;
         SwingReference {
             foot: self.foot,
-            pose: Se3::new(rotation, s.position),
-            linear_velocity: s.velocity,
+            pose: Se3::new(rotation, position),
+            linear_velocity: velocity,
             angular_velocity: axis_w * dsigma,
-            linear_acceleration: s.acceleration,
+            linear_acceleration: acceleration,
             angular_acceleration: axis_w * ddsigma,
         }
     }

@@ -729,7 +729,16 @@ impl Wbc {
         // Passive joints: the modelled spring; the unsupported ones get the low weight.
         for &j in &self.spec.passive {
             let jm = &self.model.joints[j];
-            self.dynamic.b[jm.idx_v] += st.passive_stiffness * q[jm.idx_q];
+            let carries_foot = self
+                .spec
+                .feet
+                .iter()
+                .any(|f| self.model.frames[f.frame].parent == j);
+            let k = match st.pad_yaw_stiffness {
+                Some(y) if carries_foot => y,
+                _ => st.passive_stiffness,
+            };
+            self.dynamic.b[jm.idx_v] += k * q[jm.idx_q];
         }
         for &j in &self.spec.passive {
             let iv = self.model.joints[j].idx_v;

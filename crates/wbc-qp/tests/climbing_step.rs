@@ -4,7 +4,7 @@
 mod common;
 
 use climb_sim::Scene;
-use common::{WbcDriver, climb_step, sim};
+use common::{Rig, WbcDriver, climb_step, landing_of, sim_with};
 
 const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
 
@@ -23,6 +23,14 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
+/// What holds with the climbing rig (measured 2026-12-17: landing 1.2-4.9 mm, normal 0 deg,
+/// filtered stance speed peaks 6-47 mm/s, no fallback).
+const CLIMBING_HOLDS: Limits = Limits {
+    landing: 0.007,
+    normal_deg: 2.0,
+    stance_speed: 0.06,
+};
+
 /// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): open.
 const TARGET: Limits = Limits {
     landing: 0.005,
@@ -37,8 +45,9 @@ fn run(
     height: f64,
     durations: [f64; 4],
     limits: &Limits,
+    rig: Rig,
 ) {
-    let mut sim = sim(scene);
+    let mut sim = sim_with(scene, rig);
     let spec = sim.spec().clone();
     let mut params = vec![(0.0, 0.0); spec.feet.len()];
     for &(name, mu, fm) in params_by_name {
@@ -46,7 +55,7 @@ fn run(
         sim.set_foot_params(k, mu, fm).unwrap();
         params[k] = (mu, fm);
     }
-    let mut driver = WbcDriver::new(&sim, common::settings(), 0.5, 70.0);
+    let mut driver = WbcDriver::new(&sim, common::settings_with(rig), 0.5, 70.0);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -66,6 +75,7 @@ fn run(
             height,
             durations,
             0.1,
+            landing_of(rig),
         );
         println!(
             "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
@@ -122,6 +132,7 @@ const SLOPE: [(&str, f64, f64); 4] = [
     ("BR", 0.5, 70.0),
 ];
 
+/// The authors' rig (gimbal springs 5 N m/rad, 3-point pads, their swing): what holds.
 #[test]
 fn four_steps_on_the_slope() {
     run(
@@ -131,11 +142,26 @@ fn four_steps_on_the_slope() {
         0.05,
         [0.25, 0.05, 0.25, 0.10],
         &HOLDS,
+        Rig::Authors,
+    );
+}
+
+/// The shipped scenarios' rig (docs/climbing.md section 11): what holds.
+#[test]
+fn four_steps_on_the_slope_with_the_climbing_rig() {
+    run(
+        Scene::slope(),
+        &SLOPE,
+        0.1,
+        0.05,
+        [0.25, 0.05, 0.25, 0.10],
+        &CLIMBING_HOLDS,
+        Rig::Climbing,
     );
 }
 
 #[test]
-#[ignore = "open (issue 11): stance pads slide at 58-106 mm/s (filtered) around touchdown and in full support; landing 8-12 mm"]
+#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 6-47 mm/s filtered (the poor AR foot at the start of BR's swing)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     run(
         Scene::slope(),
@@ -144,6 +170,7 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
         0.05,
         [0.25, 0.05, 0.25, 0.10],
         &TARGET,
+        Rig::Climbing,
     );
 }
 
@@ -162,5 +189,6 @@ fn four_steps_on_the_hexagonal_column() {
         0.03,
         [0.30, 0.05, 0.30, 0.15],
         &HOLDS,
+        Rig::Climbing,
     );
 }

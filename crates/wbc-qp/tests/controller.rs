@@ -12,9 +12,9 @@ use nalgebra::{DVector, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use wbc_qp::{
     AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights,
-    FrictionModel, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer, SwingTrajectory,
-    TickStatus, Wbc, WbcError, WbcInput, WbcSettings, adaptation_factor, cosine_blend,
-    foot_weights,
+    FrictionModel, Landing, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer,
+    SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput, WbcSettings, adaptation_factor,
+    cosine_blend, foot_weights,
 };
 
 struct State {
@@ -262,6 +262,92 @@ fn swing_trajectory_lifts_moves_and_sets_down() {
     assert!(SwingTrajectory::new(0, *tr.start(), *tr.target(), 0.05, 0.0).is_err());
 }
 
+/// The landing shape: at rest at lift-off; the tangential motion done at
+/// `tangential_fraction * T_s` (and the pad at the target's tangential position from then on);
+/// on the panel at `T_s` moving into it at `approach_speed`; pressing on to `press_depth`, then at
+/// rest; velocity and acceleration the derivatives of the position; bad settings rejected.
+#[test]
+fn landing_swing_finishes_the_tangential_motion_first_and_sets_down_slowly() {
+    let (st, _) = settled(WbcSettings::default());
+    let (start, target) = (*st.swing.start(), *st.swing.target());
+    let landing = Landing {
+        tangential_fraction: 0.8,
+        approach_speed: 0.1,
+        press_depth: 0.01,
+    };
+    let ts = 0.25;
+    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
+    let n = target.rotation.column(2).into_owned();
+    let tangential = |p: Vector3<f64>| {
+        let d = p - target.translation;
+        d - n * n.dot(&d)
+    };
+    let normal = |p: Vector3<f64>| n.dot(&(p - target.translation));
+    let a = tr.sample(0.0);
+    assert!((a.pose.translation - start.translation).norm() < 1e-12);
+    assert!(a.linear_velocity.norm() < 1e-12);
+    for t in [0.2, 0.21, 0.23, 0.25] {
+        let r = tr.sample(t);
+        assert!(tangential(r.pose.translation).norm() < 1e-12, "t = {t}");
+        let v = r.linear_velocity;
+        assert!((v - n * n.dot(&v)).norm() < 1e-12, "t = {t}");
+    }
+    assert!(tangential(tr.sample(0.1).pose.translation).norm() > 1e-3);
+    let end = tr.sample(ts);
+    assert!(normal(end.pose.translation).abs() < 1e-12);
+    assert!((n.dot(&end.linear_velocity) + 0.1).abs() < 1e-12);
+    // Above the panel until the end, and the swing height at the middle.
+    for i in 1..250 {
+        let t = f64::from(i) * 1e-3;
+        assert!(normal(tr.sample(t).pose.translation) > 0.0, "t = {t}");
+    }
+    let mid = normal(tr.sample(0.5 * ts).pose.translation) - normal(start.translation).max(0.0);
+    assert!((mid - 0.05).abs() < 1e-12, "mid height {mid}");
+    // Pressing in after the swing: 0.1 m/s down to 0.01 m, then at rest.
+    let r = tr.sample(ts + 0.05);
+    assert!((normal(r.pose.translation) + 0.005).abs() < 1e-12);
+    assert!((n.dot(&r.linear_velocity) + 0.1).abs() < 1e-12);
+    let r = tr.sample(ts + 0.2);
+    assert!((normal(r.pose.translation) + 0.01).abs() < 1e-12);
+    assert!(r.linear_velocity.norm() < 1e-12);
+    // Derivatives (central differences) inside the pieces.
+    let h = 1e-6;
+    for t in [0.03, 0.1, 0.15, 0.19, 0.22, 0.24] {
+        let p = |t: f64| tr.sample(t).pose.translation;
+        let v = |t: f64| tr.sample(t).linear_velocity;
+        assert!(
+            ((p(t + h) - p(t - h)) / (2.0 * h) - v(t)).norm() < 1e-6,
+            "v at {t}"
+        );
+        let acc = (v(t + h) - v(t - h)) / (2.0 * h);
+        assert!(
+            (acc - tr.sample(t).linear_acceleration).norm() < 1e-4,
+            "a at {t}"
+        );
+    }
+    for bad in [
+        Landing {
+            tangential_fraction: 0.0,
+            ..landing
+        },
+        Landing {
+            tangential_fraction: 1.5,
+            ..landing
+        },
+        Landing {
+            approach_speed: -0.1,
+            ..landing
+        },
+        Landing {
+            press_depth: f64::NAN,
+            ..landing
+        },
+    ] {
+        assert!(SwingTrajectory::with_landing(1, start, target, 0.05, ts, bad).is_err());
+    }
+    assert!(SwingTrajectory::with_landing(1, start, target, 0.05, 0.0, landing).is_err());
+}
+
 #[test]
 fn dense_qp_agrees_with_clarabel_and_satisfies_the_dynamics() {
     let (st, mut wbc) = settled(WbcSettings::default());
@@ -475,6 +561,14 @@ fn bad_input_is_a_typed_error() {
         },
         WbcSettings {
             adaptation: AdaptationRule::Authors { cap: 0.5 },
+            ..WbcSettings::default()
+        },
+        WbcSettings {
+            pad_yaw_stiffness: Some(-1.0),
+            ..WbcSettings::default()
+        },
+        WbcSettings {
+            pad_yaw_stiffness: Some(f64::NAN),
             ..WbcSettings::default()
         },
     ] {

@@ -11,13 +11,13 @@ use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase,
 };
 use climb_sim::panel::nearest_panel;
-use climb_sim::{SimSettings, Simulator, SolveStatus};
+use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
 use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
-use super::scenario::{BodyChoice, ContactSpec, Scenario};
+use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario};
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
@@ -198,9 +198,14 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         seed: cfg.seed,
         noise: f.sim.noise.to_sensor_noise(),
         passive_stiffness: f.robot.passive_stiffness,
+        pad_yaw_stiffness: f.robot.pad_yaw_stiffness,
         rim_points: f.sim.rim_points,
         pad_radius: f.sim.pad_radius,
         rim_phase: f.sim.rim_phase,
+        magnet: match f.sim.magnet {
+            MagnetChoice::Decaying => MagnetLaw::default(),
+            MagnetChoice::Constant => MagnetLaw::constant(),
+        },
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(
@@ -228,6 +233,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         body: match f.controller.body {
             BodyChoice::Wbc => BodySettings::Wbc(WbcSettings {
                 passive_stiffness: f.robot.passive_stiffness,
+                pad_yaw_stiffness: f.robot.pad_yaw_stiffness,
                 pad_half_size: f.controller.cop_half_size,
                 weights: QpWeights {
                     friction_normalised: f.controller.friction_normalised,
@@ -237,6 +243,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             }),
             BodyChoice::JointPdHold => BodySettings::JointPdHold,
         },
+        landing: f.controller.landing.map(|l| l.to_landing()),
         ..ClimbSettings::default()
     };
     if cfg.assumed_override.is_none() {

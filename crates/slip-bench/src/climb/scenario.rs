@@ -40,6 +40,12 @@ pub struct RobotSection {
     /// without it the swing pad dangles on its gimbal and lands tilted.
     #[serde(default = "default_passive_stiffness")]
     pub passive_stiffness: f64,
+    /// Spring of each pad's yaw gimbal (the passive joint that carries the foot frame), N m/rad,
+    /// `>= 0`, in place of `passive_stiffness` on it, in the simulator and the whole-body
+    /// controller (`SimSettings::pad_yaw_stiffness`, `WbcSettings::pad_yaw_stiffness`).
+    /// Absent (default): `passive_stiffness`, as the authors.
+    #[serde(default)]
+    pub pad_yaw_stiffness: Option<f64>,
 }
 
 fn default_spec() -> String {
@@ -113,6 +119,48 @@ pub struct ControllerSection {
     /// uniform weights (default).
     #[serde(default)]
     pub friction_normalised: Option<f64>,
+    /// The swing's set-down (`[controller.landing]`, `wbc_qp::Landing`, ours): the tangential
+    /// motion done first, then a slow approach onto the panel. Absent: the authors' swing,
+    /// aimed 0.01 m into the panel.
+    #[serde(default)]
+    pub landing: Option<LandingSpec>,
+}
+
+/// `[controller.landing]`: the fields of `wbc_qp::Landing`, each defaulting to its default.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LandingSpec {
+    /// Fraction of the swing by which the tangential motion is done, in `(0, 1]`. Default 0.8.
+    #[serde(default = "default_landing_fraction")]
+    pub tangential_fraction: f64,
+    /// Normal speed at which the pad reaches the panel, m/s, `>= 0`. Default 0.05.
+    #[serde(default = "default_landing_speed")]
+    pub approach_speed: f64,
+    /// How far behind the panel the pressing stops, m, `>= 0`. Default 0.01.
+    #[serde(default = "default_landing_depth")]
+    pub press_depth: f64,
+}
+
+fn default_landing_fraction() -> f64 {
+    wbc_qp::Landing::default().tangential_fraction
+}
+fn default_landing_speed() -> f64 {
+    wbc_qp::Landing::default().approach_speed
+}
+fn default_landing_depth() -> f64 {
+    wbc_qp::Landing::default().press_depth
+}
+
+impl LandingSpec {
+    /// The controller's landing.
+    #[must_use]
+    pub fn to_landing(self) -> wbc_qp::Landing {
+        wbc_qp::Landing {
+            tangential_fraction: self.tangential_fraction,
+            approach_speed: self.approach_speed,
+            press_depth: self.press_depth,
+        }
+    }
 }
 
 fn default_cop() -> [f64; 2] {
@@ -136,6 +184,7 @@ impl Default for ControllerSection {
             body: BodyChoice::default(),
             cop_half_size: default_cop(),
             friction_normalised: None,
+            landing: None,
         }
     }
 }
@@ -172,6 +221,22 @@ pub struct SimSection {
     /// (`SimSettings::rim_phase`). Default 0.
     #[serde(default)]
     pub rim_phase: f64,
+    /// Magnet law of the simulator: `"decaying"` (default, `climb_sim::MagnetLaw::default`: the
+    /// pull falls off with the gap) or `"constant"` (the authors' simulator: the full `f_m`
+    /// while on, whatever the gap; `MagnetLaw::constant`).
+    #[serde(default)]
+    pub magnet: MagnetChoice,
+}
+
+/// `[sim] magnet`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MagnetChoice {
+    /// `climb_sim::MagnetLaw::default()`.
+    #[default]
+    Decaying,
+    /// `climb_sim::MagnetLaw::constant()`.
+    Constant,
 }
 
 fn default_rim_points() -> usize {
@@ -202,6 +267,7 @@ impl Default for SimSection {
             rim_points: default_rim_points(),
             pad_radius: default_pad_radius(),
             rim_phase: 0.0,
+            magnet: MagnetChoice::default(),
         }
     }
 }
@@ -393,6 +459,19 @@ impl Scenario {
         file.motion
             .validate(&spec)
             .map_err(|e| anyhow!("{}: motion: {e}", path.display()))?;
+        if let Some(y) = file.robot.pad_yaw_stiffness
+            && !(y.is_finite() && y >= 0.0)
+        {
+            bail!(
+                "{}: robot.pad_yaw_stiffness = {y}: must be a finite stiffness >= 0 N m/rad",
+                path.display()
+            );
+        }
+        if let Some(l) = file.controller.landing {
+            l.to_landing()
+                .validate()
+                .map_err(|e| anyhow!("{}: controller.landing: {e}", path.display()))?;
+        }
         let k = file.robot.passive_stiffness;
         if !(k.is_finite() && k >= 0.0) {
             bail!(

@@ -26,13 +26,66 @@ pub fn model() -> Model {
 }
 
 pub fn sim(scene: SceneSpec) -> Simulator {
+    sim_with(scene, Rig::Authors)
+}
+
+/// The simulated robot and the controller's model of it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rig {
+    /// The authors' simulator: gimbal spring 5 N m/rad on every gimbal, the default 3-point
+    /// pad and decaying magnet law; the authors' swing and uniform force weights.
+    Authors,
+    /// The shipped scenarios' robot (assets/scenarios, docs/climbing.md section 11): gimbal
+    /// spring 1 N m/rad, none on the pad's yaw, the pad touching at the corners of the
+    /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
+    /// landing swing (approach 0.1 m/s) and friction-normalised force weights.
+    Climbing,
+}
+
+/// The simulator of `rig` on `scene`.
+pub fn sim_with(scene: SceneSpec, rig: Rig) -> Simulator {
     let model = model();
     let spec = RobotSpec::magneto(&model).unwrap();
-    let settings = SimSettings {
-        passive_stiffness: GIMBAL_SPRING,
-        ..SimSettings::default()
+    let settings = match rig {
+        Rig::Authors => SimSettings {
+            passive_stiffness: GIMBAL_SPRING,
+            ..SimSettings::default()
+        },
+        Rig::Climbing => SimSettings {
+            passive_stiffness: 1.0,
+            pad_yaw_stiffness: Some(0.0),
+            rim_points: 4,
+            pad_radius: 0.02 * std::f64::consts::SQRT_2,
+            rim_phase: std::f64::consts::FRAC_PI_4,
+            magnet: climb_sim::MagnetLaw::constant(),
+            ..SimSettings::default()
+        },
     };
     Simulator::new(model, spec, Scene::try_from_spec(scene).unwrap(), settings).unwrap()
+}
+
+/// The controller settings of `rig`.
+pub fn settings_with(rig: Rig) -> WbcSettings {
+    match rig {
+        Rig::Authors => settings(),
+        Rig::Climbing => WbcSettings {
+            passive_stiffness: 1.0,
+            pad_yaw_stiffness: Some(0.0),
+            weights: wbc_qp::QpWeights {
+                friction_normalised: Some(0.5),
+                ..wbc_qp::QpWeights::default()
+            },
+            ..WbcSettings::default()
+        },
+    }
+}
+
+/// The swing set-down of `rig`.
+pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
+    (rig == Rig::Climbing).then_some(wbc_qp::Landing {
+        approach_speed: 0.1,
+        ..wbc_qp::Landing::default()
+    })
 }
 
 /// Base orientation of a configuration.
@@ -204,6 +257,7 @@ pub fn climb_step(
     height: f64,
     durations: [f64; 4],
     hold: f64,
+    landing: Option<wbc_qp::Landing>,
 ) -> StepStats {
     let model = sim.model().clone();
     let spec = sim.spec().clone();
@@ -285,7 +339,20 @@ pub fn climb_step(
                 // The authors aim 1 cm into the surface so that the pad touches before the swing ends.
                 let press = 0.01;
                 let aim = Se3::new(target.rotation, target.translation - press * n_swing);
-                SwingTrajectory::new(foot, sim.foot_pose(foot), aim, height, durations[2]).unwrap()
+                match landing {
+                    Some(l) => SwingTrajectory::with_landing(
+                        foot,
+                        sim.foot_pose(foot),
+                        target,
+                        height,
+                        durations[2],
+                        l,
+                    ),
+                    None => {
+                        SwingTrajectory::new(foot, sim.foot_pose(foot), aim, height, durations[2])
+                    }
+                }
+                .unwrap()
             });
             driver.refs.swing = Some(traj.sample(timer.time_in_phase()));
         } else {
