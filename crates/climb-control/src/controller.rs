@@ -110,6 +110,15 @@ pub struct ClimbSettings {
     /// (default `Some(SpinGate::default())`; `None` accepts every estimate the estimator's
     /// gate accepts, as the authors). See [`SpinGate`].
     pub spin_gate: Option<SpinGate>,
+    /// Rejects the moving foot's estimates during its post-swing transition (ours; default
+    /// `true`): the landed pad is seating on its panel, often from a corner, and its centre
+    /// moves while it rolls flat; that motion is no friction slide, and `f_t = mu (f_z + f_m)`
+    /// does not describe it (docs/climbing.md section 11: with it accepted, the estimation
+    /// modes' AR estimates drifted from 0.30 to 0.15 in the first landing).
+    pub seating_gate: bool,
+    /// Rejects estimates from a pad whose measured centre of pressure is near its edge (ours;
+    /// default `Some(TipGate::default())`): see [`TipGate`].
+    pub tip_gate: Option<TipGate>,
 }
 
 /// The estimator models a translational friction slide, `f_t = mu (f_z + f_m)` at the pad
@@ -154,6 +163,45 @@ impl SpinGate {
     }
 }
 
+/// The tip gate: a pad whose centre of pressure, measured by its F/T sensor, lies beyond
+/// `max_fraction` of the pad's half-size along either axis is on its edge (tipping, or seating
+/// from a corner after a landing); its centre moves while it rolls, which is no friction slide,
+/// so an estimate from it is rejected. The CoP is `(-tau_y, tau_x) / N` in the foot frame with
+/// `N = f_z + f_m` (the F/T normal reaction plus the believed magnet pull when on, N), and a pad
+/// with `N <= 0` counts as on its edge.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TipGate {
+    /// The pad's half-sizes `[x, y]` in the foot frame, m (`> 0`). Default the authors'
+    /// `[0.02, 0.02]` (the whole-body controller's CoP rectangle).
+    pub half_size: [f64; 2],
+    /// Fraction of the half-size beyond which the pad counts as on its edge, in `(0, 1]`.
+    /// Default 0.75.
+    pub max_fraction: f64,
+}
+
+impl Default for TipGate {
+    fn default() -> Self {
+        Self {
+            half_size: [0.02, 0.02],
+            max_fraction: 0.75,
+        }
+    }
+}
+
+impl TipGate {
+    /// Whether a pad with F/T torque `tau_x`, `tau_y` (N m, foot frame) and normal load `n`
+    /// (N) is on its edge.
+    #[must_use]
+    pub fn on_edge(&self, tau_x: f64, tau_y: f64, n: f64) -> bool {
+        if !(n > 0.0) {
+            return true;
+        }
+        let (cx, cy) = (-tau_y / n, tau_x / n);
+        cx.abs() > self.max_fraction * self.half_size[0]
+            || cy.abs() > self.max_fraction * self.half_size[1]
+    }
+}
+
 impl Default for ClimbSettings {
     fn default() -> Self {
         Self {
@@ -175,6 +223,8 @@ impl Default for ClimbSettings {
             landing: Some(Landing::default()),
             early_touchdown: Some(EarlyTouchdown::default()),
             spin_gate: Some(SpinGate::default()),
+            seating_gate: true,
+            tip_gate: Some(TipGate::default()),
         }
     }
 }
@@ -251,6 +301,10 @@ pub struct FootReport {
     pub accepted: bool,
     /// Whether an estimate was rejected this tick by [`ClimbSettings::spin_gate`].
     pub spin_rejected: bool,
+    /// Whether an estimate was rejected this tick by [`ClimbSettings::seating_gate`].
+    pub seating_rejected: bool,
+    /// Whether an estimate was rejected this tick by [`ClimbSettings::tip_gate`].
+    pub tip_rejected: bool,
     /// The body backend's adapted weights for this foot, if it has any.
     pub weights: Option<FootWeights>,
     /// The whole-body QP's reaction wrench for this foot, `F_r = F_c + F_m` (foot frame,
@@ -417,6 +471,23 @@ impl ClimbController {
         if let Some(l) = settings.landing {
             l.validate()?;
         }
+        if let Some(g) = settings.tip_gate {
+            for (name, v) in [
+                ("settings.tip_gate.half_size[0]", g.half_size[0]),
+                ("settings.tip_gate.half_size[1]", g.half_size[1]),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(ControlError::invalid(name, v, "must be finite and > 0"));
+                }
+            }
+            if !(g.max_fraction > 0.0 && g.max_fraction <= 1.0) {
+                return Err(ControlError::invalid(
+                    "settings.tip_gate.max_fraction",
+                    g.max_fraction,
+                    "must lie in (0, 1]",
+                ));
+            }
+        }
         if let Some(g) = settings.spin_gate {
             for (name, v) in [
                 ("settings.spin_gate.pad_radius", g.pad_radius),
@@ -568,6 +639,8 @@ impl ClimbController {
             believed: settings.assumed,
             accepted: false,
             spin_rejected: false,
+            seating_rejected: false,
+            tip_rejected: false,
             weights: None,
             planned_reaction: None,
             stance: true,
@@ -886,6 +959,8 @@ impl ClimbController {
             };
             r.accepted = false;
             r.spin_rejected = false;
+            r.seating_rejected = false;
+            r.tip_rejected = false;
             r.mu_only = None;
             if out.slip.event != SlipEvent::None || !out.slip.slipping {
                 self.mu_only[k].reset();
@@ -905,7 +980,26 @@ impl ClimbController {
             r.spin_rejected = estimates
                 && spin_dominated
                 && matches!(out.decision, Some(Decision::Accepted { .. }));
-            if !estimates || spin_dominated {
+            let tipping = self.settings.tip_gate.is_some_and(|g| {
+                let w = &readings.feet[k].wrench_F;
+                let pull = if readings.feet[k].magnet_on {
+                    self.believed[k].f_m
+                } else {
+                    0.0
+                };
+                g.on_edge(w.angular.x, w.angular.y, w.linear.z + pull)
+            });
+            r.tip_rejected = estimates
+                && tipping
+                && !spin_dominated
+                && matches!(out.decision, Some(Decision::Accepted { .. }));
+            let seating =
+                self.settings.seating_gate && is_moving && phase == Some(StepPhase::PostSwing);
+            r.seating_rejected = estimates
+                && seating
+                && !spin_dominated
+                && matches!(out.decision, Some(Decision::Accepted { .. }));
+            if !estimates || spin_dominated || seating || tipping {
                 if let Some(Decision::Accepted { .. }) = out.decision {
                     // The acceptance gate wrote its estimate into the estimator's prior: undo.
                     self.estimator

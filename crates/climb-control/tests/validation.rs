@@ -4,7 +4,7 @@ mod common;
 
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, Commands, ControlError, MotionScript,
-    SensorReadings, SpinGate,
+    SensorReadings, SpinGate, TipGate,
 };
 use contact_estimator::ContactParameters;
 use wbc_qp::{EarlyTouchdown, WbcSettings};
@@ -229,4 +229,47 @@ fn spin_gate_classifies_slides_and_rejects_bad_settings() {
         })
         .is_ok()
     );
+}
+
+/// The tip gate's edge test: the centre of pressure `(-tau_y, tau_x) / N` against
+/// `max_fraction` of the half-sizes; a pad without normal load counts as on its edge. Bad
+/// settings name their field.
+#[test]
+fn tip_gate_flags_a_pad_on_its_edge_and_validates_its_settings() {
+    let g = TipGate::default();
+    // N = 50 N: the CoP limit is 0.75 x 0.02 = 15 mm, a moment of 0.75 N m.
+    assert!(!g.on_edge(0.0, 0.0, 50.0));
+    assert!(!g.on_edge(0.74, -0.74, 50.0));
+    assert!(g.on_edge(0.76, 0.0, 50.0));
+    assert!(g.on_edge(0.0, -0.76, 50.0));
+    assert!(g.on_edge(0.0, 0.0, 0.0));
+    assert!(g.on_edge(0.0, 0.0, -1.0));
+    assert!(g.on_edge(0.0, 0.0, f64::NAN));
+    let narrow = TipGate {
+        half_size: [0.02, 0.01],
+        max_fraction: 1.0,
+    };
+    assert!(!narrow.on_edge(0.49, 0.99, 50.0) && narrow.on_edge(0.51, 0.0, 50.0));
+    for (field, gate) in [
+        (
+            "settings.tip_gate.half_size[1]",
+            TipGate {
+                half_size: [0.02, -0.01],
+                ..g
+            },
+        ),
+        (
+            "settings.tip_gate.max_fraction",
+            TipGate {
+                max_fraction: 0.0,
+                ..g
+            },
+        ),
+    ] {
+        let e = err_text(ClimbSettings {
+            tip_gate: Some(gate),
+            ..ClimbSettings::default()
+        });
+        assert!(e.contains(field), "{field}: {e}");
+    }
 }

@@ -481,11 +481,12 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 }
 
 /// The rest of it: each method alone reduces the poor foot's slip and both slip least. The
-/// estimation modes lose AR early (estimation 3/8 steps, both 2/8; a wrong BR estimate of
-/// `mu` 0.21 / `f_m` 85 N in one measured run), and the outcome moves with details as small
-/// as a 16 um change of the pad size (estimation 1/8, both 5/8): docs/climbing.md section 11.
+/// estimation modes lose AR early (estimation 3/8 steps, both 3/8: after correct AR estimates,
+/// wrong ones of BR, `mu` 0.17-0.10 with `f_m` 82-105 N, and an infeasible swing re-plan), and
+/// the outcome moved with details as small as a 16 um change of the pad size:
+/// docs/climbing.md section 11.
 #[test]
-#[ignore = "open (issue 12): estimation 3/8 and both 2/8 steps against none 4/8 and weights 8/8, docs/climbing.md section 11"]
+#[ignore = "open (issue 12): estimation 3/8 and both 3/8 steps against none 4/8 and weights 8/8, docs/climbing.md section 11"]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{Context, anyhow};
 use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase,
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase, TipGate,
 };
 use climb_sim::panel::nearest_panel;
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
@@ -244,6 +244,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             BodyChoice::JointPdHold => BodySettings::JointPdHold,
         },
         landing: f.controller.landing.map(|l| l.to_landing()),
+        tip_gate: Some(TipGate {
+            half_size: f.controller.cop_half_size,
+            ..TipGate::default()
+        }),
         ..ClimbSettings::default()
     };
     if cfg.assumed_override.is_none() {
