@@ -34,9 +34,11 @@
 use std::collections::BTreeMap;
 
 use centroidal_planner::{
-    FootContact, PhaseDurations, PlanStatus, Planner, PlannerSettings, StepProblem,
+    ClimbPlan, FootContact, Phase, PhaseDurations, PlanStatus, Planner, PlannerSettings,
+    StepProblem,
 };
 use climb_core::spatial::Se3;
+use climb_core::spline::HermitePiece3;
 use contact_estimator::{
     ContactEstimator, ContactMode, ContactParameters, Decision, EstimationStatus,
     EstimatorSettings, KalmanStatus, SlipEvent,
@@ -119,6 +121,11 @@ pub struct ClimbSettings {
     /// Rejects estimates from a pad whose measured centre of pressure is near its edge (ours;
     /// default `Some(TipGate::default())`): see [`TipGate`].
     pub tip_gate: Option<TipGate>,
+    /// Keep following the current CoM trajectory when a re-plan comes back infeasible (ours;
+    /// default `true`): the planner documents such a plan as "not safe" (it is the last QP
+    /// iterate; measured in the loop: 210 N outside the pyramids, the poor foot lost 70 ms
+    /// later). `false` switches to it, as the authors.
+    pub keep_feasible_plan: bool,
 }
 
 /// The estimator models a translational friction slide, `f_t = mu (f_z + f_m)` at the pad
@@ -193,7 +200,7 @@ impl TipGate {
     /// (N) is on its edge.
     #[must_use]
     pub fn on_edge(&self, tau_x: f64, tau_y: f64, n: f64) -> bool {
-        if !(n > 0.0) {
+        if n.is_nan() || n <= 0.0 {
             return true;
         }
         let (cx, cy) = (-tau_y / n, tau_x / n);
@@ -225,6 +232,7 @@ impl Default for ClimbSettings {
             spin_gate: Some(SpinGate::default()),
             seating_gate: true,
             tip_gate: Some(TipGate::default()),
+            keep_feasible_plan: true,
         }
     }
 }
@@ -389,6 +397,52 @@ struct StepState {
     q_land: DVector<f64>,
     /// Actuated joints of the goal configuration.
     q_goal: DVector<f64>,
+    /// The CoM trajectory the body follows (the step's plan, or its last feasible re-plan).
+    track: CoMTrack,
+}
+
+/// A copy of a [`centroidal_planner::ClimbPlan`]'s CoM trajectory (fixed size: kept without
+/// allocating when a re-plan replaces the planner's plan).
+#[derive(Debug, Clone, Copy, Default)]
+struct CoMTrack {
+    pieces: [HermitePiece3; 3],
+    starts: [f64; 3],
+    /// `[T1, T1 + T2]`, s from the start of the step.
+    bounds: [f64; 2],
+    /// The planned interval, s from the start of the step.
+    span: [f64; 2],
+}
+
+impl CoMTrack {
+    fn from_plan(plan: &ClimbPlan) -> Self {
+        let d = plan.durations();
+        let phases = [Phase::PreSwing, Phase::Swing, Phase::PostSwing];
+        Self {
+            pieces: phases.map(|ph| *plan.piece(ph)),
+            starts: phases.map(|ph| plan.piece_start(ph)),
+            bounds: [d.t1, d.t1 + d.t2],
+            span: [plan.knots().start.t, plan.end_time()],
+        }
+    }
+
+    /// The reference at `t` s from the start of the step (clamped to the planned interval), as
+    /// `ClimbPlan::com`.
+    fn com(&self, t: f64) -> CoMReference {
+        let t = t.clamp(self.span[0], self.span[1]);
+        let k = if t < self.bounds[0] {
+            0
+        } else if t < self.bounds[1] {
+            1
+        } else {
+            2
+        };
+        let s = self.pieces[k].state(t - self.starts[k]);
+        CoMReference {
+            position: s.position,
+            velocity: s.velocity,
+            acceleration: s.acceleration,
+        }
+    }
 }
 
 /// The climbing controller (see the [module docs](self)).
@@ -701,6 +755,7 @@ impl ClimbController {
                 q_mid: DVector::zeros(na),
                 q_land: DVector::zeros(na),
                 q_goal: DVector::zeros(na),
+                track: CoMTrack::default(),
             },
             targets: vec![Se3::identity(); nf],
             poses: vec![Se3::identity(); nf],
@@ -1050,15 +1105,7 @@ impl ClimbController {
         let st = &self.step;
         if stepping {
             if st.plan_valid {
-                let at = |planner: &Planner| {
-                    let (p, vv, a) = planner.climb_plan().com(t_step);
-                    CoMReference {
-                        position: p,
-                        velocity: vv,
-                        acceleration: a,
-                    }
-                };
-                com_ref = at(&self.planner);
+                com_ref = st.track.com(t_step);
                 if replan_request {
                     let (p, vv) = (com_ref.position, com_ref.velocity);
                     let t1 = self.problem.durations.t1;
@@ -1086,7 +1133,17 @@ impl ClimbController {
                         };
                         self.report.replan = Some(r);
                         self.report.replans += 1;
-                        com_ref = at(&self.planner);
+                        // An infeasible re-plan "is not safe" (PlanStatus::Infeasible): with
+                        // `keep_feasible_plan` the body stays on the trajectory it follows.
+                        let feasible = matches!(
+                            r,
+                            Replan::PreSwing(PlanStatus::Solved)
+                                | Replan::Swing(PlanStatus::Solved)
+                        );
+                        if feasible || !self.settings.keep_feasible_plan {
+                            self.step.track = CoMTrack::from_plan(self.planner.climb_plan());
+                        }
+                        com_ref = self.step.track.com(t_step);
                     }
                 }
                 self.report.plan_status = Some(self.planner.climb_plan().status());
@@ -1315,6 +1372,7 @@ impl ClimbController {
         self.problem.com_initial_velocity = Vector3::zeros();
         self.problem.com_goal = st.com_goal;
         st.plan_valid = self.planner.plan(&self.problem).is_ok();
+        st.track = CoMTrack::from_plan(self.planner.climb_plan());
         self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
         // Restore the controller's kinematics at the measured q (the IK used its own data).
         forward_kinematics(&self.model, &mut self.data, q)?;
@@ -1328,4 +1386,45 @@ fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
     *UnitQuaternion::from_quaternion(quat)
         .to_rotation_matrix()
         .matrix()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The controller's copy of a plan's CoM trajectory samples exactly as the plan, over the
+    /// whole step and beyond its ends (clamped), for a nominal plan and a swing re-plan.
+    #[test]
+    fn com_track_samples_as_the_plan() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/steps/flat_slope_BR.json"
+        );
+        let problem = StepProblem::from_file(path).unwrap();
+        let mut planner = Planner::with_capacity(PlannerSettings::default(), 4).unwrap();
+        planner.plan(&problem).unwrap();
+        let mut plans = vec![CoMTrack::from_plan(planner.climb_plan())];
+        let t1 = problem.durations.t1;
+        let (p, v, _) = planner.climb_plan().com(t1 + 0.05);
+        planner.replan_swing(&problem, 0.05, p, v).unwrap();
+        plans.push(CoMTrack::from_plan(planner.climb_plan()));
+        let end = planner.climb_plan().end_time();
+        let mut planner_copy = Planner::with_capacity(PlannerSettings::default(), 4).unwrap();
+        planner_copy.plan(&problem).unwrap();
+        for (track, plan) in plans
+            .iter()
+            .zip([planner_copy.climb_plan(), planner.climb_plan()])
+        {
+            for i in -10..=(end * 1000.0) as i32 + 10 {
+                let t = f64::from(i) * 1e-3;
+                let r = track.com(t);
+                let (p, v, a) = plan.com(t);
+                assert_eq!(
+                    (r.position, r.velocity, r.acceleration),
+                    (p, v, a),
+                    "t = {t}"
+                );
+            }
+        }
+    }
 }

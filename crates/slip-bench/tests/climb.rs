@@ -481,12 +481,12 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 }
 
 /// The rest of it: each method alone reduces the poor foot's slip and both slip least. The
-/// estimation modes lose AR early (estimation 3/8 steps, both 3/8: after correct AR estimates,
-/// wrong ones of BR, `mu` 0.17-0.10 with `f_m` 82-105 N, and an infeasible swing re-plan), and
-/// the outcome moved with details as small as a 16 um change of the pad size:
-/// docs/climbing.md section 11.
+/// estimation modes lose AR as `none` does (4/8 steps each; after correct AR estimates, wrong
+/// ones of BR, `mu` 0.17-0.10 with `f_m` 82-105 N, whose re-plans are infeasible), and the
+/// outcome moved with details as small as a 16 um change of the pad size: docs/climbing.md
+/// section 11.
 #[test]
-#[ignore = "open (issue 12): estimation 3/8 and both 3/8 steps against none 4/8 and weights 8/8, docs/climbing.md section 11"]
+#[ignore = "open (issue 12): estimation 4/8 and both 4/8 steps against none 4/8 and weights 8/8 (sweep: 42 and 40 of 100 cells against none 68), docs/climbing.md section 11"]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
