@@ -63,7 +63,7 @@ pub struct ReadmeDoctests;
 pub use climb_core::spline::HermitePiece3;
 pub use output::PlanOutput;
 pub use phase::{Phase, friction_pyramid};
-pub use plan::{ClimbPlan, Infeasibility, Knot, Knots, PlanKind, PlanStatus};
+pub use plan::{ClimbPlan, CoMTrajectory, Infeasibility, Knot, Knots, PlanKind, PlanStatus};
 pub use planner::{
     Constraints, Planner, PlannerSettings, PreSwingCheck, QpBackend, RowTag, SwingBounds,
     SwingMomentArm, gamma_star,

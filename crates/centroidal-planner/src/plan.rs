@@ -112,6 +112,46 @@ pub struct ClimbPlan {
     pub(crate) qp_iterations: usize,
 }
 
+/// A plan's CoM trajectory ([`ClimbPlan::com_trajectory`]): its three pieces and their timing,
+/// `Copy` and allocation-free.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CoMTrajectory {
+    pieces: [HermitePiece3; 3],
+    piece_starts: [f64; 3],
+    durations: PhaseDurations,
+    start: f64,
+}
+
+impl CoMTrajectory {
+    /// CoM position (m), velocity (m/s) and acceleration (m/s^2) in `W` at time `t`, as
+    /// [`ClimbPlan::com`] of the plan it was taken from.
+    #[must_use]
+    pub fn com(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+        com_at(
+            &self.pieces,
+            &self.piece_starts,
+            &self.durations,
+            self.start,
+            t,
+        )
+    }
+}
+
+/// The sample of [`ClimbPlan::com`]: `t` clamped to `[start, T1 + T2 + T3]`, the piece of its
+/// phase.
+fn com_at(
+    pieces: &[HermitePiece3; 3],
+    starts: &[f64; 3],
+    durations: &PhaseDurations,
+    start: f64,
+    t: f64,
+) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let t = t.clamp(start, durations.total());
+    let k = durations.phase_at(t).index();
+    let s = pieces[k].state(t - starts[k]);
+    (s.position, s.velocity, s.acceleration)
+}
+
 impl Default for PhaseDurations {
     fn default() -> Self {
         Self::new(1.0, 1.0, 1.0)
@@ -234,12 +274,18 @@ impl ClimbPlan {
     /// `[T1, T1 + T2)`, post-swing after.
     #[must_use]
     pub fn phase_at(&self, t: f64) -> Phase {
-        if t < self.durations.t1 {
-            Phase::PreSwing
-        } else if t < self.durations.t1 + self.durations.t2 {
-            Phase::Swing
-        } else {
-            Phase::PostSwing
+        self.durations.phase_at(t)
+    }
+
+    /// The CoM trajectory alone, a fixed-size copy (for a caller that keeps following it while
+    /// the planner's plan is replaced, e.g. by an infeasible re-plan).
+    #[must_use]
+    pub fn com_trajectory(&self) -> CoMTrajectory {
+        CoMTrajectory {
+            pieces: self.pieces,
+            piece_starts: self.piece_starts,
+            durations: self.durations,
+            start: self.knots.start.t,
         }
     }
 
@@ -247,10 +293,13 @@ impl ClimbPlan {
     /// start of the step; clamped to the planned interval).
     #[must_use]
     pub fn com(&self, t: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
-        let t = t.clamp(self.knots.start.t, self.end_time());
-        let k = self.phase_at(t).index();
-        let s = self.pieces[k].state(t - self.piece_starts[k]);
-        (s.position, s.velocity, s.acceleration)
+        com_at(
+            &self.pieces,
+            &self.piece_starts,
+            &self.durations,
+            self.knots.start.t,
+            t,
+        )
     }
 
     /// Planned contact force `f_c` of foot `foot` at time `t`, in its contact frame `C`, N

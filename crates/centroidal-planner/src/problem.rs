@@ -60,6 +60,19 @@ impl PhaseDurations {
     pub fn total(&self) -> f64 {
         self.t1 + self.t2 + self.t3
     }
+
+    /// The phase at time `t` (s from the start of the step): pre-swing on `[0, T1)`, swing on
+    /// `[T1, T1 + T2)`, post-swing after.
+    #[must_use]
+    pub fn phase_at(&self, t: f64) -> crate::Phase {
+        if t < self.t1 {
+            crate::Phase::PreSwing
+        } else if t < self.t1 + self.t2 {
+            crate::Phase::Swing
+        } else {
+            crate::Phase::PostSwing
+        }
+    }
 }
 
 /// One foot of the contact set.

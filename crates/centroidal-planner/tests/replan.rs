@@ -144,3 +144,28 @@ fn replan_time_outside_the_phase_is_an_error() {
         Err(PlannerError::NonFinite { .. })
     ));
 }
+
+/// A plan's `com_trajectory` copy samples exactly as the plan, over the whole step and beyond
+/// its ends (clamped), for a nominal plan and a swing re-plan; it outlives the planner's plan.
+#[test]
+fn com_trajectory_samples_as_the_plan() {
+    let problem = common::load_step("flat_slope_BR");
+    let mut planner = Planner::new(PlannerSettings::default()).unwrap();
+    planner.plan(&problem).unwrap();
+    let nominal = planner.climb_plan().clone();
+    let copies = [planner.climb_plan().com_trajectory()];
+    let t1 = problem.durations.t1;
+    let (p, v, _) = nominal.com(t1 + 0.05);
+    planner.replan_swing(&problem, 0.05, p, v).unwrap();
+    let replanned = planner.climb_plan();
+    let end = replanned.end_time();
+    for (track, plan) in [
+        (copies[0], &nominal),
+        (replanned.com_trajectory(), replanned),
+    ] {
+        for i in -10..=(end * 1000.0) as i32 + 10 {
+            let t = f64::from(i) * 1e-3;
+            assert_eq!(track.com(t), plan.com(t), "t = {t}");
+        }
+    }
+}

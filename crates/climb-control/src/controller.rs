@@ -34,11 +34,9 @@
 use std::collections::BTreeMap;
 
 use centroidal_planner::{
-    ClimbPlan, FootContact, Phase, PhaseDurations, PlanStatus, Planner, PlannerSettings,
-    StepProblem,
+    CoMTrajectory, FootContact, PhaseDurations, PlanStatus, Planner, PlannerSettings, StepProblem,
 };
 use climb_core::spatial::Se3;
-use climb_core::spline::HermitePiece3;
 use contact_estimator::{
     ContactEstimator, ContactMode, ContactParameters, Decision, EstimationStatus,
     EstimatorSettings, KalmanStatus, SlipEvent,
@@ -398,51 +396,7 @@ struct StepState {
     /// Actuated joints of the goal configuration.
     q_goal: DVector<f64>,
     /// The CoM trajectory the body follows (the step's plan, or its last feasible re-plan).
-    track: CoMTrack,
-}
-
-/// A copy of a [`centroidal_planner::ClimbPlan`]'s CoM trajectory (fixed size: kept without
-/// allocating when a re-plan replaces the planner's plan).
-#[derive(Debug, Clone, Copy, Default)]
-struct CoMTrack {
-    pieces: [HermitePiece3; 3],
-    starts: [f64; 3],
-    /// `[T1, T1 + T2]`, s from the start of the step.
-    bounds: [f64; 2],
-    /// The planned interval, s from the start of the step.
-    span: [f64; 2],
-}
-
-impl CoMTrack {
-    fn from_plan(plan: &ClimbPlan) -> Self {
-        let d = plan.durations();
-        let phases = [Phase::PreSwing, Phase::Swing, Phase::PostSwing];
-        Self {
-            pieces: phases.map(|ph| *plan.piece(ph)),
-            starts: phases.map(|ph| plan.piece_start(ph)),
-            bounds: [d.t1, d.t1 + d.t2],
-            span: [plan.knots().start.t, plan.end_time()],
-        }
-    }
-
-    /// The reference at `t` s from the start of the step (clamped to the planned interval), as
-    /// `ClimbPlan::com`.
-    fn com(&self, t: f64) -> CoMReference {
-        let t = t.clamp(self.span[0], self.span[1]);
-        let k = if t < self.bounds[0] {
-            0
-        } else if t < self.bounds[1] {
-            1
-        } else {
-            2
-        };
-        let s = self.pieces[k].state(t - self.starts[k]);
-        CoMReference {
-            position: s.position,
-            velocity: s.velocity,
-            acceleration: s.acceleration,
-        }
-    }
+    track: CoMTrajectory,
 }
 
 /// The climbing controller (see the [module docs](self)).
@@ -526,46 +480,20 @@ impl ClimbController {
             l.validate()?;
         }
         if let Some(g) = settings.tip_gate {
-            for (name, v) in [
+            ControlError::check_positive(&[
                 ("settings.tip_gate.half_size[0]", g.half_size[0]),
                 ("settings.tip_gate.half_size[1]", g.half_size[1]),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(ControlError::invalid(name, v, "must be finite and > 0"));
-                }
-            }
-            if !(g.max_fraction > 0.0 && g.max_fraction <= 1.0) {
-                return Err(ControlError::invalid(
-                    "settings.tip_gate.max_fraction",
-                    g.max_fraction,
-                    "must lie in (0, 1]",
-                ));
-            }
+            ])?;
+            ControlError::check_fraction("settings.tip_gate.max_fraction", g.max_fraction)?;
         }
         if let Some(g) = settings.spin_gate {
-            for (name, v) in [
+            ControlError::check_positive(&[
                 ("settings.spin_gate.pad_radius", g.pad_radius),
                 ("settings.spin_gate.max_ratio", g.max_ratio),
-            ] {
-                if !(v.is_finite() && v > 0.0) {
-                    return Err(ControlError::invalid(name, v, "must be finite and > 0"));
-                }
-            }
-            if !(g.smoothing > 0.0 && g.smoothing <= 1.0) {
-                return Err(ControlError::invalid(
-                    "settings.spin_gate.smoothing",
-                    g.smoothing,
-                    "must lie in (0, 1]",
-                ));
-            }
+            ])?;
+            ControlError::check_fraction("settings.spin_gate.smoothing", g.smoothing)?;
         }
-        if !(settings.torque_limit.is_finite() && settings.torque_limit > 0.0) {
-            return Err(ControlError::invalid(
-                "settings.torque_limit",
-                settings.torque_limit,
-                "must be finite and > 0",
-            ));
-        }
+        ControlError::check_positive(&[("settings.torque_limit", settings.torque_limit)])?;
         // The phase timer checks the durations and the early-touchdown values.
         let timer = StepTimer::new(
             WbcDurations::from_array(settings.script.durations),
@@ -755,7 +683,7 @@ impl ClimbController {
                 q_mid: DVector::zeros(na),
                 q_land: DVector::zeros(na),
                 q_goal: DVector::zeros(na),
-                track: CoMTrack::default(),
+                track: CoMTrajectory::default(),
             },
             targets: vec![Se3::identity(); nf],
             poses: vec![Se3::identity(); nf],
@@ -1105,7 +1033,7 @@ impl ClimbController {
         let st = &self.step;
         if stepping {
             if st.plan_valid {
-                com_ref = st.track.com(t_step);
+                com_ref = com_reference(&st.track, t_step);
                 if replan_request {
                     let (p, vv) = (com_ref.position, com_ref.velocity);
                     let t1 = self.problem.durations.t1;
@@ -1141,9 +1069,9 @@ impl ClimbController {
                                 | Replan::Swing(PlanStatus::Solved)
                         );
                         if feasible || !self.settings.keep_feasible_plan {
-                            self.step.track = CoMTrack::from_plan(self.planner.climb_plan());
+                            self.step.track = self.planner.climb_plan().com_trajectory();
                         }
-                        com_ref = self.step.track.com(t_step);
+                        com_ref = com_reference(&self.step.track, t_step);
                     }
                 }
                 self.report.plan_status = Some(self.planner.climb_plan().status());
@@ -1372,11 +1300,21 @@ impl ClimbController {
         self.problem.com_initial_velocity = Vector3::zeros();
         self.problem.com_goal = st.com_goal;
         st.plan_valid = self.planner.plan(&self.problem).is_ok();
-        st.track = CoMTrack::from_plan(self.planner.climb_plan());
+        st.track = self.planner.climb_plan().com_trajectory();
         self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
         // Restore the controller's kinematics at the measured q (the IK used its own data).
         forward_kinematics(&self.model, &mut self.data, q)?;
         Ok(())
+    }
+}
+
+/// The body's CoM reference at `t` s into the step.
+fn com_reference(track: &CoMTrajectory, t: f64) -> CoMReference {
+    let (position, velocity, acceleration) = track.com(t);
+    CoMReference {
+        position,
+        velocity,
+        acceleration,
     }
 }
 
@@ -1386,45 +1324,4 @@ fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
     *UnitQuaternion::from_quaternion(quat)
         .to_rotation_matrix()
         .matrix()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The controller's copy of a plan's CoM trajectory samples exactly as the plan, over the
-    /// whole step and beyond its ends (clamped), for a nominal plan and a swing re-plan.
-    #[test]
-    fn com_track_samples_as_the_plan() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/../../assets/steps/flat_slope_BR.json"
-        );
-        let problem = StepProblem::from_file(path).unwrap();
-        let mut planner = Planner::with_capacity(PlannerSettings::default(), 4).unwrap();
-        planner.plan(&problem).unwrap();
-        let mut plans = vec![CoMTrack::from_plan(planner.climb_plan())];
-        let t1 = problem.durations.t1;
-        let (p, v, _) = planner.climb_plan().com(t1 + 0.05);
-        planner.replan_swing(&problem, 0.05, p, v).unwrap();
-        plans.push(CoMTrack::from_plan(planner.climb_plan()));
-        let end = planner.climb_plan().end_time();
-        let mut planner_copy = Planner::with_capacity(PlannerSettings::default(), 4).unwrap();
-        planner_copy.plan(&problem).unwrap();
-        for (track, plan) in plans
-            .iter()
-            .zip([planner_copy.climb_plan(), planner.climb_plan()])
-        {
-            for i in -10..=(end * 1000.0) as i32 + 10 {
-                let t = f64::from(i) * 1e-3;
-                let r = track.com(t);
-                let (p, v, a) = plan.com(t);
-                assert_eq!(
-                    (r.position, r.velocity, r.acceleration),
-                    (p, v, a),
-                    "t = {t}"
-                );
-            }
-        }
-    }
 }

@@ -70,4 +70,21 @@ impl ControlError {
             reason,
         }
     }
+
+    /// `Err` naming the first `(name, value)` that is not finite and `> 0`.
+    pub(crate) fn check_positive(items: &[(&'static str, f64)]) -> Result<(), Self> {
+        match items.iter().find(|(_, v)| !(v.is_finite() && *v > 0.0)) {
+            Some(&(name, v)) => Err(Self::invalid(name, v, "must be finite and > 0")),
+            None => Ok(()),
+        }
+    }
+
+    /// `Err` naming `name` unless `value` lies in `(0, 1]`.
+    pub(crate) fn check_fraction(name: &'static str, value: f64) -> Result<(), Self> {
+        if value > 0.0 && value <= 1.0 {
+            Ok(())
+        } else {
+            Err(Self::invalid(name, value, "must lie in (0, 1]"))
+        }
+    }
 }

@@ -289,12 +289,14 @@ impl Simulator {
             .map(|&j| model.joints[j].idx_q)
             .collect();
         let passive_v = spec.passive_v_indices(&model);
-        let passive_k = passive_spring(
-            &model,
-            &spec,
-            settings.passive_stiffness,
-            settings.pad_yaw_stiffness,
-        );
+        let passive_k = spec
+            .passive_carries_foot(&model)
+            .into_iter()
+            .map(|foot| match settings.pad_yaw_stiffness {
+                Some(y) if foot => y,
+                _ => settings.passive_stiffness,
+            })
+            .collect();
         let mut limited = Vec::new();
         for j in &model.joints[1..] {
             let finite = matches!(
@@ -1435,21 +1437,6 @@ fn check_vec(what: &'static str, x: &DVector<f64>, n: usize) -> Result<(), SimEr
         return Err(SimError::NonFinite { what, index });
     }
     Ok(())
-}
-
-/// The spring of each passive joint of `spec` (its order): `pad_yaw` on a joint that carries a
-/// foot frame, `k` on the others.
-fn passive_spring(model: &Model, spec: &RobotSpec, k: f64, pad_yaw: Option<f64>) -> Vec<f64> {
-    spec.passive
-        .iter()
-        .map(|&j| {
-            let carries_foot = spec.feet.iter().any(|f| model.frames[f.frame].parent == j);
-            match pad_yaw {
-                Some(y) if carries_foot => y,
-                _ => k,
-            }
-        })
-        .collect()
 }
 
 fn validate_settings(s: &SimSettings) -> Result<(), SimError> {

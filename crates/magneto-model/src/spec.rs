@@ -128,6 +128,16 @@ impl RobotSpec {
             .collect()
     }
 
+    /// For each joint of [`RobotSpec::passive`] (same order), whether a foot frame is attached
+    /// to it (Magneto's `*_foot_joint_3`, the pad's yaw about its normal).
+    #[must_use]
+    pub fn passive_carries_foot(&self, model: &Model) -> Vec<bool> {
+        self.passive
+            .iter()
+            .map(|&j| self.feet.iter().any(|f| model.frames[f.frame].parent == j))
+            .collect()
+    }
+
     /// Foot index (into [`RobotSpec::feet`]) by foot name.
     ///
     /// Like every name lookup of the workspace ([`Model::joint_id`], [`Model::frame_id`],

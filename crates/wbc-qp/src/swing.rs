@@ -121,6 +121,25 @@ enum Profile {
     },
 }
 
+/// The checks shared by both shapes: a finite positive duration, a finite non-negative height,
+/// finite poses.
+fn check_inputs(start: &Se3, target: &Se3, height: f64, duration: f64) -> Result<(), WbcError> {
+    if !(duration.is_finite() && duration > 0.0) {
+        return Err(WbcError::InvalidParameter {
+            name: "swing.duration".into(),
+            value: duration,
+            reason: "must be finite and > 0 s",
+        });
+    }
+    crate::error::check_at_least("swing.height", height, 0.0, "must be finite and >= 0 m")?;
+    for (what, x) in [("swing.start", start), ("swing.target", target)] {
+        if !x.is_finite() {
+            return Err(WbcError::NonFinite { what, index: 0 });
+        }
+    }
+    Ok(())
+}
+
 /// Swing-foot trajectory of one step (see the module documentation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SwingTrajectory {
@@ -148,19 +167,7 @@ impl SwingTrajectory {
         height: f64,
         duration: f64,
     ) -> Result<Self, WbcError> {
-        if !(duration.is_finite() && duration > 0.0) {
-            return Err(WbcError::InvalidParameter {
-                name: "swing.duration".into(),
-                value: duration,
-                reason: "must be finite and > 0 s",
-            });
-        }
-        crate::error::check_at_least("swing.height", height, 0.0, "must be finite and >= 0 m")?;
-        for (what, x) in [("swing.start", &start), ("swing.target", &target)] {
-            if !x.is_finite() {
-                return Err(WbcError::NonFinite { what, index: 0 });
-            }
-        }
+        check_inputs(&start, &target, height, duration)?;
         let p0 = start.translation;
         let pg = target.translation;
         let n = target.rotation.column(2).into_owned();
@@ -193,8 +200,7 @@ impl SwingTrajectory {
         duration: f64,
         landing: Landing,
     ) -> Result<Self, WbcError> {
-        // The same checks as the authors' shape.
-        Self::new(foot, start, target, height, duration)?;
+        check_inputs(&start, &target, height, duration)?;
         landing.validate()?;
         let p0 = start.translation;
         let n = target.rotation.column(2).into_owned();

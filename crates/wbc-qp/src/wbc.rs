@@ -236,6 +236,9 @@ pub struct Wbc {
     nf: usize,
     act_q: Vec<usize>,
     act_v: Vec<usize>,
+    /// Per joint of `spec.passive`: a foot frame hangs on it (its spring is
+    /// `WbcSettings::pad_yaw_stiffness` when set).
+    passive_carries_foot: Vec<bool>,
     hierarchy: TaskHierarchy,
     dynamic: DynamicLevel,
     // Per-tick scratch.
@@ -334,6 +337,7 @@ impl Wbc {
             nf,
             act_q,
             act_v,
+            passive_carries_foot: spec.passive_carries_foot(&model),
             dynamic,
             model,
             spec,
@@ -727,13 +731,8 @@ impl Wbc {
             self.dynamic.wq[i] = st.weights.qddot;
         }
         // Passive joints: the modelled spring; the unsupported ones get the low weight.
-        for &j in &self.spec.passive {
+        for (&j, &carries_foot) in self.spec.passive.iter().zip(&self.passive_carries_foot) {
             let jm = &self.model.joints[j];
-            let carries_foot = self
-                .spec
-                .feet
-                .iter()
-                .any(|f| self.model.frames[f.frame].parent == j);
             let k = match st.pad_yaw_stiffness {
                 Some(y) if carries_foot => y,
                 _ => st.passive_stiffness,

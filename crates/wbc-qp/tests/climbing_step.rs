@@ -132,46 +132,35 @@ const SLOPE: [(&str, f64, f64); 4] = [
     ("BR", 0.5, 70.0),
 ];
 
-/// The authors' rig (gimbal springs 5 N m/rad, 3-point pads, their swing): what holds.
-#[test]
-fn four_steps_on_the_slope() {
+/// The paper's four steps on the slope with Table 3's contact values and timing.
+fn slope(limits: &Limits, rig: Rig) {
     run(
         Scene::slope(),
         &SLOPE,
         0.1,
         0.05,
         [0.25, 0.05, 0.25, 0.10],
-        &HOLDS,
-        Rig::Authors,
+        limits,
+        rig,
     );
+}
+
+/// The authors' rig (gimbal springs 5 N m/rad, 3-point pads, their swing): what holds.
+#[test]
+fn four_steps_on_the_slope() {
+    slope(&HOLDS, Rig::Authors);
 }
 
 /// The shipped scenarios' rig (docs/climbing.md section 11): what holds.
 #[test]
 fn four_steps_on_the_slope_with_the_climbing_rig() {
-    run(
-        Scene::slope(),
-        &SLOPE,
-        0.1,
-        0.05,
-        [0.25, 0.05, 0.25, 0.10],
-        &CLIMBING_HOLDS,
-        Rig::Climbing,
-    );
+    slope(&CLIMBING_HOLDS, Rig::Climbing);
 }
 
 #[test]
 #[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 6-47 mm/s filtered (the poor AR foot at the start of BR's swing)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
-    run(
-        Scene::slope(),
-        &SLOPE,
-        0.1,
-        0.05,
-        [0.25, 0.05, 0.25, 0.10],
-        &TARGET,
-        Rig::Climbing,
-    );
+    slope(&TARGET, Rig::Climbing);
 }
 
 #[test]
