@@ -1,7 +1,8 @@
 //! `loop/tick`: one 1 kHz tick of the whole climbing loop (issue 12, "Speed"): the simulator
 //! senses (`step1`), the climbing controller ticks (estimator on every foot, planner on the
 //! ticks that plan or re-plan, whole-body controller, low-level PD), the simulator integrates
-//! (`step2`). Figure 8's setting (slope, AR poor and unknown, mode `both`, the gimbal spring),
+//! (`step2`). Figure 8's setting as `assets/scenarios/slope-unknown.toml` runs it (slope, AR
+//! poor and unknown, mode `both`, the climbing rig of docs/climbing.md section 11),
 //! averaged over one cycle of the four steps from a snapshot taken at the start of the first
 //! step (so the planning ticks and every phase are in the mean). `aba` of the same model is
 //! measured in the same run: the target is a tick <= 17 `aba` medians.
@@ -12,14 +13,15 @@ use std::time::{Duration, Instant};
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, Commands, ControllerMode, SensorReadings,
 };
-use climb_sim::{Scene, SimSettings, Simulator};
+use climb_sim::{MagnetLaw, Scene, SimSettings, Simulator};
 use criterion::{Criterion, criterion_group, criterion_main};
 use magneto_model::{Data, Model, RobotSpec, aba};
 use nalgebra::DVector;
-use wbc_qp::WbcSettings;
+use wbc_qp::{Landing, WbcSettings};
 
-/// The authors' gimbal spring, N m/rad (simulator and controller model).
-const GIMBAL_SPRING: f64 = 5.0;
+/// The climbing rig's gimbal spring, N m/rad (simulator and controller model; none on the
+/// pad's yaw).
+const GIMBAL_SPRING: f64 = 1.0;
 
 #[derive(Clone)]
 struct Loop {
@@ -63,6 +65,11 @@ fn fixture() -> (Loop, usize) {
     let scene = Scene::try_from_spec(Scene::slope()).expect("slope");
     let sim_settings = SimSettings {
         passive_stiffness: GIMBAL_SPRING,
+        pad_yaw_stiffness: Some(0.0),
+        rim_points: 4,
+        pad_radius: 0.02 * std::f64::consts::SQRT_2,
+        rim_phase: std::f64::consts::FRAC_PI_4,
+        magnet: MagnetLaw::constant(),
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(model.clone(), spec.clone(), scene, sim_settings).expect("sim");
@@ -72,7 +79,12 @@ fn fixture() -> (Loop, usize) {
         steps: 1000,
         body: BodySettings::Wbc(WbcSettings {
             passive_stiffness: GIMBAL_SPRING,
+            pad_yaw_stiffness: Some(0.0),
             ..WbcSettings::default()
+        }),
+        landing: Some(Landing {
+            approach_speed: 0.1,
+            ..Landing::default()
         }),
         ..ClimbSettings::default()
     };

@@ -111,6 +111,20 @@ impl Panel {
         x.abs() <= self.half_extents[0] + margin && y.abs() <= self.half_extents[1] + margin
     }
 
+    /// Euclidean distance (m) from `p_WQ` (in `W`) to the closed rectangle: the plane distance
+    /// where the projection lies inside it, else the distance to its nearest edge or corner.
+    /// Unlike [`Self::signed_distance`] with [`Self::contains_projection`], a point above the
+    /// convex edge between two panels of a structure (a body straddling two faces of a column)
+    /// is near both.
+    #[must_use]
+    pub fn distance(&self, p_WQ: &Vector3<f64>) -> f64 {
+        let [x, y] = self.plane_coordinates(p_WQ);
+        let dx = x.abs() - self.half_extents[0];
+        let dy = y.abs() - self.half_extents[1];
+        let dz = self.signed_distance(p_WQ);
+        (dx.max(0.0).powi(2) + dy.max(0.0).powi(2) + dz * dz).sqrt()
+    }
+
     /// The four corners in `W` (counter-clockwise about the normal), m.
     #[must_use]
     pub fn corners(&self) -> [Vector3<f64>; 4] {
@@ -202,6 +216,41 @@ mod tests {
             Panel::try_new("d", Vector3::new(f64::NAN, 0.0, 0.0), z, x, [1.0, 1.0]),
             Err(SimError::Geometry { .. })
         ));
+    }
+
+    #[test]
+    fn distance_to_the_rectangle_is_the_plane_edge_or_corner_distance() {
+        let p = Panel::try_new(
+            "p",
+            Vector3::new(1.0, 2.0, 3.0),
+            Vector3::z(),
+            Vector3::x(),
+            [0.5, 0.25],
+        )
+        .unwrap();
+        // Inside the rectangle's prism: the plane distance, on either side.
+        assert_relative_eq!(
+            p.distance(&Vector3::new(1.2, 2.1, 3.4)),
+            0.4,
+            epsilon = 1e-12
+        );
+        assert_relative_eq!(
+            p.distance(&Vector3::new(1.2, 2.1, 2.7)),
+            0.3,
+            epsilon = 1e-12
+        );
+        // Beyond one edge: Pythagoras with the edge offset.
+        assert_relative_eq!(
+            p.distance(&Vector3::new(1.8, 2.0, 3.4)),
+            0.5,
+            epsilon = 1e-12
+        );
+        // Beyond a corner, in the plane: the distance to the corner.
+        let corner = Vector3::new(1.5, 2.25, 3.0);
+        let q = corner + Vector3::new(0.3, 0.4, 0.0);
+        assert_relative_eq!(p.distance(&q), 0.5, epsilon = 1e-12);
+        // Agrees with the corners.
+        assert!(p.corners().iter().any(|c| (c - corner).norm() < 1e-12));
     }
 
     #[test]

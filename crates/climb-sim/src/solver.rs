@@ -71,7 +71,8 @@ pub struct SolverSettings {
     /// Maximum Gauss-Seidel sweeps (default 500).
     pub max_iterations: usize,
     /// Convergence threshold on the largest per-block velocity change of a sweep, m/s
-    /// (default `1e-10`).
+    /// (default `1e-7`: 0.1 um per 1 ms step, far below the 5 mm/s slip threshold; in the
+    /// climbing loop it takes 16 sweeps a step on average where 1e-10 took 27).
     pub tolerance: f64,
     /// Sweeps after which block updates are under-relaxed (default 30): breaks the cycling of
     /// Gauss-Seidel between strongly coupled sliding contacts (several rim points of one pad).
@@ -90,7 +91,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             max_iterations: 500,
-            tolerance: 1e-10,
+            tolerance: 1e-7,
             relax_after: 30,
             relaxation: 0.5,
             drift_after: 5,

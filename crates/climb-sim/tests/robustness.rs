@@ -60,7 +60,15 @@ fn same_seed_gives_bit_identical_trajectories() {
 #[test]
 fn random_episodes_never_produce_nan() {
     let mut rng = ChaCha8Rng::seed_from_u64(2024);
-    let mut sim = slope_sim(SimSettings::default());
+    // The solver's quality is measured at a tolerance below the residual bounds checked here
+    // (the default is 1e-7 m/s).
+    let mut sim = slope_sim(SimSettings {
+        solver: climb_sim::SolverSettings {
+            tolerance: 1e-10,
+            ..Default::default()
+        },
+        ..SimSettings::default()
+    });
     let q_init = sim.q().clone();
     let nv = sim.model().nv;
     let mut diverged = 0;

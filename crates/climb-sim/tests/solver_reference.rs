@@ -262,12 +262,16 @@ fn null_space_drift_of_a_rigid_pad_converges() {
         let st = s.solve(&settings);
         (st, s.coulomb_residual())
     };
+    let tight = SolverSettings {
+        tolerance: 1e-10,
+        ..SolverSettings::default()
+    };
     let plain = run(SolverSettings {
         drift_after: 0,
         anderson_after: 0,
-        ..SolverSettings::default()
+        ..tight
     });
-    let accelerated = run(SolverSettings::default());
+    let accelerated = run(tight);
     println!(
         "null-space part of b {null_b:.2e} m/s; plain GS {plain:?}; accelerated {accelerated:?}"
     );

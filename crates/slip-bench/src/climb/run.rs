@@ -10,7 +10,6 @@ use anyhow::{Context, anyhow};
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase, TipGate,
 };
-use climb_sim::panel::nearest_panel;
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
@@ -447,12 +446,13 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             });
         }
         let base = nalgebra::Vector3::new(sensors.q[0], sensors.q[1], sensors.q[2]);
-        let near = nearest_panel(
-            &sim.scene().panels,
-            &base,
-            f.sim.fall_distance,
-            f.sim.fall_distance,
-        );
+        // Distance to each panel's rectangle, not to its plane within the rectangle's prism:
+        // on the column the base stands above the edge between two faces, outside both prisms.
+        let near = sim
+            .scene()
+            .panels
+            .iter()
+            .any(|p| p.distance(&base) <= f.sim.fall_distance);
         // During the initial hold the pads may still be seating (the column's start pose
         // is not seated): losses and detachment count from the first step on.
         let all_lost = rep.stage != Stage::Settling
@@ -460,7 +460,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 .feet
                 .iter()
                 .all(|s| off_panel(s.gap, f.sim.contact_loss_distance));
-        if near.is_none() || all_lost {
+        if !near || all_lost {
             result.fell = true;
             result.events.push(Event {
                 t,

@@ -203,7 +203,8 @@ pub struct SimSection {
     /// should be in stance. Default 0.01.
     #[serde(default = "default_loss")]
     pub contact_loss_distance: f64,
-    /// Fall: the base farther than this from every panel (m). Default 0.3.
+    /// Fall: the base farther than this from every panel (m, to the nearest point of the
+    /// panel's rectangle: [`climb_sim::Panel::distance`]). Default 0.3.
     #[serde(default = "default_fall")]
     pub fall_distance: f64,
     /// Extra simulated time after the last step, s. Default 0.2.
