@@ -67,6 +67,12 @@ pub struct InitialStateSpec {
     /// rim point touches it (default `true`): "place the feet on the panel".
     #[serde(default = "default_true")]
     pub seat_feet: bool,
+    /// Then turn each leg's six joints (the base stays) so that every pad lies flat on its
+    /// nearest panel, centre on the plane ([`crate::Simulator::seat_pads`]); default `false`.
+    /// For structures whose pads rest on different panels, where no base translation seats
+    /// them all (the hexagonal column).
+    #[serde(default)]
+    pub seat_pads: bool,
 }
 
 /// A scenario file: everything the simulator needs besides the robot.
@@ -313,6 +319,7 @@ impl Scene {
             [0.0, -0.5, -std::f64::consts::FRAC_PI_2, 0.1, 0.4, 0.0],
         );
         init.seat_feet = false;
+        init.seat_pads = true;
         SceneSpec {
             name: "hexagonal_column".into(),
             gravity: default_gravity(),
@@ -408,6 +415,7 @@ fn magneto_initial(p: [f64; 3], zyx: [f64; 3], leg: [f64; 6]) -> InitialStateSpe
         base_zyx: zyx,
         joints,
         seat_feet: true,
+        seat_pads: false,
     }
 }
 

@@ -507,6 +507,9 @@ impl Simulator {
         if sim.scene.spec.initial.as_ref().is_some_and(|i| i.seat_feet) {
             sim.seat_feet()?;
         }
+        if sim.scene.spec.initial.as_ref().is_some_and(|i| i.seat_pads) {
+            sim.seat_pads()?;
+        }
         // The state is valid from the start: foot poses, contact geometry and sensors.
         sim.sense(false)?;
         Ok(sim)
@@ -542,6 +545,114 @@ impl Simulator {
         for k in 0..3 {
             self.q[k] -= d * n[k];
         }
+        self.forces_valid = false;
+        self.sense(false)
+    }
+
+    /// Turns each leg's joints, the base staying where it is, so that every pad lies flat on
+    /// the panel nearest its centre (by [`crate::Panel::distance`], within 0.1 m): the pad's
+    /// normal `z_F` along the panel's outward normal (the smallest turn from where it points,
+    /// so the pad keeps its yaw) and its centre (the foot frame's origin, the rim points'
+    /// plane) projected on the panel's plane. Per leg, Newton's method on the six joints that
+    /// carry the foot (actuated and passive), with the frame's Jacobian in world-aligned axes,
+    /// to 1e-12 m and rad. Velocities are zeroed.
+    ///
+    /// # Errors
+    /// [`SimError::Geometry`] naming the foot when no panel is within 0.1 m of its pad, when
+    /// its leg does not have exactly six joints, or when the leg cannot reach the seated pose
+    /// (singular leg Jacobian, or no convergence in 50 iterations); [`SimError::Model`] if
+    /// kinematics fail.
+    pub fn seat_pads(&mut self) -> Result<(), SimError> {
+        const REACH: f64 = 0.1;
+        const TOL: f64 = 1e-12;
+        let nv = self.model.nv;
+        let mut jac = Matrix6xX::zeros(nv);
+        let mut dv = DVector::zeros(nv);
+        let mut q_next = self.q.clone();
+        for k in 0..self.spec.feet.len() {
+            let frame = self.spec.feet[k].frame;
+            let name = &self.spec.feet[k].name;
+            let fail = |reason: String| SimError::Geometry {
+                item: format!("foot {name}"),
+                reason,
+            };
+            magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
+                .map_err(model_err)?;
+            let x = self.data.oMf[frame];
+            let panel = self
+                .scene
+                .panels
+                .iter()
+                .map(|p| (p.distance(&x.translation), p))
+                .filter(|(d, _)| *d <= REACH)
+                .min_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, p)| p)
+                .ok_or_else(|| fail(format!("no panel within {REACH} m of its pad")))?;
+            let n = panel.normal();
+            let z = x.rotation.column(2).into_owned();
+            let turn = nalgebra::Rotation3::rotation_between(&z, &n)
+                .ok_or_else(|| fail(format!("its pad faces away from panel {:?}", panel.name)))?;
+            let r_target = turn.matrix() * x.rotation;
+            let p_target = x.translation - n * panel.signed_distance(&x.translation);
+            // The leg's velocity coordinates: the Jacobian's non-zero columns past the base.
+            frame_jacobian(
+                &self.model,
+                &self.data,
+                frame,
+                ReferenceFrame::LocalWorldAligned,
+                &mut jac,
+            )
+            .map_err(model_err)?;
+            let leg: Vec<usize> = (6..nv)
+                .filter(|&c| jac.column(c).iter().any(|v| *v != 0.0))
+                .collect();
+            if leg.len() != 6 {
+                return Err(fail(format!(
+                    "its leg has {} joints; seating a pad needs 6",
+                    leg.len()
+                )));
+            }
+            let mut converged = false;
+            for _ in 0..50 {
+                magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
+                    .map_err(model_err)?;
+                let x = self.data.oMf[frame];
+                let e_p = p_target - x.translation;
+                let e_r = climb_core::spatial::log3(&(r_target * x.rotation.transpose()));
+                if e_p.amax().max(e_r.amax()) < TOL {
+                    converged = true;
+                    break;
+                }
+                frame_jacobian(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut jac,
+                )
+                .map_err(model_err)?;
+                let j = nalgebra::Matrix6::from_fn(|r, c| jac[(r, leg[c])]);
+                let e = nalgebra::Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
+                let step = j
+                    .lu()
+                    .solve(&e)
+                    .filter(|s| s.iter().all(|v| v.is_finite()))
+                    .ok_or_else(|| fail("its leg Jacobian is singular".into()))?;
+                dv.fill(0.0);
+                for (c, &col) in leg.iter().enumerate() {
+                    dv[col] = step[c];
+                }
+                magneto_model::integrate(&self.model, &self.q, &dv, &mut q_next)
+                    .map_err(model_err)?;
+                self.q.copy_from(&q_next);
+            }
+            if !converged {
+                return Err(fail(
+                    "its leg did not reach the seated pose in 50 Newton steps".into(),
+                ));
+            }
+        }
+        self.v.fill(0.0);
         self.forces_valid = false;
         self.sense(false)
     }
