@@ -81,7 +81,9 @@ pub use contact::{FootContact, FootWeights, adaptation_factor, foot_weights};
 pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
 pub use hierarchy::{TaskHierarchy, TaskOutcome};
-pub use phase::{EarlyTouchdown, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend};
+pub use phase::{
+    EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend,
+};
 pub use settings::{AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, WbcSettings};
 pub use swing::{Landing, SwingReference, SwingTrajectory};
 pub use wbc::{CoMReference, FallbackReason, TickReport, TickStatus, Wbc, WbcInput, WbcOutput};

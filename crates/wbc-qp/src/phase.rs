@@ -3,7 +3,7 @@
 //! | phase | contacts | moving foot |
 //! | --- | --- | --- |
 //! | [`StepPhase::FullSupport`] | all | in contact, magnet on |
-//! | [`StepPhase::PreSwing`] | all | magnet **off** at the start; blend `1 -> 0` |
+//! | [`StepPhase::PreSwing`] | all | magnet **off** at the start ([`MagnetRelease`]); blend `1 -> 0` |
 //! | [`StepPhase::Swing`] | all but the moving foot | out of the contact set |
 //! | [`StepPhase::PostSwing`] | all | magnet on at touchdown; blend `0 -> 1` |
 //!
@@ -170,6 +170,25 @@ impl Default for EarlyTouchdown {
     }
 }
 
+/// When the moving foot's magnet switches off ([`StepTimer::with_magnet_release`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MagnetRelease {
+    /// At the first tick of the pre-swing transition, as the authors (PAPER-NOTES 4.5).
+    /// Default. The pad loses its magnet while it still carries load, so the normal reaction
+    /// `F_r,z` that the pad's friction and centre-of-pressure rows then need jumps by up to
+    /// `f_m` in one tick; and while the force limit ramps down to
+    /// [`crate::WbcSettings::max_normal_force_released`] the pad can no longer carry its
+    /// gimbal spring's moment (`|tau| <= 0.02 m F_c,z`), so the last ticks of the transition
+    /// have no held solution (`docs/wbc.md` section 3).
+    #[default]
+    PreSwingStart,
+    /// At the first tick of the swing (ours): the magnet stays on (commanded and believed)
+    /// through the pre-swing transition, whose ramps then move the net reaction `F_r` off the
+    /// pad while the magnet keeps the contact force `F_c,z = F_r,z + f_m` that holds the pad's
+    /// moments; the magnet switches off when the pad leaves the contact set.
+    SwingStart,
+}
+
 /// The phase timer of one step, driven by the loop: [`StepTimer::advance`] each tick,
 /// [`StepTimer::write_contacts`] to fill the phase-dependent fields of the controller's contact
 /// set.
@@ -183,6 +202,7 @@ pub struct StepTimer {
     done: bool,
     early_touchdown: Option<EarlyTouchdown>,
     touched_down_early: bool,
+    magnet_release: MagnetRelease,
 }
 
 impl StepTimer {
@@ -220,7 +240,22 @@ impl StepTimer {
             done: false,
             early_touchdown,
             touched_down_early: false,
+            magnet_release: MagnetRelease::default(),
         })
+    }
+
+    /// The same timer with the moving foot's magnet switched off at `release` (default
+    /// [`MagnetRelease::PreSwingStart`], the authors').
+    #[must_use]
+    pub fn with_magnet_release(mut self, release: MagnetRelease) -> Self {
+        self.magnet_release = release;
+        self
+    }
+
+    /// When the moving foot's magnet switches off.
+    #[must_use]
+    pub fn magnet_release(&self) -> MagnetRelease {
+        self.magnet_release
     }
 
     /// The durations.
@@ -288,11 +323,17 @@ impl StepTimer {
         }
     }
 
-    /// The moving foot's magnet command: off from the start of the pre-swing transition to the
-    /// start of the post-swing transition (touchdown), as the authors do.
+    /// The moving foot's magnet command: off from the start of the pre-swing transition
+    /// ([`MagnetRelease::PreSwingStart`], the authors') or of the swing
+    /// ([`MagnetRelease::SwingStart`]) to the start of the post-swing transition (touchdown).
     #[must_use]
     pub fn magnet_on(&self) -> bool {
-        self.done || matches!(self.phase, StepPhase::FullSupport | StepPhase::PostSwing)
+        self.done
+            || match self.phase {
+                StepPhase::FullSupport | StepPhase::PostSwing => true,
+                StepPhase::PreSwing => self.magnet_release == MagnetRelease::SwingStart,
+                StepPhase::Swing => false,
+            }
     }
 
     /// Advances by `dt` (s). `sensed_normal_force` is the moving foot's sensed normal force

@@ -4,7 +4,7 @@
 mod common;
 
 use climb_sim::Scene;
-use common::{Rig, WbcDriver, climb_step, landing_of, sim_with};
+use common::{Rig, WbcDriver, climb_step, landing_of, magnet_release_of, sim_with};
 
 const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
 
@@ -76,6 +76,7 @@ fn run(
             durations,
             0.1,
             landing_of(rig),
+            magnet_release_of(rig),
         );
         println!(
             "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",

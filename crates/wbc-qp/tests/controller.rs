@@ -171,6 +171,29 @@ fn friction_normalised_weights_weigh_friction_usage() {
 }
 
 #[test]
+fn magnet_released_at_swing_start_stays_on_through_the_pre_swing_transition() {
+    let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
+    let mut t = StepTimer::new(d, 1, None)
+        .unwrap()
+        .with_magnet_release(wbc_qp::MagnetRelease::SwingStart);
+    assert_eq!(t.magnet_release(), wbc_qp::MagnetRelease::SwingStart);
+    let mut c = vec![FootContact::stance(0.5, 70.0); 4];
+    for _ in 0..700 {
+        t.write_contacts(&mut c).unwrap();
+        let on = t.phase() != StepPhase::Swing;
+        assert_eq!(c[1].magnet_on, on, "{} at {}", t.phase(), t.time_in_phase());
+        if t.phase() == StepPhase::PreSwing {
+            let s = t.phase_fraction();
+            assert!((c[1].blend - (1.0 - cosine_blend(s))).abs() < 1e-15);
+        }
+        if t.advance(0.001, 0.0).unwrap() == PhaseEvent::StepDone {
+            break;
+        }
+    }
+    assert!(t.is_done());
+}
+
+#[test]
 fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
     let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
     let mut t = StepTimer::new(d, 1, None).unwrap();

@@ -80,6 +80,15 @@ pub fn settings_with(rig: Rig) -> WbcSettings {
     }
 }
 
+/// When the moving foot's magnet switches off with `rig`: the authors' rig at the start of the
+/// pre-swing transition, the climbing rig at the start of the swing (`wbc_qp::MagnetRelease`).
+pub fn magnet_release_of(rig: Rig) -> wbc_qp::MagnetRelease {
+    match rig {
+        Rig::Authors => wbc_qp::MagnetRelease::PreSwingStart,
+        Rig::Climbing => wbc_qp::MagnetRelease::SwingStart,
+    }
+}
+
 /// The swing set-down of `rig`.
 pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
     (rig == Rig::Climbing).then_some(wbc_qp::Landing {
@@ -110,7 +119,8 @@ pub struct WbcDriver {
     pub act_v: Vec<usize>,
     q_act: Vec<f64>,
     v_act: Vec<f64>,
-    tau: Vec<f64>,
+    /// The last applied torques (feed-forward plus the low-level PD), N m.
+    pub tau: Vec<f64>,
     pub last: Option<TickReport>,
     pub keep_report: bool,
     pub fallbacks: usize,
@@ -258,6 +268,47 @@ pub fn climb_step(
     durations: [f64; 4],
     hold: f64,
     landing: Option<wbc_qp::Landing>,
+    magnet_release: wbc_qp::MagnetRelease,
+) -> StepStats {
+    climb_step_observed(
+        sim,
+        driver,
+        foot,
+        params,
+        step,
+        height,
+        durations,
+        hold,
+        landing,
+        magnet_release,
+        &mut |_| {},
+    )
+}
+
+/// What the observer of [`climb_step_observed`] sees after each tick (before the timer
+/// advances): the simulator after the step, the driver with the tick's report, the timer of the
+/// tick, the filtered slip velocities of every foot.
+pub struct TickView<'a> {
+    pub sim: &'a Simulator,
+    pub driver: &'a WbcDriver,
+    pub timer: &'a StepTimer,
+    pub foot: usize,
+    pub filtered: &'a [Vector2<f64>],
+}
+
+/// [`climb_step`] with a per-tick observer (diagnostics).
+pub fn climb_step_observed(
+    sim: &mut Simulator,
+    driver: &mut WbcDriver,
+    foot: usize,
+    params: &[(f64, f64)],
+    step: f64,
+    height: f64,
+    durations: [f64; 4],
+    hold: f64,
+    landing: Option<wbc_qp::Landing>,
+    magnet_release: wbc_qp::MagnetRelease,
+    observer: &mut dyn FnMut(&TickView<'_>),
 ) -> StepStats {
     let model = sim.model().clone();
     let spec = sim.spec().clone();
@@ -301,7 +352,8 @@ pub fn climb_step(
         foot,
         early.then(wbc_qp::EarlyTouchdown::default),
     )
-    .unwrap();
+    .unwrap()
+    .with_magnet_release(magnet_release);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -319,6 +371,7 @@ pub fn climb_step(
     let total = ((durations.iter().sum::<f64>() + hold) / dt).round() as usize;
     let start_pads: Vec<Vector3<f64>> = (0..nf).map(|k| sim.foot_pose(k).translation).collect();
     let mut peak_t = (0usize, 0.0f64, 0usize);
+    let mut filtered = vec![Vector2::zeros(); nf];
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
@@ -453,6 +506,7 @@ pub fn climb_step(
         for k in 0..nf {
             let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
             let f = filters[k].update(vs).unwrap();
+            filtered[k] = f;
             let stance_now = k != foot || timer.is_done();
             if stance_now && vs.norm() > peak_t.1 {
                 peak_t = (k, vs.norm(), sim.sensors().feet[k].active_points);
@@ -462,6 +516,13 @@ pub fn climb_step(
                 stats.worst = (k, timer.phase().index(), timer.time_in_phase());
             }
         }
+        observer(&TickView {
+            sim,
+            driver,
+            timer: &timer,
+            foot,
+            filtered: &filtered,
+        });
         if timer
             .advance(dt, sim.sensors().feet[foot].wrench_F.linear.z)
             .unwrap()
