@@ -60,7 +60,7 @@ fn burst_probe() {
          qp_fx\tqp_fy\tqp_fz\tqp_tx\tqp_ty\tqp_tz\t\
          s_fx\ts_fy\ts_fz\ts_tx\ts_ty\ts_tz\tqp_use\ts_use\tqp_slack\ts_slack\t\
          xdd_lin\txdd_ang\tcom_ax\tcom_ay\tcom_az\tsw_ax\tsw_ay\tsw_az\tclamped\tpull\t\
-         qpW_x\tqpW_y\tqpW_z\tsW_x\tsW_y\tsW_z\tpd_max\tpd_leg\tg1\tg2\tg3"
+         qpW_x\tqpW_y\tqpW_z\tsW_x\tsW_y\tsW_z\tpd_max\tpd_leg\tg1\tg2\tg3\tbx\tby\tbz"
     )
     .unwrap();
     let rig = Rig::Climbing;
@@ -82,7 +82,12 @@ fn burst_probe() {
         "spec foot order: {:?}",
         spec.feet.iter().map(|f| f.name.clone()).collect::<Vec<_>>()
     );
-    let mut driver = WbcDriver::new(&sim, common::settings_with(rig), 0.5, 70.0);
+    let mut settings = common::settings_with(rig);
+    // BURST_PROBE_WX: the stance contact-acceleration weight W_x (default 100).
+    if let Ok(x) = std::env::var("BURST_PROBE_WX") {
+        settings.weights.xddot = x.parse().unwrap();
+    }
+    let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -113,6 +118,7 @@ fn burst_probe() {
         let mut prev_pd = vec![0.0f64; 12];
         let mut pd_leg = vec![0.0f64; nf];
         let mut prev_g = vec![[0.0f64; 3]; nf];
+        let mut prev_b = nalgebra::Vector3::zeros();
         let s = climb_step_observed(
             &mut sim,
             &mut driver,
@@ -163,7 +169,7 @@ fn burst_probe() {
                              {:.3}\t{:.3}\t{:.3}\t{:.4}\t{:.4}\t{:.4}\t\
                              {:.3}\t{:.3}\t{:.3}\t{:.4}\t{:.4}\t{:.4}\t{:.3}\t{:.3}\t{:.4}\t{:.4}\t\
                              {:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.4}\t{:.3}\t{:.3}\t{:.3}\t{}\t{:.2}\t\
-                             {:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.4}\t{:.4}\t{:.4}",
+                             {:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.3}\t{:.4}\t{:.4}\t{:.4}\t{:.5}\t{:.5}\t{:.5}",
                             tick - 1,
                             c.stance as u8,
                             c.magnet_on as u8,
@@ -190,6 +196,9 @@ fn burst_probe() {
                             prev_g[k][0],
                             prev_g[k][1],
                             prev_g[k][2],
+                            prev_b[0],
+                            prev_b[1],
+                            prev_b[2],
                         )
                         .unwrap();
                     }
@@ -221,6 +230,7 @@ fn burst_probe() {
                     v.timer.time_in_phase(),
                 ));
                 prev_com = d.refs.com.acceleration;
+                prev_b = nalgebra::Vector3::new(v.sim.q()[0], v.sim.q()[1], v.sim.q()[2]);
                 for k in 0..nf {
                     prev_R[k] = v.sim.foot_pose(k).rotation;
                     for g in 0..3 {

@@ -23,8 +23,9 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
-/// What holds with the climbing rig (measured 2026-12-17: landing 1.2-4.9 mm, normal 0 deg,
-/// filtered stance speed peaks 6-47 mm/s, no fallback).
+/// What holds with the climbing rig (measured 2026-12-17: landing 1.2-5.0 mm, normal 0 deg,
+/// filtered stance speed peaks 2.3-9.9 mm/s with the magnet released at swing start, 6-47 mm/s
+/// with the authors' release; no fallback).
 const CLIMBING_HOLDS: Limits = Limits {
     landing: 0.007,
     normal_deg: 2.0,
@@ -159,7 +160,7 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
 }
 
 #[test]
-#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 6-47 mm/s filtered (the poor AR foot at the start of BR's swing)"]
+#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-5.0 mm and 0 deg, but stance pads peak at 2.3-9.9 mm/s filtered (touchdown impact, AR's yaw gimbal damping, AL's gimbal limit: docs/climbing.md section 11)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }

@@ -38,7 +38,8 @@ pub enum Rig {
     /// The shipped scenarios' robot (assets/scenarios, docs/climbing.md section 11): gimbal
     /// spring 1 N m/rad, none on the pad's yaw, the pad touching at the corners of the
     /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
-    /// landing swing (approach 0.1 m/s) and friction-normalised force weights.
+    /// landing swing (approach 0.1 m/s), friction-normalised force weights and the moving
+    /// foot's magnet released at the start of the swing ([`magnet_release_of`]).
     Climbing,
 }
 
