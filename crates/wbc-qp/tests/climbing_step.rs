@@ -4,7 +4,7 @@
 mod common;
 
 use climb_sim::Scene;
-use common::{Rig, WbcDriver, climb_step, landing_of, sim_with};
+use common::{Rig, WbcDriver, climb_step, landing_of, magnet_release_of, sim_with};
 
 const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
 
@@ -23,8 +23,9 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
-/// What holds with the climbing rig (measured 2026-12-17: landing 1.2-4.9 mm, normal 0 deg,
-/// filtered stance speed peaks 6-47 mm/s, no fallback).
+/// What holds with the climbing rig (measured 2026-12-17: landing 1.2-5.0 mm, normal 0 deg,
+/// filtered stance speed peaks 2.3-9.9 mm/s with the magnet released at swing start, 6-47 mm/s
+/// with the authors' release; no fallback).
 const CLIMBING_HOLDS: Limits = Limits {
     landing: 0.007,
     normal_deg: 2.0,
@@ -76,6 +77,7 @@ fn run(
             durations,
             0.1,
             landing_of(rig),
+            magnet_release_of(rig),
         );
         println!(
             "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
@@ -158,7 +160,7 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
 }
 
 #[test]
-#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 6-47 mm/s filtered (the poor AR foot at the start of BR's swing)"]
+#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-5.0 mm and 0 deg, but stance pads peak at 2.3-9.9 mm/s filtered (touchdown impact, AR's yaw gimbal damping, AL's gimbal limit: docs/climbing.md section 11)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
