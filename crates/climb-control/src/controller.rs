@@ -47,7 +47,7 @@ use magneto_model::{
 };
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
-    CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing,
+    CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing, MagnetRelease,
     PhaseDurations as WbcDurations, PhaseEvent, StepTimer, SwingReference, SwingTrajectory,
     TickStatus, cosine_blend,
 };
@@ -102,6 +102,10 @@ pub struct ClimbSettings {
     /// comes down, slowly, on the panel. `None`: the authors' two Hermite pieces aimed
     /// `touchdown_depth` into the panel. Default `Some(Landing::default())`.
     pub landing: Option<Landing>,
+    /// When the moving foot's magnet switches off ([`MagnetRelease`]): at the start of the
+    /// pre-swing transition as the authors (default), or at the start of the swing, once the
+    /// blends have moved the load off the pad (ours; docs/wbc.md section 3).
+    pub magnet_release: MagnetRelease,
     /// Early touchdown: the swing ends when the moving foot's sensed normal force (F/T `z`,
     /// N) exceeds the threshold after a fraction of the swing. Default
     /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
@@ -226,6 +230,7 @@ impl Default for ClimbSettings {
             torque_limit: 5.0,
             touchdown_depth: 0.01,
             landing: Some(Landing::default()),
+            magnet_release: MagnetRelease::default(),
             early_touchdown: Some(EarlyTouchdown::default()),
             spin_gate: Some(SpinGate::default()),
             seating_gate: true,
@@ -499,7 +504,8 @@ impl ClimbController {
             WbcDurations::from_array(settings.script.durations),
             0,
             settings.early_touchdown,
-        )?;
+        )?
+        .with_magnet_release(settings.magnet_release);
         let check = |name: String, p: ContactParameters| -> Result<(), ControlError> {
             if !(p.mu.is_finite() && p.mu > 0.0) {
                 return Err(ControlError::invalid(
@@ -1235,7 +1241,8 @@ impl ClimbController {
             WbcDurations::from_array(s.script.durations),
             moving,
             s.early_touchdown,
-        )?;
+        )?
+        .with_magnet_release(s.magnet_release);
         st.goal = goal;
         let usable = goal.converged && !goal.numerical_failure;
         if usable {

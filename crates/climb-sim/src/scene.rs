@@ -319,7 +319,6 @@ impl Scene {
             [0.0, -0.5, -std::f64::consts::FRAC_PI_2, 0.1, 0.4, 0.0],
         );
         init.seat_feet = false;
-        init.seat_pads = true;
         SceneSpec {
             name: "hexagonal_column".into(),
             gravity: default_gravity(),

@@ -81,3 +81,71 @@ fn magneto_holds_on_two_non_coplanar_faces() {
     println!("base drift {drift_base:.2e} m");
     assert!(drift_base < 1e-3);
 }
+
+/// `seat_pads` turns each leg so that its pad lies flat on its face: every rim point on the
+/// panel (gap 0), the pad normal along the face normal, the base and its velocity untouched.
+#[test]
+fn seat_pads_puts_every_pad_flat_on_its_face_with_the_base_fixed() {
+    let (model, spec) = magneto_model();
+    let mut scene_spec = Scene::hexagonal_column();
+    scene_spec.initial.as_mut().unwrap().seat_pads = true;
+    let scene = Scene::try_from_spec(scene_spec).unwrap();
+    let settings = SimSettings {
+        rim_points: 4,
+        ..SimSettings::default()
+    };
+    let before = hexa_sim();
+    let mut sim = Simulator::new(model, spec, scene, settings).unwrap();
+    // The base pose is the scene's.
+    for i in 0..7 {
+        assert_eq!(sim.q()[i], before.q()[i], "base coordinate {i}");
+    }
+    assert!(sim.v().iter().all(|v| *v == 0.0));
+    sim.step1().unwrap();
+    for k in 0..4 {
+        let name = &sim.spec().feet[k].name;
+        let x = sim.foot_pose(k);
+        let z = x.rotation * Vector3::z();
+        let (d, panel) = sim
+            .scene()
+            .panels
+            .iter()
+            .map(|p| (p.distance(&x.translation), p))
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .unwrap();
+        println!(
+            "{name}: {:.1e} m from {}, normal off by {:.1e} rad, {} rim points",
+            d,
+            panel.name,
+            z.angle(&panel.normal()),
+            sim.sensors().feet[k].active_points
+        );
+        assert!(d < 1e-10, "{name}: pad centre {d} m from {}", panel.name);
+        assert!(z.angle(&panel.normal()) < 1e-9, "{name}: pad tilted");
+        assert!(sim.sensors().feet[k].gap.abs() < 1e-10, "{name}: gap");
+        assert_eq!(sim.sensors().feet[k].active_points, 4, "{name}");
+    }
+    // Without seating, the scene's pose leaves pads off and in their faces by millimetres.
+    let mut before = before;
+    before.step1().unwrap();
+    let worst = (0..4)
+        .map(|k| before.sensors().feet[k].gap.abs())
+        .fold(0.0, f64::max);
+    assert!(worst > 1e-3, "{worst}");
+}
+
+/// A pad with no panel within reach is a typed error naming the foot, not a panic.
+#[test]
+fn seat_pads_without_a_panel_in_reach_names_the_foot() {
+    let (model, spec) = magneto_model();
+    let mut scene_spec = Scene::hexagonal_column();
+    let init = scene_spec.initial.as_mut().unwrap();
+    init.seat_pads = true;
+    init.base_position[0] += 0.5;
+    let scene = Scene::try_from_spec(scene_spec).unwrap();
+    let err = Simulator::new(model, spec, scene, SimSettings::default()).unwrap_err();
+    let text = err.to_string();
+    println!("{text}");
+    assert!(text.contains("foot "), "{text}");
+    assert!(text.contains("no panel within"), "{text}");
+}

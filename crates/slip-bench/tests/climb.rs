@@ -237,6 +237,16 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             Box::new(|t| t.replace("magnet = \"constant\"", "magnet = \"sticky\"")),
             vec!["magnet.toml", "sticky", "constant"],
         ),
+        (
+            "magnet_release.toml",
+            Box::new(|t| {
+                t.replace(
+                    "initial_hold = 0.5",
+                    "initial_hold = 0.5\nmagnet_release = \"never\"",
+                )
+            }),
+            vec!["magnet_release.toml", "never", "swing-start"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);

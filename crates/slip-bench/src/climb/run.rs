@@ -243,6 +243,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             BodyChoice::JointPdHold => BodySettings::JointPdHold,
         },
         landing: f.controller.landing.map(|l| l.to_landing()),
+        magnet_release: f.controller.magnet_release.into(),
         tip_gate: Some(TipGate {
             half_size: f.controller.cop_half_size,
             ..TipGate::default()

@@ -64,6 +64,12 @@ pub struct StructureSection {
     pub kind: String,
     /// Scene file in the `assets/scenes` JSON format, relative to the scenario file.
     pub scene: PathBuf,
+    /// Seat every pad flat on its panel at the start by turning the legs, the base fixed
+    /// (`climb_sim::Simulator::seat_pads`; the scene's `initial.seat_pads`). Default `false`.
+    /// For structures whose pads rest on different panels (the column), where the scene's
+    /// start pose leaves some pads off their faces and others in them.
+    #[serde(default)]
+    pub seat_pads: bool,
 }
 
 /// `[contact]`.
@@ -124,6 +130,30 @@ pub struct ControllerSection {
     /// aimed 0.01 m into the panel.
     #[serde(default)]
     pub landing: Option<LandingSpec>,
+    /// When the moving foot's magnet switches off (`wbc_qp::MagnetRelease`):
+    /// `"pre-swing-start"` (the authors', default) or `"swing-start"` (ours).
+    #[serde(default)]
+    pub magnet_release: MagnetReleaseSpec,
+}
+
+/// `[controller] magnet_release`: `wbc_qp::MagnetRelease` in the scenario format.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum MagnetReleaseSpec {
+    /// At the start of the pre-swing transition (the authors').
+    #[default]
+    PreSwingStart,
+    /// At the start of the swing (ours).
+    SwingStart,
+}
+
+impl From<MagnetReleaseSpec> for wbc_qp::MagnetRelease {
+    fn from(m: MagnetReleaseSpec) -> Self {
+        match m {
+            MagnetReleaseSpec::PreSwingStart => Self::PreSwingStart,
+            MagnetReleaseSpec::SwingStart => Self::SwingStart,
+        }
+    }
 }
 
 /// `[controller.landing]`: the fields of `wbc_qp::Landing`, each defaulting to its default.
@@ -185,6 +215,7 @@ impl Default for ControllerSection {
             cop_half_size: default_cop(),
             friction_normalised: None,
             landing: None,
+            magnet_release: MagnetReleaseSpec::default(),
         }
     }
 }
@@ -420,13 +451,23 @@ impl Scenario {
                 scene_path.display()
             );
         }
-        let scene = Scene::from_json_file(&scene_path).with_context(|| {
+        let mut scene = Scene::from_json_file(&scene_path).with_context(|| {
             format!(
                 "{}: structure.scene = {}",
                 path.display(),
                 scene_path.display()
             )
         })?;
+        if file.structure.seat_pads {
+            match scene.spec.initial.as_mut() {
+                Some(init) => init.seat_pads = true,
+                None => bail!(
+                    "{}: structure.seat_pads: the scene {} has no initial state to seat",
+                    path.display(),
+                    scene_path.display()
+                ),
+            }
+        }
         let known = spec
             .feet
             .iter()
