@@ -72,6 +72,7 @@ fn shipped_scenarios_load_and_validate() {
         "slope-known",
         "slope-unknown",
         "hexagonal-unknown",
+        "hexagonal-known",
         "overhang",
     ] {
         let path = asset(&format!("assets/scenarios/{name}.toml"));
@@ -246,6 +247,11 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
                 )
             }),
             vec!["magnet_release.toml", "never", "swing-start"],
+        ),
+        (
+            "alpha_max.toml",
+            Box::new(|t| t.replace("initial_hold = 0.5", "initial_hold = 0.5\nalpha_max = -1.2")),
+            vec!["alpha_max.toml", "controller.alpha_max", "-1.2"],
         ),
     ];
     for (name, edit, needles) in cases {
@@ -447,6 +453,20 @@ fn known_parameters_complete_eight_steps() {
     let r = &runs[0];
     assert_eq!(r["steps_completed"], 8);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
+    assert_eq!(r["fell"], false);
+}
+
+/// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
+/// the start: the robot climbs the non-coplanar faces (measured: 3 of 8 steps, then AR loses
+/// contact at 4.61 s; before the fall-event and seating fixes of session 7 every column run
+/// ended at t = 0 or in the first step).
+#[test]
+fn known_parameters_climb_the_column() {
+    let scenario = asset("assets/scenarios/hexagonal-known.toml");
+    let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
+    let r = &runs[0];
+    let steps = r["steps_completed"].as_u64().unwrap();
+    assert!(steps >= 3, "{steps} steps on the column");
     assert_eq!(r["fell"], false);
 }
 

@@ -165,21 +165,44 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
 
-#[test]
-#[ignore = "open (issue 11): the column's start pose is not seated; under the WBC the robot leaves the column in the first step"]
-fn four_steps_on_the_hexagonal_column() {
+/// The column with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
+/// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
+/// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
+fn column(limits: &Limits) {
+    let mut scene = Scene::hexagonal_column();
+    scene.initial.as_mut().unwrap().seat_pads = true;
     run(
-        Scene::hexagonal_column(),
+        scene,
         &[
-            ("AL", 0.5, 70.0),
-            ("AR", 0.5, 70.0),
-            ("BL", 0.5, 70.0),
-            ("BR", 0.5, 70.0),
+            ("AL", 0.7, 80.0),
+            ("AR", 0.7, 80.0),
+            ("BL", 0.7, 80.0),
+            ("BR", 0.7, 80.0),
         ],
         0.07,
         0.03,
         [0.30, 0.05, 0.30, 0.15],
-        &HOLDS,
+        limits,
         Rig::Climbing,
     );
+}
+
+/// What holds on the column (measured 2026-12-17: landing 2.3-8.9 mm, normal 0-4.1 deg,
+/// filtered stance speed peaks 43-104 mm/s, every plan solved, no fallback, residual <= 1.1e-13;
+/// before the pads were seated the robot left the column in the first step).
+const COLUMN_HOLDS: Limits = Limits {
+    landing: 0.012,
+    normal_deg: 6.0,
+    stance_speed: 0.15,
+};
+
+#[test]
+fn four_steps_on_the_hexagonal_column() {
+    column(&COLUMN_HOLDS);
+}
+
+#[test]
+#[ignore = "open (issue 11): on the column the landings are 2.3-8.9 mm off and up to 4.1 deg, stance pads peak at 43-104 mm/s filtered"]
+fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
+    column(&TARGET);
 }

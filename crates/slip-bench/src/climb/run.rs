@@ -7,6 +7,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, anyhow};
+use centroidal_planner::PlannerSettings;
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase, TipGate,
 };
@@ -244,6 +245,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         },
         landing: f.controller.landing.map(|l| l.to_landing()),
         magnet_release: f.controller.magnet_release.into(),
+        planner: PlannerSettings {
+            alpha_max: f.controller.alpha_max,
+            ..PlannerSettings::default()
+        },
         tip_gate: Some(TipGate {
             half_size: f.controller.cop_half_size,
             ..TipGate::default()

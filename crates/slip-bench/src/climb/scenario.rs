@@ -134,6 +134,11 @@ pub struct ControllerSection {
     /// `"pre-swing-start"` (the authors', default) or `"swing-start"` (ours).
     #[serde(default)]
     pub magnet_release: MagnetReleaseSpec,
+    /// The planner's clamp `alpha <= alpha_max` (m/s^2, `PlannerSettings::alpha_max`, the
+    /// authors' 1.2): bounds the CoM acceleration of every plan, infeasible ones included.
+    /// Absent: no clamp (the paper; default).
+    #[serde(default)]
+    pub alpha_max: Option<f64>,
 }
 
 /// `[controller] magnet_release`: `wbc_qp::MagnetRelease` in the scenario format.
@@ -216,6 +221,7 @@ impl Default for ControllerSection {
             friction_normalised: None,
             landing: None,
             magnet_release: MagnetReleaseSpec::default(),
+            alpha_max: None,
         }
     }
 }
@@ -541,6 +547,14 @@ impl Scenario {
                 path.display(),
                 file.sim.rim_phase
             );
+        }
+        if let Some(a) = file.controller.alpha_max {
+            if !(a.is_finite() && a > 0.0) {
+                bail!(
+                    "{}: controller.alpha_max = {a}: must be a finite acceleration > 0 m/s^2",
+                    path.display()
+                );
+            }
         }
         if let Some(m) = file.controller.friction_normalised {
             if !(m.is_finite() && m > 0.0) {
