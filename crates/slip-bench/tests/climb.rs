@@ -470,6 +470,32 @@ fn known_parameters_climb_the_column() {
     assert_eq!(r["fell"], false);
 }
 
+/// The paper's column values (0.5 / 70 N, believed 0.5 / 50 N) make the seated robot's first
+/// step infeasible for the planner; the run says so in its events before the contact loss
+/// that follows (measured, controller `none`: AR's step, AL's pyramid violated by 72 N in the
+/// swing; AR lost at 1.024 s).
+#[test]
+fn an_infeasible_step_plan_is_an_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = asset("assets/scenarios/hexagonal-unknown.toml");
+    succeeds(
+        bench()
+            .args(["climb", "--controller", "none", "--scenario"])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(dir.path()),
+    );
+    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
+    let line = events
+        .lines()
+        .find(|l| l.contains(",plan-infeasible,"))
+        .unwrap_or_else(|| panic!("no plan-infeasible event in\n{events}"));
+    assert!(
+        line.contains(",AR,step 0: ") && line.contains(" N in Swing"),
+        "{line}"
+    );
+}
+
 /// The rest of the known-parameter outcome: every pad inside its cone to within the
 /// slip threshold. Fails today: the stance pads slide 1.7-6.7 mm over the run (they slid 27-72
 /// mm with the authors' gimbal springs), but in short bursts up to 0.08-0.11 m/s, most of it

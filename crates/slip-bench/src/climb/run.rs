@@ -7,7 +7,7 @@
 use std::time::Instant;
 
 use anyhow::{Context, anyhow};
-use centroidal_planner::PlannerSettings;
+use centroidal_planner::{PlanStatus, PlannerSettings};
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase, TipGate,
 };
@@ -355,6 +355,32 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             Some(TickStatus::ContactsNotHeld { .. }) => result.contacts_not_held_ticks += 1,
             Some(TickStatus::Fallback(_)) => result.fallback_ticks += 1,
             _ => {}
+        }
+        // A step's plan that the planner reports infeasible (the loop follows it, as the
+        // authors do): the cause of most failures on the column.
+        if rep.planned {
+            let detail = match rep.plan_status {
+                Some(PlanStatus::Infeasible(i)) => Some(format!(
+                    "step {}: {} {:.1} N in {:?}",
+                    rep.step.unwrap_or(0),
+                    feet.get(i.foot).map_or("?", String::as_str),
+                    i.violation,
+                    i.phase
+                )),
+                None => Some(format!(
+                    "step {}: the planner failed",
+                    rep.step.unwrap_or(0)
+                )),
+                Some(PlanStatus::Solved) => None,
+            };
+            if let Some(detail) = detail {
+                result.events.push(Event {
+                    t,
+                    kind: "plan-infeasible",
+                    foot: rep.moving_foot.map(|k| feet[k].clone()),
+                    detail,
+                });
+            }
         }
         if let Some(r) = rep.replan {
             result.events.push(Event {

@@ -51,6 +51,7 @@ const EVENT_COLORS = {
   'contact-loss': '#d7191c',
   fall: '#000000',
   'early-touchdown': '#b15928',
+  'plan-infeasible': '#ff7f00',
 };
 /** Force drawing scale, m per N. */
 const FORCE_SCALE = 0.002;
