@@ -294,7 +294,8 @@ impl Scene {
     /// `(0.866, +-0.5, 0)`. Ground at `z = 0`. Initial state from the authors' config: base
     /// `[0.015, 0, 0.5]`, `RY = 1.5`, legs `[0, -0.5, -pi/2, 0.1, 0.4, 0]` mirrored (AL/BR
     /// negate coxa, g1, g2), mu 0.7, f_m 75 N. The feet are not seated automatically (two
-    /// non-coplanar faces).
+    /// non-coplanar faces): set `initial.seat_pads` to turn the legs until every pad lies flat
+    /// on its face.
     #[must_use]
     pub fn hexagonal_column() -> SceneSpec {
         let apothem = 0.25;

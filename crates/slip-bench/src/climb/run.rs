@@ -485,8 +485,8 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             .panels
             .iter()
             .any(|p| p.distance(&base) <= f.sim.fall_distance);
-        // During the initial hold the pads may still be seating (the column's start pose
-        // is not seated): losses and detachment count from the first step on.
+        // During the initial hold the pads may still be seating (a scene start pose that is
+        // not seated): losses and detachment count from the first step on.
         let all_lost = rep.stage != Stage::Settling
             && sensors
                 .feet
