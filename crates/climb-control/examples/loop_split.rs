@@ -9,19 +9,16 @@
 //! valgrind --tool=callgrind target/release/examples/loop_split 1500   # instruction counts
 //! ```
 
+#[path = "../benches/common/mod.rs"]
+mod common;
+
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, Commands, ControllerMode, SensorReadings,
-};
-use climb_sim::{MagnetLaw, Scene, SimSettings, Simulator, SolveStatus, SolverSettings};
-use magneto_model::{Data, Model, RobotSpec, aba};
+use climb_sim::{SolveStatus, SolverSettings};
+use common::Loop;
+use magneto_model::{Data, aba};
 use nalgebra::DVector;
-use wbc_qp::{Landing, WbcSettings};
-
-/// The climbing rig's gimbal spring, N m/rad (none on the pad's yaw).
-const GIMBAL_SPRING: f64 = 1.0;
 
 /// A histogram of counts in bins of 5, the last bin open.
 fn histogram(counts: &[usize]) -> [usize; 12] {
@@ -38,86 +35,38 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tolerance: f64 = args
         .next()
         .map_or(Ok(SolverSettings::default().tolerance), |s| s.parse())?;
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
-    let model = Model::from_urdf_file(path)?;
-    let spec = RobotSpec::magneto(&model)?;
-    let scene = Scene::try_from_spec(Scene::slope())?;
-    let sim_settings = SimSettings {
-        passive_stiffness: GIMBAL_SPRING,
-        pad_yaw_stiffness: Some(0.0),
-        rim_points: 4,
-        pad_radius: 0.02 * std::f64::consts::SQRT_2,
-        rim_phase: std::f64::consts::FRAC_PI_4,
-        magnet: MagnetLaw::constant(),
-        solver: SolverSettings {
-            tolerance,
-            ..SolverSettings::default()
-        },
-        ..SimSettings::default()
-    };
-    let mut sim = Simulator::new(model.clone(), spec.clone(), scene, sim_settings)?;
-    sim.set_foot_params_by_name("AR", 0.3, 20.0)?;
-    let settings = ClimbSettings {
-        mode: ControllerMode::Both,
-        steps: 1000,
-        body: BodySettings::Wbc(WbcSettings {
-            passive_stiffness: GIMBAL_SPRING,
-            pad_yaw_stiffness: Some(0.0),
-            ..WbcSettings::default()
-        }),
-        landing: Some(Landing {
-            approach_speed: 0.1,
-            ..Landing::default()
-        }),
-        ..ClimbSettings::default()
-    };
-    let mut ctl = ClimbController::new(model.clone(), spec.clone(), settings)?;
-    let mut readings = SensorReadings::new(&model, &spec);
-    let mut commands = Commands::new(&spec);
+    let mut l = Loop::new(tolerance)?;
     let mut time = [Duration::ZERO; 3];
     let (mut qp_iterations, mut sweeps) = (Vec::with_capacity(n), Vec::with_capacity(n));
     for _ in 0..n {
         let t0 = Instant::now();
-        sim.step1()?;
-        let s = sim.sensors();
-        readings.time = s.time;
-        readings.q.copy_from(&s.q);
-        readings.v.copy_from(&s.v);
-        for (f, (sf, &on)) in readings
-            .feet
-            .iter_mut()
-            .zip(s.feet.iter().zip(&sim.command().magnet_on))
-        {
-            f.wrench_F = sf.wrench_F;
-            f.magnet_on = on;
-        }
+        l.sense()?;
         let t1 = Instant::now();
-        ctl.tick(&readings, &mut commands)?;
+        l.control()?;
         let t2 = Instant::now();
-        for (k, &on) in commands.magnet_on.iter().enumerate() {
-            sim.set_magnet(k, on)?;
-        }
-        sim.step2(&commands.tau)?;
+        l.integrate()?;
         let t3 = Instant::now();
         time[0] += t1 - t0;
         time[1] += t2 - t1;
         time[2] += t3 - t2;
         qp_iterations.push(
-            ctl.body_backend()
+            l.ctl
+                .body_backend()
                 .wbc()
                 .map_or(0, |w| w.output().report.qp_iterations),
         );
-        sweeps.push(match sim.last_solve() {
+        sweeps.push(match l.sim.last_solve() {
             SolveStatus::Converged { iterations }
             | SolveStatus::MaxIterations { iterations, .. } => iterations,
             SolveStatus::Empty => 0,
         });
     }
-    let mut data = Data::new(&model);
+    let model = l.sim.model();
+    let mut data = Data::new(model);
     let tau = DVector::from_element(model.nv, 0.1);
     let t = Instant::now();
     for _ in 0..n {
-        black_box(aba(&model, &mut data, sim.q(), sim.v(), &tau, None)?[0]);
+        black_box(aba(model, &mut data, l.sim.q(), l.sim.v(), &tau, None)?[0]);
     }
     let aba_us = t.elapsed().as_secs_f64() / n as f64 * 1e6;
     let us = |d: Duration| d.as_secs_f64() / n as f64 * 1e6;

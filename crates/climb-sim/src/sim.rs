@@ -612,10 +612,10 @@ impl Simulator {
                     leg.len()
                 )));
             }
+            // Newton: the kinematics (`data`, `jac`) are those of the current `q` at the top
+            // of every iteration.
             let mut converged = false;
             for _ in 0..50 {
-                magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
-                    .map_err(model_err)?;
                 let x = self.data.oMf[frame];
                 let e_p = p_target - x.translation;
                 let e_r = climb_core::spatial::log3(&(r_target * x.rotation.transpose()));
@@ -623,14 +623,6 @@ impl Simulator {
                     converged = true;
                     break;
                 }
-                frame_jacobian(
-                    &self.model,
-                    &self.data,
-                    frame,
-                    ReferenceFrame::LocalWorldAligned,
-                    &mut jac,
-                )
-                .map_err(model_err)?;
                 let j = nalgebra::Matrix6::from_fn(|r, c| jac[(r, leg[c])]);
                 let e = nalgebra::Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
                 let step = j
@@ -645,6 +637,16 @@ impl Simulator {
                 magneto_model::integrate(&self.model, &self.q, &dv, &mut q_next)
                     .map_err(model_err)?;
                 self.q.copy_from(&q_next);
+                magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
+                    .map_err(model_err)?;
+                frame_jacobian(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut jac,
+                )
+                .map_err(model_err)?;
             }
             if !converged {
                 return Err(fail(

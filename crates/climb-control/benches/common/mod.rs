@@ -1,0 +1,116 @@
+//! The climbing loop of Figure 8's setting as `assets/scenarios/slope-unknown.toml` runs it
+//! (slope, AR poor and unknown, mode `both`, the climbing rig of docs/climbing.md section 11),
+//! shared by the `loop/tick` bench and the `loop_split` example.
+#![allow(dead_code)] // each user (bench, example) calls a part
+
+use climb_control::{
+    BodySettings, ClimbController, ClimbSettings, Commands, ControlError, ControllerMode,
+    SensorReadings,
+};
+use climb_sim::{MagnetLaw, Scene, SimError, SimSettings, Simulator, SolverSettings};
+use magneto_model::{Model, RobotSpec};
+use wbc_qp::{Landing, WbcSettings};
+
+/// The climbing rig's gimbal spring, N m/rad (simulator and controller model; none on the
+/// pad's yaw).
+pub const GIMBAL_SPRING: f64 = 1.0;
+
+/// Simulator, controller and the preallocated messages between them.
+#[derive(Clone)]
+pub struct Loop {
+    /// The simulator.
+    pub sim: Simulator,
+    /// The climbing controller.
+    pub ctl: ClimbController,
+    /// The sensor readings the controller gets.
+    pub readings: SensorReadings,
+    /// The commands it returns.
+    pub commands: Commands,
+}
+
+impl Loop {
+    /// The rig with the contact solver's convergence `tolerance` (m/s), at the start.
+    pub fn new(tolerance: f64) -> Result<Self, Box<dyn std::error::Error>> {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/magneto.urdf");
+        let model = Model::from_urdf_file(path)?;
+        let spec = RobotSpec::magneto(&model)?;
+        let scene = Scene::try_from_spec(Scene::slope())?;
+        let sim_settings = SimSettings {
+            passive_stiffness: GIMBAL_SPRING,
+            pad_yaw_stiffness: Some(0.0),
+            rim_points: 4,
+            pad_radius: 0.02 * std::f64::consts::SQRT_2,
+            rim_phase: std::f64::consts::FRAC_PI_4,
+            magnet: MagnetLaw::constant(),
+            solver: SolverSettings {
+                tolerance,
+                ..SolverSettings::default()
+            },
+            ..SimSettings::default()
+        };
+        let mut sim = Simulator::new(model.clone(), spec.clone(), scene, sim_settings)?;
+        sim.set_foot_params_by_name("AR", 0.3, 20.0)?;
+        let settings = ClimbSettings {
+            mode: ControllerMode::Both,
+            steps: 1000,
+            body: BodySettings::Wbc(WbcSettings {
+                passive_stiffness: GIMBAL_SPRING,
+                pad_yaw_stiffness: Some(0.0),
+                ..WbcSettings::default()
+            }),
+            landing: Some(Landing {
+                approach_speed: 0.1,
+                ..Landing::default()
+            }),
+            ..ClimbSettings::default()
+        };
+        Ok(Self {
+            readings: SensorReadings::new(&model, &spec),
+            commands: Commands::new(&spec),
+            ctl: ClimbController::new(model, spec, settings)?,
+            sim,
+        })
+    }
+
+    /// The simulator senses (`step1`) and the readings are filled from its sensors.
+    pub fn sense(&mut self) -> Result<(), SimError> {
+        self.sim.step1()?;
+        let s = self.sim.sensors();
+        let r = &mut self.readings;
+        r.time = s.time;
+        r.q.copy_from(&s.q);
+        r.v.copy_from(&s.v);
+        for (f, (sf, &on)) in r
+            .feet
+            .iter_mut()
+            .zip(s.feet.iter().zip(&self.sim.command().magnet_on))
+        {
+            f.wrench_F = sf.wrench_F;
+            f.magnet_on = on;
+        }
+        Ok(())
+    }
+
+    /// The controller ticks.
+    pub fn control(&mut self) -> Result<(), ControlError> {
+        self.ctl
+            .tick(&self.readings, &mut self.commands)
+            .map(|_| ())
+    }
+
+    /// The commands go to the simulator, which integrates (`step2`).
+    pub fn integrate(&mut self) -> Result<(), SimError> {
+        for (k, &on) in self.commands.magnet_on.iter().enumerate() {
+            self.sim.set_magnet(k, on)?;
+        }
+        self.sim.step2(&self.commands.tau)
+    }
+
+    /// One tick: sense, control, integrate.
+    pub fn tick(&mut self) -> Result<(), Box<dyn std::error::Error>> {
+        self.sense()?;
+        self.control()?;
+        self.integrate()?;
+        Ok(())
+    }
+}
