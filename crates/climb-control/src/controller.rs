@@ -482,7 +482,7 @@ impl ClimbController {
             }
         }
         if let Some(l) = settings.landing {
-            l.validate()?;
+            l.validate_for(settings.script.durations[2])?;
         }
         if let Some(g) = settings.tip_gate {
             ControlError::check_positive(&[

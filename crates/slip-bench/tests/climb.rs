@@ -218,8 +218,8 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             "landing.toml",
             Box::new(|t| {
                 t.replace(
-                    "approach_speed = 0.1",
-                    "approach_speed = 0.1\ntangential_fraction = 1.5",
+                    "approach_speed = 0.2",
+                    "approach_speed = 0.2\ntangential_fraction = 1.5",
                 )
             }),
             vec![
@@ -230,8 +230,19 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "landing_key.toml",
-            Box::new(|t| t.replace("approach_speed = 0.1", "approach_sped = 0.1")),
+            Box::new(|t| t.replace("approach_speed = 0.2", "approach_sped = 0.2")),
             vec!["landing_key.toml", "approach_sped"],
+        ),
+        (
+            // 0.1 m at 0.2 m/s takes 0.5 s, more than half the 0.25 s swing.
+            "approach.toml",
+            Box::new(|t| t.replace("approach_height = 0.01", "approach_height = 0.1")),
+            vec![
+                "approach.toml",
+                "controller.landing",
+                "landing.approach_height",
+                "half the swing",
+            ],
         ),
         (
             "magnet.toml",

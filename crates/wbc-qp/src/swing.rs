@@ -8,8 +8,13 @@
 //! [`SwingTrajectory::with_landing`] (ours) shapes the set-down instead ([`Landing`]): the
 //! tangential motion (a smooth step, zero velocity at both ends) is done by
 //! `tangential_fraction * T_s`; along the normal the pad rises to `h` at `T_s / 2` and comes
-//! down to the panel at `T_s` with the slow `approach_speed`, then keeps pressing in at that
-//! speed down to `press_depth`. The authors' pieces cross the panel at about `0.87 T_s` at
+//! down to `approach_height` above the panel, reaching it at `T_a = T_s - approach_height /
+//! approach_speed` (which must exceed `T_s / 2`) with the slow `approach_speed`, descends at that
+//! constant speed onto the panel at `T_s`, then keeps pressing in at that speed down to
+//! `press_depth`. Without an approach height `T_a = T_s`. The approach height is the clearance a
+//! tilted pad's rim loses against its centre (`r sin(tilt)` for a pad of rim radius `r`): a
+//! pad whose gimbals hang tilted touches with its lowest rim point while its centre is that
+//! far from the panel, and it must be slow by then. The authors' pieces cross the panel at about `0.87 T_s` at
 //! 0.55 m/s along the normal (h 0.05 m, aimed 0.01 m in, T_s 0.25 s) while still moving 0.1-0.2
 //! m/s along it: an early touchdown there lands the pad short of its target and it slides.
 //!
@@ -56,6 +61,10 @@ pub struct Landing {
     /// How far behind the panel the pressing stops, m (`>= 0`; the authors aim 0.01 in).
     /// Default 0.01.
     pub press_depth: f64,
+    /// Height above the panel (along its normal, m, `>= 0`) from which the pad centre descends
+    /// at the constant `approach_speed`; `approach_height / approach_speed` must be shorter
+    /// than half the swing. Default 0 (the slow speed is reached at the panel only).
+    pub approach_height: f64,
 }
 
 impl Default for Landing {
@@ -64,6 +73,7 @@ impl Default for Landing {
             tangential_fraction: 0.8,
             approach_speed: 0.05,
             press_depth: 0.01,
+            approach_height: 0.0,
         }
     }
 }
@@ -93,7 +103,48 @@ impl Landing {
             self.press_depth,
             0.0,
             "must be finite and >= 0 m",
-        )
+        )?;
+        crate::error::check_at_least(
+            "landing.approach_height",
+            self.approach_height,
+            0.0,
+            "must be finite and >= 0 m",
+        )?;
+        if self.approach_height > 0.0 && self.approach_speed <= 0.0 {
+            return Err(WbcError::InvalidParameter {
+                name: "landing.approach_speed".into(),
+                value: self.approach_speed,
+                reason: "must be > 0 m/s with an approach height",
+            });
+        }
+        Ok(())
+    }
+
+    /// [`Landing::validate`], and that the constant-speed approach of a swing of
+    /// `swing_duration` s takes less than half of it (`approach_height / approach_speed <
+    /// swing_duration / 2`).
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] naming the field.
+    pub fn validate_for(&self, swing_duration: f64) -> Result<(), WbcError> {
+        self.validate()?;
+        if self.approach_time() >= 0.5 * swing_duration {
+            return Err(WbcError::InvalidParameter {
+                name: "landing.approach_height".into(),
+                value: self.approach_height,
+                reason: "the constant-speed approach must take less than half the swing",
+            });
+        }
+        Ok(())
+    }
+
+    /// Duration of the constant-speed approach, s (0 without an approach height).
+    fn approach_time(&self) -> f64 {
+        if self.approach_height > 0.0 {
+            self.approach_height / self.approach_speed
+        } else {
+            0.0
+        }
     }
 }
 
@@ -114,7 +165,10 @@ enum Profile {
         n: Vector3<f64>,
         /// End of the tangential motion, s.
         t_tangential: f64,
-        /// Normal coordinate (along `n`, from `p0`) over `[0, T_s / 2]` and `[T_s / 2, T_s]`.
+        /// The apex time `T_s / 2` and the start of the constant-speed approach `T_a`, s.
+        t_apex: f64,
+        t_approach: f64,
+        /// Normal coordinate (along `n`, from `p0`) over `[0, T_s / 2]` and `[T_s / 2, T_a]`.
         lift: HermitePiece<1>,
         lower: HermitePiece<1>,
         landing: Landing,
@@ -191,7 +245,7 @@ impl SwingTrajectory {
     /// `approach_speed` until `press_depth` behind the target.
     ///
     /// # Errors
-    /// As [`SwingTrajectory::new`], and [`Landing::validate`].
+    /// As [`SwingTrajectory::new`], and [`Landing::validate_for`] the duration.
     pub fn with_landing(
         foot: usize,
         start: Se3,
@@ -201,25 +255,28 @@ impl SwingTrajectory {
         landing: Landing,
     ) -> Result<Self, WbcError> {
         check_inputs(&start, &target, height, duration)?;
-        landing.validate()?;
+        landing.validate_for(duration)?;
+        let t_approach = duration - landing.approach_time();
         let p0 = start.translation;
         let n = target.rotation.column(2).into_owned();
         let d = target.translation - p0;
         let z_goal = n.dot(&d);
         let delta = d - n * z_goal;
         let half = 0.5 * duration;
+        let down = t_approach - half;
+        let apex = (z_goal.max(0.0) + height).max(z_goal + landing.approach_height);
         let lift = HermitePiece::new(
             half,
             [0.0].into(),
             [0.0].into(),
-            [z_goal.max(0.0) + height].into(),
+            [apex].into(),
             [0.0].into(),
         )?;
         let lower = HermitePiece::new(
-            half,
-            [z_goal.max(0.0) + height].into(),
+            down,
+            [apex].into(),
             [0.0].into(),
-            [z_goal].into(),
+            [z_goal + landing.approach_height].into(),
             [-landing.approach_speed].into(),
         )?;
         Ok(Self::from_profile(
@@ -232,6 +289,8 @@ impl SwingTrajectory {
                 delta,
                 n,
                 t_tangential: landing.tangential_fraction * duration,
+                t_apex: half,
+                t_approach,
                 lift,
                 lower,
                 landing,
@@ -283,9 +342,9 @@ impl SwingTrajectory {
     pub fn sample(&self, t: f64) -> SwingReference {
         let t_raw = t.max(0.0);
         let t = t.clamp(0.0, self.duration);
-        let half = 0.5 * self.duration;
         let (position, velocity, acceleration) = match &self.profile {
             Profile::Authors { lift, lower } => {
+                let half = 0.5 * self.duration;
                 let s = if t < half {
                     lift.state(t)
                 } else {
@@ -298,6 +357,8 @@ impl SwingTrajectory {
                 delta,
                 n,
                 t_tangential,
+                t_apex,
+                t_approach,
                 lift,
                 lower,
                 landing,
@@ -313,28 +374,29 @@ impl SwingTrajectory {
                 } else {
                     (1.0, 0.0, 0.0)
                 };
-                let z = if t < half {
-                    lift.state(t)
-                } else {
-                    lower.state(t - half)
-                };
-                let (mut zp, mut zv, za) = (z.position[0], z.velocity[0], z.acceleration[0]);
-                if t_raw > self.duration {
-                    // Pressing in at the approach speed, down to the press depth.
-                    let z_goal = lower.state(half).position[0];
-                    let extra = landing.approach_speed * (t_raw - self.duration);
-                    if extra < landing.press_depth {
-                        zp = z_goal - extra;
-                        zv = -landing.approach_speed;
+                let (zp, zv, za) = if t_raw < *t_approach {
+                    let z = if t_raw < *t_apex {
+                        lift.state(t_raw)
                     } else {
-                        zp = z_goal - landing.press_depth;
-                        zv = 0.0;
+                        lower.state(t_raw - t_apex)
+                    };
+                    (z.position[0], z.velocity[0], z.acceleration[0])
+                } else {
+                    // The constant-speed approach from the end of the lower piece, then pressing
+                    // in down to the press depth.
+                    let z_start = lower.state(*t_approach - *t_apex).position[0];
+                    let z_floor = z_start - landing.approach_height - landing.press_depth;
+                    let zp = z_start - landing.approach_speed * (t_raw - t_approach);
+                    if zp > z_floor {
+                        (zp, -landing.approach_speed, 0.0)
+                    } else {
+                        (z_floor, 0.0, 0.0)
                     }
-                }
+                };
                 (
                     p0 + delta * sg + n * zp,
                     delta * dsg + n * zv,
-                    delta * ddsg + n * if t_raw > self.duration { 0.0 } else { za },
+                    delta * ddsg + n * za,
                 )
             }
         };

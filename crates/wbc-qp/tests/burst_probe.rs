@@ -115,7 +115,7 @@ fn burst_probe() {
         let mut prev_com = nalgebra::Vector3::zeros();
         let mut prev_sw = nalgebra::Vector3::zeros();
         let mut prev_R = vec![nalgebra::Matrix3::identity(); nf];
-        let mut prev_pd = vec![0.0f64; 12];
+        let mut prev_pd = [0.0f64; 12];
         let mut pd_leg = vec![0.0f64; nf];
         let mut prev_g = vec![[0.0f64; 3]; nf];
         let mut prev_b = nalgebra::Vector3::zeros();

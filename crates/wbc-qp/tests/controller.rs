@@ -297,6 +297,7 @@ fn landing_swing_finishes_the_tangential_motion_first_and_sets_down_slowly() {
         tangential_fraction: 0.8,
         approach_speed: 0.1,
         press_depth: 0.01,
+        approach_height: 0.0,
     };
     let ts = 0.25;
     let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
@@ -369,6 +370,77 @@ fn landing_swing_finishes_the_tangential_motion_first_and_sets_down_slowly() {
         assert!(SwingTrajectory::with_landing(1, start, target, 0.05, ts, bad).is_err());
     }
     assert!(SwingTrajectory::with_landing(1, start, target, 0.05, 0.0, landing).is_err());
+}
+
+/// The approach height: the pad centre is `approach_height` above the panel at `T_a = T_s -
+/// approach_height / approach_speed` and descends from there at exactly `approach_speed` onto
+/// the panel at `T_s`; the profile is C1 at `T_a` (a continuous velocity), the apex stays at
+/// `T_s / 2` with the swing height, and an approach that takes half the swing or more is
+/// rejected, naming the field.
+#[test]
+fn approach_height_descends_the_last_millimetres_at_the_approach_speed() {
+    let (st, _) = settled(WbcSettings::default());
+    let (start, target) = (*st.swing.start(), *st.swing.target());
+    let landing = Landing {
+        tangential_fraction: 0.8,
+        approach_speed: 0.2,
+        press_depth: 0.01,
+        approach_height: 0.01,
+    };
+    let ts = 0.25;
+    let t_a = ts - 0.01 / 0.2;
+    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
+    let n = target.rotation.column(2).into_owned();
+    let normal = |t: f64| n.dot(&(tr.sample(t).pose.translation - target.translation));
+    let normal_speed = |t: f64| n.dot(&tr.sample(t).linear_velocity);
+    assert!((normal(t_a) - 0.01).abs() < 1e-12, "{}", normal(t_a));
+    for t in [t_a, t_a + 0.01, t_a + 0.03, ts - 1e-9] {
+        assert!((normal_speed(t) + 0.2).abs() < 1e-12, "t = {t}");
+        assert!(
+            (normal(t) - (0.01 - 0.2 * (t - t_a))).abs() < 1e-12,
+            "t = {t}"
+        );
+    }
+    assert!(normal(ts).abs() < 1e-12);
+    // C1 at the start of the approach: the lower piece ends at the approach speed.
+    let h = 1e-9;
+    assert!((normal_speed(t_a - h) - normal_speed(t_a + h)).abs() < 1e-6);
+    assert!((normal(t_a - h) - normal(t_a + h)).abs() < 1e-9);
+    // Above the approach height from the apex to T_a, the swing height at the apex.
+    for i in 125..200 {
+        let t = f64::from(i) * 1e-3;
+        assert!(normal(t) > 0.01 - 1e-12, "t = {t}");
+    }
+    let mid = normal(0.5 * ts) - n.dot(&(start.translation - target.translation)).max(0.0);
+    assert!((mid - 0.05).abs() < 1e-12, "mid height {mid}");
+    // Pressing in after the swing, then at rest at the press depth.
+    assert!((normal(ts + 0.025) + 0.005).abs() < 1e-12);
+    assert!((normal(ts + 0.2) + 0.01).abs() < 1e-12);
+    assert!(tr.sample(ts + 0.2).linear_velocity.norm() < 1e-12);
+    // 0.1 m at 0.2 m/s is 0.5 s, longer than half the 0.25 s swing.
+    let long = Landing {
+        approach_height: 0.1,
+        ..landing
+    };
+    assert!(long.validate().is_ok());
+    for r in [
+        long.validate_for(ts).unwrap_err(),
+        SwingTrajectory::with_landing(1, start, target, 0.05, ts, long).unwrap_err(),
+        Landing {
+            approach_speed: 0.0,
+            ..landing
+        }
+        .validate()
+        .unwrap_err(),
+        Landing {
+            approach_height: -1e-3,
+            ..landing
+        }
+        .validate()
+        .unwrap_err(),
+    ] {
+        assert!(r.to_string().contains("landing.approach_"), "{r}");
+    }
 }
 
 #[test]

@@ -59,7 +59,8 @@ impl Loop {
                 ..WbcSettings::default()
             }),
             landing: Some(Landing {
-                approach_speed: 0.1,
+                approach_speed: 0.2,
+                approach_height: 0.01,
                 ..Landing::default()
             }),
             ..ClimbSettings::default()

@@ -174,6 +174,10 @@ pub struct LandingSpec {
     /// How far behind the panel the pressing stops, m, `>= 0`. Default 0.01.
     #[serde(default = "default_landing_depth")]
     pub press_depth: f64,
+    /// Height above the panel from which the pad descends at `approach_speed`, m, `>= 0`
+    /// (shorter than half the swing at that speed). Default 0.
+    #[serde(default)]
+    pub approach_height: f64,
 }
 
 fn default_landing_fraction() -> f64 {
@@ -194,6 +198,7 @@ impl LandingSpec {
             tangential_fraction: self.tangential_fraction,
             approach_speed: self.approach_speed,
             press_depth: self.press_depth,
+            approach_height: self.approach_height,
         }
     }
 }
@@ -517,7 +522,7 @@ impl Scenario {
         }
         if let Some(l) = file.controller.landing {
             l.to_landing()
-                .validate()
+                .validate_for(file.motion.durations[2])
                 .map_err(|e| anyhow!("{}: controller.landing: {e}", path.display()))?;
         }
         let k = file.robot.passive_stiffness;

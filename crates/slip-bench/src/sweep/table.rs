@@ -170,7 +170,7 @@ impl Table {
         };
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
-            .from_reader(text[offset..].as_bytes());
+            .from_reader(&text.as_bytes()[offset..]);
         let cols: Vec<String> = rdr.headers()?.iter().map(String::from).collect();
         let expected = columns(&inputs.feet);
         if cols != expected {

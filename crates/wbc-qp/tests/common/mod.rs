@@ -38,7 +38,7 @@ pub enum Rig {
     /// The shipped scenarios' robot (assets/scenarios, docs/climbing.md section 11): gimbal
     /// spring 1 N m/rad, none on the pad's yaw, the pad touching at the corners of the
     /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
-    /// landing swing (approach 0.1 m/s), friction-normalised force weights and the moving
+    /// landing swing (the last 10 mm at 0.2 m/s), friction-normalised force weights and the moving
     /// foot's magnet released at the start of the swing ([`magnet_release_of`]).
     Climbing,
 }
@@ -93,7 +93,8 @@ pub fn magnet_release_of(rig: Rig) -> wbc_qp::MagnetRelease {
 /// The swing set-down of `rig`.
 pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
     (rig == Rig::Climbing).then_some(wbc_qp::Landing {
-        approach_speed: 0.1,
+        approach_speed: 0.2,
+        approach_height: 0.01,
         ..wbc_qp::Landing::default()
     })
 }
@@ -252,6 +253,9 @@ pub struct StepStats {
     pub worst: (usize, usize, f64),
     /// Ticks per phase.
     pub ticks: [usize; 4],
+    /// Largest filtered speed of each foot (spec order) in each phase of the step and in the
+    /// hold after it (index 4), m/s; the moving foot's swing phases count too.
+    pub peaks: Vec<[f64; 5]>,
     /// The planner solved the step (else its returned plan is used anyway).
     pub plan_solved: bool,
 }
@@ -367,6 +371,7 @@ pub fn climb_step_observed(
         .collect();
     let mut stats = StepStats {
         plan_solved,
+        peaks: vec![[0.0; 5]; nf],
         ..StepStats::default()
     };
     let total = ((durations.iter().sum::<f64>() + hold) / dt).round() as usize;
@@ -508,6 +513,12 @@ pub fn climb_step_observed(
             let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
             let f = filters[k].update(vs).unwrap();
             filtered[k] = f;
+            let slot = if timer.is_done() {
+                4
+            } else {
+                timer.phase().index()
+            };
+            stats.peaks[k][slot] = stats.peaks[k][slot].max(f.norm());
             let stance_now = k != foot || timer.is_done();
             if stance_now && vs.norm() > peak_t.1 {
                 peak_t = (k, vs.norm(), sim.sensors().feet[k].active_points);
