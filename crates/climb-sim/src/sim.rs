@@ -112,6 +112,20 @@ pub struct SimSettings {
     /// issue's 0.4 % / 0.2 % for semi-implicit Euler, which the `false` setting is and which
     /// drifts 0.46 % / 0.13 % on the same state; both are first order.
     pub midpoint_bias: bool,
+    /// Impose the contact rows on the point velocities at the step's midpoint configuration,
+    /// `J v+ + dt/2 Jdot v` with the pad's bias acceleration `Jdot v` at the start of the step
+    /// (default `true`). Velocity-level rows at the start configuration (`false`, Moreau-Jean
+    /// as usual) let a sticking pad drift by `dt^2/2 Jdot v` every step, since
+    /// `p(q (+) dt v+) = p(q) + dt J v+ + dt^2/2 Jdot v + O(dt^3)`, and its sensed velocity at
+    /// the next step reads `dt Jdot v`: first order in `dt`, quadratic in the body's speed
+    /// (measured on the slope with the pads held by friction and the body yawing at 1.1 rad/s:
+    /// 85 um of drift in 1 s and 0.42 mm/s of sensed slip, halving with `dt`; with the midpoint
+    /// rows 0.04 um, quartering with `dt`, and 0.21 mm/s: the state's `J(q+) v+` is still
+    /// `dt/2 Jdot v`, the velocity of a midpoint scheme read at the end point; in the climbing
+    /// loop, with the body moving at 0.9 m/s, every pad read 10-15 mm/s with its force at half
+    /// its friction limit). The pad's rigid bias field (no centripetal term) keeps `b` in the
+    /// range of the pad's rigid motion.
+    pub midpoint_contacts: bool,
     /// Sensor noise (default none).
     pub noise: SensorNoise,
     /// Seed of the noise generator (default 0).
@@ -139,6 +153,7 @@ impl Default for SimSettings {
             contact_flag_distance: 0.005,
             max_velocity: 1e3,
             midpoint_bias: true,
+            midpoint_contacts: true,
             noise: SensorNoise::default(),
             seed: 0,
         }
@@ -234,6 +249,9 @@ pub struct Simulator {
     /// Pad-centre twist `(linear, angular)` of each foot under `v_free`, in `W`
     /// (`LocalWorldAligned`), filled on demand by `fill_b`.
     twist_F: Vec<Option<(Vector3<f64>, Vector3<f64>)>>,
+    /// Pad-centre bias acceleration `Jdot v` of each foot at the start of the step (classical
+    /// linear acceleration of the centre, angular acceleration; `W`), m/s^2 and rad/s^2.
+    bias_acc_F: Vec<(Vector3<f64>, Vector3<f64>)>,
     /// Signed gap (m) and own normal bias (m/s) of each active point.
     point_gap: Vec<f64>,
     point_own_bias: Vec<f64>,
@@ -481,6 +499,7 @@ impl Simulator {
             paths,
             bias_C: vec![Vector3::zeros(); nf * np],
             twist_F: vec![None; nf],
+            bias_acc_F: vec![(Vector3::zeros(), Vector3::zeros()); nf],
             point_gap: vec![0.0; nf * np],
             point_own_bias: vec![0.0; nf * np],
             warm_points: vec![None; nf * np],
@@ -867,6 +886,15 @@ impl Simulator {
             .map_err(model_err)?;
             let x = self.data.oMf[foot.frame];
             self.x_WF[k] = x;
+            // Jdot v of the pad from the RNEA pass above (`a_gf` = bias acceleration minus
+            // gravity, in the joint frames).
+            let f = &model.frames[foot.frame];
+            let a = f.placement.inv_act_motion(&self.data.a_gf[f.parent]);
+            let w = f.placement.inv_act_motion(&self.data.v[f.parent]);
+            self.bias_acc_F[k] = (
+                x.rotation * (a.linear + w.angular.cross(&w.linear)) + model.gravity,
+                x.rotation * a.angular,
+            );
             let hit = nearest_panel(
                 panels,
                 &x.translation,
@@ -1211,6 +1239,11 @@ impl Simulator {
         let dt = self.settings.dt;
         let beta = self.settings.baumgarte;
         let nf = self.spec.feet.len();
+        let half_dt = if self.settings.midpoint_contacts {
+            0.5 * dt
+        } else {
+            0.0
+        };
         for k in 0..nf {
             self.twist_F[k] = None;
         }
@@ -1231,6 +1264,8 @@ impl Simulator {
                     (lin, ang)
                 }
             };
+            let (al, aa) = self.bias_acc_F[p.foot];
+            let (lin, ang) = (lin + al * half_dt, ang + aa * half_dt);
             let b3 = p.R_WC.transpose() * (lin + ang.cross(&p.r_WFP)) + self.bias_C[pi];
             self.solver.b_mut()[p.row..p.row + 3].copy_from_slice(b3.as_slice());
         }

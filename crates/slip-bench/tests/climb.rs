@@ -469,7 +469,7 @@ fn known_parameters_complete_eight_steps() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces (measured: 3 of 8 steps, then AR loses
-/// contact at 4.61 s; before the fall-event and seating fixes of session 7 every column run
+/// contact at 4.76 s; before the fall-event and seating fixes of session 7 every column run
 /// ended at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
@@ -528,7 +528,7 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     }
 }
 
-/// What holds of the paper's unknown-parameter outcome (measured: `none` loses AR at 3.45 s
+/// What holds of the paper's unknown-parameter outcome (measured: `none` loses AR at 3.40 s
 /// after 4 of 8 steps, the paper's "after about four steps"; `weights` climbs all 8 steps).
 /// About two minutes in a debug build.
 #[test]
@@ -547,13 +547,13 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
     assert_eq!(weights["fell"], false);
 }
 
-/// The rest of it: each method alone reduces the poor foot's slip and both slip least. The
-/// estimation modes lose AR as `none` does (4/8 steps each; after correct AR estimates, wrong
-/// ones of BR, `mu` 0.17-0.10 with `f_m` 82-105 N, whose re-plans are infeasible), and the
-/// outcome moved with details as small as a 16 um change of the pad size: docs/climbing.md
-/// section 11.
+/// The rest of it: each method alone reduces the poor foot's slip and both slip least
+/// (measured 2026-12-18 with the authors' clamp `alpha_max = 1.2` in the scenario: AR slid
+/// 173 mm under `none` (lost at 3.40 s), 22.7 mm under `estimation`, 59 mm under `weights`,
+/// 20.1 mm under `both`, the last three climbing all 8 steps. Without the clamp the estimation
+/// modes executed infeasible plans' unbounded last iterates and lost AR after 3-4 steps;
+/// `both` against `estimation` is a 10 % margin: docs/climbing.md section 11).
 #[test]
-#[ignore = "open (issue 12): estimation 4/8 and both 4/8 steps against none 4/8 and weights 8/8 (sweep: 42 and 40 of 100 cells against none 68), docs/climbing.md section 11"]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();

@@ -206,6 +206,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             MagnetChoice::Decaying => MagnetLaw::default(),
             MagnetChoice::Constant => MagnetLaw::constant(),
         },
+        midpoint_contacts: f.sim.midpoint_contacts,
         ..SimSettings::default()
     };
     let mut sim = Simulator::new(

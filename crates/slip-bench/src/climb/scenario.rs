@@ -269,6 +269,15 @@ pub struct SimSection {
     /// while on, whatever the gap; `MagnetLaw::constant`).
     #[serde(default)]
     pub magnet: MagnetChoice,
+    /// Contact rows at the step's midpoint configuration (`SimSettings::midpoint_contacts`:
+    /// sticking pads do not drift under a fast body motion). Default `true`; `false` gives the
+    /// plain velocity-level rows of the simulator before session 8.
+    #[serde(default = "default_true")]
+    pub midpoint_contacts: bool,
+}
+
+fn default_true() -> bool {
+    true
 }
 
 /// `[sim] magnet`.
@@ -311,6 +320,7 @@ impl Default for SimSection {
             pad_radius: default_pad_radius(),
             rim_phase: 0.0,
             magnet: MagnetChoice::default(),
+            midpoint_contacts: true,
         }
     }
 }

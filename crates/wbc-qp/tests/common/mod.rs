@@ -351,7 +351,7 @@ pub fn climb_step_observed(
     let plan_solved = status.is_solved();
     let plan = planner.climb_plan().clone();
     let target = Se3::new(feet[foot].R_WC, feet[foot].p_WC + dp);
-    let early = true;
+    let early = std::env::var("XE").map_or(true, |v| v != "0");
     let mut timer = StepTimer::new(
         PhaseDurations::from_array(durations),
         foot,
