@@ -23,9 +23,9 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
-/// What holds with the climbing rig (measured 2026-12-18: landing 1.2-4.9 mm, normal 0 deg,
-/// filtered stance speed peaks 2.1-8.7 mm/s with the magnet released at swing start and the
-/// last 10 mm of the swing at 0.2 m/s; the other stance pads at the touchdowns <= 2.1 mm/s, was
+/// What holds with the climbing rig (measured 2026-12-18: landing 1.3-4.9 mm, normal 0 deg,
+/// filtered stance speed peaks 2.0-9.3 mm/s with the magnet released at swing start and the
+/// last 10 mm of the swing at 0.2 m/s; the other stance pads at the touchdowns <= 2.0 mm/s, was
 /// 7.6 without the approach height; no fallback).
 const CLIMBING_HOLDS: Limits = Limits {
     landing: 0.007,
@@ -168,7 +168,7 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
 }
 
 #[test]
-#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 2.1-8.7 mm/s filtered (the landed AR pad seating from a corner, AR's yaw gimbal damping, AL's gimbal limit: docs/climbing.md section 11)"]
+#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 2.0-9.3 mm/s filtered (the landed AR pad seating from a corner, AR's yaw gimbal damping, AL's gimbal limit: docs/climbing.md section 11)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
@@ -195,8 +195,8 @@ fn column(limits: &Limits) {
     );
 }
 
-/// What holds on the column (measured 2026-12-18 with the approach height: landing 2.4-9.4 mm,
-/// normal 0-4.1 deg, filtered stance speed peaks 45-100 mm/s, every plan solved, no fallback,
+/// What holds on the column (measured 2026-12-18 with the approach height: landing 2.5-9.2 mm,
+/// normal 0-4.1 deg, filtered stance speed peaks 36-92 mm/s, every plan solved, no fallback,
 /// residual <= 1.1e-13; without it 2.3-8.9 mm and 43-104 mm/s; before the pads were seated the
 /// robot left the column in the first step).
 const COLUMN_HOLDS: Limits = Limits {
@@ -211,7 +211,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column the landings are 2.4-9.4 mm off and up to 4.1 deg, stance pads peak at 45-100 mm/s filtered"]
+#[ignore = "open (issue 11): on the column the landings are 2.5-9.2 mm off and up to 4.1 deg, stance pads peak at 36-92 mm/s filtered"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }
