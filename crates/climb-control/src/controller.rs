@@ -42,8 +42,8 @@ use contact_estimator::{
     EstimatorSettings, KalmanStatus, SlipEvent,
 };
 use magneto_model::{
-    Data, Model, RobotSpec, center_of_mass, center_of_mass_velocity, forward_kinematics,
-    forward_kinematics_velocity,
+    Data, Model, RobotSpec, center_of_mass, center_of_mass_velocity_at_kinematics,
+    forward_kinematics, forward_kinematics_velocity,
 };
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
@@ -809,10 +809,10 @@ impl ClimbController {
         }
         let q = &readings.q;
         let v = &readings.v;
-        center_of_mass_velocity(&self.model, &mut self.data, q, v)?;
+        forward_kinematics_velocity(&self.model, &mut self.data, q, v)?;
+        center_of_mass_velocity_at_kinematics(&self.model, &mut self.data)?;
         let com = self.data.com;
         let vcom = self.data.vcom;
-        forward_kinematics_velocity(&self.model, &mut self.data, q, v)?;
         let R_WB = base_rotation(q);
 
         // 2. First-tick rule.

@@ -110,6 +110,24 @@ pub fn centroidal_map_bias(
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
     acceleration_pass(model, data, v, None);
+    centroidal_map_bias_at_kinematics(model, data)
+}
+
+/// [`centroidal_map_bias`] at the joint placements `data.oMi`, body velocities `data.v` and
+/// bias accelerations `data.a` computed last by [`crate::forward_kinematics_acceleration`] with
+/// a zero acceleration (or by [`centroidal_map_bias`]), without recomputing them: the same
+/// `data.dhg_bias`, `data.hg` and `data.com` for that `(q, v)`. With a non-zero acceleration
+/// in that call the result includes `A_G vdot`.
+///
+/// # Errors
+/// [`ModelError::ZeroMass`].
+pub fn centroidal_map_bias_at_kinematics(
+    model: &Model,
+    data: &mut Data,
+) -> Result<Force, ModelError> {
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     let mut h = Force::zero();
     let mut dh = Force::zero();
     let mut mc = Vector3::zeros();

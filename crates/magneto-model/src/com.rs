@@ -65,6 +65,23 @@ pub fn center_of_mass_velocity(
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
+    center_of_mass_velocity_at_kinematics(model, data)
+}
+
+/// [`center_of_mass_velocity`] at the joint placements `data.oMi` and body velocities `data.v`
+/// computed last by [`crate::forward_kinematics_velocity`] (or
+/// [`crate::forward_kinematics_acceleration`], or [`center_of_mass_velocity`]), without
+/// recomputing them: the same `data.com` and `data.vcom` for that `(q, v)`.
+///
+/// # Errors
+/// [`ModelError::ZeroMass`].
+pub fn center_of_mass_velocity_at_kinematics(
+    model: &Model,
+    data: &mut Data,
+) -> Result<(), ModelError> {
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     let mut mc = Vector3::zeros();
     let mut mv = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -95,6 +112,23 @@ pub fn jacobian_center_of_mass(
         return Err(ModelError::ZeroMass);
     }
     placements_pass(model, data, q);
+    jacobian_center_of_mass_at_placements(model, data)
+}
+
+/// [`jacobian_center_of_mass`] at the joint placements `data.oMi` computed last (by
+/// [`crate::forward_kinematics`] or any other algorithm with a `q` argument), without
+/// recomputing them: the same `data.Jcom` and `data.com` for that `q` (`data.oYcrb` is
+/// overwritten with the subtree mass moments).
+///
+/// # Errors
+/// [`ModelError::ZeroMass`].
+pub fn jacobian_center_of_mass_at_placements(
+    model: &Model,
+    data: &mut Data,
+) -> Result<(), ModelError> {
+    if data.mass <= 0.0 || data.mass.is_nan() {
+        return Err(ModelError::ZeroMass);
+    }
     subtree_mass_moments(model, data);
     let inv_m = 1.0 / data.mass;
     data.com = data.oYcrb[0].h * inv_m;

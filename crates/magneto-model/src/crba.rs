@@ -26,6 +26,18 @@ pub fn crba<'d>(
 ) -> Result<&'d nalgebra::DMatrix<f64>, ModelError> {
     model.check_q(q)?;
     placements_pass(model, data, q);
+    Ok(crba_at_placements(model, data))
+}
+
+/// [`crba()`] at the joint placements `data.oMi` computed last (by [`crate::forward_kinematics`],
+/// [`crate::forward_kinematics_velocity`], [`crate::forward_kinematics_acceleration`],
+/// [`crba()`] or any other algorithm with a `q` argument): the same `M` for that `q`, without
+/// recomputing the placements (one `sin`/`cos` and one `Se3` product per joint). Fills
+/// `data.M`, `data.oYcrb` and `data.oS` as [`crba()`] does.
+///
+/// Calling it before any algorithm has computed the placements gives the mass matrix at the
+/// placements `Data::new` starts with (identity), not an error.
+pub fn crba_at_placements<'d>(model: &Model, data: &'d mut Data) -> &'d nalgebra::DMatrix<f64> {
     let nj = model.njoints();
     for i in 0..nj {
         data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
@@ -60,5 +72,5 @@ pub fn crba<'d>(
     // Base block: the whole robot's inertia in the base frame.
     let m0 = data.oYcrb[0].transformed(&x0.inverse()).matrix();
     data.M.fixed_view_mut::<6, 6>(0, 0).copy_from(&m0);
-    Ok(&data.M)
+    &data.M
 }

@@ -70,10 +70,15 @@ pub mod urdf;
 
 pub use aba::aba;
 pub use bias::nonlinear_effects_at_placements;
-pub use centroidal::{centroidal_map, centroidal_map_bias, centroidal_momentum};
-pub use com::{center_of_mass, center_of_mass_velocity, jacobian_center_of_mass};
+pub use centroidal::{
+    centroidal_map, centroidal_map_bias, centroidal_map_bias_at_kinematics, centroidal_momentum,
+};
+pub use com::{
+    center_of_mass, center_of_mass_velocity, center_of_mass_velocity_at_kinematics,
+    jacobian_center_of_mass, jacobian_center_of_mass_at_placements,
+};
 pub use config::{check_configuration, check_velocity, difference, integrate, neutral, random};
-pub use crba::crba;
+pub use crba::{crba, crba_at_placements};
 pub use data::Data;
 pub use error::ModelError;
 pub use jacobian::{

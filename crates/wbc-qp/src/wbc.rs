@@ -9,9 +9,9 @@
 use climb_core::qp::{QpConstraint, QpProblem, QpStatus};
 use climb_core::spatial::log3;
 use magneto_model::{
-    Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias, crba,
+    Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias_at_kinematics, crba_at_placements,
     forward_kinematics_acceleration, frame_acceleration, frame_jacobian, integrate,
-    jacobian_center_of_mass, nonlinear_effects,
+    jacobian_center_of_mass_at_placements, nonlinear_effects_at_placements,
 };
 use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -586,10 +586,12 @@ impl Wbc {
         let swing_pose = input
             .swing
             .map(|s| self.data.oMf[self.spec.feet[s.foot].frame]);
-        jacobian_center_of_mass(&self.model, &mut self.data, q)?;
-        let p_WG = self.data.com;
+        // The placements, velocities and bias accelerations of the pass above serve every
+        // later algorithm of the tick (`q` and `v` do not change within it).
         let com_bias =
-            centroidal_map_bias(&self.model, &mut self.data, q, v)?.linear / self.data.mass;
+            centroidal_map_bias_at_kinematics(&self.model, &mut self.data)?.linear / self.data.mass;
+        jacobian_center_of_mass_at_placements(&self.model, &mut self.data)?;
+        let p_WG = self.data.com;
         // --- Kinematic level.
         let h = &mut self.hierarchy;
         h.reset();
@@ -724,8 +726,8 @@ impl Wbc {
             self.qdd_ref[iv] += st.kp * self.dq[iv] + st.kd * (h.qd()[iv] - v[iv]);
         }
         // --- Dynamics.
-        crba(&self.model, &mut self.data, q)?;
-        let nle = nonlinear_effects(&self.model, &mut self.data, q, v)?;
+        crba_at_placements(&self.model, &mut self.data);
+        let nle = nonlinear_effects_at_placements(&self.model, &mut self.data, v)?;
         for i in 0..nv {
             self.dynamic.b[i] = nle[i] + self.dynamic.damping[i] * v[i];
             self.dynamic.wq[i] = st.weights.qddot;
