@@ -41,12 +41,13 @@
 //!   one reaches its cone boundary and slides, which may take 1e5 sweeps. From sweep
 //!   [`SolverSettings::drift_after`] on, two successive equal increments trigger a jump along
 //!   the increment to the first cone boundary (the velocities barely change and every block
-//!   stays in its cone);
+//!   stays in its cone); once Anderson acceleration (below) runs, the increments compared are
+//!   the sweeps' own, `G(x) - x`, and a jump restarts the acceleration;
 //! - *slow linear convergence / cycling* between coupled sliding contacts: under-relaxation
 //!   after [`SolverSettings::relax_after`] sweeps, and from sweep
 //!   [`SolverSettings::anderson_after`] on Anderson acceleration (type II, memory 5, on the
 //!   sweep map, each block projected back on its cone), restarted whenever a sweep's change
-//!   more than doubles; at the sweep cap the iterate with the smallest sweep change is
+//!   more than doubles or the drift jump fires; at the sweep cap the iterate with the smallest sweep change is
 //!   returned.
 //!
 //! Neither acts before its sweep count, so a warm-started standing robot (1-2 sweeps) pays
@@ -82,8 +83,10 @@ pub struct SolverSettings {
     /// Sweeps after which null-space drift is detected and extrapolated (default 5; 0 disables
     /// it): see the module documentation.
     pub drift_after: usize,
-    /// Sweeps after which the Gauss-Seidel map is Anderson-accelerated (default 40; 0 disables
-    /// it): see the module documentation.
+    /// Sweeps after which the Gauss-Seidel map is Anderson-accelerated (default 6; 0 disables
+    /// it): see the module documentation. In the climbing loop (`loop_split`, 1.5 s) 6 takes
+    /// 8.9 sweeps a step on average where 40 took 13.1 (4: 8.5, 10: 10.0; the instruction
+    /// count is lowest at 4-6).
     pub anderson_after: usize,
 }
 
@@ -95,7 +98,7 @@ impl Default for SolverSettings {
             relax_after: 30,
             relaxation: 0.5,
             drift_after: 5,
-            anderson_after: 40,
+            anderson_after: 6,
         }
     }
 }
@@ -166,6 +169,8 @@ pub struct ContactSolver {
     b: Vec<f64>,
     lambda: Vec<f64>,
     u: Vec<f64>,
+    /// Per block: its diagonal block `W_ii` (contact blocks) and the inverse of it.
+    diag: Vec<Matrix3<f64>>,
     inv: Vec<Matrix3<f64>>,
     prev: Vec<f64>,
     delta: Vec<f64>,
@@ -226,6 +231,7 @@ impl ContactSolver {
             b: vec![0.0; capacity],
             lambda: vec![0.0; capacity],
             u: vec![0.0; capacity],
+            diag: vec![Matrix3::zeros(); capacity],
             inv: vec![Matrix3::zeros(); capacity],
             prev: vec![0.0; capacity],
             delta: vec![0.0; capacity],
@@ -334,17 +340,58 @@ impl ContactSolver {
         self.b[row] + dot(wr, l)
     }
 
+    /// `b + W lambda` on the three rows `s..s + 3`, in one pass over `lambda`; each row's sum
+    /// in the order of [`dot`] (so equal to three [`Self::row_dot`] calls, bitwise).
+    #[inline]
+    fn row_dot3(&self, s: usize) -> Vector3<f64> {
+        let m = self.m;
+        let (w0, w1, w2) = (
+            &self.w[s * m..(s + 1) * m],
+            &self.w[(s + 1) * m..(s + 2) * m],
+            &self.w[(s + 2) * m..(s + 3) * m],
+        );
+        let l = &self.lambda[..m];
+        let n4 = m - m % 4;
+        let mut acc = [[0.0; 4]; 3];
+        for (((x0, x1), x2), y) in w0[..n4]
+            .chunks_exact(4)
+            .zip(w1[..n4].chunks_exact(4))
+            .zip(w2[..n4].chunks_exact(4))
+            .zip(l[..n4].chunks_exact(4))
+        {
+            for k in 0..4 {
+                acc[0][k] += x0[k] * y[k];
+                acc[1][k] += x1[k] * y[k];
+                acc[2][k] += x2[k] * y[k];
+            }
+        }
+        let mut out = [0.0; 3];
+        for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip([w0, w1, w2])) {
+            let mut v = (a[0] + a[1]) + (a[2] + a[3]);
+            for k in n4..m {
+                v += w[k] * l[k];
+            }
+            *o = v;
+        }
+        Vector3::new(
+            self.b[s] + out[0],
+            self.b[s + 1] + out[1],
+            self.b[s + 2] + out[2],
+        )
+    }
+
     /// Solves the problem (see the module documentation), starting from the current `lambda`.
     pub fn solve(&mut self, settings: &SolverSettings) -> SolveStatus {
         let m = self.m;
         if m == 0 {
             return SolveStatus::Empty;
         }
-        // Local inverses.
+        // Local blocks and their inverses.
         for bi in 0..self.blocks.len() {
             let Block { start, kind } = self.blocks[bi];
             if let BlockKind::Contact { .. } = kind {
                 let a = self.block3(start);
+                self.diag[bi] = a;
                 let scale = a.trace().abs().max(1e-300);
                 let inv = a.try_inverse().unwrap_or_else(|| {
                     (a + Matrix3::identity() * (1e-12 * scale))
@@ -379,11 +426,10 @@ impl ContactSolver {
                 let Block { start: s, kind } = self.blocks[bi];
                 match kind {
                     BlockKind::Contact { mu } => {
-                        let a = self.block3(s);
+                        let a = self.diag[bi];
                         let li =
                             Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
-                        let ui =
-                            Vector3::new(self.row_dot(s), self.row_dot(s + 1), self.row_dot(s + 2));
+                        let ui = self.row_dot3(s);
                         let r = ui - a * li;
                         let exact = solve_local(&a, &self.inv[bi], &r, mu, &li);
                         // Under-relaxed after `relax_after` sweeps (the cone is convex, so the
@@ -425,10 +471,21 @@ impl ContactSolver {
                 status = SolveStatus::Converged { iterations: it };
                 break;
             }
+            let mut jumped = false;
             if settings.drift_after > 0 && it >= settings.drift_after {
-                steady = self.drift_step(steady);
+                if use_aa {
+                    // The drift shows in the sweep's own increment `G(x) - x`, not in the change
+                    // since the last sweep (which includes the Anderson step).
+                    self.prev[..m].copy_from_slice(&self.aa.x[..m]);
+                }
+                (steady, jumped) = self.drift_step(steady);
             }
-            if use_aa {
+            if use_aa && jumped {
+                // The iterate jumped along the drift: the stored differences no longer apply.
+                self.aa.len = 0;
+                self.aa.next = 0;
+                self.aa.started = false;
+            } else if use_aa {
                 if change < self.aa.best_change {
                     self.aa.best_change = change;
                     self.aa.best[..m].copy_from_slice(&self.lambda[..m]);
@@ -461,8 +518,8 @@ impl ContactSolver {
     }
 
     /// Null-space drift extrapolation, called after a sweep that did not converge; `steady` is
-    /// the number of consecutive sweeps with the same impulse increment so far, the return value
-    /// its new value.
+    /// the number of consecutive sweeps with the same impulse increment so far (the increment
+    /// since `self.prev`), the return value its new value and whether the impulses jumped.
     ///
     /// When `W` is singular (rim points of one rigid pad) and `b` has a component in its null
     /// space (the gap bias of a tilted pad asks for velocities no rigid motion has), Gauss-Seidel
@@ -472,7 +529,7 @@ impl ContactSolver {
     /// `delta` to the first cone boundary (or to 1e4 increments if no cone bounds the drift):
     /// the velocities `u` barely change, every block stays in its cone, and the iteration
     /// resumes from the state it was crawling towards.
-    fn drift_step(&mut self, steady: usize) -> usize {
+    fn drift_step(&mut self, steady: usize) -> (usize, bool) {
         let m = self.m;
         let mut dmax: f64 = 0.0;
         let mut diff: f64 = 0.0;
@@ -484,10 +541,10 @@ impl ContactSolver {
             self.prev[k] = self.lambda[k];
         }
         if dmax == 0.0 || diff > 1e-3 * dmax {
-            return 0;
+            return (0, false);
         }
         if steady < 1 {
-            return steady + 1;
+            return (steady + 1, false);
         }
         // Largest step t in [0, T] keeping every block admissible (bisection per block on the
         // interval {t : lambda + t delta in K}, which contains 0).
@@ -534,7 +591,7 @@ impl ContactSolver {
             t_max = lo;
         }
         if t_max <= 1.0 {
-            return 0;
+            return (0, false);
         }
         for blk in &self.blocks {
             let s = blk.start;
@@ -559,7 +616,7 @@ impl ContactSolver {
             self.prev[k] = self.lambda[k];
             self.delta[k] = 0.0;
         }
-        0
+        (0, true)
     }
 
     /// One Anderson (type II) step after a sweep: `self.lambda` holds `g = G(x)`, `aa.x` holds
