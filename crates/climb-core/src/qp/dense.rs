@@ -56,7 +56,10 @@ const DEPENDENCE_TOL: f64 = 1e-10;
 /// the partial step `t_1 = min_{r_k > 0} u_k / r_k` (which drops the active inequality that
 /// would lose dual feasibility). Adding and dropping constraints update `J` and `R` with
 /// orthogonal transformations (`O(n^2)` each: one Householder reflection to add a constraint
-/// when `n > 6`, Givens rotations otherwise and to drop one), never re-factorising. When no
+/// when `n > 6`, Givens rotations otherwise and to drop one), never re-factorising. For a
+/// non-diagonal `H` the transformations act on `Q` alone (`J = U^{-1} Q`, `U = L^T`, `Q = I`
+/// at the start): `J^T n_p = Q^T (U^{-T} n_p)` and `J_2 d_2 = U^{-1} (Q_2 d_2)` take one
+/// triangular solve each, so `U^{-1}` (`n^3 / 6` multiply-adds) is never formed. When no
 /// step is possible (`z = 0` and no
 /// `r_k > 0`) the constraints are infeasible and `p` is the culprit.
 ///
@@ -84,12 +87,10 @@ pub struct DenseQpSolver {
     n: usize,
     n_eq: usize,
     n_in: usize,
-    /// Copy of the last factorised `H` and its inverse Cholesky factor `J0 = L^{-T}`.
+    /// Copy of the last factorised `H`, and `J0 = H^{-1/2}` when it is diagonal.
     h_cache: DMatrix<f64>,
     j0: DMatrix<f64>,
     h_cached: bool,
-    /// `j0` is current for the cached factor.
-    j0_valid: bool,
     /// The cached `H` is diagonal (`J0 = H^{-1/2}` then, and no Cholesky factor).
     h_diagonal: bool,
     /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major).
@@ -104,6 +105,8 @@ pub struct DenseQpSolver {
     /// Scratch `J_2 v` of the Householder update (`n`).
     w: DVector<f64>,
     np: DVector<f64>,
+    /// `U^{-T} n_p` (non-diagonal `H`, `n`).
+    npt: DVector<f64>,
     /// Multipliers of the active constraints.
     u: DVector<f64>,
     /// Active constraint ids (see `decode`).
@@ -133,7 +136,6 @@ impl DenseQpSolver {
             h_cache: DMatrix::zeros(n, n),
             j0: DMatrix::zeros(n, n),
             h_cached: false,
-            j0_valid: false,
             h_diagonal: false,
             l: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
@@ -143,6 +145,7 @@ impl DenseQpSolver {
             rr: DVector::zeros(n),
             w: DVector::zeros(n),
             np: DVector::zeros(n),
+            npt: DVector::zeros(n),
             u: DVector::zeros(n),
             active: Vec::with_capacity(n),
             previous: Vec::with_capacity(n),
@@ -200,16 +203,14 @@ impl DenseQpSolver {
     }
 
     /// Factorises `H = U^T U` (`U = L^T`, upper triangular, in `self.l`) or reuses the factor
-    /// when `H` is unchanged. A diagonal `H` gets `J0 = H^{-1/2}` at once; otherwise
-    /// `J0 = U^{-1} = L^{-T}` is formed only when a constraint is added ([`Self::ensure_j0`]),
-    /// so a solve whose unconstrained minimum is feasible never pays for it.
+    /// when `H` is unchanged. A diagonal `H` gets `J0 = H^{-1/2}` at once; otherwise `U^{-1}`
+    /// is never formed (the iterations keep `J = U^{-1} Q` through `Q` and `U`).
     fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), CoreError> {
         let n = self.n;
         if self.h_cached && self.h_cache.as_slice() == h.as_slice() {
             return Ok(());
         }
         self.h_cached = false;
-        self.j0_valid = false;
         let hs = h.as_slice();
         let mut diagonal = true;
         'outer: for c in 0..n {
@@ -233,7 +234,6 @@ impl DenseQpSolver {
                 }
                 j0[i * n + i] = 1.0 / hii.sqrt();
             }
-            self.j0_valid = true;
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
             // Cholesky H = U^T U by columns of U (U[.., j] solves U^T x = H[.., j]); the lower
@@ -258,31 +258,6 @@ impl DenseQpSolver {
         self.h_cache.copy_from(h);
         self.h_cached = true;
         Ok(())
-    }
-
-    /// Forms `J0 = U^{-1}` from the Cholesky factor when it is not current: column `c` solves
-    /// `U x = e_c` by back substitution over the contiguous columns of `U`.
-    fn ensure_j0(&mut self) {
-        if self.j0_valid {
-            return;
-        }
-        let n = self.n;
-        let (u, j0) = (self.l.as_slice(), self.j0.as_mut_slice());
-        j0.fill(0.0);
-        for c in 0..n {
-            let t = &mut j0[c * n..c * n + c + 1];
-            t[c] = 1.0;
-            for k in (0..=c).rev() {
-                let tk = t[k] / u[k * n + k];
-                t[k] = tk;
-                if tk != 0.0 {
-                    for (x, &a) in t[..k].iter_mut().zip(&u[k * n..k * n + k]) {
-                        *x -= a * tk;
-                    }
-                }
-            }
-        }
-        self.j0_valid = true;
     }
 
     /// `x = -H^{-1} g`, the unconstrained minimum: through `J0` for a diagonal `H` (`x = -J0
@@ -322,10 +297,15 @@ impl DenseQpSolver {
         }
     }
 
-    /// `J = J0` (after [`Self::ensure_j0`]): the start of the active-set iterations.
+    /// The start of the active-set iterations: `J = J0` for a diagonal `H`; otherwise `J` holds the orthogonal factor `Q` of `J = U^{-1} Q`,
+    /// which starts as `I` (so `U^{-1}` is never formed: [`Self::directions`] applies `U^{-T}`
+    /// to the normal before and `U^{-1}` to the primal direction after the products with `Q`).
     fn load_j(&mut self) {
-        self.ensure_j0();
-        self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
+        if self.h_diagonal {
+            self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
+        } else {
+            self.j.fill_with_identity();
+        }
     }
 
     /// Loads the normal of constraint `id` into `np` and returns its right-hand side.
@@ -358,26 +338,58 @@ impl DenseQpSolver {
         }
     }
 
-    /// `d = J^T n_p`, `z = J_2 d_2`, `r = R^{-1} d_1`; returns `(||d_2||^2, ||d||^2)`.
+    /// `d = J^T n_p`, `z = J_2 d_2`, `r = R^{-1} d_1`; returns `(||d_2||^2, ||d||^2)`. With a
+    /// non-diagonal `H`, `J = U^{-1} Q` with `Q` in `self.j`: `d = Q^T (U^{-T} n_p)` and
+    /// `z = U^{-1} (Q_2 d_2)` (two triangular solves instead of forming `U^{-1}`).
     fn directions(&mut self, q: usize) -> (f64, f64) {
         let n = self.n;
+        let implicit = !self.h_diagonal;
+        if implicit {
+            // npt = U^-T n_p: forward substitution over the contiguous columns of U.
+            let (u, np, t) = (
+                self.l.as_slice(),
+                self.np.as_slice(),
+                self.npt.as_mut_slice(),
+            );
+            for i in 0..n {
+                t[i] = (np[i] - dot(&u[i * n..i * n + i], &t[..i])) / u[i * n + i];
+            }
+        }
         let args = (
             self.j.as_slice(),
-            self.np.as_slice(),
+            if implicit {
+                self.npt.as_slice()
+            } else {
+                self.np.as_slice()
+            },
             self.r.as_slice(),
             self.d.as_mut_slice(),
             self.z.as_mut_slice(),
             self.rr.as_mut_slice(),
         );
         let (j, np, r, d, z, rr) = args;
-        match n {
+        let out = match n {
             1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr),
             2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr),
             3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr),
             4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr),
             6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr),
             _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr),
+        };
+        if implicit {
+            // z <- U^-1 z: back substitution by columns of U.
+            let (u, z) = (self.l.as_slice(), self.z.as_mut_slice());
+            for k in (0..n).rev() {
+                let zk = z[k] / u[k * n + k];
+                z[k] = zk;
+                if zk != 0.0 {
+                    for (v, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+                        *v -= a * zk;
+                    }
+                }
+            }
         }
+        out
     }
 
     /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`: an

@@ -229,19 +229,53 @@ impl QpProblem {
 
 /// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
 fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
-    // Fast path: a value is NaN or infinite exactly when its exponent bits are all ones; an
-    // integer OR over the whole slice (no floating-point dependency chain, vectorisable)
-    // tells whether any is.
+    // Fast path: a value is NaN or infinite exactly when its exponent bits are all ones, i.e.
+    // when adding one unit of the lowest exponent bit to them carries into the sign bit; an
+    // integer OR of those carries over the whole slice (no floating-point dependency chain, no
+    // 64-bit compare, which baseline x86-64 lacks in its vector unit) tells whether any is.
     const EXP: u64 = 0x7ff0_0000_0000_0000;
+    const EXP_LSB: u64 = 0x0010_0000_0000_0000;
+    const SIGN: u64 = 0x8000_0000_0000_0000;
     let mut bad = 0_u64;
     for &v in data {
-        bad |= u64::from(v.to_bits() & EXP == EXP);
+        bad |= (v.to_bits() & EXP).wrapping_add(EXP_LSB);
     }
-    if bad == 0 {
+    if bad & SIGN == 0 {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
         Some(index) => Err(CoreError::NonFinite { what, index }),
         None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn check_finite_finds_every_non_finite_value_and_only_those() {
+        let finite = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.5,
+            f64::MAX,
+            f64::MIN,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -5e-324,
+        ];
+        assert!(check_finite("x", &finite).is_ok());
+        for bad in [f64::NAN, -f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for at in [0, 4, 8] {
+                let mut v = finite;
+                v[at] = bad;
+                assert!(matches!(
+                    check_finite("x", &v),
+                    Err(CoreError::NonFinite { what: "x", index }) if index == at
+                ));
+            }
+        }
     }
 }
