@@ -261,7 +261,7 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "alpha_max.toml",
-            Box::new(|t| t.replace("initial_hold = 0.5", "initial_hold = 0.5\nalpha_max = -1.2")),
+            Box::new(|t| t.replace("alpha_max = 1.2", "alpha_max = -1.2")),
             vec!["alpha_max.toml", "controller.alpha_max", "-1.2"],
         ),
     ];
@@ -469,7 +469,7 @@ fn known_parameters_complete_eight_steps() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces (measured: 3 of 8 steps, then AR loses
-/// contact at 4.76 s; before the fall-event and seating fixes of session 7 every column run
+/// contact at 4.65 s; before the fall-event and seating fixes of session 7 every column run
 /// ended at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
