@@ -578,9 +578,9 @@ impl Simulator {
     ///
     /// # Errors
     /// [`SimError::Geometry`] naming the foot when no panel is within 0.1 m of its pad, when
-    /// its leg does not have exactly six joints, or when the leg cannot reach the seated pose
-    /// (singular leg Jacobian, or no convergence in 50 iterations); [`SimError::Model`] if
-    /// kinematics fail.
+    /// its leg must move and does not have exactly six joints, or when the leg cannot reach
+    /// the seated pose (singular leg Jacobian, or no convergence in 50 iterations);
+    /// [`SimError::Model`] if kinematics fail.
     pub fn seat_pads(&mut self) -> Result<(), SimError> {
         const REACH: f64 = 0.1;
         const TOL: f64 = 1e-12;
@@ -613,26 +613,10 @@ impl Simulator {
                 .ok_or_else(|| fail(format!("its pad faces away from panel {:?}", panel.name)))?;
             let r_target = turn.matrix() * x.rotation;
             let p_target = x.translation - n * panel.signed_distance(&x.translation);
-            // The leg's velocity coordinates: the Jacobian's non-zero columns past the base.
-            frame_jacobian(
-                &self.model,
-                &self.data,
-                frame,
-                ReferenceFrame::LocalWorldAligned,
-                &mut jac,
-            )
-            .map_err(model_err)?;
-            let leg: Vec<usize> = (6..nv)
-                .filter(|&c| jac.column(c).iter().any(|v| *v != 0.0))
-                .collect();
-            if leg.len() != 6 {
-                return Err(fail(format!(
-                    "its leg has {} joints; seating a pad needs 6",
-                    leg.len()
-                )));
-            }
-            // Newton: the kinematics (`data`, `jac`) are those of the current `q` at the top
-            // of every iteration.
+            // Newton on the leg's velocity coordinates (the Jacobian's non-zero columns past
+            // the base, taken from the first iteration's Jacobian); the kinematics (`data`) are
+            // those of the current `q` at the top of every iteration.
+            let mut leg: Vec<usize> = Vec::new();
             let mut converged = false;
             for _ in 0..50 {
                 let x = self.data.oMf[frame];
@@ -641,6 +625,25 @@ impl Simulator {
                 if e_p.amax().max(e_r.amax()) < TOL {
                     converged = true;
                     break;
+                }
+                frame_jacobian(
+                    &self.model,
+                    &self.data,
+                    frame,
+                    ReferenceFrame::LocalWorldAligned,
+                    &mut jac,
+                )
+                .map_err(model_err)?;
+                if leg.is_empty() {
+                    leg = (6..nv)
+                        .filter(|&c| jac.column(c).iter().any(|v| *v != 0.0))
+                        .collect();
+                    if leg.len() != 6 {
+                        return Err(fail(format!(
+                            "its leg has {} joints; seating a pad needs 6",
+                            leg.len()
+                        )));
+                    }
                 }
                 let j = nalgebra::Matrix6::from_fn(|r, c| jac[(r, leg[c])]);
                 let e = nalgebra::Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
@@ -658,14 +661,6 @@ impl Simulator {
                 self.q.copy_from(&q_next);
                 magneto_model::forward_kinematics(&self.model, &mut self.data, &self.q)
                     .map_err(model_err)?;
-                frame_jacobian(
-                    &self.model,
-                    &self.data,
-                    frame,
-                    ReferenceFrame::LocalWorldAligned,
-                    &mut jac,
-                )
-                .map_err(model_err)?;
             }
             if !converged {
                 return Err(fail(

@@ -26,9 +26,7 @@ fn shift_to(f: &Force, c: &Vector3<f64>) -> Force {
 /// As [`crate::forward_kinematics`].
 pub fn centroidal_map(model: &Model, data: &mut Data, q: &DVector<f64>) -> Result<(), ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     placements_pass(model, data, q);
     for i in 0..model.njoints() {
         data.oYcrb[i] = model.inertias_o[i].transformed(&data.oMi[i]);
@@ -71,9 +69,7 @@ pub fn centroidal_momentum(
     v: &DVector<f64>,
 ) -> Result<Force, ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
@@ -103,9 +99,7 @@ pub fn centroidal_map_bias(
     v: &DVector<f64>,
 ) -> Result<Force, ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
@@ -125,9 +119,7 @@ pub fn centroidal_map_bias_at_kinematics(
     model: &Model,
     data: &mut Data,
 ) -> Result<Force, ModelError> {
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     let mut h = Force::zero();
     let mut dh = Force::zero();
     let mut mc = Vector3::zeros();

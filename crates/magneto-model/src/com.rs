@@ -34,9 +34,7 @@ pub fn center_of_mass(
     q: &DVector<f64>,
 ) -> Result<Vector3<f64>, ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     placements_pass(model, data, q);
     let mut mc = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -59,9 +57,7 @@ pub fn center_of_mass_velocity(
     v: &DVector<f64>,
 ) -> Result<(), ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     check_vec("v", v, model.nv)?;
     placements_pass(model, data, q);
     velocity_pass(model, data, v);
@@ -79,9 +75,7 @@ pub fn center_of_mass_velocity_at_kinematics(
     model: &Model,
     data: &mut Data,
 ) -> Result<(), ModelError> {
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     let mut mc = Vector3::zeros();
     let mut mv = Vector3::zeros();
     for i in 0..model.njoints() {
@@ -108,9 +102,7 @@ pub fn jacobian_center_of_mass(
     q: &DVector<f64>,
 ) -> Result<(), ModelError> {
     model.check_q(q)?;
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     placements_pass(model, data, q);
     jacobian_center_of_mass_at_placements(model, data)
 }
@@ -126,9 +118,7 @@ pub fn jacobian_center_of_mass_at_placements(
     model: &Model,
     data: &mut Data,
 ) -> Result<(), ModelError> {
-    if data.mass <= 0.0 || data.mass.is_nan() {
-        return Err(ModelError::ZeroMass);
-    }
+    data.check_mass()?;
     subtree_mass_moments(model, data);
     let inv_m = 1.0 / data.mass;
     data.com = data.oYcrb[0].h * inv_m;

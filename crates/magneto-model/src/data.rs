@@ -84,6 +84,16 @@ pub struct Data {
 }
 
 impl Data {
+    /// The cached total mass, or [`crate::ModelError::ZeroMass`] when it is not positive (or
+    /// NaN): the check of every centre-of-mass and centroidal algorithm.
+    pub(crate) fn check_mass(&self) -> Result<f64, crate::error::ModelError> {
+        if self.mass > 0.0 {
+            Ok(self.mass)
+        } else {
+            Err(crate::error::ModelError::ZeroMass)
+        }
+    }
+
     /// Allocates every buffer for `model`.
     #[must_use]
     pub fn new(model: &Model) -> Data {

@@ -168,6 +168,8 @@ enum Profile {
         /// The apex time `T_s / 2` and the start of the constant-speed approach `T_a`, s.
         t_apex: f64,
         t_approach: f64,
+        /// Normal coordinate at `T_a` (`approach_height` above the target), m.
+        z_approach: f64,
         /// Normal coordinate (along `n`, from `p0`) over `[0, T_s / 2]` and `[T_s / 2, T_a]`.
         lift: HermitePiece<1>,
         lower: HermitePiece<1>,
@@ -291,6 +293,7 @@ impl SwingTrajectory {
                 t_tangential: landing.tangential_fraction * duration,
                 t_apex: half,
                 t_approach,
+                z_approach: z_goal + landing.approach_height,
                 lift,
                 lower,
                 landing,
@@ -359,6 +362,7 @@ impl SwingTrajectory {
                 t_tangential,
                 t_apex,
                 t_approach,
+                z_approach,
                 lift,
                 lower,
                 landing,
@@ -384,9 +388,8 @@ impl SwingTrajectory {
                 } else {
                     // The constant-speed approach from the end of the lower piece, then pressing
                     // in down to the press depth.
-                    let z_start = lower.state(*t_approach - *t_apex).position[0];
-                    let z_floor = z_start - landing.approach_height - landing.press_depth;
-                    let zp = z_start - landing.approach_speed * (t_raw - t_approach);
+                    let z_floor = z_approach - landing.approach_height - landing.press_depth;
+                    let zp = z_approach - landing.approach_speed * (t_raw - t_approach);
                     if zp > z_floor {
                         (zp, -landing.approach_speed, 0.0)
                     } else {

@@ -11,6 +11,10 @@ use climb_sim::{MagnetLaw, Scene, SimError, SimSettings, Simulator, SolverSettin
 use magneto_model::{Model, RobotSpec};
 use wbc_qp::{Landing, WbcSettings};
 
+/// The tests' fixtures, for their sensor-to-readings mapping ([`fixtures::fill`]).
+#[path = "../../tests/common/mod.rs"]
+mod fixtures;
+
 /// The climbing rig's gimbal spring, N m/rad (simulator and controller model; none on the
 /// pad's yaw).
 pub const GIMBAL_SPRING: f64 = 1.0;
@@ -76,19 +80,7 @@ impl Loop {
     /// The simulator senses (`step1`) and the readings are filled from its sensors.
     pub fn sense(&mut self) -> Result<(), SimError> {
         self.sim.step1()?;
-        let s = self.sim.sensors();
-        let r = &mut self.readings;
-        r.time = s.time;
-        r.q.copy_from(&s.q);
-        r.v.copy_from(&s.v);
-        for (f, (sf, &on)) in r
-            .feet
-            .iter_mut()
-            .zip(s.feet.iter().zip(&self.sim.command().magnet_on))
-        {
-            f.wrench_F = sf.wrench_F;
-            f.magnet_on = on;
-        }
+        fixtures::fill(&self.sim, &mut self.readings);
         Ok(())
     }
 
