@@ -52,6 +52,15 @@ pub struct FootSensor {
     /// Ground truth, for evaluation only: velocity of the pad centre tangential to the panel,
     /// in `C` (x, y), m/s, at the current state.
     pub slip_velocity_C: Vector2<f64>,
+    /// Ground truth, for evaluation only: how fast the pad slides on its panel at its
+    /// contact, m/s: the largest speed tangential to the panel among the rim points that
+    /// carried a normal impulse in the last step (before the first step: the rim points within
+    /// the contact margin), at the current state; 0 when none did. It sees a pad's spin about
+    /// its normal (`omega r` at the rim), which `slip_velocity_C` does not, and it is zero for
+    /// a pad that rocks or rolls about its touching points, whose centre moves tangentially
+    /// (by `r (1 - cos theta)` for a pad that rolls flat from a tilt `theta` on one corner)
+    /// without sliding.
+    pub sliding_speed: f64,
 }
 
 /// All readings of one tick.

@@ -437,6 +437,7 @@ impl Simulator {
                     gap: f64::INFINITY,
                     panel: None,
                     slip_velocity_C: Vector2::zeros(),
+                    sliding_speed: 0.0,
                 };
                 nf
             ],
@@ -1032,15 +1033,32 @@ impl Simulator {
             fs.gap = gap;
             fs.panel = panel;
             fs.in_contact = active > 0 && gap < self.settings.contact_flag_distance;
-            // True slip velocity of the pad centre (LocalWorldAligned linear rows).
+            // True slip velocity of the pad centre (LocalWorldAligned rows: linear, angular).
             let j = self.jac_foot[k].as_slice();
             let mut vel = Vector3::zeros();
+            let mut omega = Vector3::zeros();
             for &c in &self.paths[k] {
                 let vc = self.v[c];
                 vel += Vector3::new(j[6 * c], j[6 * c + 1], j[6 * c + 2]) * vc;
+                omega += Vector3::new(j[6 * c + 3], j[6 * c + 4], j[6 * c + 5]) * vc;
             }
             let v_C = R_WC.transpose() * vel;
             fs.slip_velocity_C = Vector2::new(v_C.x, v_C.y);
+            // True sliding speed: the fastest touching rim point, tangential to the panel.
+            let mut sliding = 0.0f64;
+            for rr in 0..np {
+                let touching = if self.forces_valid {
+                    self.point_force_W[k * np + rr] != Vector3::zeros()
+                } else {
+                    self.points.iter().any(|p| p.foot == k && p.rim == rr)
+                };
+                if touching {
+                    let v_P =
+                        R_WC.transpose() * (vel + omega.cross(&(x.rotation * self.rim_F[rr])));
+                    sliding = sliding.max(v_P.x.hypot(v_P.y));
+                }
+            }
+            fs.sliding_speed = sliding;
         }
     }
 

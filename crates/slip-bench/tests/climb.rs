@@ -384,8 +384,10 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
             "final_fm_estimate_n",
             "final_mu_estimate",
             "max_slip_speed_mps",
+            "max_sliding_speed_mps",
             "slip_distance_m",
             "slip_time_s",
+            "sliding_distance_m",
             "true_fm_n",
             "true_mu"
         ]
@@ -508,11 +510,11 @@ fn an_infeasible_step_plan_is_an_event() {
 }
 
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
-/// slip threshold. Fails today: the stance pads slide 1.7-6.7 mm over the run (they slid 27-72
-/// mm with the authors' gimbal springs), but in short bursts up to 0.08-0.11 m/s, most of it
-/// while a landed pad seats from a corner.
+/// slip threshold. Fails today: the stance pads' centres move 1.7-2.7 mm over the run (27-72 mm
+/// with the authors' gimbal springs), but in short bursts up to 0.07-0.11 m/s, most of them
+/// while a landed pad seats from a corner (docs/climbing.md section 11).
 #[test]
-#[ignore = "open (issue 12): stance pads slide 1.7-6.7 mm in bursts up to 0.11 m/s (landed pads seating from a corner), docs/climbing.md section 11"]
+#[ignore = "open (issue 12): stance pads move 1.7-2.7 mm in bursts up to 0.11 m/s (landed pads seating from a corner), docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let scenario = asset("assets/scenarios/slope-known.toml");
     let runs = full_run(&[
@@ -548,11 +550,11 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 }
 
 /// The rest of it: each method alone reduces the poor foot's slip and both slip least
-/// (measured 2026-12-18 with the authors' clamp `alpha_max = 1.2` in the scenario: AR slid
-/// 173 mm under `none` (lost at 3.40 s), 22.7 mm under `estimation`, 59 mm under `weights`,
-/// 20.1 mm under `both`, the last three climbing all 8 steps. Without the clamp the estimation
-/// modes executed infeasible plans' unbounded last iterates and lost AR after 3-4 steps;
-/// `both` against `estimation` is a 10 % margin: docs/climbing.md section 11).
+/// (measured 2026-12-21 with the authors' clamp `alpha_max = 1.2` and the swing-start magnet
+/// release in the scenario: AR slid 168 mm under `none` (lost at 3.41 s), 16.8 mm under
+/// `estimation`, 56.1 mm under `weights`, 16.7 mm under `both`, the last three climbing all 8
+/// steps; `both` against `estimation` is a 0.6 % margin, 10 % with the authors' release:
+/// docs/climbing.md section 11).
 #[test]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);

@@ -54,6 +54,9 @@ pub struct FootSample {
     pub gap: f64,
     /// True tangential pad speed (ground truth), m/s.
     pub slip_speed: f64,
+    /// True sliding speed of the pad's touching rim points (ground truth,
+    /// `climb_sim::FootSensor::sliding_speed`), m/s.
+    pub sliding_speed: f64,
     /// The estimator's filtered pad speed, m/s.
     pub speed_estimate: f64,
     /// Slippage rate.
@@ -137,6 +140,12 @@ pub struct FootStats {
     pub slip_distance: f64,
     /// Time slipping in stance above the threshold, s.
     pub slip_time: f64,
+    /// Largest true sliding speed of the touching rim points in stance, m/s
+    /// (`climb_sim::FootSensor::sliding_speed`: sees spin, not rocking or rolling).
+    pub max_sliding_speed: f64,
+    /// Distance the touching rim points slid in stance above the threshold (the integral of
+    /// the sliding speed), m.
+    pub sliding_distance: f64,
 }
 
 /// The outcome of one run.
@@ -422,6 +431,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                     st.slip_distance += speed * dt;
                     st.slip_time += dt;
                 }
+                st.max_sliding_speed = st.max_sliding_speed.max(s.sliding_speed);
+                if s.sliding_speed > SLIP_THRESHOLD {
+                    st.sliding_distance += s.sliding_speed * dt;
+                }
             }
             if fr.accepted {
                 result.events.push(Event {
@@ -451,6 +464,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 planned_reaction: fr.planned_reaction,
                 gap: s.gap,
                 slip_speed: speed,
+                sliding_speed: s.sliding_speed,
                 speed_estimate: fr.speed,
                 alpha_s: fr.alpha_s,
                 slipping: fr.slipping,
