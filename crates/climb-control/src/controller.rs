@@ -128,6 +128,29 @@ pub struct ClimbSettings {
     /// iterate; measured in the loop: 210 N outside the pyramids, the poor foot lost 70 ms
     /// later). `false` switches to it, as the authors.
     pub keep_feasible_plan: bool,
+    /// What the loop does when the first plan of a step is infeasible ([`InfeasibleStep`]):
+    /// execute it as the authors (default) or shorten the step until the plan is feasible.
+    pub infeasible_step: InfeasibleStep,
+}
+
+/// What [`ClimbController`] does when the planner reports the first plan of a step
+/// infeasible (`PlanStatus::Infeasible`: some pyramid is left by the reported violation; the
+/// plan is the planner's last iterate, bounded only by `PlannerSettings::alpha_max`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum InfeasibleStep {
+    /// Execute the plan, as the authors do (PAPER-NOTES 2.7). Default.
+    #[default]
+    Execute,
+    /// Re-plan the step with its step vector times `factor`, up to `tries` times (the goal IK
+    /// and the swing target follow the shorter step), and execute the first feasible plan, or
+    /// the shortest one when none is (ours). The next step takes the script's full step
+    /// again. Checked: `factor` in `(0, 1)`, `tries >= 1`.
+    Shorten {
+        /// Scale of the step vector per try, in `(0, 1)`.
+        factor: f64,
+        /// Largest number of shorter tries after the full step.
+        tries: usize,
+    },
 }
 
 /// The estimator models a translational friction slide, `f_t = mu (f_z + f_m)` at the pad
@@ -236,6 +259,7 @@ impl Default for ClimbSettings {
             seating_gate: true,
             tip_gate: Some(TipGate::default()),
             keep_feasible_plan: true,
+            infeasible_step: InfeasibleStep::Execute,
         }
     }
 }
@@ -344,6 +368,9 @@ pub struct TickReport {
     pub planned: bool,
     /// Status of the current plan (`None` before the first plan or when the planner failed).
     pub plan_status: Option<PlanStatus>,
+    /// Scale of the current step's step vector: 1 for the script's step, less after
+    /// [`InfeasibleStep::Shorten`] shortened it.
+    pub step_scale: f64,
     /// A re-plan made this tick.
     pub replan: Option<Replan>,
     /// Re-plans since the start.
@@ -499,6 +526,22 @@ impl ClimbController {
             ControlError::check_fraction("settings.spin_gate.smoothing", g.smoothing)?;
         }
         ControlError::check_positive(&[("settings.torque_limit", settings.torque_limit)])?;
+        if let InfeasibleStep::Shorten { factor, tries } = settings.infeasible_step {
+            if !(factor > 0.0 && factor < 1.0) {
+                return Err(ControlError::invalid(
+                    "settings.infeasible_step.factor",
+                    factor,
+                    "must lie in (0, 1)",
+                ));
+            }
+            if tries == 0 {
+                return Err(ControlError::invalid(
+                    "settings.infeasible_step.tries",
+                    0.0,
+                    "must be >= 1",
+                ));
+            }
+        }
         // The phase timer checks the durations and the early-touchdown values.
         let timer = StepTimer::new(
             WbcDurations::from_array(settings.script.durations),
@@ -642,6 +685,7 @@ impl ClimbController {
             moving_foot: None,
             planned: false,
             plan_status: None,
+            step_scale: 1.0,
             replan: None,
             replans: 0,
             goal: None,
@@ -1198,9 +1242,9 @@ impl ClimbController {
         Ok(&self.report)
     }
 
-    /// Plans step `index` (starting this tick): contact frames from the foot frames, goal IK,
-    /// step problem, plan, the phase timer, the swing target and the joint PD hold's leg
-    /// solutions.
+    /// Plans step `index` (starting this tick): contact frames from the foot frames, the phase
+    /// timer, then the step at the script's length and, with [`InfeasibleStep::Shorten`] and
+    /// an infeasible plan, shorter ([`Self::plan_step`]).
     #[allow(non_snake_case)]
     fn start_step(
         &mut self,
@@ -1217,7 +1261,51 @@ impl ClimbController {
             self.R_WC[k] = X.rotation;
         }
         let s = &self.settings;
-        let step_W = R_WB * Vector3::from(s.script.step_base);
+        let st = &mut self.step;
+        st.index = index;
+        st.moving = moving;
+        st.timer = StepTimer::new(
+            WbcDurations::from_array(s.script.durations),
+            moving,
+            s.early_touchdown,
+        )?
+        .with_magnet_release(s.magnet_release);
+        for (a, &iq) in self.act_q.iter().enumerate() {
+            st.q_hold[a] = q[iq];
+        }
+        let (factor, tries) = match s.infeasible_step {
+            InfeasibleStep::Execute => (1.0, 0),
+            InfeasibleStep::Shorten { factor, tries } => (factor, tries),
+        };
+        let mut scale = 1.0;
+        for attempt in 0..=tries {
+            self.plan_step(scale, q, com, R_WB)?;
+            let solved = self.report.plan_status == Some(PlanStatus::Solved);
+            if solved || attempt == tries {
+                break;
+            }
+            scale *= factor;
+        }
+        self.report.step_scale = scale;
+        // Restore the controller's kinematics at the measured q (the IK used its own data).
+        forward_kinematics(&self.model, &mut self.data, q)?;
+        Ok(())
+    }
+
+    /// The current step with its step vector times `scale`: goal IK, swing target, the joint
+    /// PD hold's leg solutions, step problem and plan (sets `report.plan_status`).
+    #[allow(non_snake_case)]
+    fn plan_step(
+        &mut self,
+        scale: f64,
+        q: &DVector<f64>,
+        com: Vector3<f64>,
+        R_WB: Matrix3<f64>,
+    ) -> Result<(), ControlError> {
+        let nf = self.spec.feet.len();
+        let moving = self.step.moving;
+        let s = &self.settings;
+        let step_W = scale * (R_WB * Vector3::from(s.script.step_base));
         let n = self.R_WC[moving].column(2).into_owned();
         let dp = step_W - n * n.dot(&step_W);
         let p0 = self.poses[moving].translation;
@@ -1235,14 +1323,6 @@ impl ClimbController {
             true,
         )?;
         let st = &mut self.step;
-        st.index = index;
-        st.moving = moving;
-        st.timer = StepTimer::new(
-            WbcDurations::from_array(s.script.durations),
-            moving,
-            s.early_touchdown,
-        )?
-        .with_magnet_release(s.magnet_release);
         st.goal = goal;
         let usable = goal.converged && !goal.numerical_failure;
         if usable {
@@ -1259,9 +1339,6 @@ impl ClimbController {
             for (a, &iq) in self.act_q.iter().enumerate() {
                 st.q_goal[a] = q[iq];
             }
-        }
-        for (a, &iq) in self.act_q.iter().enumerate() {
-            st.q_hold[a] = q[iq];
         }
         // The swing target: the pad at its step, orientation unchanged (PAPER-NOTES 2.3), on the
         // panel with a [`Landing`], else aimed `touchdown_depth` into it as the authors
@@ -1309,8 +1386,6 @@ impl ClimbController {
         st.plan_valid = self.planner.plan(&self.problem).is_ok();
         st.track = self.planner.climb_plan().com_trajectory();
         self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
-        // Restore the controller's kinematics at the measured q (the IK used its own data).
-        forward_kinematics(&self.model, &mut self.data, q)?;
         Ok(())
     }
 }

@@ -251,13 +251,23 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "magnet_release.toml",
+            // The shipped key, edited.
             Box::new(|t| {
                 t.replace(
-                    "initial_hold = 0.5",
-                    "initial_hold = 0.5\nmagnet_release = \"never\"",
+                    "magnet_release = \"swing-start\"",
+                    "magnet_release = \"never\"",
                 )
             }),
             vec!["magnet_release.toml", "never", "swing-start"],
+        ),
+        (
+            "shorten.toml",
+            Box::new(|t| format!("{t}\n[controller.shorten_infeasible]\nfactor = 1.5\n")),
+            vec![
+                "shorten.toml",
+                "controller.shorten_infeasible.factor",
+                "1.5",
+            ],
         ),
         (
             "alpha_max.toml",
@@ -383,11 +393,11 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
         [
             "final_fm_estimate_n",
             "final_mu_estimate",
-            "max_slip_speed_mps",
             "max_sliding_speed_mps",
+            "max_slip_speed_mps",
+            "sliding_distance_m",
             "slip_distance_m",
             "slip_time_s",
-            "sliding_distance_m",
             "true_fm_n",
             "true_mu"
         ]
@@ -528,6 +538,29 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
         let v = f["max_slip_speed_mps"].as_f64().unwrap();
         assert!(v <= 0.005, "{foot} slid at {v} m/s");
     }
+}
+
+/// A long climb with known parameters. Fails today: with no yaw spring on the pads (the
+/// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
+/// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
+/// +-2.08 rad URDF limits at 8.5 s and BL is lost at 9.05 s after 12 of 24 steps (measured
+/// 2026-12-21, docs/climbing.md section 11).
+#[test]
+#[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 12 steps, docs/climbing.md section 11"]
+fn known_parameters_climb_twenty_four_steps() {
+    let scenario = asset("assets/scenarios/slope-known.toml");
+    let runs = full_run(&[
+        "climb",
+        "--controller",
+        "none",
+        "--steps",
+        "24",
+        "--scenario",
+        scenario.to_str().unwrap(),
+    ]);
+    let r = &runs[0];
+    assert_eq!(r["steps_completed"], 24);
+    assert!(r["contact_loss"].as_array().unwrap().is_empty());
 }
 
 /// What holds of the paper's unknown-parameter outcome (measured: `none` loses AR at 3.40 s

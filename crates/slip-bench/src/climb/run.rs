@@ -9,7 +9,8 @@ use std::time::Instant;
 use anyhow::{Context, anyhow};
 use centroidal_planner::{PlanStatus, PlannerSettings};
 use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, ControllerMode, Stage, StepPhase, TipGate,
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
+    TipGate,
 };
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
@@ -17,7 +18,7 @@ use indicatif::ProgressBar;
 use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
-use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario};
+use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario, ShortenSpec};
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
@@ -123,7 +124,8 @@ pub struct TickSample {
 pub struct Event {
     /// Time, s.
     pub t: f64,
-    /// `contact-loss`, `fall`, `step-completed`, `replan`, `accepted-estimate`.
+    /// `contact-loss`, `fall`, `step-completed`, `replan`, `accepted-estimate`,
+    /// `plan-infeasible`, `step-shortened`, `early-touchdown`.
     pub kind: &'static str,
     /// Foot name, if any.
     pub foot: Option<String>,
@@ -259,6 +261,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             alpha_max: f.controller.alpha_max,
             ..PlannerSettings::default()
         },
+        infeasible_step: f
+            .controller
+            .shorten_infeasible
+            .map_or(InfeasibleStep::Execute, ShortenSpec::to_policy),
         tip_gate: Some(TipGate {
             half_size: f.controller.cop_half_size,
             ..TipGate::default()
@@ -365,6 +371,18 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             Some(TickStatus::ContactsNotHeld { .. }) => result.contacts_not_held_ticks += 1,
             Some(TickStatus::Fallback(_)) => result.fallback_ticks += 1,
             _ => {}
+        }
+        if rep.planned && rep.step_scale < 1.0 {
+            result.events.push(Event {
+                t,
+                kind: "step-shortened",
+                foot: rep.moving_foot.map(|k| feet[k].clone()),
+                detail: format!(
+                    "step {}: {:.3} of the script's step",
+                    rep.step.unwrap_or(0),
+                    rep.step_scale
+                ),
+            });
         }
         // A step's plan that the planner reports infeasible (the loop follows it, as the
         // authors do): the cause of most failures on the column.

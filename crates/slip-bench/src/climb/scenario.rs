@@ -139,6 +139,42 @@ pub struct ControllerSection {
     /// Absent: no clamp (the paper; default).
     #[serde(default)]
     pub alpha_max: Option<f64>,
+    /// `[controller.shorten_infeasible]` (`climb_control::InfeasibleStep::Shorten`, ours): a
+    /// step whose first plan is infeasible is re-planned shorter. Absent: the plan is executed
+    /// as the authors do (default).
+    #[serde(default)]
+    pub shorten_infeasible: Option<ShortenSpec>,
+}
+
+/// `[controller.shorten_infeasible]`: the step vector times `factor` per try, up to `tries`
+/// tries.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShortenSpec {
+    /// Scale per try, in `(0, 1)`. Default 0.5.
+    #[serde(default = "default_shorten_factor")]
+    pub factor: f64,
+    /// Tries after the full step, `>= 1`. Default 2.
+    #[serde(default = "default_shorten_tries")]
+    pub tries: usize,
+}
+
+fn default_shorten_factor() -> f64 {
+    0.5
+}
+fn default_shorten_tries() -> usize {
+    2
+}
+
+impl ShortenSpec {
+    /// The controller's policy.
+    #[must_use]
+    pub fn to_policy(self) -> climb_control::InfeasibleStep {
+        climb_control::InfeasibleStep::Shorten {
+            factor: self.factor,
+            tries: self.tries,
+        }
+    }
 }
 
 /// `[controller] magnet_release`: `wbc_qp::MagnetRelease` in the scenario format.
@@ -227,6 +263,7 @@ impl Default for ControllerSection {
             landing: None,
             magnet_release: MagnetReleaseSpec::default(),
             alpha_max: None,
+            shorten_infeasible: None,
         }
     }
 }
@@ -567,6 +604,21 @@ impl Scenario {
             if !(a.is_finite() && a > 0.0) {
                 bail!(
                     "{}: controller.alpha_max = {a}: must be a finite acceleration > 0 m/s^2",
+                    path.display()
+                );
+            }
+        }
+        if let Some(sh) = file.controller.shorten_infeasible {
+            if !(sh.factor > 0.0 && sh.factor < 1.0) {
+                bail!(
+                    "{}: controller.shorten_infeasible.factor = {}: must lie in (0, 1)",
+                    path.display(),
+                    sh.factor
+                );
+            }
+            if sh.tries == 0 {
+                bail!(
+                    "{}: controller.shorten_infeasible.tries = 0: must be >= 1",
                     path.display()
                 );
             }
