@@ -5,8 +5,12 @@
 
 mod common;
 
-use climb_control::{BodySettings, ClimbSettings, ControllerMode, Stage, StepPhase};
+use centroidal_planner::PlanStatus;
+use climb_control::{
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
+};
 use common::{Loop, slope_sim};
+use contact_estimator::ContactParameters;
 
 #[test]
 fn pad_measurement_matches_the_simulators_ground_truth() {
@@ -138,4 +142,65 @@ fn one_step_runs_the_four_phases_and_switches_the_moving_magnet() {
     let (com0, goal) = com_at_plan.expect("planned");
     let dz = goal.z - com0.z;
     assert!((0.01..0.04).contains(&dz), "goal CoM rises by {dz} m");
+}
+
+/// The first plan of a step with a hopeless belief (BR, a stance foot of AR's step, believed
+/// `mu` 0.05 with no magnet): executed as it is by default, shortened with
+/// `InfeasibleStep::Shorten`, whose shorter plan moves the CoM goal less.
+#[test]
+fn an_infeasible_first_plan_is_executed_or_shortened() {
+    let first_plan = |policy: InfeasibleStep| {
+        let mut settings = ClimbSettings {
+            initial_hold: 0.05,
+            steps: 1,
+            mode: ControllerMode::None,
+            infeasible_step: policy,
+            ..common::settings()
+        };
+        settings
+            .assumed_feet
+            .insert("BR".into(), ContactParameters { mu: 0.05, f_m: 0.0 });
+        let mut l = Loop::new(slope_sim(&[]), settings);
+        for _ in 0..200 {
+            l.step();
+            let r = l.ctl.report();
+            if r.planned {
+                return (r.plan_status, r.step_scale, (r.com_goal - r.com).norm());
+            }
+        }
+        panic!("no plan in 0.2 s");
+    };
+    let (status, scale, reach) = first_plan(InfeasibleStep::Execute);
+    assert!(
+        matches!(status, Some(PlanStatus::Infeasible(_))),
+        "the belief makes the full step infeasible: {status:?}"
+    );
+    assert_eq!(scale, 1.0);
+    let (status_s, scale_s, reach_s) = first_plan(InfeasibleStep::Shorten {
+        factor: 0.5,
+        tries: 3,
+    });
+    assert!(
+        [0.5, 0.25, 0.125].contains(&scale_s),
+        "shortened by halves: {scale_s}"
+    );
+    // Every try before the last was infeasible, so a scale above the last one is a solved plan.
+    if scale_s > 0.125 {
+        assert_eq!(status_s, Some(PlanStatus::Solved));
+    }
+    assert!(reach_s < reach, "CoM goal {reach_s} m against {reach} m");
+    // Bad policies are setting errors.
+    for (factor, tries, field) in [
+        (1.0, 2, "settings.infeasible_step.factor"),
+        (f64::NAN, 2, "settings.infeasible_step.factor"),
+        (0.5, 0, "settings.infeasible_step.tries"),
+    ] {
+        let settings = ClimbSettings {
+            infeasible_step: InfeasibleStep::Shorten { factor, tries },
+            ..common::settings()
+        };
+        let (model, spec) = common::model();
+        let err = ClimbController::new(model, spec, settings).unwrap_err();
+        assert!(err.to_string().contains(field), "{err}");
+    }
 }

@@ -20,10 +20,12 @@ use crate::climb::scenario::Scenario;
 
 /// Per-foot summary fields of `climb --json` besides the true parameters (which are inputs),
 /// as `(json key, CSV column suffix)`.
-pub const FOOT_FIELDS: [&str; 5] = [
+pub const FOOT_FIELDS: [&str; 7] = [
     "max_slip_speed_mps",
     "slip_distance_m",
     "slip_time_s",
+    "max_sliding_speed_mps",
+    "sliding_distance_m",
     "final_mu_estimate",
     "final_fm_estimate_n",
 ];
