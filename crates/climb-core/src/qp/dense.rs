@@ -238,8 +238,9 @@ impl DenseQpSolver {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
             // Cholesky H = U^T U by columns of U (U[.., j] solves U^T x = H[.., j]); the lower
             // triangle of H is read. Column-major: u[j * n + i] = U[i, j] = L[j, i].
+            // Only the upper triangle of `U` is written and read (no fill of the rest: a
+            // memset of `n^2` entries per factorisation).
             let u = self.l.as_mut_slice();
-            u.fill(0.0);
             for j in 0..n {
                 let (prev, cur) = u.split_at_mut(j * n);
                 let uj = &mut cur[..n];
@@ -497,15 +498,21 @@ impl DenseQpSolver {
         u.copy_within(l + 1..q, l);
     }
 
-    /// Residual of inequality-type constraint `id` (ineq row or bound) at `x`, using `self.s`
-    /// for rows; returns `(residual, threshold)`.
+    /// Residual of inequality-type constraint `id` (ineq row or bound) at `x`; returns
+    /// `(residual, threshold)`. A row's residual is summed in the order of [`scan_kernel`]
+    /// (`-b_i`, then column by column), so it equals the scan's `s_i` bitwise.
     #[inline]
     fn ineq_residual(&self, p: &QpProblem, x: &[f64], id: usize) -> (f64, f64) {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let tol = self.settings.tolerance;
         if id < ne + ni {
             let i = id - ne;
-            (self.s[i], tol * (1.0 + p.b_in[i].abs()))
+            let a = p.a_in.as_slice();
+            let mut v = -p.b_in[i];
+            for (c, &xc) in x[..n].iter().enumerate() {
+                v += a[c * ni + i] * xc;
+            }
+            (v, tol * (1.0 + p.b_in[i].abs()))
         } else if id < ne + ni + n {
             let i = id - ne - ni;
             (x[i] - p.lb[i], tol * (1.0 + p.lb[i].abs()))
@@ -515,22 +522,15 @@ impl DenseQpSolver {
         }
     }
 
-    /// Recomputes `s = A_in x - b_in` and returns the most violated inactive inequality or bound.
+    /// Returns the most violated inactive inequality or bound, preferring (warm start) the
+    /// previous solve's active set: those residuals are computed one row at a time first, and
+    /// `s = A_in x - b_in` is recomputed in full only when none of them is violated.
     fn most_violated(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let (a, b) = (p.a_in.as_slice(), p.b_in.as_slice());
-        let s = self.s.as_mut_slice();
         let tol = self.settings.tolerance;
-        let (scan_i, scan_v) = match n {
-            1 => scan_kernel::<1>(n, a, b, tol, x, s),
-            2 => scan_kernel::<2>(n, a, b, tol, x, s),
-            3 => scan_kernel::<3>(n, a, b, tol, x, s),
-            4 => scan_kernel::<4>(n, a, b, tol, x, s),
-            6 => scan_kernel::<6>(n, a, b, tol, x, s),
-            _ => scan_kernel::<0>(n, a, b, tol, x, s),
-        };
-        let mut best: Option<(usize, f64)> = None;
         if self.settings.warm_start {
+            let mut best: Option<(usize, f64)> = None;
             for &id in &self.previous {
                 if id < ne || self.active.contains(&id) {
                     continue;
@@ -544,6 +544,15 @@ impl DenseQpSolver {
                 return best;
             }
         }
+        let s = self.s.as_mut_slice();
+        let (scan_i, scan_v) = match n {
+            1 => scan_kernel::<1>(n, a, b, tol, x, s),
+            2 => scan_kernel::<2>(n, a, b, tol, x, s),
+            3 => scan_kernel::<3>(n, a, b, tol, x, s),
+            4 => scan_kernel::<4>(n, a, b, tol, x, s),
+            6 => scan_kernel::<6>(n, a, b, tol, x, s),
+            _ => scan_kernel::<0>(n, a, b, tol, x, s),
+        };
         let mut best_v = 0.0;
         let mut best_id = usize::MAX;
         if scan_i != usize::MAX {
