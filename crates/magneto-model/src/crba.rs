@@ -45,7 +45,17 @@ pub fn crba_at_placements<'d>(model: &Model, data: &'d mut Data) -> &'d nalgebra
             data.oS[i] = world_subspace(model, data, i);
         }
     }
-    data.M.as_mut_slice().fill(0.0);
+    // Every entry of the base rows and columns and of each joint's support chain is written
+    // below; the rest (pairs of joints on different branches) is zeroed here, column by column
+    // below the base rows (one short fill per column instead of a memset of all `nv^2`
+    // entries, which costs one instruction per byte).
+    let nv = model.nv;
+    {
+        let ms = data.M.as_mut_slice();
+        for c in 6.min(nv)..nv {
+            ms[c * nv + 6..(c + 1) * nv].fill(0.0);
+        }
+    }
     let x0 = data.oMi[0];
     for i in (1..nj).rev() {
         let p = model.parents[i];
