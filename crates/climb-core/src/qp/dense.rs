@@ -59,7 +59,11 @@ const DEPENDENCE_TOL: f64 = 1e-10;
 /// when `n > 6`, Givens rotations otherwise and to drop one), never re-factorising. For a
 /// non-diagonal `H` the transformations act on `Q` alone (`J = U^{-1} Q`, `U = L^T`, `Q = I`
 /// at the start): `J^T n_p = Q^T (U^{-T} n_p)` and `J_2 d_2 = U^{-1} (Q_2 d_2)` take one
-/// triangular solve each, so `U^{-1}` (`n^3 / 6` multiply-adds) is never formed. When no
+/// triangular solve each, so `U^{-1}` (`n^3 / 6` multiply-adds) is never formed. For
+/// `n > 6`, `Q` itself starts as the list of the Householder reflections added so far (each
+/// product with `Q` then costs `2 n` multiply-adds per active constraint, and an addition
+/// only stores its reflection); it is formed explicitly at the first drop or once half the
+/// columns are active. When no
 /// step is possible (`z = 0` and no
 /// `r_k > 0`) the constraints are infeasible and `p` is the culprit.
 ///
@@ -95,8 +99,17 @@ pub struct DenseQpSolver {
     h_diagonal: bool,
     /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major).
     l: DMatrix<f64>,
-    /// `J = L^{-T} Q`, `n x n`, column-major.
+    /// `J = L^{-T} Q`, `n x n`, column-major (for a non-diagonal `H`: `Q` alone, see
+    /// `reflectors`).
     j: DMatrix<f64>,
+    /// `Q` is kept as its reflectors (`Q = P_0 P_1 ... P_{q-1}`, `P_k = I - tau_k v_k v_k^T`
+    /// acting on coordinates `k..n`) instead of in `j`: non-diagonal `H` with `n > 6`, until
+    /// the first drop or until `q` reaches `n / 2` (then `Q` is formed in `j`).
+    reflectors: bool,
+    /// `v_k` in column `k` (rows `k + 1..n`; `v_k[k] = 1` is implicit), `n x n`.
+    v: DMatrix<f64>,
+    /// `tau_k` (`0` for an identity `P_k`), `n`.
+    tau: DVector<f64>,
     /// Upper-triangular `R`, `n x n` (only the leading `q x q` block is meaningful).
     r: DMatrix<f64>,
     d: DVector<f64>,
@@ -139,6 +152,9 @@ impl DenseQpSolver {
             h_diagonal: false,
             l: DMatrix::zeros(n, n),
             j: DMatrix::zeros(n, n),
+            reflectors: false,
+            v: DMatrix::zeros(n, n),
+            tau: DVector::zeros(n),
             r: DMatrix::zeros(n, n),
             d: DVector::zeros(n),
             z: DVector::zeros(n),
@@ -302,10 +318,73 @@ impl DenseQpSolver {
     /// which starts as `I` (so `U^{-1}` is never formed: [`Self::directions`] applies `U^{-T}`
     /// to the normal before and `U^{-1}` to the primal direction after the products with `Q`).
     fn load_j(&mut self) {
+        self.reflectors = false;
         if self.h_diagonal {
             self.j.as_mut_slice().copy_from_slice(self.j0.as_slice());
+        } else if self.n > 6 {
+            // Q = I as an empty product of reflectors.
+            self.reflectors = true;
         } else {
             self.j.fill_with_identity();
+        }
+    }
+
+    /// Forms `Q = P_0 ... P_{q-1}` in `self.j` from the stored reflectors (`J <- J P_k` from
+    /// `J = I`, the operations [`Self::add_constraint_householder`] applies to an explicit
+    /// `J`) and leaves the reflector mode.
+    fn form_q(&mut self, q: usize) {
+        let n = self.n;
+        self.j.fill_with_identity();
+        self.reflectors = false;
+        let (j, v, w) = (
+            self.j.as_mut_slice(),
+            self.v.as_slice(),
+            self.w.as_mut_slice(),
+        );
+        for k in 0..q {
+            let tau = self.tau[k];
+            if tau == 0.0 {
+                continue;
+            }
+            let vk = &v[k * n..(k + 1) * n];
+            // w = J[:, k..n] v_k.
+            w.copy_from_slice(&j[k * n..(k + 1) * n]);
+            for c in k + 1..n {
+                let vc = vk[c];
+                if vc != 0.0 {
+                    for (x, &a) in w.iter_mut().zip(&j[c * n..(c + 1) * n]) {
+                        *x += a * vc;
+                    }
+                }
+            }
+            // J[:, k..n] -= tau w v_k^T.
+            for (a, &x) in j[k * n..(k + 1) * n].iter_mut().zip(w.iter()) {
+                *a -= tau * x;
+            }
+            for c in k + 1..n {
+                let tv = tau * vk[c];
+                if tv != 0.0 {
+                    for (a, &x) in j[c * n..(c + 1) * n].iter_mut().zip(w.iter()) {
+                        *a -= tv * x;
+                    }
+                }
+            }
+        }
+    }
+
+    /// `x <- P_k x` for the stored reflector `k`.
+    #[inline]
+    fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64]) {
+        if tau == 0.0 {
+            return;
+        }
+        let n = x.len();
+        let vk = &v[k * n + k + 1..(k + 1) * n];
+        let (head, tail) = x.split_at_mut(k + 1);
+        let s = tau * (head[k] + dot(vk, tail));
+        head[k] -= s;
+        for (t, &a) in tail.iter_mut().zip(vk) {
+            *t -= s * a;
         }
     }
 
@@ -343,6 +422,9 @@ impl DenseQpSolver {
     /// non-diagonal `H`, `J = U^{-1} Q` with `Q` in `self.j`: `d = Q^T (U^{-T} n_p)` and
     /// `z = U^{-1} (Q_2 d_2)` (two triangular solves instead of forming `U^{-1}`).
     fn directions(&mut self, q: usize) -> (f64, f64) {
+        if self.reflectors {
+            return self.directions_reflectors(q);
+        }
         let n = self.n;
         let implicit = !self.h_diagonal;
         if implicit {
@@ -393,6 +475,59 @@ impl DenseQpSolver {
         out
     }
 
+    /// [`Self::directions`] with `Q` kept as reflectors: `d = P_{q-1} ... P_0 (U^{-T} n_p)`,
+    /// `z = U^{-1} P_0 ... P_{q-1} [0; d_2]` (`4 q n` multiply-adds instead of the `2 n^2 - q n`
+    /// of the products with an explicit `Q`).
+    fn directions_reflectors(&mut self, q: usize) -> (f64, f64) {
+        let n = self.n;
+        let (u, v, tau) = (self.l.as_slice(), self.v.as_slice(), self.tau.as_slice());
+        let (d, z, rr, r) = (
+            self.d.as_mut_slice(),
+            self.z.as_mut_slice(),
+            self.rr.as_mut_slice(),
+            self.r.as_slice(),
+        );
+        // d = U^-T n_p, then the reflectors in order.
+        let np = self.np.as_slice();
+        for i in 0..n {
+            d[i] = (np[i] - dot(&u[i * n..i * n + i], &d[..i])) / u[i * n + i];
+        }
+        for k in 0..q {
+            Self::apply_reflector(v, tau[k], k, d);
+        }
+        let mut dd = 0.0;
+        let mut dd2 = 0.0;
+        for (c, &x) in d.iter().enumerate() {
+            dd += x * x;
+            if c >= q {
+                dd2 += x * x;
+            }
+        }
+        z[..q].fill(0.0);
+        z[q..].copy_from_slice(&d[q..]);
+        for k in (0..q).rev() {
+            Self::apply_reflector(v, tau[k], k, z);
+        }
+        // z <- U^-1 z: back substitution by columns of U.
+        for k in (0..n).rev() {
+            let zk = z[k] / u[k * n + k];
+            z[k] = zk;
+            if zk != 0.0 {
+                for (x, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+                    *x -= a * zk;
+                }
+            }
+        }
+        for i in (0..q).rev() {
+            let mut x = d[i];
+            for k in (i + 1)..q {
+                x -= r[k * n + i] * rr[k];
+            }
+            rr[i] = x / r[i * n + i];
+        }
+        (dd2, dd)
+    }
+
     /// Appends the constraint whose `d = J^T n_p` is in `self.d` as active column `q`: an
     /// orthogonal transformation of `J`'s columns `q..n` maps `d[q..n]` onto `(h, 0, ..., 0)`.
     /// Small problems (`n <= 6`, the planner's) use Givens rotations from the bottom up; larger
@@ -401,13 +536,44 @@ impl DenseQpSolver {
     /// `J^T N = [R; 0]` holds with any signs).
     fn add_constraint(&mut self, q: usize) {
         let n = self.n;
-        if n > 6 && q + 1 < n {
+        if self.reflectors {
+            self.add_reflector(q);
+        } else if n > 6 && q + 1 < n {
             self.add_constraint_householder(q);
         } else {
             self.add_constraint_givens(q);
         }
         let (d, r) = (self.d.as_slice(), self.r.as_mut_slice());
         r[q * n..q * n + q + 1].copy_from_slice(&d[..=q]);
+    }
+
+    /// [`Self::add_constraint`] in the reflector mode: stores the reflection of
+    /// [`Self::add_constraint_householder`] as `P_q` instead of applying it to `J`. Forms `Q`
+    /// once `q + 1` reaches `n / 2`, where the explicit products become the cheaper ones.
+    fn add_reflector(&mut self, q: usize) {
+        let n = self.n;
+        let d = self.d.as_mut_slice();
+        self.tau[q] = 0.0;
+        if q + 1 < n {
+            let sigma = dot(&d[q + 1..n], &d[q + 1..n]);
+            if sigma > 0.0 {
+                let alpha = d[q];
+                let norm = (alpha * alpha + sigma).sqrt();
+                let beta = if alpha > 0.0 { -norm } else { norm };
+                let v0 = alpha - beta; // |v0| = |alpha| + norm > 0
+                self.tau[q] = (beta - alpha) / beta;
+                let inv = 1.0 / v0;
+                let vq = &mut self.v.as_mut_slice()[q * n..(q + 1) * n];
+                for k in q + 1..n {
+                    vq[k] = d[k] * inv;
+                    d[k] = 0.0;
+                }
+                d[q] = beta;
+            }
+        }
+        if 2 * (q + 1) >= n {
+            self.form_q(q + 1);
+        }
     }
 
     /// [`Self::add_constraint`] by one Householder reflection `I - tau v v^T`,
@@ -473,6 +639,9 @@ impl DenseQpSolver {
     /// Removes active constraint at position `l` (of `q`), restoring `R` to triangular form.
     fn drop_constraint(&mut self, l: usize, q: usize) {
         let n = self.n;
+        if self.reflectors {
+            self.form_q(q);
+        }
         let r = self.r.as_mut_slice();
         for k in l..q - 1 {
             r.copy_within((k + 1) * n..(k + 1) * n + k + 2, k * n);
