@@ -262,7 +262,8 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "shorten.toml",
-            Box::new(|t| format!("{t}\n[controller.shorten_infeasible]\nfactor = 1.5\n")),
+            // The shipped key, edited.
+            Box::new(|t| t.replace("factor = 0.5", "factor = 1.5")),
             vec![
                 "shorten.toml",
                 "controller.shorten_infeasible.factor",
