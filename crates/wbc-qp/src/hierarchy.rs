@@ -36,8 +36,31 @@
 //! `N = I - J^+_lambda J` cannot promise. On full-rank tasks the result equals the damped-pinv
 //! formula of eqs. 2-3 with the authors' threshold (tested on random configurations).
 //!
-//! Cost for Magneto in full support: the contact task is a `30 x 24` QR, every later task works
-//! in the 6-dimensional null space. Nothing allocates after [`TaskHierarchy::new`].
+//! # Block elimination for the contact task
+//! The first task can be pushed with its column structure ([`TaskHierarchy::push_blocks`],
+//! [`BlockColumns`]): rows in blocks of `d`, block `b` touching only the `s` shared columns
+//! (`B_b`, `d x s`, Magneto's floating base) and its own `d` columns (`L_b`, `d x d`, the
+//! stance leg). With `X_b = L_b^{-1} B_b`, the null space of `J` is spanned by the columns of
+//! `N` (identity on the shared coordinates, `-X_b` on block `b`'s, zero on the untouched ones,
+//! whose unit vectors join it as they are), so
+//!
+//! ```text
+//! G = N^T N = I + sum_b X_b^T X_b = R^T R (Cholesky),   Z = N R^{-1}   (orthonormal),
+//! x_p = [0; L_b^{-1} t_b],                               x = x_p - Z Z^T x_p,
+//! ```
+//!
+//! `x` being the minimum-norm solution `J^+ t` of the full-rank QR path and `Z` another
+//! orthonormal basis of the same null space (which changes no later result beyond rounding).
+//! Without column pivoting the rank is certified instead: `J J^T >= blockdiag(L_b L_b^T)`, so
+//! `sigma_min(J) >= min_b sigma_min(L_b) >= min_b 1 / |L_b^{-1}|_F`, and when every block has
+//! `1 / |L_b^{-1}|_F > 2 tolerance` every pivot of the QR path would be above the threshold
+//! (full rank) with a factor 2 to spare. A block below that bound, a singular or non-finite
+//! one, or a Jacobian entry outside the declared structure sends the task to the general QR
+//! path.
+//!
+//! Cost for Magneto in full support: the contact task is four `6 x 6` eliminations (a
+//! `30 x 24` QR on the general path), every later task works in the 6-dimensional null space.
+//! Nothing allocates after [`TaskHierarchy::new`].
 
 // `!(x > y)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -57,6 +80,26 @@ pub struct TaskOutcome {
     /// Null-space dimension left for lower-priority tasks.
     pub null_space: usize,
 }
+
+/// Column structure of a block-separable task for [`TaskHierarchy::push_blocks`] (see the
+/// module docs): the task's rows come in blocks of `block_rows`; block `b` may touch the
+/// `shared` columns and its own columns `own[b * block_rows .. (b + 1) * block_rows]`, no
+/// other. For the contact task of Magneto: the base's 6 velocity columns, and per stance pad
+/// (6 rows) the 6 columns of its leg.
+#[derive(Debug, Clone, Copy)]
+pub struct BlockColumns<'a> {
+    /// Columns any block may touch (indices into `0..n`).
+    pub shared: &'a [usize],
+    /// Per block, in row order, its `block_rows` own columns; `own.len()` is the task's row
+    /// count.
+    pub own: &'a [usize],
+    /// Rows per block (`d`, the number of own columns of each block).
+    pub block_rows: usize,
+}
+
+/// Column owner marks of [`TaskHierarchy::push_blocks`]'s structure check.
+const OWNER_NONE: usize = usize::MAX;
+const OWNER_SHARED: usize = usize::MAX - 1;
 
 /// The prioritised task hierarchy of eqs. 2-3 on a preallocated workspace.
 #[derive(Debug, Clone)]
@@ -86,6 +129,18 @@ pub struct TaskHierarchy {
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
+    /// Block elimination: per column its block, `OWNER_SHARED` or `OWNER_NONE` (`n`).
+    owner: Vec<usize>,
+    /// One block's Gauss-Jordan rows `[L_b | I | B_b]` (`d x (2d + s)`, row-major).
+    blk: Vec<f64>,
+    /// `L_b^{-1}` per block (`d x d` each, row-major, blocks in order).
+    linv: Vec<f64>,
+    /// `X_b = L_b^{-1} B_b` stacked (`m x s`, row-major).
+    xs: Vec<f64>,
+    /// `G = I + sum X_b^T X_b`, then its Cholesky factor `R` (upper, `s x s`, row-major).
+    gs: Vec<f64>,
+    /// Whether the last push was solved by block elimination.
+    eliminated: bool,
 }
 
 impl TaskHierarchy {
@@ -115,6 +170,12 @@ impl TaskHierarchy {
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
+            owner: vec![OWNER_NONE; n],
+            blk: vec![0.0; m * (2 * m + n)],
+            linv: vec![0.0; m * m],
+            xs: vec![0.0; m * n],
+            gs: vec![0.0; n * n],
+            eliminated: false,
         };
         h.reset();
         h
@@ -159,6 +220,226 @@ impl TaskHierarchy {
         &self.dqdd
     }
 
+    /// Whether the last push was solved by block elimination ([`TaskHierarchy::push_blocks`]
+    /// on its fast path) rather than by the pivoted QR.
+    #[must_use]
+    pub fn last_push_eliminated(&self) -> bool {
+        self.eliminated
+    }
+
+    /// The current null-space basis `Z` (`n x r`, orthonormal columns, `N_k = Z Z^T`; the
+    /// identity before the first task). A diagnostic: it allocates.
+    #[must_use]
+    pub fn null_space_basis(&self) -> DMatrix<f64> {
+        if self.z_identity {
+            DMatrix::identity(self.n, self.n)
+        } else {
+            DMatrix::from_column_slice(self.n, self.r, &self.z[..self.n * self.r])
+        }
+    }
+
+    /// Pushes a task whose Jacobian rows `row0 .. row0 + m` (`m = blocks.own.len()`) have the
+    /// block structure `blocks`, with targets as for [`TaskHierarchy::push`]. As the first task
+    /// of a hierarchy with every block certified full rank (see the module docs) it is solved
+    /// by block elimination; otherwise (a later task, a block near singular, an entry outside
+    /// the structure, inconsistent `blocks`) exactly as [`TaskHierarchy::push`]. Both give the
+    /// same results up to rounding.
+    ///
+    /// # Panics
+    /// As [`TaskHierarchy::push`].
+    pub fn push_blocks(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        blocks: &BlockColumns<'_>,
+        e_pos: &[f64],
+        xd: &[f64],
+        xdd_minus_bias: &[f64],
+    ) -> TaskOutcome {
+        let m = blocks.own.len();
+        if self.z_identity
+            && m > 0
+            && m <= self.max_m
+            && jac.ncols() == self.n
+            && jac.nrows() >= row0 + m
+            && e_pos.len() == m
+            && xd.len() == m
+            && xdd_minus_bias.len() == m
+            && self.eliminate(jac, row0, blocks, [e_pos, xd, xdd_minus_bias])
+        {
+            self.eliminated = true;
+            return TaskOutcome {
+                rank: m,
+                dropped: 0,
+                null_space: self.r,
+            };
+        }
+        self.push(jac, row0, m, e_pos, xd, xdd_minus_bias)
+    }
+
+    /// The block elimination of [`TaskHierarchy::push_blocks`] for the first task (`Z = I`,
+    /// zero accumulated increments); `false`, with nothing changed, when it does not apply.
+    fn eliminate(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        blocks: &BlockColumns<'_>,
+        targets: [&[f64]; 3],
+    ) -> bool {
+        let n = self.n;
+        let (shared, own, d) = (blocks.shared, blocks.own, blocks.block_rows);
+        let (m, s) = (own.len(), shared.len());
+        if d == 0 || m % d != 0 || s + m > n {
+            return false;
+        }
+        let nb = m / d;
+        // Column owners; a repeated or out-of-range column is not a block structure.
+        self.owner.fill(OWNER_NONE);
+        for (i, &c) in shared.iter().chain(own).enumerate() {
+            if c >= n || self.owner[c] != OWNER_NONE {
+                return false;
+            }
+            self.owner[c] = if i < s { OWNER_SHARED } else { (i - s) / d };
+        }
+        // The Jacobian must be zero outside each block's columns (NaN counts as non-zero).
+        let js = jac.as_slice();
+        let ldj = jac.nrows();
+        for c in 0..n {
+            let col = &js[c * ldj + row0..c * ldj + row0 + m];
+            let ok = match self.owner[c] {
+                OWNER_SHARED => true,
+                OWNER_NONE => col.iter().all(|&x| x == 0.0),
+                b => col[..b * d]
+                    .iter()
+                    .chain(&col[(b + 1) * d..])
+                    .all(|&x| x == 0.0),
+            };
+            if !ok {
+                return false;
+            }
+        }
+        // Per block: Gauss-Jordan on [L_b | I | B_b] gives L_b^{-1} and X_b; certify the rank.
+        let w = 2 * d + s;
+        let bound = 2.0 * self.tol;
+        for b in 0..nb {
+            let wm = &mut self.blk[..d * w];
+            for i in 0..d {
+                let row = row0 + b * d + i;
+                let wr = &mut wm[i * w..(i + 1) * w];
+                for j in 0..d {
+                    wr[j] = js[own[b * d + j] * ldj + row];
+                    wr[d + j] = if i == j { 1.0 } else { 0.0 };
+                }
+                for j in 0..s {
+                    wr[2 * d + j] = js[shared[j] * ldj + row];
+                }
+            }
+            if !gauss_jordan(wm, d, w) {
+                return false;
+            }
+            let mut fro = 0.0;
+            for i in 0..d {
+                let wr = &wm[i * w..(i + 1) * w];
+                let li = &mut self.linv[(b * d + i) * d..(b * d + i + 1) * d];
+                li.copy_from_slice(&wr[d..2 * d]);
+                fro += dot(li, li);
+                self.xs[(b * d + i) * s..(b * d + i + 1) * s].copy_from_slice(&wr[2 * d..w]);
+            }
+            // sigma_min(L_b) >= 1 / |L_b^{-1}|_F must exceed twice the threshold (NaN fails).
+            if !(fro * bound * bound < 1.0) {
+                return false;
+            }
+        }
+        // G = I + X^T X and its Cholesky factor G = R^T R (pivots >= 1 in exact arithmetic).
+        let (xs, gs) = (&self.xs, &mut self.gs);
+        for i in 0..s {
+            for j in i..s {
+                let mut g = if i == j { 1.0 } else { 0.0 };
+                for k in 0..m {
+                    g += xs[k * s + i] * xs[k * s + j];
+                }
+                gs[i * s + j] = g;
+            }
+        }
+        for i in 0..s {
+            let mut dd = gs[i * s + i];
+            for k in 0..i {
+                dd -= gs[k * s + i] * gs[k * s + i];
+            }
+            if !(dd > 0.5 && dd.is_finite()) {
+                return false;
+            }
+            let rii = dd.sqrt();
+            gs[i * s + i] = rii;
+            for j in i + 1..s {
+                let mut v = gs[i * s + j];
+                for k in 0..i {
+                    v -= gs[k * s + i] * gs[k * s + j];
+                }
+                gs[i * s + j] = v / rii;
+            }
+        }
+        // Z = N R^{-1} on the live coordinates (row by row: z R = n_row), then the unit
+        // vectors of the untouched ones in increasing order.
+        let rn = n - m;
+        self.z[..n * rn].fill(0.0);
+        let zrow = &mut self.y[..s];
+        for (i, &c) in shared.iter().chain(own).enumerate() {
+            for k in 0..s {
+                let mut v = if i < s {
+                    if i == k { 1.0 } else { 0.0 }
+                } else {
+                    -xs[(i - s) * s + k]
+                };
+                for l in 0..k {
+                    v -= zrow[l] * gs[l * s + k];
+                }
+                let v = v / gs[k * s + k];
+                zrow[k] = v;
+                self.z[k * n + c] = v;
+            }
+        }
+        let mut col = s;
+        for c in 0..n {
+            if self.owner[c] == OWNER_NONE {
+                self.z[col * n + c] = 1.0;
+                col += 1;
+            }
+        }
+        // Minimum-norm solutions x = x_p - Z Z^T x_p per level, x_p = [0; L_b^{-1} t_b].
+        for (level, t) in targets.into_iter().enumerate() {
+            if t.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let xp = &mut self.u[..m];
+            for (b, (xb, tb)) in xp.chunks_exact_mut(d).zip(t.chunks_exact(d)).enumerate() {
+                for (i, x) in xb.iter_mut().enumerate() {
+                    *x = dot(&self.linv[(b * d + i) * d..(b * d + i + 1) * d], tb);
+                }
+            }
+            let ztx = &mut self.y[..s];
+            for (k, zk) in ztx.iter_mut().enumerate() {
+                let zc = &self.z[k * n..(k + 1) * n];
+                *zk = own.iter().zip(xp.iter()).map(|(&c, &x)| zc[c] * x).sum();
+            }
+            let acc = match level {
+                0 => &mut self.dq,
+                1 => &mut self.dqd,
+                _ => &mut self.dqdd,
+            };
+            for (i, &c) in shared.iter().chain(own).enumerate() {
+                let mut v = if i < s { 0.0 } else { xp[i - s] };
+                for (k, &zk) in ztx.iter().enumerate() {
+                    v -= self.z[k * n + c] * zk;
+                }
+                acc[c] += v;
+            }
+        }
+        self.r = rn;
+        self.z_identity = false;
+        true
+    }
+
     /// Pushes the next task: rows `row0 .. row0 + m` of `jac` (`? x n`) with position error
     /// `e_pos`, desired velocity `xd` and acceleration term `xdd_minus_bias = xdd - Jdot v`
     /// (all length `m`). Tasks must be pushed in priority order.
@@ -175,6 +456,7 @@ impl TaskHierarchy {
         xd: &[f64],
         xdd_minus_bias: &[f64],
     ) -> TaskOutcome {
+        self.eliminated = false;
         let n = self.n;
         assert!(
             m <= self.max_m,
@@ -466,6 +748,45 @@ impl TaskHierarchy {
         }
         kmax
     }
+}
+
+/// Gauss-Jordan elimination with partial pivoting of the `d x w` row-major `wm` (`w >= d`):
+/// on success its left `d x d` block becomes the identity and the rest `L^{-1}` times the
+/// original rest. `false` on an exactly zero or non-finite pivot.
+fn gauss_jordan(wm: &mut [f64], d: usize, w: usize) -> bool {
+    for k in 0..d {
+        let (mut p, mut best) = (k, wm[k * w + k].abs());
+        for i in k + 1..d {
+            let v = wm[i * w + k].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        if p != k {
+            for j in k..w {
+                wm.swap(k * w + j, p * w + j);
+            }
+        }
+        let inv = 1.0 / wm[k * w + k];
+        for j in k..w {
+            wm[k * w + j] *= inv;
+        }
+        let (head, rest) = wm.split_at_mut(k * w);
+        let (pivot_row, tail) = rest.split_at_mut(w);
+        for row in head.chunks_exact_mut(w).chain(tail.chunks_exact_mut(w)) {
+            let f = row[k];
+            if f != 0.0 {
+                for j in k..w {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+    }
+    true
 }
 
 /// `y <- Q y` with `Q = H_0 H_1 ... H_{p-1}` from the factors in `a` (`r` rows, leading

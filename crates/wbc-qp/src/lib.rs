@@ -80,7 +80,7 @@ pub mod wbc;
 pub use contact::{FootContact, FootWeights, adaptation_factor, foot_weights};
 pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
-pub use hierarchy::{TaskHierarchy, TaskOutcome};
+pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
     EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend,
 };

@@ -18,7 +18,7 @@ use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
 use crate::contact::{FootContact, FootWeights, foot_weights};
 use crate::dynamics::{DynFailure, DynamicLevel, PadData};
 use crate::error::{WbcError, check_slice};
-use crate::hierarchy::{TaskHierarchy, TaskOutcome};
+use crate::hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 use crate::settings::{ContactsNotHeldPolicy, FrictionModel, WbcSettings};
 use crate::swing::SwingReference;
 
@@ -240,6 +240,15 @@ pub struct Wbc {
     /// `WbcSettings::pad_yaw_stiffness` when set).
     passive_carries_foot: Vec<bool>,
     hierarchy: TaskHierarchy,
+    /// Velocity columns of the joints that carry more than one foot (the floating base's 6):
+    /// the contact task's shared columns.
+    shared_cols: Vec<usize>,
+    /// Per foot, the velocity columns of the joints that carry it and no other foot (its
+    /// leg): a stance pad's own columns in the contact task's block structure.
+    leg_cols: Vec<Vec<usize>>,
+    /// Per tick: the stance pads' leg columns in stance order (the contact task's own
+    /// columns).
+    own_cols: Vec<usize>,
     dynamic: DynamicLevel,
     // Per-tick scratch.
     foot_jac: Vec<Matrix6xX<f64>>,
@@ -310,8 +319,12 @@ impl Wbc {
         let foot_rows = gimbal_rows(&model, &spec);
         let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
         let output = WbcOutput::zeros(na, nv, nf);
+        let (shared_cols, leg_cols) = leg_columns(&model, &spec);
         Ok(Self {
             hierarchy: TaskHierarchy::new(nv, max_rows, settings.task_rank_tolerance),
+            own_cols: Vec::with_capacity(nv),
+            shared_cols,
+            leg_cols,
             foot_jac: vec![Matrix6xX::zeros(nv); nf],
             foot_bias: vec![[0.0; 6]; nf],
             jt: DMatrix::zeros(max_rows, nv),
@@ -607,14 +620,39 @@ impl Wbc {
             }
         }
         let m6 = 6 * nc;
-        tasks[0] = h.push(
-            &self.jt,
-            0,
-            m6,
-            &self.e_pos[..m6],
-            &self.e_vel[..m6],
-            &self.e_acc[..m6],
-        );
+        // Each pad's rows touch only the base and its own leg: with 6 leg columns per stance
+        // pad the task is pushed with that block structure (solved by block elimination when
+        // every leg block is well conditioned, by the pivoted QR otherwise).
+        self.own_cols.clear();
+        let mut separable = true;
+        for &k in &self.stance_feet {
+            separable &= self.leg_cols[k].len() == 6;
+            self.own_cols.extend_from_slice(&self.leg_cols[k]);
+        }
+        tasks[0] = if separable {
+            let blocks = BlockColumns {
+                shared: &self.shared_cols,
+                own: &self.own_cols,
+                block_rows: 6,
+            };
+            h.push_blocks(
+                &self.jt,
+                0,
+                &blocks,
+                &self.e_pos[..m6],
+                &self.e_vel[..m6],
+                &self.e_acc[..m6],
+            )
+        } else {
+            h.push(
+                &self.jt,
+                0,
+                m6,
+                &self.e_pos[..m6],
+                &self.e_vel[..m6],
+                &self.e_acc[..m6],
+            )
+        };
         // 2. CoM (world).
         {
             let (ld, src) = (self.jt.nrows(), self.data.Jcom.as_slice());
@@ -958,6 +996,29 @@ fn gimbal_rows(model: &Model, spec: &RobotSpec) -> Vec<Option<[usize; 3]>> {
         return vec![None; nf];
     }
     rows.iter().map(|r| Some([r[0], r[1], r[2]])).collect()
+}
+
+/// The contact task's column structure: the velocity columns of the joints carrying more than
+/// one foot (the free-flyer's 6 always among them), and per foot those of the joints carrying
+/// it alone.
+fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>) {
+    let nf = spec.feet.len();
+    let carries = |j: usize, k: usize| {
+        let parent = model.frames[spec.feet[k].frame].parent;
+        j <= parent && parent < model.subtree_end[j]
+    };
+    let mut shared = Vec::new();
+    let mut legs = vec![Vec::new(); nf];
+    for (j, joint) in model.joints.iter().enumerate() {
+        let cols = joint.idx_v..joint.idx_v + joint.nv;
+        let feet: Vec<usize> = (0..nf).filter(|&k| carries(j, k)).collect();
+        match feet.as_slice() {
+            [k] if j != magneto_model::ROOT_JOINT => legs[*k].extend(cols),
+            [] => {}
+            _ => shared.extend(cols),
+        }
+    }
+    (shared, legs)
 }
 
 /// Copies the 6 rows of `src` (`6 x n`) into rows `row0..row0 + 6` of `dst` (same columns),

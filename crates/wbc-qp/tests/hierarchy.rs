@@ -236,3 +236,192 @@ fn matches_the_damped_pinv_formula_of_eqs_2_3() {
     println!("{checked} of 30 trials compared");
     assert!(checked >= 5, "only {checked} well-conditioned trials");
 }
+
+/// The contact task's block structure: the base's 6 columns shared, per foot the velocity
+/// columns of the joints carrying it (its leg).
+fn leg_columns(model: &Model, spec: &RobotSpec) -> Vec<Vec<usize>> {
+    spec.feet
+        .iter()
+        .map(|f| {
+            let parent = model.frames[f.frame].parent;
+            (1..model.njoints())
+                .filter(|&j| j <= parent && parent < model.subtree_end[j])
+                .map(|j| model.joints[j].idx_v)
+                .collect()
+        })
+        .collect()
+}
+
+/// Runs the stack with the first task pushed by `push_blocks` (`blocks`) or `push` (`None`);
+/// returns the outcomes, the null-space projector after the first task and whether it was
+/// eliminated.
+fn run_first(
+    h: &mut TaskHierarchy,
+    ts: &[DMatrix<f64>],
+    own: Option<&[usize]>,
+    seed: u64,
+) -> (Vec<wbc_qp::TaskOutcome>, DMatrix<f64>, bool) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    h.reset();
+    let shared: Vec<usize> = (0..6).collect();
+    let mut outcomes = Vec::new();
+    let mut projector = DMatrix::zeros(0, 0);
+    let mut eliminated = false;
+    for (i, j) in ts.iter().enumerate() {
+        let m = j.nrows();
+        let e: Vec<f64> = (0..m).map(|_| rng.random_range(-0.1..0.1)).collect();
+        let xd: Vec<f64> = (0..m).map(|_| rng.random_range(-0.5..0.5)).collect();
+        let xdd: Vec<f64> = (0..m).map(|_| rng.random_range(-2.0..2.0)).collect();
+        let out = match own {
+            Some(own) if i == 0 => {
+                let blocks = wbc_qp::BlockColumns {
+                    shared: &shared,
+                    own,
+                    block_rows: 6,
+                };
+                h.push_blocks(j, 0, &blocks, &e, &xd, &xdd)
+            }
+            _ => h.push(j, 0, m, &e, &xd, &xdd),
+        };
+        if i == 0 {
+            let z = h.null_space_basis();
+            projector = &z * z.transpose();
+            eliminated = h.last_push_eliminated();
+        }
+        outcomes.push(out);
+    }
+    (outcomes, projector, eliminated)
+}
+
+fn max_diff(a: &[f64], b: &[f64]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn block_elimination_matches_the_pivoted_qr() {
+    let model = model();
+    let spec = RobotSpec::magneto(&model).unwrap();
+    let legs = leg_columns(&model, &spec);
+    assert!(legs.iter().all(|l| l.len() == 6));
+    let nv = model.nv;
+    let mut rng = ChaCha8Rng::seed_from_u64(23);
+    let (mut qr, mut el) = (
+        TaskHierarchy::new(nv, 24, 0.005),
+        TaskHierarchy::new(nv, 24, 0.005),
+    );
+    let mut eliminated = 0;
+    let trials = 60;
+    for trial in 0..trials {
+        let q = random_q(&model, &mut rng);
+        // A random non-empty stance set, in random order.
+        let mut stance: Vec<usize> = (0..4).filter(|_| rng.random_bool(0.7)).collect();
+        if stance.is_empty() {
+            stance.push(rng.random_range(0..4));
+        }
+        if rng.random_bool(0.5) {
+            stance.reverse();
+        }
+        let own: Vec<usize> = stance.iter().flat_map(|&k| legs[k].clone()).collect();
+        let ts = tasks(&model, &spec, &q, &stance);
+        let seed = rng.random::<u64>();
+        let (out_qr, p_qr, e_qr) = run_first(&mut qr, &ts, None, seed);
+        let (out_el, p_el, e_el) = run_first(&mut el, &ts, Some(&own), seed);
+        assert!(!e_qr);
+        eliminated += usize::from(e_el);
+        assert_eq!(out_qr, out_el, "trial {trial}: outcomes differ");
+        let dp = (&p_qr - &p_el).amax();
+        assert!(dp < 1e-11, "trial {trial}: Z Z^T differs by {dp}");
+        for (a, b, what) in [
+            (qr.dq(), el.dq(), "dq"),
+            (qr.qd(), el.qd(), "qd"),
+            (qr.qdd(), el.qdd(), "qdd"),
+        ] {
+            let scale = 1.0 + a.iter().fold(0.0_f64, |s, x| s.max(x.abs()));
+            let d = max_diff(a, b);
+            assert!(d < 1e-10 * scale, "trial {trial}: {what} differs by {d}");
+        }
+    }
+    println!("{eliminated} of {trials} contact tasks eliminated");
+    assert!(eliminated >= trials / 2, "only {eliminated} eliminated");
+}
+
+#[test]
+fn block_elimination_falls_back_to_the_pivoted_qr() {
+    let model = model();
+    let spec = RobotSpec::magneto(&model).unwrap();
+    let legs = leg_columns(&model, &spec);
+    let nv = model.nv;
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let stance = [0, 1, 2, 3];
+    let own: Vec<usize> = stance.iter().flat_map(|&k| legs[k].clone()).collect();
+    let (mut qr, mut el) = (
+        TaskHierarchy::new(nv, 24, 0.005),
+        TaskHierarchy::new(nv, 24, 0.005),
+    );
+    // A configuration the fast path takes.
+    let ts = loop {
+        let q = random_q(&model, &mut rng);
+        let ts = tasks(&model, &spec, &q, &stance);
+        if run_first(&mut el, &ts, Some(&own), 1).2 {
+            break ts;
+        }
+    };
+    let c0 = legs[1][0];
+    let c1 = legs[1][1];
+    let mut cases: Vec<(&str, DMatrix<f64>)> = Vec::new();
+    // Leg 1's block singular: two equal columns (the base columns keep J full rank).
+    let mut singular = ts[0].clone();
+    for r in 6..12 {
+        singular[(r, c1)] = singular[(r, c0)];
+    }
+    cases.push(("singular leg block", singular));
+    // Leg 1's block nearly singular: a column of norm below the certified bound.
+    let mut weak = ts[0].clone();
+    for r in 6..12 {
+        weak[(r, c1)] *= 1e-3 / weak.view((6, c1), (6, 1)).norm();
+    }
+    cases.push(("weak leg block", weak));
+    // Pad 0 touching leg 1's columns: not the declared structure.
+    let mut coupled = ts[0].clone();
+    coupled[(0, c0)] = 0.1;
+    cases.push(("entry outside the structure", coupled));
+    // A NaN in a shared column.
+    let mut nan = ts[0].clone();
+    nan[(3, 2)] = f64::NAN;
+    cases.push(("NaN", nan));
+    for (what, j0) in cases {
+        let mut t = ts.clone();
+        t[0] = j0;
+        let (out_qr, p_qr, _) = run_first(&mut qr, &t, None, 2);
+        let (out_el, p_el, e_el) = run_first(&mut el, &t, Some(&own), 2);
+        assert!(!e_el, "{what}: eliminated");
+        assert_eq!(out_qr, out_el, "{what}");
+        // The same computation: bitwise equal (NaN compared as such).
+        let same = |a: &[f64], b: &[f64]| {
+            a.iter()
+                .zip(b)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        };
+        assert!(same(p_qr.as_slice(), p_el.as_slice()), "{what}: Z differs");
+        assert!(same(qr.dq(), el.dq()), "{what}: dq differs");
+        assert!(same(qr.qd(), el.qd()), "{what}: qd differs");
+        assert!(same(qr.qdd(), el.qdd()), "{what}: qdd differs");
+    }
+    // Pushed as a later task, the block structure is ignored.
+    el.reset();
+    let m = ts[1].nrows();
+    let zero = vec![0.0; m];
+    el.push(&ts[1], 0, m, &zero, &zero, &zero);
+    let shared: Vec<usize> = (0..6).collect();
+    let blocks = wbc_qp::BlockColumns {
+        shared: &shared,
+        own: &own,
+        block_rows: 6,
+    };
+    let z24 = vec![0.0; 24];
+    el.push_blocks(&ts[0], 0, &blocks, &z24, &z24, &z24);
+    assert!(!el.last_push_eliminated());
+}
