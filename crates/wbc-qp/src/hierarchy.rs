@@ -45,12 +45,16 @@
 //! whose unit vectors join it as they are), so
 //!
 //! ```text
-//! G = N^T N = I + sum_b X_b^T X_b = R^T R (Cholesky),   Z = N R^{-1}   (orthonormal),
-//! x_p = [0; L_b^{-1} t_b],                               x = x_p - Z Z^T x_p,
+//! G = N^T N = I + sum_b X_b^T X_b = R^T R (Cholesky),    Z = N R^{-1}   (orthonormal),
+//! x_s = G^{-1} sum_b X_b^T L_b^{-1} t_b,                 x_b = L_b^{-1} t_b - X_b x_s,
 //! ```
 //!
-//! `x` being the minimum-norm solution `J^+ t` of the full-rank QR path and `Z` another
-//! orthonormal basis of the same null space (which changes no later result beyond rounding).
+//! `x` (shared part `x_s`, block parts `x_b`) being the minimum-norm solution `J^+ t` of the
+//! full-rank QR path (it minimises `|x_s|^2 + sum_b |L_b^{-1} t_b - X_b x_s|^2`) and `Z`
+//! another orthonormal basis of the same null space (which changes no later result beyond
+//! rounding). It is implemented for blocks of 6 rows with 6 shared columns (6-D contacts on a
+//! floating base); other shapes take the QR path.
+//!
 //! Without column pivoting the rank is certified instead: `J J^T >= blockdiag(L_b L_b^T)`, so
 //! `sigma_min(J) >= min_b sigma_min(L_b) >= min_b 1 / |L_b^{-1}|_F`, and when every block has
 //! `1 / |L_b^{-1}|_F > 2 tolerance` every pivot of the QR path would be above the threshold
@@ -131,14 +135,10 @@ pub struct TaskHierarchy {
     dqdd: Vec<f64>,
     /// Block elimination: per column its block, `OWNER_SHARED` or `OWNER_NONE` (`n`).
     owner: Vec<usize>,
-    /// One block's Gauss-Jordan rows `[L_b | I | B_b]` (`d x (2d + s)`, row-major).
-    blk: Vec<f64>,
-    /// `L_b^{-1}` per block (`d x d` each, row-major, blocks in order).
+    /// `L_b^{-1}` per block (`d x d` each, column-major, blocks in order).
     linv: Vec<f64>,
-    /// `X_b = L_b^{-1} B_b` stacked (`m x s`, row-major).
+    /// `X_b = L_b^{-1} B_b` per block (`d x s` each, column-major, blocks in order).
     xs: Vec<f64>,
-    /// `G = I + sum X_b^T X_b`, then its Cholesky factor `R` (upper, `s x s`, row-major).
-    gs: Vec<f64>,
     /// Whether the last push was solved by block elimination.
     eliminated: bool,
 }
@@ -171,10 +171,8 @@ impl TaskHierarchy {
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
             owner: vec![OWNER_NONE; n],
-            blk: vec![0.0; m * (2 * m + n)],
             linv: vec![0.0; m * m],
             xs: vec![0.0; m * n],
-            gs: vec![0.0; n * n],
             eliminated: false,
         };
         h.reset();
@@ -240,9 +238,10 @@ impl TaskHierarchy {
 
     /// Pushes a task whose Jacobian rows `row0 .. row0 + m` (`m = blocks.own.len()`) have the
     /// block structure `blocks`, with targets as for [`TaskHierarchy::push`]. As the first task
-    /// of a hierarchy with every block certified full rank (see the module docs) it is solved
-    /// by block elimination; otherwise (a later task, a block near singular, an entry outside
-    /// the structure, inconsistent `blocks`) exactly as [`TaskHierarchy::push`]. Both give the
+    /// of a hierarchy, with blocks of 6 rows, 6 shared columns and every block certified full
+    /// rank (see the module docs), it is solved by block elimination; otherwise (a later task,
+    /// another shape, a block near singular, an entry outside the structure, inconsistent
+    /// `blocks`) exactly as [`TaskHierarchy::push`]. Both give the
     /// same results up to rounding.
     ///
     /// # Panics
@@ -265,7 +264,10 @@ impl TaskHierarchy {
             && e_pos.len() == m
             && xd.len() == m
             && xdd_minus_bias.len() == m
-            && self.eliminate(jac, row0, blocks, [e_pos, xd, xdd_minus_bias])
+            && match (blocks.block_rows, blocks.shared.len()) {
+                (6, 6) => self.eliminate::<6, 6>(jac, row0, blocks, [e_pos, xd, xdd_minus_bias]),
+                _ => false,
+            }
         {
             self.eliminated = true;
             return TaskOutcome {
@@ -278,8 +280,9 @@ impl TaskHierarchy {
     }
 
     /// The block elimination of [`TaskHierarchy::push_blocks`] for the first task (`Z = I`,
-    /// zero accumulated increments); `false`, with nothing changed, when it does not apply.
-    fn eliminate(
+    /// zero accumulated increments), blocks of `D` rows and `S` shared columns; `false`, with
+    /// nothing changed, when it does not apply.
+    fn eliminate<const D: usize, const S: usize>(
         &mut self,
         jac: &DMatrix<f64>,
         row0: usize,
@@ -287,19 +290,19 @@ impl TaskHierarchy {
         targets: [&[f64]; 3],
     ) -> bool {
         let n = self.n;
-        let (shared, own, d) = (blocks.shared, blocks.own, blocks.block_rows);
-        let (m, s) = (own.len(), shared.len());
-        if d == 0 || m % d != 0 || s + m > n {
+        let (shared, own) = (blocks.shared, blocks.own);
+        let m = own.len();
+        if shared.len() != S || m % D != 0 || S + m > n {
             return false;
         }
-        let nb = m / d;
+        let nb = m / D;
         // Column owners; a repeated or out-of-range column is not a block structure.
         self.owner.fill(OWNER_NONE);
         for (i, &c) in shared.iter().chain(own).enumerate() {
             if c >= n || self.owner[c] != OWNER_NONE {
                 return false;
             }
-            self.owner[c] = if i < s { OWNER_SHARED } else { (i - s) / d };
+            self.owner[c] = if i < S { OWNER_SHARED } else { (i - S) / D };
         }
         // The Jacobian must be zero outside each block's columns (NaN counts as non-zero).
         let js = jac.as_slice();
@@ -309,130 +312,173 @@ impl TaskHierarchy {
             let ok = match self.owner[c] {
                 OWNER_SHARED => true,
                 OWNER_NONE => col.iter().all(|&x| x == 0.0),
-                b => col[..b * d]
+                b => col[..b * D]
                     .iter()
-                    .chain(&col[(b + 1) * d..])
+                    .chain(&col[(b + 1) * D..])
                     .all(|&x| x == 0.0),
             };
             if !ok {
                 return false;
             }
         }
-        // Per block: Gauss-Jordan on [L_b | I | B_b] gives L_b^{-1} and X_b; certify the rank.
-        let w = 2 * d + s;
+        // Per block: Gauss-Jordan on [L_b | I | B_b] gives L_b^{-1} and X_b (column-major);
+        // certify the rank; accumulate G = I + sum X_b^T X_b (upper triangle, g[i][j], i <= j).
         let bound = 2.0 * self.tol;
+        let mut g = [[0.0; S]; S];
+        for (i, gi) in g.iter_mut().enumerate() {
+            gi[i] = 1.0;
+        }
         for b in 0..nb {
-            let wm = &mut self.blk[..d * w];
-            for i in 0..d {
-                let row = row0 + b * d + i;
-                let wr = &mut wm[i * w..(i + 1) * w];
-                for j in 0..d {
-                    wr[j] = js[own[b * d + j] * ldj + row];
-                    wr[d + j] = if i == j { 1.0 } else { 0.0 };
-                }
-                for j in 0..s {
-                    wr[2 * d + j] = js[shared[j] * ldj + row];
-                }
+            let r0 = row0 + b * D;
+            let mut l = [[0.0; D]; D];
+            let mut inv = [[0.0; D]; D];
+            let mut x = [[0.0; D]; S];
+            for (j, (lj, ij)) in l.iter_mut().zip(inv.iter_mut()).enumerate() {
+                let c = own[b * D + j];
+                lj.copy_from_slice(&js[c * ldj + r0..c * ldj + r0 + D]);
+                ij[j] = 1.0;
             }
-            if !gauss_jordan(wm, d, w) {
+            for (xj, &c) in x.iter_mut().zip(shared) {
+                xj.copy_from_slice(&js[c * ldj + r0..c * ldj + r0 + D]);
+            }
+            if !gauss_jordan(&mut l, &mut inv, &mut x) {
                 return false;
             }
-            let mut fro = 0.0;
-            for i in 0..d {
-                let wr = &wm[i * w..(i + 1) * w];
-                let li = &mut self.linv[(b * d + i) * d..(b * d + i + 1) * d];
-                li.copy_from_slice(&wr[d..2 * d]);
-                fro += dot(li, li);
-                self.xs[(b * d + i) * s..(b * d + i + 1) * s].copy_from_slice(&wr[2 * d..w]);
-            }
             // sigma_min(L_b) >= 1 / |L_b^{-1}|_F must exceed twice the threshold (NaN fails).
+            let fro: f64 = inv.iter().flatten().map(|v| v * v).sum();
             if !(fro * bound * bound < 1.0) {
                 return false;
             }
-        }
-        // G = I + X^T X and its Cholesky factor G = R^T R (pivots >= 1 in exact arithmetic).
-        let (xs, gs) = (&self.xs, &mut self.gs);
-        for i in 0..s {
-            for j in i..s {
-                let mut g = if i == j { 1.0 } else { 0.0 };
-                for k in 0..m {
-                    g += xs[k * s + i] * xs[k * s + j];
+            for i in 0..S {
+                for j in i..S {
+                    g[i][j] += dot(&x[i], &x[j]);
                 }
-                gs[i * s + j] = g;
+            }
+            let dst = self.linv[b * D * D..(b + 1) * D * D].chunks_exact_mut(D);
+            for (d, src) in dst.zip(&inv) {
+                d.copy_from_slice(src);
+            }
+            let dst = self.xs[b * D * S..(b + 1) * D * S].chunks_exact_mut(D);
+            for (d, src) in dst.zip(&x) {
+                d.copy_from_slice(src);
             }
         }
-        for i in 0..s {
-            let mut dd = gs[i * s + i];
-            for k in 0..i {
-                dd -= gs[k * s + i] * gs[k * s + i];
+        // G = R^T R (R upper; pivots >= 1 in exact arithmetic, as G >= I), and R^{-1}.
+        let mut r = [[0.0; S]; S];
+        for i in 0..S {
+            let mut dd = g[i][i];
+            for rk in &r[..i] {
+                dd -= rk[i] * rk[i];
             }
             if !(dd > 0.5 && dd.is_finite()) {
                 return false;
             }
             let rii = dd.sqrt();
-            gs[i * s + i] = rii;
-            for j in i + 1..s {
-                let mut v = gs[i * s + j];
-                for k in 0..i {
-                    v -= gs[k * s + i] * gs[k * s + j];
+            r[i][i] = rii;
+            for j in i + 1..S {
+                let mut v = g[i][j];
+                for rk in &r[..i] {
+                    v -= rk[i] * rk[j];
                 }
-                gs[i * s + j] = v / rii;
+                r[i][j] = v / rii;
             }
         }
-        // Z = N R^{-1} on the live coordinates (row by row: z R = n_row), then the unit
-        // vectors of the untouched ones in increasing order.
+        let mut rinv = [[0.0; S]; S];
+        for k in 0..S {
+            rinv[k][k] = 1.0 / r[k][k];
+            for i in (0..k).rev() {
+                let mut v = 0.0;
+                for l in i + 1..=k {
+                    v += r[i][l] * rinv[l][k];
+                }
+                rinv[i][k] = -v / r[i][i];
+            }
+        }
+        // Z = N R^{-1}: R^{-1} on the shared coordinates, -X_b R^{-1} on block b's; then the
+        // unit vectors of the untouched coordinates in increasing order.
         let rn = n - m;
         self.z[..n * rn].fill(0.0);
-        let zrow = &mut self.y[..s];
-        for (i, &c) in shared.iter().chain(own).enumerate() {
-            for k in 0..s {
-                let mut v = if i < s {
-                    if i == k { 1.0 } else { 0.0 }
-                } else {
-                    -xs[(i - s) * s + k]
-                };
-                for l in 0..k {
-                    v -= zrow[l] * gs[l * s + k];
+        for k in 0..S {
+            let zk = &mut self.z[k * n..(k + 1) * n];
+            for (j, &c) in shared.iter().enumerate().take(k + 1) {
+                zk[c] = rinv[j][k];
+            }
+            for (b, xb) in self.xs[..m * S].chunks_exact(D * S).enumerate() {
+                let mut v = [0.0; D];
+                for (l, xl) in xb.chunks_exact(D).enumerate().take(k + 1) {
+                    let f = rinv[l][k];
+                    for (vi, xi) in v.iter_mut().zip(xl) {
+                        *vi -= f * xi;
+                    }
                 }
-                let v = v / gs[k * s + k];
-                zrow[k] = v;
-                self.z[k * n + c] = v;
+                for (&c, vi) in own[b * D..(b + 1) * D].iter().zip(&v) {
+                    zk[c] = *vi;
+                }
             }
         }
-        let mut col = s;
+        let mut col = S;
         for c in 0..n {
             if self.owner[c] == OWNER_NONE {
                 self.z[col * n + c] = 1.0;
                 col += 1;
             }
         }
-        // Minimum-norm solutions x = x_p - Z Z^T x_p per level, x_p = [0; L_b^{-1} t_b].
+        // Minimum-norm solutions per level: x_p,b = L_b^{-1} t_b, x_s = G^{-1} sum X_b^T x_p,b,
+        // x_b = x_p,b - X_b x_s.
         for (level, t) in targets.into_iter().enumerate() {
             if t.iter().all(|&v| v == 0.0) {
                 continue;
             }
-            let xp = &mut self.u[..m];
-            for (b, (xb, tb)) in xp.chunks_exact_mut(d).zip(t.chunks_exact(d)).enumerate() {
-                for (i, x) in xb.iter_mut().enumerate() {
-                    *x = dot(&self.linv[(b * d + i) * d..(b * d + i + 1) * d], tb);
+            let mut w = [0.0; S];
+            for b in 0..nb {
+                let mut xp = [0.0; D];
+                let lb = &self.linv[b * D * D..(b + 1) * D * D];
+                for (lj, &tj) in lb.chunks_exact(D).zip(&t[b * D..(b + 1) * D]) {
+                    for (xi, li) in xp.iter_mut().zip(lj) {
+                        *xi += li * tj;
+                    }
                 }
+                let xb = &self.xs[b * D * S..(b + 1) * D * S];
+                for (wl, xl) in w.iter_mut().zip(xb.chunks_exact(D)) {
+                    *wl += dot(xl, &xp);
+                }
+                self.u[b * D..(b + 1) * D].copy_from_slice(&xp);
             }
-            let ztx = &mut self.y[..s];
-            for (k, zk) in ztx.iter_mut().enumerate() {
-                let zc = &self.z[k * n..(k + 1) * n];
-                *zk = own.iter().zip(xp.iter()).map(|(&c, &x)| zc[c] * x).sum();
+            // R^T y = w, then R x_s = y.
+            for i in 0..S {
+                let mut v = w[i];
+                for k in 0..i {
+                    v -= r[k][i] * w[k];
+                }
+                w[i] = v / r[i][i];
+            }
+            for i in (0..S).rev() {
+                let mut v = w[i];
+                for k in i + 1..S {
+                    v -= r[i][k] * w[k];
+                }
+                w[i] = v / r[i][i];
             }
             let acc = match level {
                 0 => &mut self.dq,
                 1 => &mut self.dqd,
                 _ => &mut self.dqdd,
             };
-            for (i, &c) in shared.iter().chain(own).enumerate() {
-                let mut v = if i < s { 0.0 } else { xp[i - s] };
-                for (k, &zk) in ztx.iter().enumerate() {
-                    v -= self.z[k * n + c] * zk;
+            for (&c, &ws) in shared.iter().zip(&w) {
+                acc[c] += ws;
+            }
+            for b in 0..nb {
+                let mut v = [0.0; D];
+                v.copy_from_slice(&self.u[b * D..(b + 1) * D]);
+                let xb = &self.xs[b * D * S..(b + 1) * D * S];
+                for (xl, &wl) in xb.chunks_exact(D).zip(&w) {
+                    for (vi, xi) in v.iter_mut().zip(xl) {
+                        *vi -= xi * wl;
+                    }
                 }
-                acc[c] += v;
+                for (&c, vi) in own[b * D..(b + 1) * D].iter().zip(&v) {
+                    acc[c] += vi;
+                }
             }
         }
         self.r = rn;
@@ -750,14 +796,19 @@ impl TaskHierarchy {
     }
 }
 
-/// Gauss-Jordan elimination with partial pivoting of the `d x w` row-major `wm` (`w >= d`):
-/// on success its left `d x d` block becomes the identity and the rest `L^{-1}` times the
-/// original rest. `false` on an exactly zero or non-finite pivot.
-fn gauss_jordan(wm: &mut [f64], d: usize, w: usize) -> bool {
-    for k in 0..d {
-        let (mut p, mut best) = (k, wm[k * w + k].abs());
-        for i in k + 1..d {
-            let v = wm[i * w + k].abs();
+/// Gauss-Jordan elimination with partial pivoting of `[L | I | B]`, each part as columns
+/// (`l`: `D x D`, `inv`: `D x D` starting as the identity, `x`: `D x S`): on success `inv` holds
+/// `L^{-1}` and `x` holds `L^{-1} B` (`l` is left partly reduced). `false` on an exactly zero
+/// or non-finite pivot.
+fn gauss_jordan<const D: usize, const S: usize>(
+    l: &mut [[f64; D]; D],
+    inv: &mut [[f64; D]; D],
+    x: &mut [[f64; D]; S],
+) -> bool {
+    for k in 0..D {
+        let (mut p, mut best) = (k, l[k][k].abs());
+        for i in k + 1..D {
+            let v = l[k][i].abs();
             if v > best {
                 best = v;
                 p = i;
@@ -767,24 +818,26 @@ fn gauss_jordan(wm: &mut [f64], d: usize, w: usize) -> bool {
             return false;
         }
         if p != k {
-            for j in k..w {
-                wm.swap(k * w + j, p * w + j);
+            for col in l.iter_mut().chain(inv.iter_mut()).chain(x.iter_mut()) {
+                col.swap(p, k);
             }
         }
-        let inv = 1.0 / wm[k * w + k];
-        for j in k..w {
-            wm[k * w + j] *= inv;
-        }
-        let (head, rest) = wm.split_at_mut(k * w);
-        let (pivot_row, tail) = rest.split_at_mut(w);
-        for row in head.chunks_exact_mut(w).chain(tail.chunks_exact_mut(w)) {
-            let f = row[k];
-            if f != 0.0 {
-                for j in k..w {
-                    row[j] -= f * pivot_row[j];
+        // Row k / pivot, then row i -= l_ik row k: per column, t = col_k / pivot and
+        // col -= t pivot_column, with t in row k.
+        let pk = l[k];
+        let pivot_inv = 1.0 / pk[k];
+        let update = |col: &mut [f64; D]| {
+            let t = col[k] * pivot_inv;
+            if t != 0.0 {
+                for (c, p) in col.iter_mut().zip(&pk) {
+                    *c -= t * p;
                 }
+                col[k] = t;
             }
-        }
+        };
+        l[k + 1..].iter_mut().for_each(update);
+        inv.iter_mut().for_each(update);
+        x.iter_mut().for_each(update);
     }
     true
 }
