@@ -36,8 +36,35 @@
 //! `N = I - J^+_lambda J` cannot promise. On full-rank tasks the result equals the damped-pinv
 //! formula of eqs. 2-3 with the authors' threshold (tested on random configurations).
 //!
-//! Cost for Magneto in full support: the contact task is a `30 x 24` QR, every later task works
-//! in the 6-dimensional null space. Nothing allocates after [`TaskHierarchy::new`].
+//! # Block elimination for the contact task
+//! The first task can be pushed with its column structure ([`TaskHierarchy::push_blocks`],
+//! [`BlockColumns`]): rows in blocks of `d`, block `b` touching only the `s` shared columns
+//! (`B_b`, `d x s`, Magneto's floating base) and its own `d` columns (`L_b`, `d x d`, the
+//! stance leg). With `X_b = L_b^{-1} B_b`, the null space of `J` is spanned by the columns of
+//! `N` (identity on the shared coordinates, `-X_b` on block `b`'s, zero on the untouched ones,
+//! whose unit vectors join it as they are), so
+//!
+//! ```text
+//! G = N^T N = I + sum_b X_b^T X_b = R^T R (Cholesky),    Z = N R^{-1}   (orthonormal),
+//! x_s = G^{-1} sum_b X_b^T L_b^{-1} t_b,                 x_b = L_b^{-1} t_b - X_b x_s,
+//! ```
+//!
+//! `x` (shared part `x_s`, block parts `x_b`) being the minimum-norm solution `J^+ t` of the
+//! full-rank QR path (it minimises `|x_s|^2 + sum_b |L_b^{-1} t_b - X_b x_s|^2`) and `Z`
+//! another orthonormal basis of the same null space (which changes no later result beyond
+//! rounding). It is implemented for blocks of 6 rows with 6 shared columns (6-D contacts on a
+//! floating base); other shapes take the QR path.
+//!
+//! Without column pivoting the rank is certified instead: `J J^T >= blockdiag(L_b L_b^T)`, so
+//! `sigma_min(J) >= min_b sigma_min(L_b) >= min_b 1 / |L_b^{-1}|_F`, and when every block has
+//! `1 / |L_b^{-1}|_F > 2 tolerance` every pivot of the QR path would be above the threshold
+//! (full rank) with a factor 2 to spare. A block below that bound, a singular or non-finite
+//! one, or a Jacobian entry outside the declared structure sends the task to the general QR
+//! path.
+//!
+//! Cost for Magneto in full support: the contact task is four `6 x 6` eliminations (a
+//! `30 x 24` QR on the general path), every later task works in the 6-dimensional null space.
+//! Nothing allocates after [`TaskHierarchy::new`].
 
 // `!(x > y)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -57,6 +84,26 @@ pub struct TaskOutcome {
     /// Null-space dimension left for lower-priority tasks.
     pub null_space: usize,
 }
+
+/// Column structure of a block-separable task for [`TaskHierarchy::push_blocks`] (see the
+/// module docs): the task's rows come in blocks of `block_rows`; block `b` may touch the
+/// `shared` columns and its own columns `own[b * block_rows .. (b + 1) * block_rows]`, no
+/// other. For the contact task of Magneto: the base's 6 velocity columns, and per stance pad
+/// (6 rows) the 6 columns of its leg.
+#[derive(Debug, Clone, Copy)]
+pub struct BlockColumns<'a> {
+    /// Columns any block may touch (indices into `0..n`).
+    pub shared: &'a [usize],
+    /// Per block, in row order, its `block_rows` own columns; `own.len()` is the task's row
+    /// count.
+    pub own: &'a [usize],
+    /// Rows per block (`d`, the number of own columns of each block).
+    pub block_rows: usize,
+}
+
+/// Column owner marks of [`TaskHierarchy::push_blocks`]'s structure check.
+const OWNER_NONE: usize = usize::MAX;
+const OWNER_SHARED: usize = usize::MAX - 1;
 
 /// The prioritised task hierarchy of eqs. 2-3 on a preallocated workspace.
 #[derive(Debug, Clone)]
@@ -86,6 +133,14 @@ pub struct TaskHierarchy {
     dq: Vec<f64>,
     dqd: Vec<f64>,
     dqdd: Vec<f64>,
+    /// Block elimination: per column its block, `OWNER_SHARED` or `OWNER_NONE` (`n`).
+    owner: Vec<usize>,
+    /// `L_b^{-1}` per block (`d x d` each, column-major, blocks in order).
+    linv: Vec<f64>,
+    /// `X_b = L_b^{-1} B_b` per block (`d x s` each, column-major, blocks in order).
+    xs: Vec<f64>,
+    /// Whether the last push was solved by block elimination.
+    eliminated: bool,
 }
 
 impl TaskHierarchy {
@@ -115,6 +170,10 @@ impl TaskHierarchy {
             dq: vec![0.0; n],
             dqd: vec![0.0; n],
             dqdd: vec![0.0; n],
+            owner: vec![OWNER_NONE; n],
+            linv: vec![0.0; m * m],
+            xs: vec![0.0; m * n],
+            eliminated: false,
         };
         h.reset();
         h
@@ -159,6 +218,274 @@ impl TaskHierarchy {
         &self.dqdd
     }
 
+    /// Whether the last push was solved by block elimination ([`TaskHierarchy::push_blocks`]
+    /// on its fast path) rather than by the pivoted QR.
+    #[must_use]
+    pub fn last_push_eliminated(&self) -> bool {
+        self.eliminated
+    }
+
+    /// The current null-space basis `Z` (`n x r`, orthonormal columns, `N_k = Z Z^T`; the
+    /// identity before the first task). A diagnostic: it allocates.
+    #[must_use]
+    pub fn null_space_basis(&self) -> DMatrix<f64> {
+        if self.z_identity {
+            DMatrix::identity(self.n, self.n)
+        } else {
+            DMatrix::from_column_slice(self.n, self.r, &self.z[..self.n * self.r])
+        }
+    }
+
+    /// Pushes a task whose Jacobian rows `row0 .. row0 + m` (`m = blocks.own.len()`) have the
+    /// block structure `blocks`, with targets as for [`TaskHierarchy::push`]. As the first task
+    /// of a hierarchy, with blocks of 6 rows, 6 shared columns and every block certified full
+    /// rank (see the module docs), it is solved by block elimination; otherwise (a later task,
+    /// another shape, a block near singular, an entry outside the structure, inconsistent
+    /// `blocks`) exactly as [`TaskHierarchy::push`]. Both give the
+    /// same results up to rounding.
+    ///
+    /// # Panics
+    /// As [`TaskHierarchy::push`].
+    pub fn push_blocks(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        blocks: &BlockColumns<'_>,
+        e_pos: &[f64],
+        xd: &[f64],
+        xdd_minus_bias: &[f64],
+    ) -> TaskOutcome {
+        let m = blocks.own.len();
+        if self.z_identity
+            && m > 0
+            && m <= self.max_m
+            && jac.ncols() == self.n
+            && jac.nrows() >= row0 + m
+            && e_pos.len() == m
+            && xd.len() == m
+            && xdd_minus_bias.len() == m
+            && match (blocks.block_rows, blocks.shared.len()) {
+                (6, 6) => self.eliminate::<6, 6>(jac, row0, blocks, [e_pos, xd, xdd_minus_bias]),
+                _ => false,
+            }
+        {
+            self.eliminated = true;
+            return TaskOutcome {
+                rank: m,
+                dropped: 0,
+                null_space: self.r,
+            };
+        }
+        self.push(jac, row0, m, e_pos, xd, xdd_minus_bias)
+    }
+
+    /// The block elimination of [`TaskHierarchy::push_blocks`] for the first task (`Z = I`,
+    /// zero accumulated increments), blocks of `D` rows and `S` shared columns; `false`, with
+    /// nothing changed, when it does not apply.
+    fn eliminate<const D: usize, const S: usize>(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        blocks: &BlockColumns<'_>,
+        targets: [&[f64]; 3],
+    ) -> bool {
+        let n = self.n;
+        let (shared, own) = (blocks.shared, blocks.own);
+        let m = own.len();
+        if shared.len() != S || m % D != 0 || S + m > n {
+            return false;
+        }
+        let nb = m / D;
+        // Column owners; a repeated or out-of-range column is not a block structure.
+        self.owner.fill(OWNER_NONE);
+        for (i, &c) in shared.iter().chain(own).enumerate() {
+            if c >= n || self.owner[c] != OWNER_NONE {
+                return false;
+            }
+            self.owner[c] = if i < S { OWNER_SHARED } else { (i - S) / D };
+        }
+        // The Jacobian must be zero outside each block's columns (NaN counts as non-zero).
+        let js = jac.as_slice();
+        let ldj = jac.nrows();
+        for c in 0..n {
+            let col = &js[c * ldj + row0..c * ldj + row0 + m];
+            let ok = match self.owner[c] {
+                OWNER_SHARED => true,
+                OWNER_NONE => col.iter().all(|&x| x == 0.0),
+                b => col[..b * D]
+                    .iter()
+                    .chain(&col[(b + 1) * D..])
+                    .all(|&x| x == 0.0),
+            };
+            if !ok {
+                return false;
+            }
+        }
+        // Per block: Gauss-Jordan on [L_b | I | B_b] gives L_b^{-1} and X_b (column-major);
+        // certify the rank; accumulate G = I + sum X_b^T X_b (upper triangle, g[i][j], i <= j).
+        let bound = 2.0 * self.tol;
+        let mut g = [[0.0; S]; S];
+        for (i, gi) in g.iter_mut().enumerate() {
+            gi[i] = 1.0;
+        }
+        for b in 0..nb {
+            let r0 = row0 + b * D;
+            let mut l = [[0.0; D]; D];
+            let mut inv = [[0.0; D]; D];
+            let mut x = [[0.0; D]; S];
+            for (j, (lj, ij)) in l.iter_mut().zip(inv.iter_mut()).enumerate() {
+                let c = own[b * D + j];
+                lj.copy_from_slice(&js[c * ldj + r0..c * ldj + r0 + D]);
+                ij[j] = 1.0;
+            }
+            for (xj, &c) in x.iter_mut().zip(shared) {
+                xj.copy_from_slice(&js[c * ldj + r0..c * ldj + r0 + D]);
+            }
+            if !gauss_jordan(&mut l, &mut inv, &mut x) {
+                return false;
+            }
+            // sigma_min(L_b) >= 1 / |L_b^{-1}|_F must exceed twice the threshold (NaN fails).
+            let fro: f64 = inv.iter().flatten().map(|v| v * v).sum();
+            if !(fro * bound * bound < 1.0) {
+                return false;
+            }
+            for i in 0..S {
+                for j in i..S {
+                    g[i][j] += dot(&x[i], &x[j]);
+                }
+            }
+            let dst = self.linv[b * D * D..(b + 1) * D * D].chunks_exact_mut(D);
+            for (d, src) in dst.zip(&inv) {
+                d.copy_from_slice(src);
+            }
+            let dst = self.xs[b * D * S..(b + 1) * D * S].chunks_exact_mut(D);
+            for (d, src) in dst.zip(&x) {
+                d.copy_from_slice(src);
+            }
+        }
+        // G = R^T R (R upper; pivots >= 1 in exact arithmetic, as G >= I), and R^{-1}.
+        let mut r = [[0.0; S]; S];
+        for i in 0..S {
+            let mut dd = g[i][i];
+            for rk in &r[..i] {
+                dd -= rk[i] * rk[i];
+            }
+            if !(dd > 0.5 && dd.is_finite()) {
+                return false;
+            }
+            let rii = dd.sqrt();
+            r[i][i] = rii;
+            for j in i + 1..S {
+                let mut v = g[i][j];
+                for rk in &r[..i] {
+                    v -= rk[i] * rk[j];
+                }
+                r[i][j] = v / rii;
+            }
+        }
+        let mut rinv = [[0.0; S]; S];
+        for k in 0..S {
+            rinv[k][k] = 1.0 / r[k][k];
+            for i in (0..k).rev() {
+                let mut v = 0.0;
+                for l in i + 1..=k {
+                    v += r[i][l] * rinv[l][k];
+                }
+                rinv[i][k] = -v / r[i][i];
+            }
+        }
+        // Z = N R^{-1}: R^{-1} on the shared coordinates, -X_b R^{-1} on block b's; then the
+        // unit vectors of the untouched coordinates in increasing order.
+        let rn = n - m;
+        self.z[..n * rn].fill(0.0);
+        for k in 0..S {
+            let zk = &mut self.z[k * n..(k + 1) * n];
+            for (j, &c) in shared.iter().enumerate().take(k + 1) {
+                zk[c] = rinv[j][k];
+            }
+            for (b, xb) in self.xs[..m * S].chunks_exact(D * S).enumerate() {
+                let mut v = [0.0; D];
+                for (l, xl) in xb.chunks_exact(D).enumerate().take(k + 1) {
+                    let f = rinv[l][k];
+                    for (vi, xi) in v.iter_mut().zip(xl) {
+                        *vi -= f * xi;
+                    }
+                }
+                for (&c, vi) in own[b * D..(b + 1) * D].iter().zip(&v) {
+                    zk[c] = *vi;
+                }
+            }
+        }
+        let mut col = S;
+        for c in 0..n {
+            if self.owner[c] == OWNER_NONE {
+                self.z[col * n + c] = 1.0;
+                col += 1;
+            }
+        }
+        // Minimum-norm solutions per level: x_p,b = L_b^{-1} t_b, x_s = G^{-1} sum X_b^T x_p,b,
+        // x_b = x_p,b - X_b x_s.
+        for (level, t) in targets.into_iter().enumerate() {
+            if t.iter().all(|&v| v == 0.0) {
+                continue;
+            }
+            let mut w = [0.0; S];
+            for b in 0..nb {
+                let mut xp = [0.0; D];
+                let lb = &self.linv[b * D * D..(b + 1) * D * D];
+                for (lj, &tj) in lb.chunks_exact(D).zip(&t[b * D..(b + 1) * D]) {
+                    for (xi, li) in xp.iter_mut().zip(lj) {
+                        *xi += li * tj;
+                    }
+                }
+                let xb = &self.xs[b * D * S..(b + 1) * D * S];
+                for (wl, xl) in w.iter_mut().zip(xb.chunks_exact(D)) {
+                    *wl += dot(xl, &xp);
+                }
+                self.u[b * D..(b + 1) * D].copy_from_slice(&xp);
+            }
+            // R^T y = w, then R x_s = y.
+            for i in 0..S {
+                let mut v = w[i];
+                for k in 0..i {
+                    v -= r[k][i] * w[k];
+                }
+                w[i] = v / r[i][i];
+            }
+            for i in (0..S).rev() {
+                let mut v = w[i];
+                for k in i + 1..S {
+                    v -= r[i][k] * w[k];
+                }
+                w[i] = v / r[i][i];
+            }
+            let acc = match level {
+                0 => &mut self.dq,
+                1 => &mut self.dqd,
+                _ => &mut self.dqdd,
+            };
+            for (&c, &ws) in shared.iter().zip(&w) {
+                acc[c] += ws;
+            }
+            for b in 0..nb {
+                let mut v = [0.0; D];
+                v.copy_from_slice(&self.u[b * D..(b + 1) * D]);
+                let xb = &self.xs[b * D * S..(b + 1) * D * S];
+                for (xl, &wl) in xb.chunks_exact(D).zip(&w) {
+                    for (vi, xi) in v.iter_mut().zip(xl) {
+                        *vi -= xi * wl;
+                    }
+                }
+                for (&c, vi) in own[b * D..(b + 1) * D].iter().zip(&v) {
+                    acc[c] += vi;
+                }
+            }
+        }
+        self.r = rn;
+        self.z_identity = false;
+        true
+    }
+
     /// Pushes the next task: rows `row0 .. row0 + m` of `jac` (`? x n`) with position error
     /// `e_pos`, desired velocity `xd` and acceleration term `xdd_minus_bias = xdd - Jdot v`
     /// (all length `m`). Tasks must be pushed in priority order.
@@ -175,6 +502,7 @@ impl TaskHierarchy {
         xd: &[f64],
         xdd_minus_bias: &[f64],
     ) -> TaskOutcome {
+        self.eliminated = false;
         let n = self.n;
         assert!(
             m <= self.max_m,
@@ -466,6 +794,52 @@ impl TaskHierarchy {
         }
         kmax
     }
+}
+
+/// Gauss-Jordan elimination with partial pivoting of `[L | I | B]`, each part as columns
+/// (`l`: `D x D`, `inv`: `D x D` starting as the identity, `x`: `D x S`): on success `inv` holds
+/// `L^{-1}` and `x` holds `L^{-1} B` (`l` is left partly reduced). `false` on an exactly zero
+/// or non-finite pivot.
+fn gauss_jordan<const D: usize, const S: usize>(
+    l: &mut [[f64; D]; D],
+    inv: &mut [[f64; D]; D],
+    x: &mut [[f64; D]; S],
+) -> bool {
+    for k in 0..D {
+        let (mut p, mut best) = (k, l[k][k].abs());
+        for i in k + 1..D {
+            let v = l[k][i].abs();
+            if v > best {
+                best = v;
+                p = i;
+            }
+        }
+        if !(best > 0.0 && best.is_finite()) {
+            return false;
+        }
+        if p != k {
+            for col in l.iter_mut().chain(inv.iter_mut()).chain(x.iter_mut()) {
+                col.swap(p, k);
+            }
+        }
+        // Row k / pivot, then row i -= l_ik row k: per column, t = col_k / pivot and
+        // col -= t pivot_column, with t in row k.
+        let pk = l[k];
+        let pivot_inv = 1.0 / pk[k];
+        let update = |col: &mut [f64; D]| {
+            let t = col[k] * pivot_inv;
+            if t != 0.0 {
+                for (c, p) in col.iter_mut().zip(&pk) {
+                    *c -= t * p;
+                }
+                col[k] = t;
+            }
+        };
+        l[k + 1..].iter_mut().for_each(update);
+        inv.iter_mut().for_each(update);
+        x.iter_mut().for_each(update);
+    }
+    true
 }
 
 /// `y <- Q y` with `Q = H_0 H_1 ... H_{p-1}` from the factors in `a` (`r` rows, leading
