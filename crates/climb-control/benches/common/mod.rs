@@ -1,15 +1,17 @@
 //! The climbing loop of Figure 8's setting as `assets/scenarios/slope-unknown.toml` runs it
-//! (slope, AR poor and unknown, mode `both`, the climbing rig of docs/climbing.md section 11),
-//! shared by the `loop/tick` bench and the `loop_split` example.
+//! (slope, AR poor and unknown, mode `both`, the climbing rig of docs/climbing.md section 11,
+//! the alpha clamp, the swing-start magnet release and shortened infeasible steps), shared by
+//! the `loop/tick` bench and the `loop_split` example.
 #![allow(dead_code)] // each user (bench, example) calls a part
 
+use centroidal_planner::PlannerSettings;
 use climb_control::{
     BodySettings, ClimbController, ClimbSettings, Commands, ControlError, ControllerMode,
-    SensorReadings,
+    InfeasibleStep, SensorReadings,
 };
 use climb_sim::{MagnetLaw, Scene, SimError, SimSettings, Simulator, SolverSettings};
 use magneto_model::{Model, RobotSpec};
-use wbc_qp::{Landing, WbcSettings};
+use wbc_qp::{Landing, MagnetRelease, QpWeights, WbcSettings};
 
 /// The tests' fixtures, for their sensor-to-readings mapping ([`fixtures::fill`]).
 #[path = "../../tests/common/mod.rs"]
@@ -60,6 +62,10 @@ impl Loop {
             body: BodySettings::Wbc(WbcSettings {
                 passive_stiffness: GIMBAL_SPRING,
                 pad_yaw_stiffness: Some(0.0),
+                weights: QpWeights {
+                    friction_normalised: Some(0.5),
+                    ..QpWeights::default()
+                },
                 ..WbcSettings::default()
             }),
             landing: Some(Landing {
@@ -67,6 +73,15 @@ impl Loop {
                 approach_height: 0.01,
                 ..Landing::default()
             }),
+            magnet_release: MagnetRelease::SwingStart,
+            infeasible_step: InfeasibleStep::Shorten {
+                factor: 0.5,
+                tries: 2,
+            },
+            planner: PlannerSettings {
+                alpha_max: Some(1.2),
+                ..PlannerSettings::default()
+            },
             ..ClimbSettings::default()
         };
         Ok(Self {
