@@ -268,3 +268,37 @@ fn bad_settings_are_rejected() {
         Err(CoreError::InvalidParameter { .. })
     ));
 }
+
+#[test]
+fn solve_symmetric_checks_all_but_symmetry() {
+    // Same answer as the checked path on a symmetric H.
+    let p = good();
+    let (mut xa, mut xb) = (DVector::zeros(3), DVector::zeros(3));
+    let a = DenseQpSolver::new(3, 1, 2).solve(&p, &mut xa).unwrap();
+    let b = DenseQpSolver::new(3, 1, 2)
+        .solve_symmetric(&p, &mut xb)
+        .unwrap();
+    assert_eq!(a.status, b.status);
+    assert_eq!(xa, xb);
+    // Dimensions and finiteness are still checked.
+    let mut p = good();
+    p.a_in[(1, 0)] = f64::NAN;
+    assert!(matches!(
+        DenseQpSolver::new(3, 1, 2).solve_symmetric(&p, &mut xb),
+        Err(CoreError::NonFinite {
+            what: "qp.a_in",
+            ..
+        })
+    ));
+    let mut p = good();
+    p.g = DVector::zeros(2);
+    assert!(matches!(
+        DenseQpSolver::new(3, 1, 2).solve_symmetric(&p, &mut xb),
+        Err(CoreError::DimensionMismatch { .. })
+    ));
+    // The symmetry check is the one left out.
+    let mut p = good();
+    p.h[(0, 1)] = 1.0;
+    assert!(p.validate().is_err());
+    assert!(p.validate_except_symmetry().is_ok());
+}

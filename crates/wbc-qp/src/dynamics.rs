@@ -61,7 +61,7 @@
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
 use climb_core::linalg::dot;
-use climb_core::qp::{DenseQpSolver, QpProblem, QpSolver, QpStatus};
+use climb_core::qp::{DenseQpSolver, QpProblem, QpStatus};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::BlockStructure;
 use faer::{Accum, Par};
@@ -327,7 +327,7 @@ impl DynamicLevel {
             let Some(rd) = reduced.as_mut() else {
                 return Err(DynFailure::Qp(QpStatus::NumericalError));
             };
-            let out = rd.solver.solve(&rd.problem, &mut rd.z);
+            let out = rd.solver.solve_symmetric(&rd.problem, &mut rd.z);
             if matches!(out, Ok(o) if o.status.is_solved()) {
                 rd.recover(y);
             }
@@ -335,7 +335,7 @@ impl DynamicLevel {
         } else {
             self.assemble_unreduced(m, qdd_ref, pads, half, torque_limit);
             let sp = &mut self.spaces[nc];
-            sp.solver.solve(&sp.problem, &mut sp.y)
+            sp.solver.solve_symmetric(&sp.problem, &mut sp.y)
         };
         match out {
             Ok(out) if out.status.is_solved() => Ok(out.iterations),

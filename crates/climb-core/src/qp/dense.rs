@@ -944,9 +944,30 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
     }
 }
 
-impl QpSolver for DenseQpSolver {
-    fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<QpOutput, CoreError> {
-        p.validate()?;
+impl DenseQpSolver {
+    /// [`QpSolver::solve`] for a problem whose `H` is exactly symmetric by construction (its
+    /// builder writes one triangle and mirrors it): dimensions and finiteness are checked
+    /// ([`QpProblem::validate_except_symmetry`]) but not the symmetry of `H`, an `O(n^2)`
+    /// strided pass. An `H` that breaks the promise is a caller bug: the result is then
+    /// unspecified (the factorisation reads one triangle), but never undefined behaviour.
+    ///
+    /// # Errors
+    /// As [`QpSolver::solve`], less the symmetry error.
+    pub fn solve_symmetric(
+        &mut self,
+        p: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<QpOutput, CoreError> {
+        p.validate_except_symmetry()?;
+        self.solve_validated(p, x)
+    }
+
+    /// The solve after validation.
+    fn solve_validated(
+        &mut self,
+        p: &QpProblem,
+        x: &mut DVector<f64>,
+    ) -> Result<QpOutput, CoreError> {
         let t = self.settings.tolerance;
         if !(t.is_finite() && t >= 0.0) {
             return Err(CoreError::InvalidParameter {
@@ -1076,5 +1097,12 @@ impl QpSolver for DenseQpSolver {
                 return Ok(self.finish(p, x, QpStatus::NumericalError, it));
             }
         }
+    }
+}
+
+impl QpSolver for DenseQpSolver {
+    fn solve(&mut self, p: &QpProblem, x: &mut DVector<f64>) -> Result<QpOutput, CoreError> {
+        p.validate()?;
+        self.solve_validated(p, x)
     }
 }

@@ -86,6 +86,20 @@ impl QpProblem {
     ///   NaN/inf entry (for bounds: NaN, `lb = +inf` or `ub = -inf`);
     /// - [`CoreError::InvalidParameter`] (`name = "qp.h"`) when `H` is not symmetric.
     pub fn validate(&self) -> Result<(), CoreError> {
+        self.validate_except_symmetry()?;
+        self.check_symmetric()
+    }
+
+    /// [`QpProblem::validate`] without the symmetry check of `H`: dimensions and finiteness
+    /// only, cost `O(n^2 + (n_eq + n_in) n)` sequential reads.
+    ///
+    /// For a builder that makes `H` exactly symmetric by construction (it writes one triangle
+    /// and mirrors it), as [`DenseQpSolver::solve_symmetric`](crate::qp::DenseQpSolver::solve_symmetric)
+    /// expects; input from elsewhere goes through [`QpProblem::validate`].
+    ///
+    /// # Errors
+    /// As [`QpProblem::validate`], less the symmetry error.
+    pub fn validate_except_symmetry(&self) -> Result<(), CoreError> {
         let n = self.n();
         let dims: [(&'static str, usize, usize); 9] = [
             ("qp.h.rows", n, self.h.nrows()),
@@ -129,6 +143,12 @@ impl QpProblem {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// The symmetry part of [`QpProblem::validate`] (dimensions already checked).
+    fn check_symmetric(&self) -> Result<(), CoreError> {
+        let n = self.n();
         // Fast pass over the column-major data (no early exit): an exactly symmetric H (the
         // usual case: callers mirror one triangle) passes at once; otherwise the pairs are
         // checked against the tolerance below.
