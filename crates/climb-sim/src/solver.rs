@@ -352,17 +352,15 @@ impl ContactSolver {
         );
         let l = &self.lambda[..m];
         let n4 = m - m % 4;
+        // Four lanes per row, each row's lanes updated together (so they vectorise as two
+        // 2-wide lanes per row, without shuffles); lanes summed as (0 + 1) + (2 + 3), then
+        // the tail in order.
         let mut acc = [[0.0; 4]; 3];
-        for (((x0, x1), x2), y) in w0[..n4]
-            .chunks_exact(4)
-            .zip(w1[..n4].chunks_exact(4))
-            .zip(w2[..n4].chunks_exact(4))
-            .zip(l[..n4].chunks_exact(4))
-        {
-            for k in 0..4 {
-                acc[0][k] += x0[k] * y[k];
-                acc[1][k] += x1[k] * y[k];
-                acc[2][k] += x2[k] * y[k];
+        for (row, w) in acc.iter_mut().zip([w0, w1, w2]) {
+            for (x, y) in w[..n4].chunks_exact(4).zip(l[..n4].chunks_exact(4)) {
+                for k in 0..4 {
+                    row[k] += x[k] * y[k];
+                }
             }
         }
         let mut out = [0.0; 3];
