@@ -343,31 +343,8 @@ impl DenseQpSolver {
         );
         for k in 0..q {
             let tau = self.tau[k];
-            if tau == 0.0 {
-                continue;
-            }
-            let vk = &v[k * n..(k + 1) * n];
-            // w = J[:, k..n] v_k.
-            w.copy_from_slice(&j[k * n..(k + 1) * n]);
-            for c in k + 1..n {
-                let vc = vk[c];
-                if vc != 0.0 {
-                    for (x, &a) in w.iter_mut().zip(&j[c * n..(c + 1) * n]) {
-                        *x += a * vc;
-                    }
-                }
-            }
-            // J[:, k..n] -= tau w v_k^T.
-            for (a, &x) in j[k * n..(k + 1) * n].iter_mut().zip(w.iter()) {
-                *a -= tau * x;
-            }
-            for c in k + 1..n {
-                let tv = tau * vk[c];
-                if tv != 0.0 {
-                    for (a, &x) in j[c * n..(c + 1) * n].iter_mut().zip(w.iter()) {
-                        *a -= tv * x;
-                    }
-                }
+            if tau != 0.0 {
+                reflect_columns(j, n, k, &v[k * n + k + 1..(k + 1) * n], tau, w);
             }
         }
     }
@@ -428,15 +405,13 @@ impl DenseQpSolver {
         let n = self.n;
         let implicit = !self.h_diagonal;
         if implicit {
-            // npt = U^-T n_p: forward substitution over the contiguous columns of U.
-            let (u, np, t) = (
+            // npt = U^-T n_p.
+            forward_ut(
                 self.l.as_slice(),
+                n,
                 self.np.as_slice(),
                 self.npt.as_mut_slice(),
             );
-            for i in 0..n {
-                t[i] = (np[i] - dot(&u[i * n..i * n + i], &t[..i])) / u[i * n + i];
-            }
         }
         let args = (
             self.j.as_slice(),
@@ -460,17 +435,7 @@ impl DenseQpSolver {
             _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr),
         };
         if implicit {
-            // z <- U^-1 z: back substitution by columns of U.
-            let (u, z) = (self.l.as_slice(), self.z.as_mut_slice());
-            for k in (0..n).rev() {
-                let zk = z[k] / u[k * n + k];
-                z[k] = zk;
-                if zk != 0.0 {
-                    for (v, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
-                        *v -= a * zk;
-                    }
-                }
-            }
+            back_u(self.l.as_slice(), n, self.z.as_mut_slice());
         }
         out
     }
@@ -488,10 +453,7 @@ impl DenseQpSolver {
             self.r.as_slice(),
         );
         // d = U^-T n_p, then the reflectors in order.
-        let np = self.np.as_slice();
-        for i in 0..n {
-            d[i] = (np[i] - dot(&u[i * n..i * n + i], &d[..i])) / u[i * n + i];
-        }
+        forward_ut(u, n, self.np.as_slice(), d);
         for k in 0..q {
             Self::apply_reflector(v, tau[k], k, d);
         }
@@ -508,23 +470,8 @@ impl DenseQpSolver {
         for k in (0..q).rev() {
             Self::apply_reflector(v, tau[k], k, z);
         }
-        // z <- U^-1 z: back substitution by columns of U.
-        for k in (0..n).rev() {
-            let zk = z[k] / u[k * n + k];
-            z[k] = zk;
-            if zk != 0.0 {
-                for (x, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
-                    *x -= a * zk;
-                }
-            }
-        }
-        for i in (0..q).rev() {
-            let mut x = d[i];
-            for k in (i + 1)..q {
-                x -= r[k * n + i] * rr[k];
-            }
-            rr[i] = x / r[i * n + i];
-        }
+        back_u(u, n, z);
+        back_r(r, n, q, d, rr);
         (dd2, dd)
     }
 
@@ -554,22 +501,14 @@ impl DenseQpSolver {
         let n = self.n;
         let d = self.d.as_mut_slice();
         self.tau[q] = 0.0;
-        if q + 1 < n {
-            let sigma = dot(&d[q + 1..n], &d[q + 1..n]);
-            if sigma > 0.0 {
-                let alpha = d[q];
-                let norm = (alpha * alpha + sigma).sqrt();
-                let beta = if alpha > 0.0 { -norm } else { norm };
-                let v0 = alpha - beta; // |v0| = |alpha| + norm > 0
-                self.tau[q] = (beta - alpha) / beta;
-                let inv = 1.0 / v0;
-                let vq = &mut self.v.as_mut_slice()[q * n..(q + 1) * n];
-                for k in q + 1..n {
-                    vq[k] = d[k] * inv;
-                    d[k] = 0.0;
-                }
-                d[q] = beta;
+        if let Some((tau, beta, inv)) = householder(d, q) {
+            self.tau[q] = tau;
+            let vq = &mut self.v.as_mut_slice()[q * n..(q + 1) * n];
+            for k in q + 1..n {
+                vq[k] = d[k] * inv;
+                d[k] = 0.0;
             }
+            d[q] = beta;
         }
         if 2 * (q + 1) >= n {
             self.form_q(q + 1);
@@ -581,41 +520,22 @@ impl DenseQpSolver {
     fn add_constraint_householder(&mut self, q: usize) {
         let n = self.n;
         let d = self.d.as_mut_slice();
-        let sigma = dot(&d[q + 1..n], &d[q + 1..n]);
-        if !(sigma > 0.0) {
+        let Some((tau, beta, inv)) = householder(d, q) else {
             return; // already (h, 0, ..., 0)
+        };
+        // d[q+1..n] becomes v's tail, J_2 <- J_2 (I - tau v v^T), then d = (beta, 0, ..., 0).
+        for x in &mut d[q + 1..n] {
+            *x *= inv;
         }
-        let alpha = d[q];
-        let norm = (alpha * alpha + sigma).sqrt();
-        let beta = if alpha > 0.0 { -norm } else { norm };
-        let v0 = alpha - beta; // |v0| = |alpha| + norm > 0
-        let tau = (beta - alpha) / beta;
-        let inv = 1.0 / v0;
-        let j = self.j.as_mut_slice();
-        let w = self.w.as_mut_slice();
-        // w = J_2 v.
-        w.copy_from_slice(&j[q * n..(q + 1) * n]);
-        for k in q + 1..n {
-            let vk = d[k] * inv;
-            if vk != 0.0 {
-                for (x, &a) in w.iter_mut().zip(&j[k * n..(k + 1) * n]) {
-                    *x += a * vk;
-                }
-            }
-        }
-        // J_2 <- J_2 - tau w v^T.
-        for (a, &x) in j[q * n..(q + 1) * n].iter_mut().zip(w.iter()) {
-            *a -= tau * x;
-        }
-        for k in q + 1..n {
-            let tv = tau * d[k] * inv;
-            if tv != 0.0 {
-                for (a, &x) in j[k * n..(k + 1) * n].iter_mut().zip(w.iter()) {
-                    *a -= tv * x;
-                }
-            }
-            d[k] = 0.0;
-        }
+        reflect_columns(
+            self.j.as_mut_slice(),
+            n,
+            q,
+            &d[q + 1..n],
+            tau,
+            self.w.as_mut_slice(),
+        );
+        d[q + 1..n].fill(0.0);
         d[q] = beta;
     }
 
@@ -911,6 +831,37 @@ fn directions_kernel<const N: usize>(
             z[k] += col[k] * dc;
         }
     }
+    back_r(r, n, q, d, rr);
+    (dd2, dd)
+}
+
+/// `out = U^{-T} rhs` by forward substitution over the contiguous columns of the
+/// upper-triangular `u` (`n x n`, column-major).
+#[inline]
+fn forward_ut(u: &[f64], n: usize, rhs: &[f64], out: &mut [f64]) {
+    for i in 0..n {
+        out[i] = (rhs[i] - dot(&u[i * n..i * n + i], &out[..i])) / u[i * n + i];
+    }
+}
+
+/// `z <- U^{-1} z` by back substitution over the columns of the upper-triangular `u`.
+#[inline]
+fn back_u(u: &[f64], n: usize, z: &mut [f64]) {
+    for k in (0..n).rev() {
+        let zk = z[k] / u[k * n + k];
+        z[k] = zk;
+        if zk != 0.0 {
+            for (x, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+                *x -= a * zk;
+            }
+        }
+    }
+}
+
+/// `rr[..q] = R^{-1} d[..q]` with `R` the leading `q x q` block of the upper-triangular `r`
+/// (`n x n`, column-major).
+#[inline]
+fn back_r(r: &[f64], n: usize, q: usize, d: &[f64], rr: &mut [f64]) {
     for i in (0..q).rev() {
         let mut v = d[i];
         for k in (i + 1)..q {
@@ -918,7 +869,50 @@ fn directions_kernel<const N: usize>(
         }
         rr[i] = v / r[i * n + i];
     }
-    (dd2, dd)
+}
+
+/// The Householder reflection `I - tau v v^T`, `v = [1; d[q+1..] * inv]`, that maps `d[q..]`
+/// onto `(beta, 0, ..., 0)`: `Some((tau, beta, inv))`, or `None` when `d[q+1..]` is zero
+/// already (or not finite).
+#[inline]
+fn householder(d: &[f64], q: usize) -> Option<(f64, f64, f64)> {
+    let tail = d.get(q + 1..)?;
+    let sigma = dot(tail, tail);
+    if !(sigma > 0.0) {
+        return None;
+    }
+    let alpha = d[q];
+    let norm = (alpha * alpha + sigma).sqrt();
+    let beta = if alpha > 0.0 { -norm } else { norm };
+    let v0 = alpha - beta; // |v0| = |alpha| + norm > 0
+    Some(((beta - alpha) / beta, beta, 1.0 / v0))
+}
+
+/// `J[:, k..n] <- J[:, k..n] (I - tau v v^T)` with `v = [1; v_tail]` (`J` `n x n`,
+/// column-major; `w` is scratch of length `n`).
+#[inline]
+fn reflect_columns(j: &mut [f64], n: usize, k: usize, v_tail: &[f64], tau: f64, w: &mut [f64]) {
+    // w = J[:, k..n] v.
+    w.copy_from_slice(&j[k * n..(k + 1) * n]);
+    for (c, &vc) in (k + 1..n).zip(v_tail) {
+        if vc != 0.0 {
+            for (x, &a) in w.iter_mut().zip(&j[c * n..(c + 1) * n]) {
+                *x += a * vc;
+            }
+        }
+    }
+    // J[:, k..n] -= tau w v^T.
+    for (a, &x) in j[k * n..(k + 1) * n].iter_mut().zip(w.iter()) {
+        *a -= tau * x;
+    }
+    for (c, &vc) in (k + 1..n).zip(v_tail) {
+        let tv = tau * vc;
+        if tv != 0.0 {
+            for (a, &x) in j[c * n..(c + 1) * n].iter_mut().zip(w.iter()) {
+                *a -= tv * x;
+            }
+        }
+    }
 }
 
 /// Givens rotation `(c, s)` with `c a + s b = h`, `-s a + c b = 0`.
