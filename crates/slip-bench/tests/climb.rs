@@ -462,18 +462,25 @@ fn full_run(args: &[&str]) -> Vec<Value> {
         .clone()
 }
 
-/// Known parameters: eight steps, no contact loss, no fall (measured: 8/8). About a minute in
-/// a debug build.
-#[test]
-fn known_parameters_complete_eight_steps() {
+/// `climb` on the shipped `slope-known` with controller `none` and `extra` arguments.
+fn known_run(extra: &[&str]) -> Vec<Value> {
     let scenario = asset("assets/scenarios/slope-known.toml");
-    let runs = full_run(&[
+    let mut args = vec![
         "climb",
         "--controller",
         "none",
         "--scenario",
         scenario.to_str().unwrap(),
-    ]);
+    ];
+    args.extend_from_slice(extra);
+    full_run(&args)
+}
+
+/// Known parameters: eight steps, no contact loss, no fall (measured: 8/8). About a minute in
+/// a debug build.
+#[test]
+fn known_parameters_complete_eight_steps() {
+    let runs = known_run(&[]);
     let r = &runs[0];
     assert_eq!(r["steps_completed"], 8);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
@@ -527,14 +534,7 @@ fn an_infeasible_step_plan_is_an_event() {
 #[test]
 #[ignore = "open (issue 12): stance pads move 1.7-2.7 mm in bursts up to 0.11 m/s (landed pads seating from a corner), docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
-    let scenario = asset("assets/scenarios/slope-known.toml");
-    let runs = full_run(&[
-        "climb",
-        "--controller",
-        "none",
-        "--scenario",
-        scenario.to_str().unwrap(),
-    ]);
+    let runs = known_run(&[]);
     for (foot, f) in runs[0]["feet"].as_object().unwrap() {
         let v = f["max_slip_speed_mps"].as_f64().unwrap();
         assert!(v <= 0.005, "{foot} slid at {v} m/s");
@@ -549,16 +549,7 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
 #[test]
 #[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 12 steps, docs/climbing.md section 11"]
 fn known_parameters_climb_twenty_four_steps() {
-    let scenario = asset("assets/scenarios/slope-known.toml");
-    let runs = full_run(&[
-        "climb",
-        "--controller",
-        "none",
-        "--steps",
-        "24",
-        "--scenario",
-        scenario.to_str().unwrap(),
-    ]);
+    let runs = known_run(&["--steps", "24"]);
     let r = &runs[0];
     assert_eq!(r["steps_completed"], 24);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
