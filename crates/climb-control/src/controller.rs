@@ -120,6 +120,12 @@ pub struct ClimbSettings {
     /// does not describe it (docs/climbing.md section 11: with it accepted, the estimation
     /// modes' AR estimates drifted from 0.30 to 0.15 in the first landing).
     pub seating_gate: bool,
+    /// Holds the moving foot's slippage rate at 1 during its post-swing transition (ours;
+    /// default `false`, the authors' adaptation from every stance foot's rate): the landed
+    /// pad's seating motion is no slip, and weight adaptation from it shrinks the landing
+    /// foot's normal weight as it seats (measured on the column, docs/climbing.md section 11,
+    /// "The landing gimbals": the pad left its panel 0.1 s after touchdown).
+    pub seating_alpha_gate: bool,
     /// Rejects estimates from a pad whose measured centre of pressure is near its edge (ours;
     /// default `Some(TipGate::default())`): see [`TipGate`].
     pub tip_gate: Option<TipGate>,
@@ -257,6 +263,7 @@ impl Default for ClimbSettings {
             early_touchdown: Some(EarlyTouchdown::default()),
             spin_gate: Some(SpinGate::default()),
             seating_gate: true,
+            seating_alpha_gate: false,
             tip_gate: Some(TipGate::default()),
             keep_feasible_plan: true,
             infeasible_step: InfeasibleStep::Execute,
@@ -443,6 +450,9 @@ pub struct ClimbController {
     /// `leg[a]`: the foot whose leg actuated joint `a` moves.
     leg: Vec<Option<usize>>,
     frames: Vec<usize>,
+    /// Per foot, the configuration indices of its leg's tilt gimbals (the relaxed joints of
+    /// [`GoalSettings::landing_gimbal_weight`]).
+    tilt_gimbals: Vec<Vec<usize>>,
     data: Data,
     data_goal: Data,
     sensing: PadSensing,
@@ -624,6 +634,10 @@ impl ClimbController {
                 })
             })
             .collect();
+        let tilt_gimbals = frames
+            .iter()
+            .map(|&fr| tilt_gimbals(&model, &spec, fr))
+            .collect();
         let feet = spec
             .feet
             .iter()
@@ -749,6 +763,7 @@ impl ClimbController {
             act_v,
             leg,
             frames,
+            tilt_gimbals,
             estimator,
             est_ids,
             planner,
@@ -1152,7 +1167,13 @@ impl ClimbController {
             f.mu = self.believed[k].mu;
             f.f_m = self.believed[k].f_m;
             let a = self.report.feet[k].alpha_s;
-            f.alpha_s = if a.is_finite() { a.max(1.0) } else { 1.0 };
+            let seating =
+                s.seating_alpha_gate && k == st.moving && phase == Some(StepPhase::PostSwing);
+            f.alpha_s = if a.is_finite() && !seating {
+                a.max(1.0)
+            } else {
+                1.0
+            };
             self.report.feet[k].stance = f.stance;
             self.report.feet[k].magnet_on = f.magnet_on;
         }
@@ -1313,6 +1334,12 @@ impl ClimbController {
         // Goal configuration: every foot where it is, the moving one at its target.
         self.targets.copy_from_slice(&self.poses);
         self.targets[moving].translation = p1;
+        let relaxed: &[usize] = if s.goal.landing_gimbal_weight > 0.0 {
+            &self.tilt_gimbals[moving]
+        } else {
+            &[]
+        };
+        self.ik.set_relaxed_joints(relaxed)?;
         let goal = self.ik.solve(
             &self.model,
             &self.frames,
@@ -1406,4 +1433,21 @@ fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
     *UnitQuaternion::from_quaternion(quat)
         .to_rotation_matrix()
         .matrix()
+}
+
+/// The configuration indices of the tilt gimbals of the leg that carries frame `frame`: the
+/// passive joints between it and the leg's last actuated joint, less the one that carries the
+/// frame (the pad's yaw gimbal on Magneto: `*_foot_joint_1`, `*_foot_joint_2`).
+fn tilt_gimbals(model: &Model, spec: &RobotSpec, frame: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut j = model.frames[frame].parent;
+    let carrier = j;
+    while j != 0 && !spec.actuated.contains(&j) {
+        if j != carrier && spec.passive.contains(&j) {
+            out.push(model.joints[j].idx_q);
+        }
+        j = model.parents[j];
+    }
+    out.reverse();
+    out
 }

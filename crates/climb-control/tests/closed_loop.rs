@@ -204,3 +204,44 @@ fn an_infeasible_first_plan_is_executed_or_shortened() {
         assert!(err.to_string().contains(field), "{err}");
     }
 }
+
+/// `seating_alpha_gate`: while the landed AR pad seats in its post-swing transition, the body
+/// request carries `alpha_s = 1` for it although its estimator reports a faster rate; without
+/// the gate the request passes that rate on (weight adaptation from the seating motion).
+#[test]
+fn the_seating_alpha_gate_holds_the_landed_feet_rate_at_one() {
+    let run = |gate: bool| {
+        let settings = ClimbSettings {
+            initial_hold: 0.1,
+            steps: 1,
+            mode: ControllerMode::Weights,
+            seating_alpha_gate: gate,
+            ..common::settings()
+        };
+        let mut l = Loop::new(slope_sim(&[]), settings);
+        let ar = l.sim.foot_index("AR").unwrap();
+        let (mut seating_ticks, mut fast, mut max_request) = (0, 0, 0.0f64);
+        let total = (l.ctl.scripted_duration() / 0.001).round() as usize;
+        for _ in 0..total {
+            l.step();
+            let r = l.ctl.report();
+            if r.phase == Some(StepPhase::PostSwing) {
+                seating_ticks += 1;
+                fast += usize::from(r.feet[ar].alpha_s > 1.0);
+                max_request = max_request.max(l.ctl.body_request().feet[ar].alpha_s);
+            }
+        }
+        (seating_ticks, fast, max_request)
+    };
+    let (ticks, fast, request) = run(true);
+    assert!(
+        ticks > 0 && fast > 0,
+        "{ticks} post-swing ticks, {fast} with alpha_s > 1"
+    );
+    assert_eq!(request, 1.0, "gated request");
+    let (_, fast_off, request_off) = run(false);
+    assert!(
+        fast_off > 0 && request_off > 1.0,
+        "ungated request {request_off}"
+    );
+}

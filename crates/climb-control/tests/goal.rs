@@ -77,3 +77,55 @@ fn unreachable_target_is_reported_not_a_panic() {
     };
     assert!(GoalIk::new(&model, bad).is_err());
 }
+
+/// `landing_gimbal_weight` relaxes the chosen joints towards 0 while the feet still reach their
+/// targets: AR's two tilt gimbals end nearer 0 than without it (the base moves instead), and
+/// the relaxed set's indices are checked.
+#[test]
+fn relaxed_joints_move_towards_zero_and_the_feet_still_converge() {
+    let (model, frames, q, poses) = start();
+    let up = Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
+    let mut targets = poses.clone();
+    targets[1].translation += 0.1 * up; // AR
+    let r_wb = common::base_rotation(&q);
+    let tilt: Vec<usize> = ["AR_foot_joint_1", "AR_foot_joint_2"]
+        .iter()
+        .map(|n| model.joints.iter().find(|j| j.name == *n).unwrap().idx_q)
+        .collect();
+    let solve = |w: f64| {
+        let settings = GoalSettings {
+            landing_gimbal_weight: w,
+            ..GoalSettings::default()
+        };
+        let mut ik = GoalIk::new(&model, settings).unwrap();
+        ik.set_relaxed_joints(&tilt).unwrap();
+        let status = ik
+            .solve(&model, &frames, &targets, &r_wb, &q, &q, true)
+            .unwrap();
+        assert!(status.converged, "w_g {w}: {status:?}");
+        let norm = tilt.iter().map(|&i| ik.q()[i].powi(2)).sum::<f64>().sqrt();
+        (norm, ik.q().clone())
+    };
+    let (free, q_free) = solve(0.0);
+    let (relaxed, q_relaxed) = solve(100.0);
+    assert!(
+        relaxed < 0.5 * free,
+        "AR's tilt gimbals {relaxed} rad relaxed, {free} rad free"
+    );
+    // The base position is the freedom that serves it.
+    let shift = (q_relaxed.fixed_rows::<3>(0) - q_free.fixed_rows::<3>(0)).norm();
+    assert!(shift > 1e-3, "base moved {shift} m");
+
+    let mut ik = GoalIk::new(&model, GoalSettings::default()).unwrap();
+    for bad in [vec![0], vec![6], vec![model.nq]] {
+        assert!(ik.set_relaxed_joints(&bad).is_err(), "{bad:?}");
+    }
+    assert!(ik.set_relaxed_joints(&vec![7; model.nq]).is_err());
+    assert!(ik.set_relaxed_joints(&[]).is_ok());
+    let bad = GoalSettings {
+        landing_gimbal_weight: -1.0,
+        ..GoalSettings::default()
+    };
+    let err = GoalIk::new(&model, bad).unwrap_err().to_string();
+    assert!(err.contains("goal.landing_gimbal_weight"), "{err}");
+}

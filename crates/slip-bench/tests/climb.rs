@@ -275,6 +275,20 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             Box::new(|t| t.replace("alpha_max = 1.2", "alpha_max = -1.2")),
             vec!["alpha_max.toml", "controller.alpha_max", "-1.2"],
         ),
+        (
+            "gimbal_weight.toml",
+            Box::new(|t| {
+                t.replace(
+                    "[controller]",
+                    "[controller]\nlanding_gimbal_weight = -30.0",
+                )
+            }),
+            vec![
+                "gimbal_weight.toml",
+                "controller.landing_gimbal_weight",
+                "-30",
+            ],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);
@@ -488,16 +502,17 @@ fn known_parameters_complete_eight_steps() {
 }
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
-/// the start: the robot climbs the non-coplanar faces (measured: 3 of 8 steps, then AR loses
-/// contact at 4.65 s; before the fall-event and seating fixes of session 7 every column run
-/// ended at t = 0 or in the first step).
+/// the start: the robot climbs the non-coplanar faces, all eight steps without a contact loss
+/// (measured 2026-12-22 with the scenario's landing gimbals: 8/8, 16/16 with `--steps 16`;
+/// without them 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating fixes
+/// of session 7 every column run ended at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
     let scenario = asset("assets/scenarios/hexagonal-known.toml");
     let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
     let r = &runs[0];
-    let steps = r["steps_completed"].as_u64().unwrap();
-    assert!(steps >= 3, "{steps} steps on the column");
+    assert_eq!(r["steps_completed"], 8);
+    assert!(r["contact_loss"].as_array().unwrap().is_empty());
     assert_eq!(r["fell"], false);
 }
 

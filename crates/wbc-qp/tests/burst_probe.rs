@@ -20,6 +20,13 @@ const SLOPE: [(&str, f64, f64); 4] = [
     ("BR", 0.5, 70.0),
 ];
 
+const COLUMN: [(&str, f64, f64); 4] = [
+    ("AL", 0.7, 80.0),
+    ("AR", 0.7, 80.0),
+    ("BL", 0.7, 80.0),
+    ("BR", 0.7, 80.0),
+];
+
 /// Friction usage `|f_t| / (mu f_n)` of a wrench `[f; tau]` with net normal `f_z + pull`.
 fn usage(w: &[f64], mu: f64, pull: f64) -> f64 {
     let fn_ = w[2] + pull;
@@ -46,7 +53,7 @@ fn cone_slack(w: &[f64], mu: f64, pull: f64, half: [f64; 2]) -> f64 {
 }
 
 #[test]
-#[ignore = "study tool: writes a per-tick table of the climbing-rig slope steps"]
+#[ignore = "study tool: writes a per-tick table of the climbing-rig slope (or column) steps"]
 fn burst_probe() {
     let out_path = std::env::var("BURST_PROBE_OUT").unwrap_or_else(|_| {
         concat!(env!("CARGO_MANIFEST_DIR"), "/../../target/burst_probe.tsv").into()
@@ -69,11 +76,21 @@ fn burst_probe() {
         Ok("pre") => wbc_qp::MagnetRelease::PreSwingStart,
         _ => magnet_release_of(rig),
     };
-    let mut sim = sim_with(Scene::slope(), rig);
+    // BURST_PROBE_SCENE=column: the hexagonal column with the step test's settings (pads
+    // seated, 0.7 / 80 N, step 0.07 m, height 0.03 m, [0.30, 0.05, 0.30, 0.15] s).
+    let column = std::env::var("BURST_PROBE_SCENE").as_deref() == Ok("column");
+    let (scene, values, step, height, durations) = if column {
+        let mut scene = Scene::hexagonal_column();
+        scene.initial.as_mut().unwrap().seat_pads = true;
+        (scene, COLUMN, 0.07, 0.03, [0.30, 0.05, 0.30, 0.15])
+    } else {
+        (Scene::slope(), SLOPE, 0.1, 0.05, [0.25, 0.05, 0.25, 0.10])
+    };
+    let mut sim = sim_with(scene, rig);
     let spec = sim.spec().clone();
     let nf = spec.feet.len();
     let mut params = vec![(0.0, 0.0); nf];
-    for &(name, mu, fm) in &SLOPE {
+    for &(name, mu, fm) in &values {
         let k = sim.foot_index(name).unwrap();
         sim.set_foot_params(k, mu, fm).unwrap();
         params[k] = (mu, fm);
@@ -124,9 +141,9 @@ fn burst_probe() {
             &mut driver,
             k_move,
             &params,
-            0.1,
-            0.05,
-            [0.25, 0.05, 0.25, 0.10],
+            step,
+            height,
+            durations,
             0.1,
             landing_of(rig),
             magnet_release,

@@ -9,8 +9,8 @@ use std::time::Instant;
 use anyhow::{Context, anyhow};
 use centroidal_planner::{PlanStatus, PlannerSettings};
 use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
-    TipGate,
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, GoalSettings, InfeasibleStep,
+    Stage, StepPhase, TipGate,
 };
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
@@ -269,6 +269,11 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             half_size: f.controller.cop_half_size,
             ..TipGate::default()
         }),
+        goal: GoalSettings {
+            landing_gimbal_weight: f.controller.landing_gimbal_weight,
+            ..GoalSettings::default()
+        },
+        seating_alpha_gate: f.controller.seating_alpha_gate,
         ..ClimbSettings::default()
     };
     if cfg.assumed_override.is_none() {

@@ -144,6 +144,14 @@ pub struct ControllerSection {
     /// as the authors do (default).
     #[serde(default)]
     pub shorten_infeasible: Option<ShortenSpec>,
+    /// The goal IK's pull of the moved foot's tilt gimbals towards 0
+    /// (`climb_control::GoalSettings::landing_gimbal_weight`, ours), `>= 0`. Default 0 (off).
+    #[serde(default)]
+    pub landing_gimbal_weight: f64,
+    /// Hold the moving foot's slippage rate at 1 while it seats in its post-swing transition
+    /// (`climb_control::ClimbSettings::seating_alpha_gate`, ours). Default `false`.
+    #[serde(default)]
+    pub seating_alpha_gate: bool,
 }
 
 /// `[controller.shorten_infeasible]`: the step vector times `factor` per try, up to `tries`
@@ -264,6 +272,8 @@ impl Default for ControllerSection {
             magnet_release: MagnetReleaseSpec::default(),
             alpha_max: None,
             shorten_infeasible: None,
+            landing_gimbal_weight: 0.0,
+            seating_alpha_gate: false,
         }
     }
 }
@@ -622,6 +632,13 @@ impl Scenario {
                     path.display()
                 );
             }
+        }
+        let w = file.controller.landing_gimbal_weight;
+        if !(w.is_finite() && w >= 0.0) {
+            bail!(
+                "{}: controller.landing_gimbal_weight = {w}: must be a finite weight >= 0",
+                path.display()
+            );
         }
         if let Some(m) = file.controller.friction_normalised {
             if !(m.is_finite() && m > 0.0) {
