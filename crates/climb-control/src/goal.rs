@@ -160,6 +160,8 @@ pub struct GoalIk {
     upper: DVector<f64>,
     /// Configuration indices of the relaxed joints (capacity `nq`, set once).
     relaxed: Vec<usize>,
+    /// The non-zero columns of a foot Jacobian (capacity `nv`).
+    cols: Vec<usize>,
 }
 
 impl GoalIk {
@@ -190,6 +192,7 @@ impl GoalIk {
             lower: model.lower_position_limit.clone(),
             upper: model.upper_position_limit.clone(),
             relaxed: Vec::with_capacity(model.nq),
+            cols: Vec::with_capacity(nv),
         })
     }
 
@@ -294,8 +297,14 @@ impl GoalIk {
                     &mut self.jac,
                 )?;
                 let e = Vector6::new(e_p.x, e_p.y, e_p.z, e_r.x, e_r.y, e_r.z);
-                self.h.gemm_tr(s.foot_weight, &self.jac, &self.jac, 1.0);
-                self.g.gemv_tr(s.foot_weight, &self.jac, &e, 1.0);
+                accumulate_normal(
+                    &mut self.h,
+                    &mut self.g,
+                    &mut self.cols,
+                    &self.jac,
+                    &e,
+                    s.foot_weight,
+                );
             }
             status.position_error = pos_err;
             status.orientation_error = rot_err;
@@ -381,6 +390,35 @@ impl GoalIk {
     }
 }
 
+/// `h += w J^T J`, `g += w J^T e` over the non-zero columns of `J` only: a foot's Jacobian
+/// touches the base and its own leg, 12 of Magneto's 30 columns, so this does a sixth of the
+/// dense product's work (written by hand: nalgebra's `gemm_tr` on dynamic sizes was most of
+/// the goal IK's cost, 1.7 % of a loop tick on average). `cols` is scratch of capacity `nv`.
+fn accumulate_normal(
+    h: &mut DMatrix<f64>,
+    g: &mut DVector<f64>,
+    cols: &mut Vec<usize>,
+    jac: &Matrix6xX<f64>,
+    e: &Vector6<f64>,
+    w: f64,
+) {
+    let col = |c: usize| -> &[f64] { &jac.as_slice()[6 * c..6 * c + 6] };
+    let dot = |x: &[f64], y: &[f64]| -> f64 { x.iter().zip(y).map(|(a, b)| a * b).sum() };
+    cols.clear();
+    cols.extend((0..jac.ncols()).filter(|&c| col(c).iter().any(|&x| x != 0.0)));
+    for (i, &a) in cols.iter().enumerate() {
+        let ja = col(a);
+        g[a] += w * dot(ja, e.as_slice());
+        for &b in &cols[i..] {
+            let v = w * dot(ja, col(b));
+            h[(a, b)] += v;
+            if a != b {
+                h[(b, a)] += v;
+            }
+        }
+    }
+}
+
 /// `R_WB` from the quaternion of `q` (`None` for a zero quaternion).
 fn base_rotation(q: &DVector<f64>) -> Option<Matrix3<f64>> {
     let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
@@ -395,38 +433,52 @@ fn base_rotation(q: &DVector<f64>) -> Option<Matrix3<f64>> {
 /// its lower factor); `false` if a pivot is not positive or a value not finite.
 fn cholesky_solve_in_place(h: &mut DMatrix<f64>, g: &DVector<f64>, x: &mut DVector<f64>) -> bool {
     let n = h.nrows();
+    // Right-looking Cholesky on the column-major storage: each column is scaled, then the
+    // trailing columns are updated by contiguous axpys, skipping the zero entries of `L` (the
+    // legs couple only through the base, so most of the trailing updates vanish).
+    let a = h.as_mut_slice();
     for j in 0..n {
-        let mut d = h[(j, j)];
-        for k in 0..j {
-            d -= h[(j, k)] * h[(j, k)];
-        }
+        let d = a[j * n + j];
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();
-        h[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = h[(i, j)];
-            for k in 0..j {
-                s -= h[(i, k)] * h[(j, k)];
+        a[j * n + j] = d;
+        let (left, right) = a.split_at_mut((j + 1) * n);
+        let lj = &mut left[j * n..];
+        for v in &mut lj[j + 1..] {
+            *v /= d;
+        }
+        for (k, c) in (j + 1..n).enumerate() {
+            let f = lj[c];
+            if f != 0.0 {
+                let col = &mut right[k * n..(k + 1) * n];
+                for (ci, li) in col[c..].iter_mut().zip(&lj[c..]) {
+                    *ci -= f * li;
+                }
             }
-            h[(i, j)] = s / d;
         }
     }
-    // Forward substitution L y = g, then L^T x = y.
-    for i in 0..n {
-        let mut s = g[i];
-        for k in 0..i {
-            s -= h[(i, k)] * x[k];
+    // Forward substitution L y = g by columns, then L^T x = y by column dot products.
+    x.copy_from(g);
+    let a = h.as_slice();
+    for j in 0..n {
+        let col = &a[j * n..(j + 1) * n];
+        let xj = x[j] / col[j];
+        x[j] = xj;
+        if xj != 0.0 {
+            for i in j + 1..n {
+                x[i] -= col[i] * xj;
+            }
         }
-        x[i] = s / h[(i, i)];
     }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= h[(k, i)] * x[k];
+    for j in (0..n).rev() {
+        let col = &a[j * n..(j + 1) * n];
+        let mut s = x[j];
+        for i in j + 1..n {
+            s -= col[i] * x[i];
         }
-        x[i] = s / h[(i, i)];
+        x[j] = s / col[j];
     }
     x.iter().all(|v| v.is_finite())
 }
@@ -450,5 +502,29 @@ mod tests {
             &DVector::from_vec(vec![1.0, 1.0]),
             &mut y
         ));
+    }
+
+    #[test]
+    fn sparse_normal_equations_match_the_dense_product() {
+        let n = 30;
+        // A foot-like Jacobian: the base and one leg's six columns, the rest exactly zero.
+        let mut jac = Matrix6xX::zeros(n);
+        for c in (0..6).chain(12..18) {
+            for r in 0..6 {
+                jac[(r, c)] = ((r * 7 + c * 13) % 11) as f64 / 3.0 - 1.5;
+            }
+        }
+        let e = Vector6::new(0.3, -0.2, 0.1, 0.05, -0.4, 0.7);
+        let h0 = DMatrix::from_fn(n, n, |i, j| if i == j { 2.0 } else { 0.1 });
+        let g0 = DVector::from_fn(n, |i, _| i as f64);
+        let (mut h, mut g, mut cols) = (h0.clone(), g0.clone(), Vec::with_capacity(n));
+        accumulate_normal(&mut h, &mut g, &mut cols, &jac, &e, 1e6);
+        let mut h_ref = h0;
+        let mut g_ref = g0;
+        h_ref.gemm_tr(1e6, &jac, &jac, 1.0);
+        g_ref.gemv_tr(1e6, &jac, &e, 1.0);
+        assert_eq!(cols.len(), 12);
+        assert!((h - h_ref).amax() < 1e-12 * 1e6);
+        assert!((g - g_ref).amax() < 1e-12 * 1e6);
     }
 }
