@@ -124,7 +124,7 @@ pub struct ClimbSettings {
     /// default `false`, the authors' adaptation from every stance foot's rate): the landed
     /// pad's seating motion is no slip, and weight adaptation from it shrinks the landing
     /// foot's normal weight as it seats (measured on the column, docs/climbing.md section 11,
-    /// "The landing gimbals": the pad left its panel 0.1 s after touchdown).
+    /// "The column's goal": the pad left its panel 0.1 s after touchdown).
     pub seating_alpha_gate: bool,
     /// Rejects estimates from a pad whose measured centre of pressure is near its edge (ours;
     /// default `Some(TipGate::default())`): see [`TipGate`].
@@ -137,6 +137,28 @@ pub struct ClimbSettings {
     /// What the loop does when the first plan of a step is infeasible ([`InfeasibleStep`]):
     /// execute it as the authors (default) or shorten the step until the plan is feasible.
     pub infeasible_step: InfeasibleStep,
+    /// How a step's CoM goal and posture goal are chosen ([`GoalRule`]): the goal IK
+    /// (default) or the feet-centroid rule.
+    pub goal_rule: GoalRule,
+}
+
+/// How [`ClimbController`] chooses a step's CoM goal `p_b` (the planner's) and its posture goal
+/// (the whole-body controller's joint task), for a moved-foot displacement `dp` (m, `W`, in
+/// the foot's panel).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum GoalRule {
+    /// The goal configuration of [`crate::goal`]: inverse kinematics with the moved foot at
+    /// its target, as the authors' goal planner (PAPER-NOTES 4.5); its CoM and actuated joints.
+    /// When the IK does not converge (a joint clamped at a limit), the step uses the
+    /// feet-centroid rule. Default.
+    #[default]
+    Ik,
+    /// The feet-centroid rule (ours): the CoM and the base move by `dp / n_feet`, the mean
+    /// displacement of the feet, and the posture goal is the joints at the step's start. No IK.
+    /// Measured on the hexagonal column, where the IK's goals put stance gimbals on their
+    /// limits and most of them do not converge (docs/climbing.md section 11, "The column's
+    /// goal"): 8 of 8 steps under `none` against 3 with the IK; on the slope the IK is better.
+    FeetCentroid,
 }
 
 /// What [`ClimbController`] does when the planner reports the first plan of a step
@@ -267,6 +289,7 @@ impl Default for ClimbSettings {
             tip_gate: Some(TipGate::default()),
             keep_feasible_plan: true,
             infeasible_step: InfeasibleStep::Execute,
+            goal_rule: GoalRule::Ik,
         }
     }
 }
@@ -382,7 +405,8 @@ pub struct TickReport {
     pub replan: Option<Replan>,
     /// Re-plans since the start.
     pub replans: usize,
-    /// The current step's goal IK outcome.
+    /// The current step's goal IK outcome (`None` outside a step and under
+    /// [`GoalRule::FeetCentroid`]).
     pub goal: Option<GoalStatus>,
     /// CoM reference position, velocity, acceleration (`W`).
     pub com_reference: [Vector3<f64>; 3],
@@ -419,7 +443,7 @@ struct StepState {
     moving: usize,
     timer: StepTimer,
     plan_valid: bool,
-    goal: GoalStatus,
+    goal: Option<GoalStatus>,
     com_goal: Vector3<f64>,
     base_goal: Vector3<f64>,
     /// The swing pad's target (aimed `touchdown_depth` into the panel), `X_WF`.
@@ -450,9 +474,6 @@ pub struct ClimbController {
     /// `leg[a]`: the foot whose leg actuated joint `a` moves.
     leg: Vec<Option<usize>>,
     frames: Vec<usize>,
-    /// Per foot, the configuration indices of its leg's tilt gimbals (the relaxed joints of
-    /// [`GoalSettings::landing_gimbal_weight`]).
-    tilt_gimbals: Vec<Vec<usize>>,
     data: Data,
     data_goal: Data,
     sensing: PadSensing,
@@ -634,10 +655,6 @@ impl ClimbController {
                 })
             })
             .collect();
-        let tilt_gimbals = frames
-            .iter()
-            .map(|&fr| tilt_gimbals(&model, &spec, fr))
-            .collect();
         let feet = spec
             .feet
             .iter()
@@ -732,13 +749,7 @@ impl ClimbController {
                 moving: 0,
                 timer,
                 plan_valid: false,
-                goal: GoalStatus {
-                    converged: false,
-                    iterations: 0,
-                    position_error: 0.0,
-                    orientation_error: 0.0,
-                    numerical_failure: false,
-                },
+                goal: None,
                 com_goal: Vector3::zeros(),
                 base_goal: Vector3::zeros(),
                 swing_target: Se3::identity(),
@@ -763,7 +774,6 @@ impl ClimbController {
             act_v,
             leg,
             frames,
-            tilt_gimbals,
             estimator,
             est_ids,
             planner,
@@ -1253,7 +1263,11 @@ impl ClimbController {
         rep.torque_clamped = clamped;
         rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;
-        rep.goal = rep.step.is_some().then_some(self.step.goal);
+        rep.goal = if rep.step.is_some() {
+            self.step.goal
+        } else {
+            None
+        };
         rep.com_goal = self.step.com_goal;
         rep.base_goal = self.step.base_goal;
         for k in 0..nf {
@@ -1334,24 +1348,21 @@ impl ClimbController {
         // Goal configuration: every foot where it is, the moving one at its target.
         self.targets.copy_from_slice(&self.poses);
         self.targets[moving].translation = p1;
-        let relaxed: &[usize] = if s.goal.landing_gimbal_weight > 0.0 {
-            &self.tilt_gimbals[moving]
-        } else {
-            &[]
+        let goal = match s.goal_rule {
+            GoalRule::Ik => Some(self.ik.solve(
+                &self.model,
+                &self.frames,
+                &self.targets,
+                &self.R_WB0,
+                q,
+                &self.q_start,
+                true,
+            )?),
+            GoalRule::FeetCentroid => None,
         };
-        self.ik.set_relaxed_joints(relaxed)?;
-        let goal = self.ik.solve(
-            &self.model,
-            &self.frames,
-            &self.targets,
-            &self.R_WB0,
-            q,
-            &self.q_start,
-            true,
-        )?;
         let st = &mut self.step;
         st.goal = goal;
-        let usable = goal.converged && !goal.numerical_failure;
+        let usable = goal.is_some_and(|g| g.converged && !g.numerical_failure);
         if usable {
             let q_goal = self.ik.q();
             st.com_goal = center_of_mass(&self.model, &mut self.data_goal, q_goal)?;
@@ -1360,7 +1371,7 @@ impl ClimbController {
                 st.q_goal[a] = q_goal[iq];
             }
         } else {
-            // Fallback: the body follows the centroid of the feet.
+            // The feet-centroid rule ([`GoalRule::FeetCentroid`]), also the IK's fallback.
             st.com_goal = com + dp / nf as f64;
             st.base_goal = Vector3::new(q[0], q[1], q[2]) + dp / nf as f64;
             for (a, &iq) in self.act_q.iter().enumerate() {
@@ -1433,21 +1444,4 @@ fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
     *UnitQuaternion::from_quaternion(quat)
         .to_rotation_matrix()
         .matrix()
-}
-
-/// The configuration indices of the tilt gimbals of the leg that carries frame `frame`: the
-/// passive joints between it and the leg's last actuated joint, less the one that carries the
-/// frame (the pad's yaw gimbal on Magneto: `*_foot_joint_1`, `*_foot_joint_2`).
-fn tilt_gimbals(model: &Model, spec: &RobotSpec, frame: usize) -> Vec<usize> {
-    let mut out = Vec::new();
-    let mut j = model.frames[frame].parent;
-    let carrier = j;
-    while j != 0 && !spec.actuated.contains(&j) {
-        if j != carrier && spec.passive.contains(&j) {
-            out.push(model.joints[j].idx_q);
-        }
-        j = model.parents[j];
-    }
-    out.reverse();
-    out
 }

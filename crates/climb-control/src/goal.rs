@@ -8,8 +8,8 @@
 //! on the configuration manifold. Each iteration solves
 //!
 //! ```text
-//! (sum_k w_f J_k^T J_k + w_o J_o^T J_o + w_p S^T S + w_g S_g^T S_g + lambda I) dv
-//!     = sum_k w_f J_k^T e_k + w_o J_o^T e_o + w_p S^T e_p - w_g S_g^T q_g
+//! (sum_k w_f J_k^T J_k + w_o J_o^T J_o + w_p S^T S + lambda I) dv
+//!     = sum_k w_f J_k^T e_k + w_o J_o^T e_o + w_p S^T e_p
 //! q <- q (+) dv                       (magneto_model::integrate; joints clamped to limits)
 //! ```
 //!
@@ -18,10 +18,6 @@
 //!   their current poses, the moved foot's its landing pose (same orientation, PAPER-NOTES 2.3).
 //! - `J_o = [0 R_WB 0]` (base angular velocity in world axes), `e_o = log3(R_goal R_WB^T)`.
 //! - `S` selects the joint rates, `e_p = q_ref - q` on the joints: the posture the robot keeps.
-//! - `S_g` selects the *relaxed joints* ([`GoalIk::set_relaxed_joints`]), `q_g` their angles:
-//!   with [`GoalSettings::landing_gimbal_weight`] `w_g > 0` the climbing controller relaxes
-//!   the moved foot's tilt gimbals towards 0 (ours, docs/climbing.md section 11, "The
-//!   landing gimbals"). The base position is the freedom that serves it.
 //!
 //! The weights order the tasks (feet `1e6` >> base orientation `1e3` >> posture `1`), so the
 //! feet are met to within about `w_p / w_f` of the posture error (micrometres) and the base
@@ -56,13 +52,6 @@ pub struct GoalSettings {
     pub posture_weight: f64,
     /// Largest step `|dv|_inf` per iteration (m or rad), `> 0`. Default 0.1.
     pub max_step: f64,
-    /// Weight `w_g >= 0` pulling the relaxed joints ([`GoalIk::set_relaxed_joints`]) towards
-    /// 0 (ours). The climbing controller relaxes the moved foot's tilt gimbals: the passive
-    /// joints of its leg other than the one that carries the foot frame. In the swing the pad
-    /// hangs from its tibia on them near 0 (the gimbal springs), so a goal with them near 0
-    /// sets the pad down flat and starts its stance in the middle of their range. Default 0
-    /// (off, the authors' goal).
-    pub landing_gimbal_weight: f64,
     /// Position tolerance of the feet for [`GoalStatus::converged`], m. Default `1e-4`.
     pub position_tolerance: f64,
     /// Orientation tolerance of the feet, rad. Default `1e-3`.
@@ -78,7 +67,6 @@ impl Default for GoalSettings {
             orientation_weight: 1e3,
             posture_weight: 1.0,
             max_step: 0.1,
-            landing_gimbal_weight: 0.0,
             position_tolerance: 1e-4,
             orientation_tolerance: 1e-3,
         }
@@ -104,11 +92,6 @@ impl GoalSettings {
             ("goal.orientation_weight", self.orientation_weight, true),
             ("goal.posture_weight", self.posture_weight, false),
             ("goal.max_step", self.max_step, false),
-            (
-                "goal.landing_gimbal_weight",
-                self.landing_gimbal_weight,
-                true,
-            ),
             ("goal.position_tolerance", self.position_tolerance, false),
             (
                 "goal.orientation_tolerance",
@@ -121,7 +104,7 @@ impl GoalSettings {
                 return Err(ControlError::invalid(
                     name,
                     v,
-                    "must be finite and > 0 (orientation_weight, landing_gimbal_weight >= 0)",
+                    "must be finite and > 0 (orientation_weight >= 0)",
                 ));
             }
         }
@@ -158,8 +141,6 @@ pub struct GoalIk {
     q_next: DVector<f64>,
     lower: DVector<f64>,
     upper: DVector<f64>,
-    /// Configuration indices of the relaxed joints (capacity `nq`, set once).
-    relaxed: Vec<usize>,
     /// The non-zero columns of a foot Jacobian (capacity `nv`).
     cols: Vec<usize>,
 }
@@ -191,37 +172,8 @@ impl GoalIk {
             q_next: DVector::zeros(model.nq),
             lower: model.lower_position_limit.clone(),
             upper: model.upper_position_limit.clone(),
-            relaxed: Vec::with_capacity(model.nq),
             cols: Vec::with_capacity(nv),
         })
-    }
-
-    /// The joints that [`GoalSettings::landing_gimbal_weight`] pulls towards 0 in the next
-    /// solves, by configuration index (`7..nq`: 1-dof joints, not the free-flyer). An empty
-    /// slice relaxes none. Does not allocate.
-    ///
-    /// # Errors
-    /// [`ControlError::InvalidSetting`] (`relaxed_joints`) for an index outside `7..nq` or more
-    /// indices than joints; the previous set is then kept.
-    pub fn set_relaxed_joints(&mut self, q_indices: &[usize]) -> Result<(), ControlError> {
-        let nq = self.q.len();
-        if q_indices.len() > nq.saturating_sub(7) {
-            return Err(ControlError::invalid(
-                "relaxed_joints",
-                q_indices.len() as f64,
-                "more relaxed joints than the model has",
-            ));
-        }
-        if let Some(&i) = q_indices.iter().find(|&&i| !(7..nq).contains(&i)) {
-            return Err(ControlError::invalid(
-                "relaxed_joints",
-                i as f64,
-                "configuration index outside the 1-dof joints (7..nq)",
-            ));
-        }
-        self.relaxed.clear();
-        self.relaxed.extend_from_slice(q_indices);
-        Ok(())
     }
 
     /// The solution of the last [`GoalIk::solve`] (`nq`).
@@ -332,14 +284,6 @@ impl GoalIk {
             for j in 6..nv {
                 self.h[(j, j)] += s.posture_weight;
                 self.g[j] += s.posture_weight * (q_ref[j + 1] - self.q[j + 1]);
-            }
-            // Relaxed joints towards 0 (q index i is velocity index i - 1 past the free-flyer).
-            let w_g = s.landing_gimbal_weight;
-            if w_g > 0.0 {
-                for &i in &self.relaxed {
-                    self.h[(i - 1, i - 1)] += w_g;
-                    self.g[i - 1] -= w_g * self.q[i];
-                }
             }
             if !base_free {
                 for i in 0..6 {

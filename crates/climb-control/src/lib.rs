@@ -48,8 +48,8 @@ pub mod sensing;
 
 pub use body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights, adaptation_rule};
 pub use controller::{
-    ClimbController, ClimbSettings, Commands, FootReport, InfeasibleStep, Replan, SpinGate, Stage,
-    TickReport, TipGate,
+    ClimbController, ClimbSettings, Commands, FootReport, GoalRule, InfeasibleStep, Replan,
+    SpinGate, Stage, TickReport, TipGate,
 };
 pub use error::ControlError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};

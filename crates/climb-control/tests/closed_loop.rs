@@ -7,7 +7,8 @@ mod common;
 
 use centroidal_planner::PlanStatus;
 use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, GoalRule, InfeasibleStep, Stage,
+    StepPhase,
 };
 use common::{Loop, slope_sim};
 use contact_estimator::ContactParameters;
@@ -243,5 +244,44 @@ fn the_seating_alpha_gate_holds_the_landed_feet_rate_at_one() {
     assert!(
         fast_off > 0 && request_off > 1.0,
         "ungated request {request_off}"
+    );
+}
+
+/// `GoalRule::FeetCentroid`: no goal IK; the step's CoM goal is the CoM moved by the feet's mean
+/// displacement, a quarter of AR's 0.1 m step up the slope (the IK's goal moves it by a
+/// different amount).
+#[test]
+fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
+    let run = |rule: GoalRule| {
+        let settings = ClimbSettings {
+            initial_hold: 0.1,
+            steps: 1,
+            mode: ControllerMode::None,
+            goal_rule: rule,
+            ..common::settings()
+        };
+        let mut l = Loop::new(slope_sim(&[]), settings);
+        loop {
+            l.step();
+            let r = l.ctl.report();
+            if r.planned {
+                return (r.com, r.com_goal, r.goal);
+            }
+        }
+    };
+    let (com, goal, status) = run(GoalRule::FeetCentroid);
+    assert!(status.is_none(), "no goal IK: {status:?}");
+    let up = nalgebra::Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
+    let d = goal - com;
+    assert!((d.dot(&up) - 0.025).abs() < 1e-3, "CoM goal moves {d:?}");
+    assert!(
+        (d - up * d.dot(&up)).norm() < 1e-3,
+        "along the slope: {d:?}"
+    );
+    let (com_ik, goal_ik, status_ik) = run(GoalRule::Ik);
+    assert!(status_ik.is_some_and(|g| g.converged), "{status_ik:?}");
+    assert!(
+        ((goal_ik - com_ik) - d).norm() > 1e-3,
+        "the IK's goal differs"
     );
 }

@@ -276,18 +276,9 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             vec!["alpha_max.toml", "controller.alpha_max", "-1.2"],
         ),
         (
-            "gimbal_weight.toml",
-            Box::new(|t| {
-                t.replace(
-                    "[controller]",
-                    "[controller]\nlanding_gimbal_weight = -30.0",
-                )
-            }),
-            vec![
-                "gimbal_weight.toml",
-                "controller.landing_gimbal_weight",
-                "-30",
-            ],
+            "goal_rule.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\ngoal = \"magic\"")),
+            vec!["goal_rule.toml", "magic", "feet-centroid"],
         ),
     ];
     for (name, edit, needles) in cases {
@@ -503,9 +494,9 @@ fn known_parameters_complete_eight_steps() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces, all eight steps without a contact loss
-/// (measured 2026-12-22 with the scenario's landing gimbals: 8/8, 16/16 with `--steps 16`;
-/// without them 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating fixes
-/// of session 7 every column run ended at t = 0 or in the first step).
+/// (measured 2026-12-22 with the scenario's feet-centroid goal: 8/8, 16/16 with `--steps 16`;
+/// with the goal IK 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating
+/// fixes of session 7 every column run ended at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
     let scenario = asset("assets/scenarios/hexagonal-known.toml");
@@ -636,4 +627,37 @@ fn first_accepted_mu_estimate_is_within_20_percent() {
         (mu - 0.3).abs() <= 0.2 * 0.3,
         "first accepted mu {mu}: {first}"
     );
+}
+
+/// A goal IK that stops short is an event: on the known slope AL's last goal does not converge
+/// (measured 2026-12-22: the feet 0.47 mm / 0.015 rad off after 100 iterations; the step uses
+/// the feet-centroid rule), and under the column's feet-centroid rule no IK runs.
+#[test]
+fn a_goal_that_does_not_converge_is_an_event() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = asset("assets/scenarios/slope-known.toml");
+    succeeds(
+        bench()
+            .args(["climb", "--scenario"])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(dir.path()),
+    );
+    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
+    let line = events
+        .lines()
+        .find(|l| l.contains(",goal-not-converged,"))
+        .unwrap_or_else(|| panic!("no goal-not-converged event in\n{events}"));
+    assert!(line.contains(" iterations"), "{line}");
+    let column = asset("assets/scenarios/hexagonal-known.toml");
+    let out = dir.path().join("column");
+    succeeds(
+        bench()
+            .args(["climb", "--steps", "2", "--scenario"])
+            .arg(&column)
+            .arg("--out")
+            .arg(&out),
+    );
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    assert!(!events.contains("goal-not-converged"), "{events}");
 }

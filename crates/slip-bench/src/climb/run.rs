@@ -9,8 +9,8 @@ use std::time::Instant;
 use anyhow::{Context, anyhow};
 use centroidal_planner::{PlanStatus, PlannerSettings};
 use climb_control::{
-    BodySettings, ClimbController, ClimbSettings, ControllerMode, GoalSettings, InfeasibleStep,
-    Stage, StepPhase, TipGate,
+    BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
+    TipGate,
 };
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
@@ -125,7 +125,7 @@ pub struct Event {
     /// Time, s.
     pub t: f64,
     /// `contact-loss`, `fall`, `step-completed`, `replan`, `accepted-estimate`,
-    /// `plan-infeasible`, `step-shortened`, `early-touchdown`.
+    /// `plan-infeasible`, `step-shortened`, `goal-not-converged`, `early-touchdown`.
     pub kind: &'static str,
     /// Foot name, if any.
     pub foot: Option<String>,
@@ -269,10 +269,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             half_size: f.controller.cop_half_size,
             ..TipGate::default()
         }),
-        goal: GoalSettings {
-            landing_gimbal_weight: f.controller.landing_gimbal_weight,
-            ..GoalSettings::default()
-        },
+        goal_rule: f.controller.goal.into(),
         seating_alpha_gate: f.controller.seating_alpha_gate,
         ..ClimbSettings::default()
     };
@@ -412,6 +409,29 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                     kind: "plan-infeasible",
                     foot: rep.moving_foot.map(|k| feet[k].clone()),
                     detail,
+                });
+            }
+        }
+        // A goal configuration the IK did not reach: the step's CoM goal is then the feet's
+        // centroid rule (`climb_control` falls back to it).
+        if let (true, Some(g)) = (rep.planned, rep.goal) {
+            if !g.converged || g.numerical_failure {
+                result.events.push(Event {
+                    t,
+                    kind: "goal-not-converged",
+                    foot: rep.moving_foot.map(|k| feet[k].clone()),
+                    detail: format!(
+                        "step {}: feet {:.2e} m / {:.2e} rad off after {} iterations{}",
+                        rep.step.unwrap_or(0),
+                        g.position_error,
+                        g.orientation_error,
+                        g.iterations,
+                        if g.numerical_failure {
+                            ", numerical failure"
+                        } else {
+                            ""
+                        }
+                    ),
                 });
             }
         }

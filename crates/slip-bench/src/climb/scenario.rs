@@ -144,10 +144,10 @@ pub struct ControllerSection {
     /// as the authors do (default).
     #[serde(default)]
     pub shorten_infeasible: Option<ShortenSpec>,
-    /// The goal IK's pull of the moved foot's tilt gimbals towards 0
-    /// (`climb_control::GoalSettings::landing_gimbal_weight`, ours), `>= 0`. Default 0 (off).
+    /// How a step's CoM goal and posture goal are chosen (`climb_control::GoalRule`):
+    /// `"ik"` (the goal IK, default) or `"feet-centroid"` (ours).
     #[serde(default)]
-    pub landing_gimbal_weight: f64,
+    pub goal: GoalRuleSpec,
     /// Hold the moving foot's slippage rate at 1 while it seats in its post-swing transition
     /// (`climb_control::ClimbSettings::seating_alpha_gate`, ours). Default `false`.
     #[serde(default)]
@@ -181,6 +181,26 @@ impl ShortenSpec {
         climb_control::InfeasibleStep::Shorten {
             factor: self.factor,
             tries: self.tries,
+        }
+    }
+}
+
+/// `[controller] goal`: `climb_control::GoalRule` in the scenario format.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GoalRuleSpec {
+    /// The goal IK (default).
+    #[default]
+    Ik,
+    /// The CoM and base move by the feet's mean displacement, the posture is held (ours).
+    FeetCentroid,
+}
+
+impl From<GoalRuleSpec> for climb_control::GoalRule {
+    fn from(g: GoalRuleSpec) -> Self {
+        match g {
+            GoalRuleSpec::Ik => Self::Ik,
+            GoalRuleSpec::FeetCentroid => Self::FeetCentroid,
         }
     }
 }
@@ -272,7 +292,7 @@ impl Default for ControllerSection {
             magnet_release: MagnetReleaseSpec::default(),
             alpha_max: None,
             shorten_infeasible: None,
-            landing_gimbal_weight: 0.0,
+            goal: GoalRuleSpec::default(),
             seating_alpha_gate: false,
         }
     }
@@ -632,13 +652,6 @@ impl Scenario {
                     path.display()
                 );
             }
-        }
-        let w = file.controller.landing_gimbal_weight;
-        if !(w.is_finite() && w >= 0.0) {
-            bail!(
-                "{}: controller.landing_gimbal_weight = {w}: must be a finite weight >= 0",
-                path.display()
-            );
         }
         if let Some(m) = file.controller.friction_normalised {
             if !(m.is_finite() && m > 0.0) {
