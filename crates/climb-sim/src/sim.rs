@@ -931,6 +931,7 @@ impl Simulator {
         Ok(())
     }
 
+    #[inline(never)]
     fn fill_sensors(&mut self, noisy: bool) {
         let noise = if noisy {
             self.settings.noise
@@ -1248,6 +1249,7 @@ impl Simulator {
     /// [`build_constraints`](Self::build_constraints): per foot the pad-centre twist
     /// `J_F v_free` (`LocalWorldAligned`), per point its velocity in `C` plus the rigid pad
     /// bias; per joint-limit row the joint velocity (signed) plus its gap bias.
+    #[inline(never)]
     fn fill_b(&mut self) {
         let dt = self.settings.dt;
         let beta = self.settings.baumgarte;
@@ -1295,6 +1297,7 @@ impl Simulator {
         }
     }
 
+    #[inline(never)]
     fn build_constraints(&mut self) {
         let dt = self.settings.dt;
         let np = self.settings.rim_points;
@@ -1440,6 +1443,7 @@ impl Simulator {
     /// is in the range of its rigid motion. If the fit raises a speculative point's bias above
     /// `phi / dt` (4 or more points straddling the branches) the field is lowered by the excess,
     /// so an approaching point still closes its gap at most exactly.
+    #[inline(never)]
     fn pad_biases(&mut self) {
         let dt = self.settings.dt;
         let beta = self.settings.baumgarte;

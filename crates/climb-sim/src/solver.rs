@@ -527,6 +527,7 @@ impl ContactSolver {
     /// `delta` to the first cone boundary (or to 1e4 increments if no cone bounds the drift):
     /// the velocities `u` barely change, every block stays in its cone, and the iteration
     /// resumes from the state it was crawling towards.
+    #[inline(never)]
     fn drift_step(&mut self, steady: usize) -> (usize, bool) {
         let m = self.m;
         let mut dmax: f64 = 0.0;
@@ -621,6 +622,7 @@ impl ContactSolver {
     /// `x`. Replaces `lambda` by `g - dG gamma` with `gamma` the least-squares fit of the
     /// residual `f = g - x` by the stored residual differences `dF`, then projects every block on
     /// its cone (so the iterate stays admissible).
+    #[inline(never)]
     fn anderson_step(&mut self) {
         let m = self.m;
         let cap = self.capacity;
@@ -746,9 +748,116 @@ pub fn project_cone(x: &Vector3<f64>, mu: f64) -> Vector3<f64> {
     }
 }
 
+/// `cos(pi/12)` and `sin(pi/12)`: the rotation between neighbouring angles of the first
+/// 24-angle bracketing of [`solve_local`] (checked against `sin_cos` in the tests).
+const ROT_24: (f64, f64) = (0.965_925_826_289_068_3, 0.258_819_045_102_520_74);
+
+/// The sliding condition of one contact at a tangential direction.
+#[derive(Debug, Clone, Copy)]
+struct SlideEval {
+    /// `d x u_t`: zero at a sliding root.
+    g: f64,
+    /// `d . u_t`: non-positive at an admissible root (the contact slides against `d`).
+    dot: f64,
+    /// Normal impulse making `u_n = 0` along `d`.
+    ln: f64,
+    /// Whether `lambda_n`'s denominator is positive (the direction is admissible).
+    valid: bool,
+    /// The unit direction `d = (c, s)`.
+    c: f64,
+    s: f64,
+}
+
+/// The sliding condition at the unit direction of the non-zero 2-vector `(px, py)`: with
+/// `lambda = lambda_n (mu d, 1)`, `u_n = 0` gives `lambda_n = -r_n / (A_nn + mu A_nt d)` and
+/// `g = d x u_t`, `dot = d . u_t` (see the module documentation). Algebraic: the direction is
+/// normalised by one square root instead of being parametrised by an angle.
+#[inline]
+fn slide_eval(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64, px: f64, py: f64) -> SlideEval {
+    let inv_norm = 1.0 / (px * px + py * py).sqrt();
+    let (c, s) = (px * inv_norm, py * inv_norm);
+    let den = a[(2, 2)] + mu * (a[(2, 0)] * c + a[(2, 1)] * s);
+    if den <= 0.0 {
+        return SlideEval {
+            g: 0.0,
+            dot: 0.0,
+            ln: 0.0,
+            valid: false,
+            c,
+            s,
+        };
+    }
+    let ln = -r.z / den;
+    let ut0 = ln * (mu * (a[(0, 0)] * c + a[(0, 1)] * s) + a[(0, 2)]) + r.x;
+    let ut1 = ln * (mu * (a[(1, 0)] * c + a[(1, 1)] * s) + a[(1, 2)]) + r.y;
+    SlideEval {
+        g: c * ut1 - s * ut0,
+        dot: c * ut0 + s * ut1,
+        ln,
+        valid: true,
+        c,
+        s,
+    }
+}
+
+/// Refines a sign change of `g` between the directions `lo` and `hi` (less than `pi` apart,
+/// `lo` first counter-clockwise) by the Illinois method on the chord `p(t) = lo + t (hi - lo)`,
+/// `t` in `[0, 1]` (monotone in the angle), to `tol` in `t`; returns the evaluation at the
+/// root.
+fn refine_slide(
+    a: &Matrix3<f64>,
+    r: &Vector3<f64>,
+    mu: f64,
+    (lo, glo): ((f64, f64), f64),
+    (hi, ghi): ((f64, f64), f64),
+    tol: f64,
+) -> SlideEval {
+    let (dx, dy) = (hi.0 - lo.0, hi.1 - lo.1);
+    let at = |t: f64| slide_eval(a, r, mu, lo.0 + t * dx, lo.1 + t * dy);
+    let (mut x0, mut g0, mut x1, mut g1) = (0.0, glo, 1.0, ghi);
+    let mut side = 0i8;
+    let mut root = 0.5;
+    for _ in 0..100 {
+        let x = if g1 != g0 {
+            (x0 * g1 - x1 * g0) / (g1 - g0)
+        } else {
+            0.5 * (x0 + x1)
+        };
+        let ex = at(x);
+        root = x;
+        if !ex.valid || ex.g == 0.0 || (x1 - x0).abs() < tol {
+            return ex;
+        }
+        if ex.g * g1 < 0.0 {
+            x0 = x1;
+            g0 = g1;
+            x1 = x;
+            g1 = ex.g;
+            side = 0;
+        } else {
+            x1 = x;
+            g1 = ex.g;
+            if side == 1 {
+                g0 *= 0.5;
+            }
+            side = 1;
+        }
+        if (x1 - x0).abs() < tol {
+            root = x1;
+            break;
+        }
+    }
+    at(root)
+}
+
 /// Exact solution of one contact's Coulomb law (see the module documentation): `a` is the
 /// 3x3 SPD block `W_ii`, `inv` its inverse, `r` the velocity due to everything but this contact,
 /// `warm` the previous impulse (sets the search start of the sliding direction).
+///
+/// The sliding direction is searched without trigonometry: the sample directions are the warm
+/// start's rotated by multiples of `2 pi / n` (a fixed rotation applied repeatedly, each sample
+/// evaluated once and shared by its two intervals), and a bracketed root is refined along the
+/// chord between its two samples.
 #[must_use]
 pub fn solve_local(
     a: &Matrix3<f64>,
@@ -772,81 +881,54 @@ pub fn solve_local(
     if stick.z > 0.0 && (stick.x * stick.x + stick.y * stick.y).sqrt() <= mu * stick.z {
         return stick;
     }
-    // Sliding: scalar root in the direction angle.
-    let eval = |th: f64| -> (f64, f64, f64, bool) {
-        let (s, c) = th.sin_cos();
-        let den = a[(2, 2)] + mu * (a[(2, 0)] * c + a[(2, 1)] * s);
-        if den <= 0.0 {
-            return (0.0, 0.0, 0.0, false);
-        }
-        let ln = -r.z / den;
-        let ut0 = ln * (mu * (a[(0, 0)] * c + a[(0, 1)] * s) + a[(0, 2)]) + r.x;
-        let ut1 = ln * (mu * (a[(1, 0)] * c + a[(1, 1)] * s) + a[(1, 2)]) + r.y;
-        let g = c * ut1 - s * ut0;
-        let dot = c * ut0 + s * ut1;
-        (g, dot, ln, true)
-    };
-    let th0 = if warm.x * warm.x + warm.y * warm.y > 0.0 {
-        warm.y.atan2(warm.x)
+    // Sliding: scalar root in the direction. Start from the warm start's direction, else the
+    // one opposing the stick candidate's tangential velocity ~ the stick impulse.
+    let d0 = if warm.x * warm.x + warm.y * warm.y > 0.0 {
+        (warm.x, warm.y)
+    } else if stick.x * stick.x + stick.y * stick.y > 0.0 {
+        (stick.x, stick.y)
     } else {
-        // Direction opposing the stick candidate's tangential velocity ~ the stick impulse.
-        stick.y.atan2(stick.x)
+        (1.0, 0.0)
     };
+    let n0 = (d0.0 * d0.0 + d0.1 * d0.1).sqrt();
+    let d0 = (d0.0 / n0, d0.1 / n0);
+    let e0 = slide_eval(a, r, mu, d0.0, d0.1);
     // 24 intervals first; if no valid bracket is found (a root next to an angle where
     // lambda_n is not admissible, or two roots in one interval), 384.
     for n in [24usize, 384] {
         let h = std::f64::consts::TAU / n as f64;
-        // Visit intervals in order of distance from th0: [th0, th0+h], [th0-h, th0], ...
+        let (ch, sh) = if n == 24 {
+            ROT_24
+        } else {
+            let (s, c) = h.sin_cos();
+            (c, s)
+        };
+        let tol = 1e-14 / h;
+        // Visit intervals in order of distance from d0: [d0, d0 + h], [d0 - h, d0], ...; the
+        // frontier samples of both sides (direction, evaluation).
+        let (mut pos, mut neg) = ((d0, e0), (d0, e0));
         for k in 0..n {
-            let j = (k / 2) as f64;
-            let (lo, hi) = if k % 2 == 0 {
-                (th0 + j * h, th0 + (j + 1.0) * h)
+            let ((lo, elo), (hi, ehi)) = if k % 2 == 0 {
+                let (p, _) = pos;
+                let q = (p.0 * ch - p.1 * sh, p.1 * ch + p.0 * sh);
+                let next = (q, slide_eval(a, r, mu, q.0, q.1));
+                let interval = (pos, next);
+                pos = next;
+                interval
             } else {
-                (th0 - (j + 1.0) * h, th0 - j * h)
+                let (p, _) = neg;
+                let q = (p.0 * ch + p.1 * sh, p.1 * ch - p.0 * sh);
+                let next = (q, slide_eval(a, r, mu, q.0, q.1));
+                let interval = (next, neg);
+                neg = next;
+                interval
             };
-            let (glo, _, _, vlo) = eval(lo);
-            let (ghi, _, _, vhi) = eval(hi);
-            if !(vlo && vhi) || glo * ghi > 0.0 {
+            if !(elo.valid && ehi.valid) || elo.g * ehi.g > 0.0 {
                 continue;
             }
-            // Illinois refinement.
-            let (mut x0, mut g0, mut x1, mut g1) = (lo, glo, hi, ghi);
-            let mut side = 0i8;
-            let mut root = 0.5 * (lo + hi);
-            for _ in 0..100 {
-                let x = if g1 != g0 {
-                    (x0 * g1 - x1 * g0) / (g1 - g0)
-                } else {
-                    0.5 * (x0 + x1)
-                };
-                let (gx, _, _, vx) = eval(x);
-                root = x;
-                if !vx || gx == 0.0 || (x1 - x0).abs() < 1e-14 {
-                    break;
-                }
-                if gx * g1 < 0.0 {
-                    x0 = x1;
-                    g0 = g1;
-                    x1 = x;
-                    g1 = gx;
-                    side = 0;
-                } else {
-                    x1 = x;
-                    g1 = gx;
-                    if side == 1 {
-                        g0 *= 0.5;
-                    }
-                    side = 1;
-                }
-                if (x1 - x0).abs() < 1e-14 {
-                    root = x1;
-                    break;
-                }
-            }
-            let (_, dot, ln, v) = eval(root);
-            if v && dot <= 0.0 && ln >= 0.0 {
-                let (s, c) = root.sin_cos();
-                return Vector3::new(mu * ln * c, mu * ln * s, ln);
+            let e = refine_slide(a, r, mu, (lo, elo.g), (hi, ehi.g), tol);
+            if e.valid && e.dot <= 0.0 && e.ln >= 0.0 {
+                return Vector3::new(mu * e.ln * e.c, mu * e.ln * e.s, e.ln);
             }
         }
     }
@@ -912,6 +994,164 @@ mod tests {
         assert!(u.z.abs() < 1e-12);
         // u_t anti-parallel to lambda_t.
         assert!((u.x * l.y - u.y * l.x).abs() < 1e-12 && u.x * l.x + u.y * l.y < 0.0);
+    }
+
+    /// The angle-parametrised local solve that [`solve_local`] replaced (sessions 1-9): the
+    /// reference of the algebraic one.
+    fn solve_local_trig(
+        a: &Matrix3<f64>,
+        inv: &Matrix3<f64>,
+        r: &Vector3<f64>,
+        mu: f64,
+        warm: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        if r.z >= 0.0 {
+            return Vector3::zeros();
+        }
+        let stick = -(inv * r);
+        if stick.z > 0.0 && (stick.x * stick.x + stick.y * stick.y).sqrt() <= mu * stick.z {
+            return stick;
+        }
+        let eval = |th: f64| -> (f64, f64, f64, bool) {
+            let (s, c) = th.sin_cos();
+            let den = a[(2, 2)] + mu * (a[(2, 0)] * c + a[(2, 1)] * s);
+            if den <= 0.0 {
+                return (0.0, 0.0, 0.0, false);
+            }
+            let ln = -r.z / den;
+            let ut0 = ln * (mu * (a[(0, 0)] * c + a[(0, 1)] * s) + a[(0, 2)]) + r.x;
+            let ut1 = ln * (mu * (a[(1, 0)] * c + a[(1, 1)] * s) + a[(1, 2)]) + r.y;
+            (c * ut1 - s * ut0, c * ut0 + s * ut1, ln, true)
+        };
+        let th0 = if warm.x * warm.x + warm.y * warm.y > 0.0 {
+            warm.y.atan2(warm.x)
+        } else {
+            stick.y.atan2(stick.x)
+        };
+        for n in [24usize, 384] {
+            let h = std::f64::consts::TAU / n as f64;
+            for k in 0..n {
+                let j = (k / 2) as f64;
+                let (lo, hi) = if k % 2 == 0 {
+                    (th0 + j * h, th0 + (j + 1.0) * h)
+                } else {
+                    (th0 - (j + 1.0) * h, th0 - j * h)
+                };
+                let (glo, _, _, vlo) = eval(lo);
+                let (ghi, _, _, vhi) = eval(hi);
+                if !(vlo && vhi) || glo * ghi > 0.0 {
+                    continue;
+                }
+                let (mut x0, mut g0, mut x1, mut g1) = (lo, glo, hi, ghi);
+                let mut side = 0i8;
+                let mut root = 0.5 * (lo + hi);
+                for _ in 0..100 {
+                    let x = if g1 != g0 {
+                        (x0 * g1 - x1 * g0) / (g1 - g0)
+                    } else {
+                        0.5 * (x0 + x1)
+                    };
+                    let (gx, _, _, vx) = eval(x);
+                    root = x;
+                    if !vx || gx == 0.0 || (x1 - x0).abs() < 1e-14 {
+                        break;
+                    }
+                    if gx * g1 < 0.0 {
+                        (x0, g0, x1, g1) = (x1, g1, x, gx);
+                        side = 0;
+                    } else {
+                        (x1, g1) = (x, gx);
+                        if side == 1 {
+                            g0 *= 0.5;
+                        }
+                        side = 1;
+                    }
+                    if (x1 - x0).abs() < 1e-14 {
+                        root = x1;
+                        break;
+                    }
+                }
+                let (_, dot, ln, v) = eval(root);
+                if v && dot <= 0.0 && ln >= 0.0 {
+                    let (s, c) = root.sin_cos();
+                    return Vector3::new(mu * ln * c, mu * ln * s, ln);
+                }
+            }
+        }
+        project_cone(&stick, mu)
+    }
+
+    /// Relative violation of the sliding law by `l`: `|d x u_t| / |u_t|` and `|u_n| / |r_n|`.
+    fn law_residual(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64, l: &Vector3<f64>) -> f64 {
+        let u = a * l + r;
+        let lt = (l.x * l.x + l.y * l.y).sqrt();
+        let ut = (u.x * u.x + u.y * u.y).sqrt();
+        if lt < mu * l.z * (1.0 - 1e-12) {
+            return (u.norm() / r.norm()).max(0.0);
+        }
+        ((u.x * l.y - u.y * l.x) / (lt * ut))
+            .abs()
+            .max((u.z / r.z).abs())
+    }
+
+    #[test]
+    fn rotation_constant_is_the_24_gons() {
+        let (s, c) = (std::f64::consts::TAU / 24.0).sin_cos();
+        assert!((ROT_24.0 - c).abs() <= f64::EPSILON && (ROT_24.1 - s).abs() <= f64::EPSILON);
+    }
+
+    /// The algebraic local solve finds the trigonometric one's solution, to 1e-12 relative, on
+    /// seeded random blocks (SPD of condition up to ~1e4, sliding and sticking, with and without
+    /// a warm start near or far from the answer).
+    #[test]
+    fn algebraic_local_solve_matches_the_trigonometric_one() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(10);
+        let mut sliding = 0;
+        let mut worst: f64 = 0.0;
+        for case in 0..20_000 {
+            let b = Matrix3::from_fn(|_, _| rng.random_range(-1.0..1.0));
+            let eps = 10f64.powf(rng.random_range(-4.0..0.0));
+            let a = b * b.transpose() + Matrix3::identity() * eps;
+            let inv = a.try_inverse().unwrap();
+            let r = Vector3::new(
+                rng.random_range(-2.0..2.0),
+                rng.random_range(-2.0..2.0),
+                -rng.random_range(0.01..2.0),
+            );
+            let mu = rng.random_range(0.05..1.5);
+            let old0 = solve_local_trig(&a, &inv, &r, mu, &Vector3::zeros());
+            let warm = match case % 3 {
+                0 => Vector3::zeros(),
+                1 => {
+                    old0 + Vector3::new(
+                        rng.random_range(-0.1..0.1),
+                        rng.random_range(-0.1..0.1),
+                        0.0,
+                    )
+                }
+                _ => Vector3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    1.0,
+                ),
+            };
+            let old = solve_local_trig(&a, &inv, &r, mu, &warm);
+            let new = solve_local(&a, &inv, &r, mu, &warm);
+            if (new.x * new.x + new.y * new.y).sqrt() >= mu * new.z * (1.0 - 1e-12) {
+                sliding += 1;
+            }
+            let diff = (new - old).norm() / old.norm().max(1e-300);
+            assert!(
+                diff <= 1e-12,
+                "case {case}: {new:?} vs {old:?} (A = {a:?}, r = {r:?}, mu = {mu}, residuals {:e} {:e})",
+                law_residual(&a, &r, mu, &new),
+                law_residual(&a, &r, mu, &old)
+            );
+            worst = worst.max(diff);
+        }
+        eprintln!("{sliding} of 20000 sliding, largest relative difference {worst:e}");
+        assert!(sliding > 5_000, "only {sliding} sliding cases");
     }
 
     #[test]
