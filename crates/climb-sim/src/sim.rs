@@ -237,10 +237,10 @@ pub struct Simulator {
     paths: Vec<Vec<usize>>,
     /// Length of the common prefix of paths `a` and `b` at `a * npaths + b`.
     lcp: Vec<usize>,
-    /// Per foot and path column: the pad-centre Jacobian (linear, angular) rotated into the
-    /// contact frame of panel `jc_panel[foot]` (`nf x path_max`).
-    jc_lin: Vec<Vector3<f64>>,
-    jc_ang: Vec<Vector3<f64>>,
+    /// Per foot: `L^-T J_F^T` on the foot's path for the pad-centre Jacobian `J_F` rotated into
+    /// the contact frame of panel `jc_panel[foot]`, as 6 rows (linear x, y, z, angular x, y, z)
+    /// of stride `path_max` (`6 nf x path_max`); a point's `Y` rows combine them.
+    zc: Vec<f64>,
     jc_panel: Vec<usize>,
     /// Stabilisation bias of each active point in `C` (m/s): the velocity, at the point, of the
     /// rigid pad correction twist fitted to the per-point gap biases (see
@@ -493,8 +493,7 @@ impl Simulator {
             points: Vec::with_capacity(nf * np),
             limit_rows: Vec::with_capacity(cap),
             row_path: Vec::with_capacity(cap),
-            jc_lin: vec![Vector3::zeros(); nf * path_max],
-            jc_ang: vec![Vector3::zeros(); nf * path_max],
+            zc: vec![0.0; 6 * nf * path_max],
             jc_panel: vec![usize::MAX; nf],
             lcp,
             paths,
@@ -1339,33 +1338,36 @@ impl Simulator {
             let p = self.points[pi];
             let path = &self.paths[p.foot];
             let len = path.len();
-            // The foot's pad-centre Jacobian rotated into C, once per (foot, panel).
+            // The foot's pad-centre Jacobian rotated into C and its L^-T, once per (foot,
+            // panel).
             if self.jc_panel[p.foot] != p.panel {
                 let jf = self.jac_foot[p.foot].as_slice();
                 let rct = p.R_WC.transpose();
-                let lin = &mut self.jc_lin[p.foot * pm..p.foot * pm + len];
-                let ang = &mut self.jc_ang[p.foot * pm..p.foot * pm + len];
-                for ((l, a), &c) in lin.iter_mut().zip(ang.iter_mut()).zip(path) {
+                let z = &mut self.zc[6 * p.foot * pm..6 * (p.foot + 1) * pm];
+                for (k, &c) in path.iter().enumerate() {
                     let col = &jf[6 * c..6 * c + 6];
-                    *l = rct * Vector3::new(col[0], col[1], col[2]);
-                    *a = rct * Vector3::new(col[3], col[4], col[5]);
+                    let l = rct * Vector3::new(col[0], col[1], col[2]);
+                    let a = rct * Vector3::new(col[3], col[4], col[5]);
+                    for (r, x) in l.iter().chain(a.iter()).enumerate() {
+                        z[r * pm + k] = *x;
+                    }
                 }
+                self.chol.solve_lt_path(path, z, 6, pm);
                 self.jc_panel[p.foot] = p.panel;
             }
-            // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C.
+            // Point Jacobian in C: J_lin,C - [r_C]x J_ang,C = J_lin,C + J_ang,C x r_C, and so
+            // its L^-T from the foot's (L^-T is linear, acting on the DOF columns).
             let r_C = p.R_WC.transpose() * p.r_WFP;
             let (y0, rest) = self.yp[p.row * pm..(p.row + 3) * pm].split_at_mut(pm);
             let (y1, y2) = rest.split_at_mut(pm);
-            let lin = &self.jc_lin[p.foot * pm..p.foot * pm + len];
-            let ang = &self.jc_ang[p.foot * pm..p.foot * pm + len];
-            for (k, (l, a)) in lin.iter().zip(ang).enumerate() {
-                let col = l + a.cross(&r_C);
-                y0[k] = col.x;
-                y1[k] = col.y;
-                y2[k] = col.z;
+            let z = &self.zc[6 * p.foot * pm..6 * (p.foot + 1) * pm];
+            let zr = |r: usize| &z[r * pm..r * pm + len];
+            let (lx, ly, lz, ax, ay, az) = (zr(0), zr(1), zr(2), zr(3), zr(4), zr(5));
+            for k in 0..len {
+                y0[k] = lx[k] + (ay[k] * r_C.z - az[k] * r_C.y);
+                y1[k] = ly[k] + (az[k] * r_C.x - ax[k] * r_C.z);
+                y2[k] = lz[k] + (ax[k] * r_C.y - ay[k] * r_C.x);
             }
-            self.chol
-                .solve_lt_path(path, &mut self.yp[p.row * pm..(p.row + 3) * pm], 3, pm);
             for _ in 0..3 {
                 self.row_path.push(p.foot);
             }
@@ -1698,22 +1700,43 @@ fn pinv2_sym(s: &nalgebra::Matrix2<f64>, eps: f64) -> nalgebra::Matrix2<f64> {
 }
 
 /// The 3 x 3 block `Y_a Y_b^T` over the first `l` columns of two row triples (rows of stride
-/// `pm`): 9 products per pair of loaded columns.
+/// `pm`): 9 products per pair of loaded columns, each entry accumulated in two lanes (even and
+/// odd columns, so that the nine sums vectorise two columns at a time), summed at the end, then
+/// the odd tail.
 #[inline]
 fn dot3x3(ya: &[f64], yb: &[f64], pm: usize, l: usize) -> [[f64; 3]; 3] {
     let (a0, a1, a2) = (&ya[..l], &ya[pm..pm + l], &ya[2 * pm..2 * pm + l]);
     let (b0, b1, b2) = (&yb[..l], &yb[pm..pm + l], &yb[2 * pm..2 * pm + l]);
-    let mut acc = [[0.0; 3]; 3];
-    for k in 0..l {
-        let x = [a0[k], a1[k], a2[k]];
-        let z = [b0[k], b1[k], b2[k]];
-        for (accr, xr) in acc.iter_mut().zip(x) {
-            for (a, zc) in accr.iter_mut().zip(z) {
-                *a += xr * zc;
+    let l2 = l - l % 2;
+    fn pairs(v: &[f64], n: usize) -> std::slice::ChunksExact<'_, f64> {
+        v[..n].chunks_exact(2)
+    }
+    let mut acc = [[[0.0; 2]; 3]; 3];
+    for (((x0, x1), x2), ((z0, z1), z2)) in pairs(a0, l2)
+        .zip(pairs(a1, l2))
+        .zip(pairs(a2, l2))
+        .zip(pairs(b0, l2).zip(pairs(b1, l2)).zip(pairs(b2, l2)))
+    {
+        for (accr, x) in acc.iter_mut().zip([x0, x1, x2]) {
+            for (a, z) in accr.iter_mut().zip([z0, z1, z2]) {
+                a[0] += x[0] * z[0];
+                a[1] += x[1] * z[1];
             }
         }
     }
-    acc
+    // Opaque to the vectoriser: otherwise it pairs neighbouring entries (for the row stores of
+    // the caller) and then their lanes, with shuffles in the loop.
+    let acc = std::hint::black_box(acc);
+    let mut out = [[0.0; 3]; 3];
+    for (i, (outr, accr)) in out.iter_mut().zip(&acc).enumerate() {
+        for (j, (o, a)) in outr.iter_mut().zip(accr).enumerate() {
+            *o = a[0] + a[1];
+            if l2 < l {
+                *o += [a0, a1, a2][i][l2] * [b0, b1, b2][j][l2];
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]

@@ -340,8 +340,10 @@ impl ContactSolver {
         self.b[row] + dot(wr, l)
     }
 
-    /// `b + W lambda` on the three rows `s..s + 3`, in one pass over `lambda`; each row's sum
-    /// in the order of [`dot`] (so equal to three [`Self::row_dot`] calls, bitwise).
+    /// `b + W lambda` on the three rows `s..s + 3`, in one pass over `lambda`: each `lambda`
+    /// pair is loaded once for the three rows, each row accumulating two lanes (even and odd
+    /// columns, summed at the end, then the odd tail). Equal to three [`Self::row_dot`] calls up
+    /// to rounding.
     #[inline]
     fn row_dot3(&self, s: usize) -> Vector3<f64> {
         let m = self.m;
@@ -351,23 +353,27 @@ impl ContactSolver {
             &self.w[(s + 2) * m..(s + 3) * m],
         );
         let l = &self.lambda[..m];
-        let n4 = m - m % 4;
-        // Four lanes per row, each row's lanes updated together (so they vectorise as two
-        // 2-wide lanes per row, without shuffles); lanes summed as (0 + 1) + (2 + 3), then
-        // the tail in order.
-        let mut acc = [[0.0; 4]; 3];
-        for (row, w) in acc.iter_mut().zip([w0, w1, w2]) {
-            for (x, y) in w[..n4].chunks_exact(4).zip(l[..n4].chunks_exact(4)) {
-                for k in 0..4 {
-                    row[k] += x[k] * y[k];
-                }
+        let n2 = m - m % 2;
+        let mut acc = [[0.0; 2]; 3];
+        for (((x0, x1), x2), y) in w0[..n2]
+            .chunks_exact(2)
+            .zip(w1[..n2].chunks_exact(2))
+            .zip(w2[..n2].chunks_exact(2))
+            .zip(l[..n2].chunks_exact(2))
+        {
+            for (a, x) in acc.iter_mut().zip([x0, x1, x2]) {
+                a[0] += x[0] * y[0];
+                a[1] += x[1] * y[1];
             }
         }
+        // Opaque to the vectoriser: otherwise it pairs the rows' sums (for the vector below)
+        // and then the rows' lanes, with shuffles in the loop.
+        let acc = std::hint::black_box(acc);
         let mut out = [0.0; 3];
         for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip([w0, w1, w2])) {
-            let mut v = (a[0] + a[1]) + (a[2] + a[3]);
-            for k in n4..m {
-                v += w[k] * l[k];
+            let mut v = a[0] + a[1];
+            if n2 < m {
+                v += w[n2] * l[n2];
             }
             *o = v;
         }
