@@ -538,12 +538,23 @@ impl ContactSolver {
         let m = self.m;
         let mut dmax: f64 = 0.0;
         let mut diff: f64 = 0.0;
-        for k in 0..m {
-            let d = self.lambda[k] - self.prev[k];
-            diff = diff.max((d - self.delta[k]).abs());
-            dmax = dmax.max(d.abs());
-            self.delta[k] = d;
-            self.prev[k] = self.lambda[k];
+        // `if x > acc` is `acc.max(x)` for a finite `acc` (both ignore a NaN `x`), without its
+        // NaN-propagating code.
+        for ((&l, p), dl) in self.lambda[..m]
+            .iter()
+            .zip(&mut self.prev[..m])
+            .zip(&mut self.delta[..m])
+        {
+            let d = l - *p;
+            let e = (d - *dl).abs();
+            if e > diff {
+                diff = e;
+            }
+            if d.abs() > dmax {
+                dmax = d.abs();
+            }
+            *dl = d;
+            *p = l;
         }
         if dmax == 0.0 || diff > 1e-3 * dmax {
             return (0, false);
@@ -636,18 +647,31 @@ impl ContactSolver {
         let mut fnorm2 = 0.0;
         if aa.started {
             let c = aa.next;
-            for k in 0..m {
-                let f = self.lambda[k] - aa.x[k];
+            let df = &mut aa.df[c * cap..c * cap + m];
+            let dg = &mut aa.dg[c * cap..c * cap + m];
+            for ((((&l, &x), (&fp, &gp)), df), dg) in self.lambda[..m]
+                .iter()
+                .zip(&aa.x[..m])
+                .zip(aa.f_prev[..m].iter().zip(&aa.g_prev[..m]))
+                .zip(df)
+                .zip(dg)
+            {
+                let f = l - x;
                 fnorm2 += f * f;
-                aa.df[c * cap + k] = f - aa.f_prev[k];
-                aa.dg[c * cap + k] = self.lambda[k] - aa.g_prev[k];
+                *df = f - fp;
+                *dg = l - gp;
             }
             aa.next = (c + 1) % AA_MEMORY;
             aa.len = (aa.len + 1).min(AA_MEMORY);
         }
-        for k in 0..m {
-            aa.f_prev[k] = self.lambda[k] - aa.x[k];
-            aa.g_prev[k] = self.lambda[k];
+        for (((&l, &x), fp), gp) in self.lambda[..m]
+            .iter()
+            .zip(&aa.x[..m])
+            .zip(&mut aa.f_prev[..m])
+            .zip(&mut aa.g_prev[..m])
+        {
+            *fp = l - x;
+            *gp = l;
         }
         aa.started = true;
         let n = aa.len;
@@ -681,12 +705,13 @@ impl ContactSolver {
         if !gamma.iter().all(|g| g.is_finite()) {
             return;
         }
-        for k in 0..m {
+        let dg: [&[f64]; AA_MEMORY] = std::array::from_fn(|i| &aa.dg[i * cap..i * cap + m]);
+        for (k, l) in self.lambda[..m].iter_mut().enumerate() {
             let mut corr = 0.0;
-            for i in 0..n {
-                corr += aa.dg[i * cap + k] * gamma[i];
+            for (d, g) in dg[..n].iter().zip(gamma.iter()) {
+                corr += d[k] * g;
             }
-            self.lambda[k] -= corr;
+            *l -= corr;
         }
         for blk in &self.blocks {
             let s = blk.start;
@@ -863,8 +888,10 @@ fn refine_slide(
 /// The sliding direction is searched without trigonometry: the sample directions are the warm
 /// start's rotated by multiples of `2 pi / n` (a fixed rotation applied repeatedly, each sample
 /// evaluated once and shared by its two intervals), and a bracketed root is refined along the
-/// chord between its two samples.
+/// chord between its two samples. Take-off and stick are inlined into the caller's sweep, the
+/// sliding search is a call.
 #[must_use]
+#[inline]
 pub fn solve_local(
     a: &Matrix3<f64>,
     inv: &Matrix3<f64>,
@@ -887,6 +914,19 @@ pub fn solve_local(
     if stick.z > 0.0 && (stick.x * stick.x + stick.y * stick.y).sqrt() <= mu * stick.z {
         return stick;
     }
+    solve_sliding(a, r, mu, warm, &stick)
+}
+
+/// The sliding case of [`solve_local`] (`r_n < 0`, `mu > 0`, the stick impulse `stick` outside
+/// the cone).
+#[inline(never)]
+fn solve_sliding(
+    a: &Matrix3<f64>,
+    r: &Vector3<f64>,
+    mu: f64,
+    warm: &Vector3<f64>,
+    stick: &Vector3<f64>,
+) -> Vector3<f64> {
     // Sliding: scalar root in the direction. Start from the warm start's direction, else the
     // one opposing the stick candidate's tangential velocity ~ the stick impulse.
     let d0 = if warm.x * warm.x + warm.y * warm.y > 0.0 {
@@ -940,7 +980,7 @@ pub fn solve_local(
     }
     // No sliding root (numerically degenerate block): fall back to the cone projection of the
     // stick impulse, which is the exact answer for an isotropic block.
-    project_cone(&stick, mu)
+    project_cone(stick, mu)
 }
 
 /// Dot product with four independent accumulators (lets the compiler use SIMD lanes).
