@@ -5,8 +5,15 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
+use crate::convert::as_faer_mut;
 use crate::linalg::dot;
+use faer::Par;
+use faer::dyn_stack::MemStack;
+use faer::linalg::cholesky::llt::factor::{
+    LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+};
 use nalgebra::{DMatrix, DVector};
+use std::mem::MaybeUninit;
 
 /// Settings of [`DenseQpSolver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,8 +104,11 @@ pub struct DenseQpSolver {
     h_cached: bool,
     /// The cached `H` is diagonal (`J0 = H^{-1/2}` then, and no Cholesky factor).
     h_diagonal: bool,
-    /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major).
+    /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major; the
+    /// strict lower triangle holds `L`, unused).
     l: DMatrix<f64>,
+    /// faer's scratch for the Cholesky factorisation (preallocated: a solve does not allocate).
+    chol_scratch: Vec<MaybeUninit<f64>>,
     /// `J = L^{-T} Q`, `n x n`, column-major (for a non-diagonal `H`: `Q` alone, see
     /// `reflectors`).
     j: DMatrix<f64>,
@@ -151,6 +161,12 @@ impl DenseQpSolver {
             h_cached: false,
             h_diagonal: false,
             l: DMatrix::zeros(n, n),
+            chol_scratch: vec![
+                MaybeUninit::new(0.0);
+                cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
+                    .unaligned_bytes_required()
+                    .div_ceil(size_of::<f64>())
+            ],
             j: DMatrix::zeros(n, n),
             reflectors: false,
             v: DMatrix::zeros(n, n),
@@ -252,23 +268,32 @@ impl DenseQpSolver {
             }
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
-            // Cholesky H = U^T U by columns of U (U[.., j] solves U^T x = H[.., j]); the lower
-            // triangle of H is read. Column-major: u[j * n + i] = U[i, j] = L[j, i].
-            // Only the upper triangle of `U` is written and read (no fill of the rest: a
-            // memset of `n^2` entries per factorisation).
+            // H = L L^T by faer's blocked SIMD Cholesky on a copy of H (the lower triangle is
+            // read and overwritten by L, column-major), then U = L^T mirrored into the upper
+            // triangle (column-major: u[j * n + i] = U[i, j] = L[j, i]), the only one the
+            // iterations read. The scalar Crout loop it replaces cost 4-5 instructions per
+            // multiply-add at n = 36 (its dot products are short).
+            self.l.copy_from(h);
+            let stack = MemStack::new_any(&mut self.chol_scratch);
+            let factored = cholesky_in_place(
+                as_faer_mut(&mut self.l),
+                LltRegularization::default(),
+                Par::Seq,
+                stack,
+                Default::default(),
+            );
+            if factored.is_err() {
+                return Err(singular);
+            }
             let u = self.l.as_mut_slice();
             for j in 0..n {
-                let (prev, cur) = u.split_at_mut(j * n);
-                let uj = &mut cur[..n];
-                for i in 0..j {
-                    let v = hs[i * n + j] - dot(&prev[i * n..i * n + i], &uj[..i]);
-                    uj[i] = v / prev[i * n + i];
-                }
-                let diag = hs[j * n + j] - dot(&uj[..j], &uj[..j]);
-                if !(diag > 1e-14 * scale) {
+                let ujj = u[j * n + j];
+                if !(ujj * ujj > 1e-14 * scale) {
                     return Err(singular);
                 }
-                uj[j] = diag.sqrt();
+                for i in 0..j {
+                    u[j * n + i] = u[i * n + j];
+                }
             }
         }
         self.h_diagonal = diagonal;
