@@ -2,6 +2,10 @@
 
 /// `a . b` over the common length with four partial sums (the serial sum's add latency, not
 /// the multiplies, bounds the plain loop). Allocation-free.
+///
+/// The partial sums are combined as `(s_0 + s_2) + (s_1 + s_3)`: lanes `(0, 1)` and `(2, 3)`
+/// then stay two SSE2 vectors throughout (with `(s_0 + s_1) + (s_2 + s_3)` LLVM pairs the
+/// lanes as `(0, 2)`, `(1, 3)` and shuffles every loaded pair, about twice the instructions).
 #[inline(always)]
 #[must_use]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -15,7 +19,7 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
             acc[k] += x[k] * y[k];
         }
     }
-    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
     for (x, y) in ra.iter().zip(rb) {
         s += x * y;
     }

@@ -104,8 +104,8 @@ pub struct DenseQpSolver {
     h_cached: bool,
     /// The cached `H` is diagonal (`J0 = H^{-1/2}` then, and no Cholesky factor).
     h_diagonal: bool,
-    /// The Cholesky factor `U = L^T` of `H = L L^T` (upper triangular, column-major; the
-    /// strict lower triangle holds `L`, unused).
+    /// The Cholesky factor `L` of `H = L L^T` (lower triangle, column-major; the strict upper
+    /// triangle holds a copy of `H`'s, unused). `U = L^T`.
     l: DMatrix<f64>,
     /// faer's scratch for the Cholesky factorisation (preallocated: a solve does not allocate).
     chol_scratch: Vec<MaybeUninit<f64>>,
@@ -234,7 +234,7 @@ impl DenseQpSolver {
         }
     }
 
-    /// Factorises `H = U^T U` (`U = L^T`, upper triangular, in `self.l`) or reuses the factor
+    /// Factorises `H = L L^T` (`L` lower triangular, in `self.l`; `U = L^T`) or reuses the factor
     /// when `H` is unchanged. A diagonal `H` gets `J0 = H^{-1/2}` at once; otherwise `U^{-1}`
     /// is never formed (the iterations keep `J = U^{-1} Q` through `Q` and `U`).
     fn factor(&mut self, h: &DMatrix<f64>) -> Result<(), CoreError> {
@@ -269,10 +269,9 @@ impl DenseQpSolver {
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
             // H = L L^T by faer's blocked SIMD Cholesky on a copy of H (the lower triangle is
-            // read and overwritten by L, column-major), then U = L^T mirrored into the upper
-            // triangle (column-major: u[j * n + i] = U[i, j] = L[j, i]), the only one the
-            // iterations read. The scalar Crout loop it replaces cost 4-5 instructions per
-            // multiply-add at n = 36 (its dot products are short).
+            // read and overwritten by L, column-major: `l[i * n + j] = L[j, i]`, so column `i`
+            // of `L` is row `i` of `U = L^T`, contiguous). The scalar Crout loop it replaces
+            // cost 4-5 instructions per multiply-add at n = 36 (its dot products are short).
             self.l.copy_from(h);
             let stack = MemStack::new_any(&mut self.chol_scratch);
             let factored = cholesky_in_place(
@@ -285,14 +284,11 @@ impl DenseQpSolver {
             if factored.is_err() {
                 return Err(singular);
             }
-            let u = self.l.as_mut_slice();
+            let l = self.l.as_slice();
             for j in 0..n {
-                let ujj = u[j * n + j];
-                if !(ujj * ujj > 1e-14 * scale) {
+                let ljj = l[j * n + j];
+                if !(ljj * ljj > 1e-14 * scale) {
                     return Err(singular);
-                }
-                for i in 0..j {
-                    u[j * n + i] = u[i * n + j];
                 }
             }
         }
@@ -320,20 +316,9 @@ impl DenseQpSolver {
             }
             return;
         }
-        let u = self.l.as_slice();
-        for i in 0..n {
-            let w = (g[i] - dot(&u[i * n..i * n + i], &x[..i])) / u[i * n + i];
-            x[i] = w;
-        }
-        for k in (0..n).rev() {
-            let xk = x[k] / u[k * n + k];
-            x[k] = xk;
-            if xk != 0.0 {
-                for (v, &a) in x[..k].iter_mut().zip(&u[k * n..k * n + k]) {
-                    *v -= a * xk;
-                }
-            }
-        }
+        x.copy_from_slice(g);
+        forward_ut(self.l.as_slice(), n, x);
+        back_u(self.l.as_slice(), n, x);
         for v in x.iter_mut() {
             *v = -*v;
         }
@@ -431,12 +416,8 @@ impl DenseQpSolver {
         let implicit = !self.h_diagonal;
         if implicit {
             // npt = U^-T n_p.
-            forward_ut(
-                self.l.as_slice(),
-                n,
-                self.np.as_slice(),
-                self.npt.as_mut_slice(),
-            );
+            self.npt.copy_from(&self.np);
+            forward_ut(self.l.as_slice(), n, self.npt.as_mut_slice());
         }
         let args = (
             self.j.as_slice(),
@@ -478,7 +459,8 @@ impl DenseQpSolver {
             self.r.as_slice(),
         );
         // d = U^-T n_p, then the reflectors in order.
-        forward_ut(u, n, self.np.as_slice(), d);
+        d.copy_from_slice(self.np.as_slice());
+        forward_ut(u, n, d);
         for k in 0..q {
             Self::apply_reflector(v, tau[k], k, d);
         }
@@ -747,7 +729,23 @@ fn scan_kernel<const N: usize>(
         for (si, &bi) in s.iter_mut().zip(b) {
             *si = -bi;
         }
-        for c in 0..n {
+        // Four columns per pass over `s` (one load and store of `s_i` per four products); the
+        // additions stay in column order, so `s_i` is the serial sum bitwise.
+        let quads = n / 4;
+        for cq in 0..quads {
+            let c = 4 * cq;
+            let (a0, a1, a2, a3) = (
+                &a[c * m..][..m],
+                &a[(c + 1) * m..][..m],
+                &a[(c + 2) * m..][..m],
+                &a[(c + 3) * m..][..m],
+            );
+            let (x0, x1, x2, x3) = (x[c], x[c + 1], x[c + 2], x[c + 3]);
+            for i in 0..m {
+                s[i] = (((s[i] + a0[i] * x0) + a1[i] * x1) + a2[i] * x2) + a3[i] * x3;
+            }
+        }
+        for c in 4 * quads..n {
             let col = &a[c * m..(c + 1) * m];
             let xc = x[c];
             for (si, &aic) in s.iter_mut().zip(col) {
@@ -860,26 +858,29 @@ fn directions_kernel<const N: usize>(
     (dd2, dd)
 }
 
-/// `out = U^{-T} rhs` by forward substitution over the contiguous columns of the
-/// upper-triangular `u` (`n x n`, column-major).
+/// `z <- U^{-T} z = L^{-1} z` by forward substitution over the contiguous columns of the
+/// lower-triangular `l` (`n x n`, column-major; its strict upper triangle is not read).
 #[inline]
-fn forward_ut(u: &[f64], n: usize, rhs: &[f64], out: &mut [f64]) {
-    for i in 0..n {
-        out[i] = (rhs[i] - dot(&u[i * n..i * n + i], &out[..i])) / u[i * n + i];
-    }
-}
-
-/// `z <- U^{-1} z` by back substitution over the columns of the upper-triangular `u`.
-#[inline]
-fn back_u(u: &[f64], n: usize, z: &mut [f64]) {
-    for k in (0..n).rev() {
-        let zk = z[k] / u[k * n + k];
+fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
+    for k in 0..n {
+        let col = &l[k * n..(k + 1) * n];
+        let zk = z[k] / col[k];
         z[k] = zk;
         if zk != 0.0 {
-            for (x, &a) in z[..k].iter_mut().zip(&u[k * n..k * n + k]) {
+            for (x, &a) in z[k + 1..].iter_mut().zip(&col[k + 1..]) {
                 *x -= a * zk;
             }
         }
+    }
+}
+
+/// `z <- U^{-1} z = L^{-T} z` by back substitution, one dot product with a contiguous column
+/// of the lower-triangular `l` per entry.
+#[inline]
+fn back_u(l: &[f64], n: usize, z: &mut [f64]) {
+    for k in (0..n).rev() {
+        let col = &l[k * n..(k + 1) * n];
+        z[k] = (z[k] - dot(&col[k + 1..], &z[k + 1..n])) / col[k];
     }
 }
 
