@@ -622,14 +622,11 @@ impl DynamicLevel {
         }
         let (ms, jcs) = (m.as_slice(), jc.as_slice());
         // E_e e + E_z z + c = 0 (rows: passive velocity index vrow[a]), column by column.
+        // `M` is symmetric (CRBA mirrors it exactly): row `i` is the contiguous column `i`.
         for a in 0..ne {
             let i = passive[rd.rows_elim[a]];
             rd.vrow[a] = i;
-            let mut c0 = b[i];
-            for j in 0..nv {
-                c0 += ms[j * nv + i] * qdd_ref[j];
-            }
-            rd.cst[a] = c0;
+            rd.cst[a] = b[i] + dot(&ms[i * nv..(i + 1) * nv], qdd_ref.as_slice());
         }
         {
             let (ees, tes) = (rd.ee.as_mut_slice(), rd.ez.as_mut_slice());
@@ -746,8 +743,11 @@ impl DynamicLevel {
             let hs = pr.h.as_mut_slice();
             for j in 0..nz {
                 hs[j * nz + j] += h_of(rd.kept[j]);
-                for i in j + 1..nz {
-                    hs[i * nz + j] = hs[j * nz + i];
+                // Column j's upper part from row j of the lower triangle (stride n_z; no
+                // bounds checks).
+                let (left, right) = hs.split_at_mut(j * nz);
+                for (x, &v) in right[..j].iter_mut().zip(left[j..].iter().step_by(nz)) {
+                    *x = v;
                 }
             }
         }
@@ -860,10 +860,10 @@ impl DynamicLevel {
             let gzs = rd.gz.as_slice();
             for zk in 0..nz {
                 let src = &gzs[zk * na..(zk + 1) * na];
-                let col = &mut ais[zk * n_in + t0..][..2 * na];
-                for aa in 0..na {
-                    col[aa] = src[aa];
-                    col[na + aa] = -src[aa];
+                let (pos, neg) = ais[zk * n_in + t0..][..2 * na].split_at_mut(na);
+                for ((p, m), &v) in pos.iter_mut().zip(neg.iter_mut()).zip(src) {
+                    *p = v;
+                    *m = -v;
                 }
             }
         }

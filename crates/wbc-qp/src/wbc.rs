@@ -784,7 +784,15 @@ impl Wbc {
             let w = &st.weights;
             // Geometric blend: the weight falls by decades as the pad is released.
             let b = self.passive_blend[iv];
-            self.dynamic.wq[iv] = w.qddot_unsupported_passive.powf(1.0 - b) * w.qddot.powf(b);
+            // The ends of the blend (`x^0 = 1`, `x^1 = x`; `pow` returns them to rounding)
+            // without the two `pow` calls: most passive joints sit at one end.
+            self.dynamic.wq[iv] = if b == 1.0 {
+                w.qddot
+            } else if b == 0.0 {
+                w.qddot_unsupported_passive
+            } else {
+                w.qddot_unsupported_passive.powf(1.0 - b) * w.qddot.powf(b)
+            };
         }
         foot_weights(
             &st.weights,

@@ -249,18 +249,22 @@ impl QpProblem {
 
 /// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
 fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
-    // Fast path: a value is NaN or infinite exactly when its exponent bits are all ones, i.e.
-    // when adding one unit of the lowest exponent bit to them carries into the sign bit; an
-    // integer OR of those carries over the whole slice (no floating-point dependency chain, no
-    // 64-bit compare, which baseline x86-64 lacks in its vector unit) tells whether any is.
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    const EXP_LSB: u64 = 0x0010_0000_0000_0000;
-    const SIGN: u64 = 0x8000_0000_0000_0000;
-    let mut bad = 0_u64;
-    for &v in data {
-        bad |= (v.to_bits() & EXP).wrapping_add(EXP_LSB);
+    // Fast path: `v * 0` is NaN exactly when `v` is NaN or infinite (a signed zero otherwise),
+    // and NaN survives the sum, so four partial sums of `v * 0` over the slice (two SSE2
+    // vectors, one multiply and one add per two values) tell whether any value is.
+    let mut acc = [0.0_f64; 4];
+    let chunks = data.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
     }
-    if bad & SIGN == 0 {
+    let mut sum = (acc[0] + acc[2]) + (acc[1] + acc[3]);
+    for &v in rest {
+        sum += v * 0.0;
+    }
+    if !sum.is_nan() {
         return Ok(());
     }
     match data.iter().position(|v| !v.is_finite()) {
