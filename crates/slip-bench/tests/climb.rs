@@ -513,20 +513,8 @@ fn known_parameters_climb_the_column() {
 /// swing; AR lost at 1.024 s).
 #[test]
 fn an_infeasible_step_plan_is_an_event() {
-    let dir = tempfile::tempdir().unwrap();
-    let scenario = asset("assets/scenarios/hexagonal-unknown.toml");
-    succeeds(
-        bench()
-            .args(["climb", "--controller", "none", "--scenario"])
-            .arg(&scenario)
-            .arg("--out")
-            .arg(dir.path()),
-    );
-    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
-    let line = events
-        .lines()
-        .find(|l| l.contains(",plan-infeasible,"))
-        .unwrap_or_else(|| panic!("no plan-infeasible event in\n{events}"));
+    let events = climb_events("hexagonal-unknown.toml", &["--controller", "none"]);
+    let line = event_line(&events, "plan-infeasible");
     assert!(
         line.contains(",AR,step 0: ") && line.contains(" N in Swing"),
         "{line}"
@@ -634,30 +622,34 @@ fn first_accepted_mu_estimate_is_within_20_percent() {
 /// the feet-centroid rule), and under the column's feet-centroid rule no IK runs.
 #[test]
 fn a_goal_that_does_not_converge_is_an_event() {
+    let events = climb_events("slope-known.toml", &[]);
+    let line = event_line(&events, "goal-not-converged");
+    assert!(line.contains(" iterations"), "{line}");
+    let events = climb_events("hexagonal-known.toml", &["--steps", "2"]);
+    assert!(!events.contains("goal-not-converged"), "{events}");
+}
+
+/// `events.csv` of `climb` on the shipped scenario `file` with `extra` arguments.
+fn climb_events(file: &str, extra: &[&str]) -> String {
     let dir = tempfile::tempdir().unwrap();
-    let scenario = asset("assets/scenarios/slope-known.toml");
+    let scenario = asset(&format!("assets/scenarios/{file}"));
     succeeds(
         bench()
-            .args(["climb", "--scenario"])
+            .arg("climb")
+            .args(extra)
+            .arg("--scenario")
             .arg(&scenario)
             .arg("--out")
             .arg(dir.path()),
     );
-    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
-    let line = events
+    std::fs::read_to_string(dir.path().join("events.csv")).unwrap()
+}
+
+/// The first line of `events` whose kind is `kind`.
+fn event_line<'a>(events: &'a str, kind: &str) -> &'a str {
+    let needle = format!(",{kind},");
+    events
         .lines()
-        .find(|l| l.contains(",goal-not-converged,"))
-        .unwrap_or_else(|| panic!("no goal-not-converged event in\n{events}"));
-    assert!(line.contains(" iterations"), "{line}");
-    let column = asset("assets/scenarios/hexagonal-known.toml");
-    let out = dir.path().join("column");
-    succeeds(
-        bench()
-            .args(["climb", "--steps", "2", "--scenario"])
-            .arg(&column)
-            .arg("--out")
-            .arg(&out),
-    );
-    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
-    assert!(!events.contains("goal-not-converged"), "{events}");
+        .find(|l| l.contains(&needle))
+        .unwrap_or_else(|| panic!("no {kind} event in\n{events}"))
 }
