@@ -1263,11 +1263,7 @@ impl ClimbController {
         rep.torque_clamped = clamped;
         rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;
-        rep.goal = if rep.step.is_some() {
-            self.step.goal
-        } else {
-            None
-        };
+        rep.goal = rep.step.and(self.step.goal);
         rep.com_goal = self.step.com_goal;
         rep.base_goal = self.step.base_goal;
         for k in 0..nf {
@@ -1362,7 +1358,7 @@ impl ClimbController {
         };
         let st = &mut self.step;
         st.goal = goal;
-        let usable = goal.is_some_and(|g| g.converged && !g.numerical_failure);
+        let usable = goal.is_some_and(|g| g.usable());
         if usable {
             let q_goal = self.ik.q();
             st.com_goal = center_of_mass(&self.model, &mut self.data_goal, q_goal)?;

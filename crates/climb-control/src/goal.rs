@@ -29,6 +29,7 @@
 //! in a workspace sized once: a solve does not allocate, never panics, and reports NaN or a
 //! failed factorisation as a status instead of returning it.
 
+use climb_core::linalg::dot;
 use climb_core::spatial::{Se3, log3};
 use magneto_model::{
     Data, Model, ReferenceFrame, forward_kinematics, frame_jacobian, frame_placement, integrate,
@@ -126,6 +127,14 @@ pub struct GoalStatus {
     /// The factorisation failed or a value became non-finite: the configuration is the last
     /// finite iterate (the start configuration at worst).
     pub numerical_failure: bool,
+}
+
+impl GoalStatus {
+    /// The goal can be used: converged, without a numerical failure.
+    #[must_use]
+    pub fn usable(&self) -> bool {
+        self.converged && !self.numerical_failure
+    }
 }
 
 /// The goal IK with its workspace (see the [module docs](self)).
@@ -347,7 +356,6 @@ fn accumulate_normal(
     w: f64,
 ) {
     let col = |c: usize| -> &[f64] { &jac.as_slice()[6 * c..6 * c + 6] };
-    let dot = |x: &[f64], y: &[f64]| -> f64 { x.iter().zip(y).map(|(a, b)| a * b).sum() };
     cols.clear();
     cols.extend((0..jac.ncols()).filter(|&c| col(c).iter().any(|&x| x != 0.0)));
     for (i, &a) in cols.iter().enumerate() {
@@ -377,52 +385,38 @@ fn base_rotation(q: &DVector<f64>) -> Option<Matrix3<f64>> {
 /// its lower factor); `false` if a pivot is not positive or a value not finite.
 fn cholesky_solve_in_place(h: &mut DMatrix<f64>, g: &DVector<f64>, x: &mut DVector<f64>) -> bool {
     let n = h.nrows();
-    // Right-looking Cholesky on the column-major storage: each column is scaled, then the
-    // trailing columns are updated by contiguous axpys, skipping the zero entries of `L` (the
-    // legs couple only through the base, so most of the trailing updates vanish).
-    let a = h.as_mut_slice();
     for j in 0..n {
-        let d = a[j * n + j];
+        let mut d = h[(j, j)];
+        for k in 0..j {
+            d -= h[(j, k)] * h[(j, k)];
+        }
         if !(d > 0.0 && d.is_finite()) {
             return false;
         }
         let d = d.sqrt();
-        a[j * n + j] = d;
-        let (left, right) = a.split_at_mut((j + 1) * n);
-        let lj = &mut left[j * n..];
-        for v in &mut lj[j + 1..] {
-            *v /= d;
-        }
-        for (k, c) in (j + 1..n).enumerate() {
-            let f = lj[c];
-            if f != 0.0 {
-                let col = &mut right[k * n..(k + 1) * n];
-                for (ci, li) in col[c..].iter_mut().zip(&lj[c..]) {
-                    *ci -= f * li;
-                }
-            }
-        }
-    }
-    // Forward substitution L y = g by columns, then L^T x = y by column dot products.
-    x.copy_from(g);
-    let a = h.as_slice();
-    for j in 0..n {
-        let col = &a[j * n..(j + 1) * n];
-        let xj = x[j] / col[j];
-        x[j] = xj;
-        if xj != 0.0 {
-            for i in j + 1..n {
-                x[i] -= col[i] * xj;
-            }
-        }
-    }
-    for j in (0..n).rev() {
-        let col = &a[j * n..(j + 1) * n];
-        let mut s = x[j];
+        h[(j, j)] = d;
         for i in j + 1..n {
-            s -= col[i] * x[i];
+            let mut s = h[(i, j)];
+            for k in 0..j {
+                s -= h[(i, k)] * h[(j, k)];
+            }
+            h[(i, j)] = s / d;
         }
-        x[j] = s / col[j];
+    }
+    // Forward substitution L y = g, then L^T x = y.
+    for i in 0..n {
+        let mut s = g[i];
+        for k in 0..i {
+            s -= h[(i, k)] * x[k];
+        }
+        x[i] = s / h[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= h[(k, i)] * x[k];
+        }
+        x[i] = s / h[(i, i)];
     }
     x.iter().all(|v| v.is_finite())
 }

@@ -414,26 +414,24 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         }
         // A goal configuration the IK did not reach: the step's CoM goal is then the feet's
         // centroid rule (`climb_control` falls back to it).
-        if let (true, Some(g)) = (rep.planned, rep.goal) {
-            if !g.converged || g.numerical_failure {
-                result.events.push(Event {
-                    t,
-                    kind: "goal-not-converged",
-                    foot: rep.moving_foot.map(|k| feet[k].clone()),
-                    detail: format!(
-                        "step {}: feet {:.2e} m / {:.2e} rad off after {} iterations{}",
-                        rep.step.unwrap_or(0),
-                        g.position_error,
-                        g.orientation_error,
-                        g.iterations,
-                        if g.numerical_failure {
-                            ", numerical failure"
-                        } else {
-                            ""
-                        }
-                    ),
-                });
-            }
+        if let Some(g) = rep.goal.filter(|g| rep.planned && !g.usable()) {
+            result.events.push(Event {
+                t,
+                kind: "goal-not-converged",
+                foot: rep.moving_foot.map(|k| feet[k].clone()),
+                detail: format!(
+                    "step {}: feet {:.2e} m / {:.2e} rad off after {} iterations{}",
+                    rep.step.unwrap_or(0),
+                    g.position_error,
+                    g.orientation_error,
+                    g.iterations,
+                    if g.numerical_failure {
+                        ", numerical failure"
+                    } else {
+                        ""
+                    }
+                ),
+            });
         }
         if let Some(r) = rep.replan {
             result.events.push(Event {
