@@ -54,10 +54,10 @@ use wbc_qp::{
 
 use crate::body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights};
 use crate::error::ControlError;
-use crate::goal::{GoalIk, GoalSettings, GoalStatus};
 use crate::mode::{ControllerMode, MuOnlyState, SteadySlide, mu_with_believed_adhesion};
 use crate::script::{MotionScript, StepPhase, known_feet};
 use crate::sensing::{PadMeasurement, PadSensing, SensorReadings};
+use wbc_qp::goal::{GoalIk, GoalSettings, GoalStatus};
 
 /// Settings of the climbing controller. Validated by [`ClimbController::new`].
 #[derive(Debug, Clone, PartialEq)]

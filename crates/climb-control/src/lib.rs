@@ -12,7 +12,7 @@
 //! | [`script`] | [`MotionScript`]: swing sequence, step vector, swing height, `[Tf, Tt1, Ts, Tt2]` |
 //! | [`mode`] | [`ControllerMode`] (`none`, `estimation`, `weights`, `both`, `weights-authors`), the steady-slide rule |
 //! | [`sensing`] | [`SensorReadings`] and the one sensor-to-estimator conversion ([`PadSensing`]) |
-//! | [`goal`] | the goal configuration of a step by inverse kinematics ([`GoalIk`]) |
+//! | [`goal`] | the goal configuration of a step by inverse kinematics ([`GoalIk`]; re-exported from `wbc-qp`) |
 //! | [`body`] | the body command: `wbc-qp`'s whole-body controller or a joint PD hold ([`BodyBackend`]) |
 //! | [`controller`] | [`ClimbController::tick`] |
 //!
@@ -41,7 +41,6 @@
 pub mod body;
 pub mod controller;
 pub mod error;
-pub mod goal;
 pub mod mode;
 pub mod script;
 pub mod sensing;
@@ -52,7 +51,8 @@ pub use controller::{
     SpinGate, Stage, TickReport, TipGate,
 };
 pub use error::ControlError;
-pub use goal::{GoalIk, GoalSettings, GoalStatus};
 pub use mode::{ControllerMode, SteadySlide};
 pub use script::{MotionScript, StepPhase};
 pub use sensing::{FootReading, PadMeasurement, PadSensing, SensorReadings};
+pub use wbc_qp::goal;
+pub use wbc_qp::goal::{GoalIk, GoalSettings, GoalStatus};

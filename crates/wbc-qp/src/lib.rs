@@ -21,6 +21,7 @@
 //!
 //! | module | contents |
 //! | --- | --- |
+//! | [`goal`] | the goal configuration of a step by whole-body inverse kinematics ([`GoalIk`], the authors' goal planner) |
 //! | [`hierarchy`] | eqs. 2-3 by an orthonormal null-space basis and pivoted QR (no SVD) |
 //! | [`dynamics`] | eq. 4 reduced to `n_v - 6 + 3 n_c` variables (stance gimbal rows solved for the pad moments, base rows for the base acceleration; the swing legs' gimbal rows stay equalities), dense solve |
 //! | [`contact`] | per-foot input, phase blends of the weights, eq. 25 |
@@ -71,6 +72,7 @@ mod cone_qp;
 pub mod contact;
 pub mod dynamics;
 pub mod error;
+pub mod goal;
 pub mod hierarchy;
 pub mod phase;
 pub mod settings;
@@ -80,6 +82,7 @@ pub mod wbc;
 pub use contact::{FootContact, FootWeights, adaptation_factor, foot_weights};
 pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
+pub use goal::{GoalIk, GoalSettings, GoalStatus};
 pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
     EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend,

@@ -1,6 +1,6 @@
 //! Diagnostics of the stance-pad bursts at contact switches (issue 11): one line per tick and
 //! foot of the climbing-rig slope steps, written to `$BURST_PROBE_OUT` (default
-//! `target/burst_probe.tsv`). Ignored: a study tool, not a check.
+//! `target/burst_probe.tsv`), with the step test's goal rule. Ignored: a study tool, not a check.
 
 #![allow(non_snake_case)]
 
@@ -9,7 +9,9 @@ mod common;
 use std::io::Write;
 
 use climb_sim::Scene;
-use common::{Rig, WbcDriver, climb_step_observed, landing_of, magnet_release_of, sim_with};
+use common::{
+    Rig, StepGoal, WbcDriver, climb_step_observed, landing_of, magnet_release_of, sim_with,
+};
 
 const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
 
@@ -111,6 +113,16 @@ fn burst_probe() {
     }
     for _ in 0..500 {
         sim.step_with(&mut driver).unwrap();
+    }
+    // The step goal of the step test: the goal IK on the slope, the feet centroid on the column
+    // (as the shipped scenarios); BURST_PROBE_GOAL=centroid | ik overrides.
+    let ik_goal = match std::env::var("BURST_PROBE_GOAL").as_deref() {
+        Ok("ik") => true,
+        Ok("centroid") => false,
+        _ => !column,
+    };
+    if ik_goal {
+        driver.goal = StepGoal::ik(&sim);
     }
     let half = driver.wbc.settings().pad_half_size;
     for (si, name) in ORDER.iter().enumerate() {

@@ -4,7 +4,7 @@
 mod common;
 
 use climb_sim::Scene;
-use common::{Rig, WbcDriver, climb_step, landing_of, magnet_release_of, sim_with};
+use common::{Rig, StepGoal, WbcDriver, climb_step, landing_of, magnet_release_of, sim_with};
 
 const ORDER: [&str; 4] = ["AR", "BL", "BR", "AL"];
 
@@ -23,14 +23,16 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
-/// What holds with the climbing rig (measured 2026-12-18: landing 1.3-4.9 mm, normal 0 deg,
-/// filtered stance speed peaks 2.0-9.3 mm/s with the magnet released at swing start and the
-/// last 10 mm of the swing at 0.2 m/s; the other stance pads at the touchdowns <= 2.0 mm/s, was
-/// 7.6 without the approach height; no fallback).
+/// What holds with the climbing rig and the loop's goal IK (measured 2026-12-22: landing
+/// 1.5-4.2 mm, normal 0 deg; filtered stance speed peaks 10.2 / 9.7 / 0.8 / 5.3 mm/s: the
+/// landed AR and AL pads rolling flat from a corner into the hold (their rim points slide at
+/// 1.8 and 4.1 mm/s filtered) and AR's spin in BL's swing; no fallback, no `ContactsNotHeld`).
+/// Before the goal IK (the feet-centroid goal): landing 1.3-4.9 mm, peaks 6.8 / 6.2 / 2.0 / 9.2
+/// mm/s, AL's step with AL's tilt gimbal on its joint limit.
 const CLIMBING_HOLDS: Limits = Limits {
-    landing: 0.007,
+    landing: 0.005,
     normal_deg: 2.0,
-    stance_speed: 0.06,
+    stance_speed: 0.012,
 };
 
 /// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): open.
@@ -48,6 +50,7 @@ fn run(
     durations: [f64; 4],
     limits: &Limits,
     rig: Rig,
+    ik_goal: bool,
 ) {
     let mut sim = sim_with(scene, rig);
     let spec = sim.spec().clone();
@@ -66,6 +69,9 @@ fn run(
     for _ in 0..500 {
         sim.step_with(&mut driver).unwrap();
     }
+    if ik_goal {
+        driver.goal = StepGoal::ik(&sim);
+    }
     for name in ORDER {
         let k = sim.foot_index(name).unwrap();
         let s = climb_step(
@@ -81,11 +87,12 @@ fn run(
             magnet_release_of(rig),
         );
         println!(
-            "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
+            "{name}: landing {:.2} mm, normal {:.3} deg, stance speed {:.2} mm/s (foot, phase, t: {:?}), stance sliding {:.2} mm/s, residual {:.1e}, cone violation {:.1e} N, solved {} not held {} fallback {}",
             s.landing_error * 1e3,
             s.normal_error.to_degrees(),
             s.max_stance_speed * 1e3,
             s.worst,
+            s.max_stance_sliding * 1e3,
             s.max_residual,
             s.max_cone_violation,
             s.solved,
@@ -152,28 +159,31 @@ fn slope(limits: &Limits, rig: Rig) {
         [0.25, 0.05, 0.25, 0.10],
         limits,
         rig,
+        rig == Rig::Climbing,
     );
 }
 
-/// The authors' rig (gimbal springs 5 N m/rad, 3-point pads, their swing): what holds.
+/// The authors' rig (gimbal springs 5 N m/rad, 3-point pads, their swing) with the
+/// feet-centroid goal: what holds.
 #[test]
 fn four_steps_on_the_slope() {
     slope(&HOLDS, Rig::Authors);
 }
 
-/// The shipped scenarios' rig (docs/climbing.md section 11): what holds.
+/// The shipped scenarios' rig (docs/climbing.md section 11) with the loop's goal IK for each
+/// step's CoM and posture goal (`wbc_qp::GoalIk`, as the slope scenarios): what holds.
 #[test]
 fn four_steps_on_the_slope_with_the_climbing_rig() {
     slope(&CLIMBING_HOLDS, Rig::Climbing);
 }
 
 #[test]
-#[ignore = "open (issue 11): with the climbing rig every landing is within 1.2-4.9 mm and 0 deg, but stance pads peak at 2.0-9.3 mm/s filtered (the landed AR pad seating from a corner, AR's yaw gimbal damping, AL's gimbal limit: docs/climbing.md section 11)"]
+#[ignore = "open (issue 11): with the climbing rig and the goal IK every landing is within 1.5-4.2 mm and 0 deg (the targets), but stance pads peak at 0.8-10.2 mm/s filtered (the landed AR and AL pads rolling flat from a corner, AR's spin in BL's swing: docs/wbc.md section 6)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
 
-/// The column with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
+/// The column (feet-centroid goal, as the column scenarios) with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
 /// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
 /// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
 fn column(limits: &Limits) {
@@ -192,6 +202,7 @@ fn column(limits: &Limits) {
         [0.30, 0.05, 0.30, 0.15],
         limits,
         Rig::Climbing,
+        false,
     );
 }
 

@@ -126,6 +126,38 @@ pub struct WbcDriver {
     pub last: Option<TickReport>,
     pub keep_report: bool,
     pub fallbacks: usize,
+    /// How [`climb_step`] places each step's CoM and posture goal.
+    pub goal: StepGoal,
+}
+
+/// The CoM and posture goal of a step.
+#[derive(Debug, Clone)]
+pub enum StepGoal {
+    /// The feet-centroid rule: the CoM moves `dp / n_feet`, the posture is held.
+    FeetCentroid,
+    /// The climbing loop's goal IK (`wbc_qp::GoalIk`, as `climb_control::GoalRule::Ik`): every
+    /// foot where it is, the moved one at its target, the base orientation and joint posture of
+    /// the start of the run; the goal's CoM and actuated joints become the step's goals. A goal
+    /// that does not converge falls back to the feet-centroid rule, as in the loop.
+    Ik {
+        ik: Box<wbc_qp::GoalIk>,
+        q_start: DVector<f64>,
+        R_WB0: nalgebra::Matrix3<f64>,
+    },
+}
+
+impl StepGoal {
+    /// The goal IK with the simulator's current state as the run's start.
+    pub fn ik(sim: &Simulator) -> Self {
+        let q = sim.q().clone();
+        Self::Ik {
+            ik: Box::new(
+                wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
+            ),
+            R_WB0: *base_rotation(&q).to_rotation_matrix().matrix(),
+            q_start: q,
+        }
+    }
 }
 
 impl WbcDriver {
@@ -161,6 +193,7 @@ impl WbcDriver {
             last: None,
             keep_report: false,
             fallbacks: 0,
+            goal: StepGoal::FeetCentroid,
         }
     }
 }
@@ -241,6 +274,10 @@ pub struct StepStats {
     pub normal_error: f64,
     /// Largest filtered stance-pad speed, m/s.
     pub max_stance_speed: f64,
+    /// Largest filtered sliding speed of a stance pad's touching rim points
+    /// (`climb_sim::FootSensor::sliding_speed`, ground truth: zero for a pad that rolls, the
+    /// rim speed for one that spins; the same filter as the slip speed), m/s.
+    pub max_stance_sliding: f64,
     /// Largest passive dynamics residual of the QP.
     pub max_residual: f64,
     /// Largest violation of a wrench-cone row by the QP solution (N).
@@ -254,7 +291,8 @@ pub struct StepStats {
     /// Ticks per phase.
     pub ticks: [usize; 4],
     /// Largest filtered speed of each foot (spec order) in each phase of the step and in the
-    /// hold after it (index 4), m/s; the moving foot's swing phases count too.
+    /// hold after it (index 4), m/s; the moving foot's filter is held reset in its swing (0 there)
+    /// and restarts at touchdown, as the estimator's.
     pub peaks: Vec<[f64; 5]>,
     /// The planner solved the step (else its returned plan is used anyway).
     pub plan_solved: bool,
@@ -341,7 +379,23 @@ pub fn climb_step_observed(
     let n_swing = panel_normal(sim, foot);
     let dpos = R_WB * Vector3::new(-step, 0.0, 0.0);
     let dp = dpos - n_swing * dpos.dot(&n_swing);
-    let p_b = p_a + dp / nf as f64;
+    let mut p_b = p_a + dp / nf as f64;
+    if let StepGoal::Ik { ik, q_start, R_WB0 } = &mut driver.goal {
+        let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
+        let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
+        targets[foot].translation += dp;
+        let status = ik
+            .solve(&model, &frames, &targets, R_WB0, &q, q_start, true)
+            .unwrap();
+        if status.usable() {
+            p_b = center_of_mass(&model, &mut data, ik.q()).unwrap();
+            for (a, &iq) in driver.act_q.iter().enumerate() {
+                driver.refs.posture[a] = ik.q()[iq];
+            }
+        } else {
+            println!("goal IK did not converge: {status:?}");
+        }
+    }
     let plan_d =
         PlanDurations::from_state_machine(durations[0], durations[1], durations[2], durations[3]);
     let problem = StepProblem::new(data.mass, feet.clone(), foot, dp, p_a, p_b, plan_d);
@@ -367,6 +421,9 @@ pub fn climb_step_observed(
     driver.keep_report = true;
     let mut swing: Option<SwingTrajectory> = None;
     let mut filters: Vec<SecondOrderLowPass<nalgebra::SVector<f64, 2>>> = (0..nf)
+        .map(|_| SecondOrderLowPass::try_new(SecondOrderSettings::default()).unwrap())
+        .collect();
+    let mut sliding_filters: Vec<SecondOrderLowPass<f64>> = (0..nf)
         .map(|_| SecondOrderLowPass::try_new(SecondOrderSettings::default()).unwrap())
         .collect();
     let mut stats = StepStats {
@@ -511,6 +568,14 @@ pub fn climb_step_observed(
         }
         for k in 0..nf {
             let vs: Vector2<f64> = sim.sensors().feet[k].slip_velocity_C;
+            if k == foot && timer.phase() == StepPhase::Swing && !timer.is_done() {
+                // As the estimator's slip filter (`contact_estimator::slip`): held reset in the
+                // swing, re-initialised by the first sample after touchdown.
+                filters[k].reset();
+                sliding_filters[k].reset();
+                filtered[k] = Vector2::zeros();
+                continue;
+            }
             let f = filters[k].update(vs).unwrap();
             filtered[k] = f;
             let slot = if timer.is_done() {
@@ -522,6 +587,12 @@ pub fn climb_step_observed(
             let stance_now = k != foot || timer.is_done();
             if stance_now && vs.norm() > peak_t.1 {
                 peak_t = (k, vs.norm(), sim.sensors().feet[k].active_points);
+            }
+            let sliding = sliding_filters[k]
+                .update(sim.sensors().feet[k].sliding_speed)
+                .unwrap();
+            if stance_now {
+                stats.max_stance_sliding = stats.max_stance_sliding.max(sliding);
             }
             if stance_now && f.norm() > stats.max_stance_speed {
                 stats.max_stance_speed = f.norm();

@@ -36,7 +36,16 @@ use magneto_model::{
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector6};
 
-use crate::error::ControlError;
+use crate::error::WbcError;
+
+/// `WbcError::InvalidParameter` for `name`.
+fn invalid(name: &str, value: f64, reason: &'static str) -> WbcError {
+    WbcError::InvalidParameter {
+        name: name.to_owned(),
+        value,
+        reason,
+    }
+}
 
 /// Settings of the goal IK. Validated by [`GoalSettings::validate`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -78,14 +87,10 @@ impl GoalSettings {
     /// Checks every field.
     ///
     /// # Errors
-    /// [`ControlError::InvalidSetting`] naming `goal.<field>`.
-    pub fn validate(&self) -> Result<(), ControlError> {
+    /// [`WbcError::InvalidParameter`] naming `goal.<field>`.
+    pub fn validate(&self) -> Result<(), WbcError> {
         if self.max_iterations == 0 {
-            return Err(ControlError::invalid(
-                "goal.max_iterations",
-                0.0,
-                "must be >= 1",
-            ));
+            return Err(invalid("goal.max_iterations", 0.0, "must be >= 1"));
         }
         for (name, v, allow_zero) in [
             ("goal.damping", self.damping, false),
@@ -102,7 +107,7 @@ impl GoalSettings {
         ] {
             let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
             if !ok {
-                return Err(ControlError::invalid(
+                return Err(invalid(
                     name,
                     v,
                     "must be finite and > 0 (orientation_weight >= 0)",
@@ -158,12 +163,12 @@ impl GoalIk {
     /// A solver for `model` (free-flyer root, every other joint 1-dof).
     ///
     /// # Errors
-    /// Invalid settings; [`ControlError::InvalidSetting`] (`model`) if a joint is not 1-dof
+    /// Invalid settings; [`WbcError::InvalidParameter`] (`model`) if a joint is not 1-dof
     /// (`nq != nv + 1`).
-    pub fn new(model: &Model, settings: GoalSettings) -> Result<Self, ControlError> {
+    pub fn new(model: &Model, settings: GoalSettings) -> Result<Self, WbcError> {
         settings.validate()?;
         if model.nq != model.nv + 1 || model.nv < 6 {
-            return Err(ControlError::invalid(
+            return Err(invalid(
                 "model",
                 model.nq as f64,
                 "the goal IK needs a free-flyer root and 1-dof joints (nq = nv + 1)",
@@ -202,8 +207,8 @@ impl GoalIk {
     /// ignored). With `base_free = false` only the joints move. Allocation-free.
     ///
     /// # Errors
-    /// [`ControlError::DimensionMismatch`] for `q0`, `q_ref` or `targets` of the wrong size;
-    /// [`ControlError::Model`] for a non-finite `q0` or a bad frame. Non-convergence is a status.
+    /// [`WbcError::DimensionMismatch`] for `q0`, `q_ref` or `targets` of the wrong size;
+    /// [`WbcError::Model`] for a non-finite `q0` or a bad frame. Non-convergence is a status.
     #[allow(non_snake_case)]
     pub fn solve(
         &mut self,
@@ -214,14 +219,14 @@ impl GoalIk {
         q0: &DVector<f64>,
         q_ref: &DVector<f64>,
         base_free: bool,
-    ) -> Result<GoalStatus, ControlError> {
+    ) -> Result<GoalStatus, WbcError> {
         for (what, len, expected) in [
             ("q0", q0.len(), model.nq),
             ("q_ref", q_ref.len(), model.nq),
             ("targets", targets.len(), frames.len()),
         ] {
             if len != expected {
-                return Err(ControlError::DimensionMismatch {
+                return Err(WbcError::DimensionMismatch {
                     what,
                     expected,
                     got: len,

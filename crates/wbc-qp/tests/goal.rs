@@ -3,10 +3,10 @@
 
 mod common;
 
-use climb_control::{GoalIk, GoalSettings};
 use climb_core::spatial::Se3;
 use magneto_model::{Data, center_of_mass, forward_kinematics, frame_placement};
 use nalgebra::Vector3;
+use wbc_qp::{GoalIk, GoalSettings};
 
 fn start() -> (
     magneto_model::Model,
@@ -14,7 +14,7 @@ fn start() -> (
     nalgebra::DVector<f64>,
     Vec<Se3>,
 ) {
-    let sim = common::slope_sim(&[]);
+    let sim = common::sim(climb_sim::Scene::slope());
     let model = sim.model().clone();
     let frames: Vec<usize> = sim.spec().feet.iter().map(|f| f.frame).collect();
     let q = sim.q().clone();
@@ -31,7 +31,7 @@ fn moved_foot_reaches_its_target_and_the_stance_feet_stay() {
     let up = Vector3::new(-(1f64.cos()), 0.0, 1f64.sin()); // up the 1 rad slope
     let mut targets = poses.clone();
     targets[1].translation += 0.1 * up; // AR
-    let r_wb = common::base_rotation(&q);
+    let r_wb = *common::base_rotation(&q).to_rotation_matrix().matrix();
     let status = ik
         .solve(&model, &frames, &targets, &r_wb, &q, &q, true)
         .unwrap();
@@ -59,7 +59,7 @@ fn unreachable_target_is_reported_not_a_panic() {
     let mut ik = GoalIk::new(&model, GoalSettings::default()).unwrap();
     let mut targets = poses;
     targets[0].translation += Vector3::new(0.0, 0.0, 2.0);
-    let r_wb = common::base_rotation(&q);
+    let r_wb = *common::base_rotation(&q).to_rotation_matrix().matrix();
     let status = ik
         .solve(&model, &frames, &targets, &r_wb, &q, &q, false)
         .unwrap();
