@@ -539,7 +539,7 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
 /// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
 /// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
 /// +-2.08 rad URDF limits at 8.5 s and BL is lost at 9.05 s after 12 of 24 steps (measured
-/// 2026-12-21, docs/climbing.md section 11).
+/// 2026-12-21, docs/climbing.md section 11). `slope-long`'s weak yaw spring climbs them (below).
 #[test]
 #[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 12 steps, docs/climbing.md section 11"]
 fn known_parameters_climb_twenty_four_steps() {
@@ -547,6 +547,20 @@ fn known_parameters_climb_twenty_four_steps() {
     let r = &runs[0];
     assert_eq!(r["steps_completed"], 24);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
+}
+
+/// The long climb that does hold: `slope-long` (slope-known with a 0.5 N m/rad spring on each
+/// pad's yaw gimbal) climbs all 24 steps without a contact loss (measured 2026-12-22: AR slides
+/// 69.9 mm over the run, docs/climbing.md section 11, "Long climbs").
+#[test]
+fn a_weak_pad_yaw_spring_climbs_twenty_four_steps() {
+    let scenario = asset("assets/scenarios/slope-long.toml");
+    let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
+    let r = &runs[0];
+    assert_eq!(r["steps_planned"], 24);
+    assert_eq!(r["steps_completed"], 24);
+    assert!(r["contact_loss"].as_array().unwrap().is_empty());
+    assert_eq!(r["fell"], false);
 }
 
 /// What holds of the paper's unknown-parameter outcome (measured 2026-12-21: `none` loses AR at
