@@ -280,6 +280,11 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             Box::new(|t| t.replace("[controller]", "[controller]\ngoal = \"magic\"")),
             vec!["goal_rule.toml", "magic", "feet-centroid"],
         ),
+        (
+            "true_from.toml",
+            Box::new(|t| t.replace("[contact]", "[contact]\ntrue_from = \"later\"")),
+            vec!["true_from.toml", "later", "first-step"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);
@@ -561,6 +566,76 @@ fn a_weak_pad_yaw_spring_climbs_twenty_four_steps() {
     assert_eq!(r["steps_completed"], 24);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
     assert_eq!(r["fell"], false);
+}
+
+/// `--true-from first-step` (the authors' simulator, PAPER-NOTES 5): the poor foot has the
+/// default 0.5 / 70 N until its first step, then its true 0.3 / 20 N; the run says when, and
+/// the CSV's truth follows it.
+#[test]
+fn true_contact_from_the_first_step_switches_the_poor_foot_at_its_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let scenario = asset("assets/scenarios/slope-unknown.toml");
+    succeeds(
+        bench()
+            .args(["climb", "--controller", "none", "--steps", "1"])
+            .args(["--true-from", "first-step", "--scenario"])
+            .arg(&scenario)
+            .arg("--out")
+            .arg(dir.path()),
+    );
+    let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
+    let line = event_line(&events, "true-contact");
+    assert!(
+        line.contains(",AR,") && line.contains("mu 0.3, f_m 20 N"),
+        "{line}"
+    );
+    // The scenario's initial hold is 0.5 s: AR's step starts right after it.
+    let t: f64 = line.split(',').next().unwrap().parse().unwrap();
+    assert!((0.5..0.51).contains(&t), "{line}");
+    assert_eq!(events.matches(",true-contact,").count(), 1, "{events}");
+    let feet = std::fs::read_to_string(dir.path().join("feet.csv")).unwrap();
+    let header: Vec<&str> = feet.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (ct, cf, cmu) = (col("t_s"), col("foot"), col("mu_true"));
+    let mut seen = (false, false);
+    for l in feet.lines().skip(1) {
+        let v: Vec<&str> = l.split(',').collect();
+        if v[cf] != "AR" {
+            continue;
+        }
+        let (time, mu): (f64, f64) = (v[ct].parse().unwrap(), v[cmu].parse().unwrap());
+        let expected = if time < t { 0.5 } else { 0.3 };
+        assert_eq!(mu, expected, "AR's true mu at {time} s");
+        seen = (seen.0 || time < t, seen.1 || time >= t);
+    }
+    assert_eq!(seen, (true, true));
+}
+
+/// With the authors' protocol (`--true-from first-step`: the poor foot turns poor at its first
+/// step, so the 0.5 s initial hold stands on good values) the paper's ordering holds (measured
+/// 2026-12-22: AR slid 279 mm under `none`, lost at 5.65 s after 7 of 8 steps; 18.0 mm under
+/// `estimation`, 59.7 mm under `weights`, 16.2 mm under `both`): each method reduces the slip,
+/// and both together slip least. From the start (the shipped scenario) AR already slides in
+/// the hold, 25 mm under `none` and `estimation` and 11 mm with weight adaptation, and from
+/// the first step on `both` slides 7 % more than `estimation` (docs/climbing.md section 11).
+#[test]
+fn with_the_authors_protocol_both_methods_together_slip_least() {
+    let runs = full_run(&["climb", "--true-from", "first-step"]);
+    let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
+    assert_eq!(runs.len(), 4);
+    // none, estimation, weights, both.
+    assert!(slip(1) < slip(0) && slip(2) < slip(0));
+    assert!(slip(3) < slip(1) && slip(3) < slip(2));
+    assert!(
+        runs[0]["contact_loss"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|l| l["foot"] == "AR")
+    );
+    for r in &runs[1..] {
+        assert_eq!(r["steps_completed"], 8, "{}", r["controller"]);
+    }
 }
 
 /// What holds of the paper's unknown-parameter outcome (measured 2026-12-21: `none` loses AR at

@@ -136,7 +136,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
     ])?;
     for t in &r.ticks {
         for (k, f) in t.feet.iter().enumerate() {
-            let tc = r.true_contact[k];
+            let tc = r.true_at(k, t.t);
             let [fx, fy, fz] = f.f_C;
             let ft = fx.hypot(fy);
             w.write_record([
@@ -228,7 +228,7 @@ pub fn write_csv(dir: &Path, r: &RunResult) -> anyhow::Result<()> {
             } else {
                 "stance"
             };
-            let tc = r.true_contact[k];
+            let tc = r.true_at(k, t.t);
             row.push(state.into());
             row.extend(f.f_C.iter().map(|&x| num(x)));
             row.push(num(f.believed.mu));

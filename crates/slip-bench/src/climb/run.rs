@@ -18,10 +18,22 @@ use indicatif::ProgressBar;
 use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
-use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario, ShortenSpec};
+use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario, ShortenSpec, TrueFrom};
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
+
+impl RunResult {
+    /// Foot `k`'s true parameters at time `t` (s).
+    #[must_use]
+    pub fn true_at(&self, k: usize, t: f64) -> ContactSpec {
+        if t < self.true_since[k] {
+            self.true_before
+        } else {
+            self.true_contact[k]
+        }
+    }
+}
 
 /// Everything a run needs besides the scenario.
 #[derive(Debug, Clone)]
@@ -36,6 +48,9 @@ pub struct RunConfig {
     pub true_contact: Vec<ContactSpec>,
     /// Assumed parameters for every foot (command-line override), if any.
     pub assumed_override: Option<ContactSpec>,
+    /// When `true_contact` takes effect (the scenario's `[contact] true_from`, or the
+    /// command line's).
+    pub true_from: TrueFrom,
 }
 
 /// One foot's state in one tick.
@@ -161,6 +176,11 @@ pub struct RunResult {
     pub joints: Vec<String>,
     /// True parameters (spec order).
     pub true_contact: Vec<ContactSpec>,
+    /// Time from which each foot has `true_contact` (s; 0 from the start). Before it the
+    /// foot has `true_before` (`TrueFrom::FirstStep`; infinite for a foot that never stepped).
+    pub true_since: Vec<f64>,
+    /// The true parameters of a foot before `true_since` (the scenario's `true_default`).
+    pub true_before: ContactSpec,
     /// Per tick.
     pub ticks: Vec<TickSample>,
     /// Events.
@@ -227,8 +247,19 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         sim_settings,
     )
     .context("building the simulator")?;
-    for (k, c) in cfg.true_contact.iter().enumerate() {
-        sim.set_foot_params(k, c.mu, c.f_m)
+    // The feet's true parameters, or with `TrueFrom::FirstStep` the default until each foot's
+    // first step (`pending`).
+    let mut pending: Vec<Option<ContactSpec>> = vec![None; cfg.true_contact.len()];
+    for (k, &c) in cfg.true_contact.iter().enumerate() {
+        let now = match cfg.true_from {
+            TrueFrom::Start => c,
+            TrueFrom::FirstStep if c == f.contact.true_default => c,
+            TrueFrom::FirstStep => {
+                pending[k] = Some(c);
+                f.contact.true_default
+            }
+        };
+        sim.set_foot_params(k, now.mu, now.f_m)
             .with_context(|| format!("true contact of foot {}", spec.feet[k].name))?;
     }
     let assumed = |c: ContactSpec| ContactParameters {
@@ -301,6 +332,11 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         feet: feet.clone(),
         joints,
         true_contact: cfg.true_contact.clone(),
+        true_since: pending
+            .iter()
+            .map(|p| if p.is_some() { f64::INFINITY } else { 0.0 })
+            .collect(),
+        true_before: f.contact.true_default,
         ticks: Vec::with_capacity(n_ticks as usize),
         events: Vec::new(),
         steps_planned: cfg.steps,
@@ -337,6 +373,20 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         }
         bar.inc(1);
         let rep = adapter.controller.report();
+        // The moving foot's true parameters from its first step on (`TrueFrom::FirstStep`):
+        // set before the next tick, the first of its full support after the planning tick.
+        if let Some(c) = rep.moving_foot.and_then(|k| pending.get_mut(k)?.take()) {
+            let k = rep.moving_foot.unwrap_or(0);
+            sim.set_foot_params(k, c.mu, c.f_m)
+                .with_context(|| format!("true contact of foot {}", spec.feet[k].name))?;
+            result.true_since[k] = sim.time();
+            result.events.push(Event {
+                t: sim.time(),
+                kind: "true-contact",
+                foot: Some(feet[k].clone()),
+                detail: format!("mu {}, f_m {} N from its first step", c.mu, c.f_m),
+            });
+        }
         let (solver_sweeps, solver_capped) = match sim.last_solve() {
             SolveStatus::Empty => (0, false),
             SolveStatus::Converged { iterations } => (iterations, false),

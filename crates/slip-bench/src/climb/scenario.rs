@@ -86,6 +86,23 @@ pub struct ContactSection {
     /// Assumed parameters by foot name.
     #[serde(default)]
     pub assumed_feet: BTreeMap<String, ContactSpec>,
+    /// When the feet's true parameters take effect (default: from the start).
+    #[serde(default)]
+    pub true_from: TrueFrom,
+}
+
+/// `[contact] true_from`: when each foot's true parameters (`true_feet`) take effect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum TrueFrom {
+    /// From the first tick (default).
+    #[default]
+    Start,
+    /// From the start of the foot's first step (its full support), as in the authors'
+    /// simulator, which overwrites a foot's friction and magnet force with the motion's values
+    /// when the foot becomes the moving foot (PAPER-NOTES 5); before that the foot has
+    /// `true_default`.
+    FirstStep,
 }
 
 /// The body backend of a run (`[controller] body`).

@@ -14,7 +14,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use crate::climb::output::{Summary, summary, write_csv};
 use crate::climb::plots::{COLORS, Series, Subplot, draw, runs};
 use crate::climb::run::{RunConfig, RunResult, run};
-use crate::climb::scenario::{BodyChoice, ContactSpec, Scenario};
+use crate::climb::scenario::{BodyChoice, ContactSpec, Scenario, TrueFrom};
 
 /// `--structure`: which shipped unknown-parameter scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -126,6 +126,11 @@ pub struct ClimbArgs {
     /// Override the parameters the controller assumes on every foot: `MU,FM` (N).
     #[arg(long = "assumed-contact", value_parser = parse_pair)]
     pub assumed_contact: Option<ContactSpec>,
+    /// When the true contact parameters take effect (default: the scenario's
+    /// `[contact] true_from`): `start`, or `first-step`, each foot's from the start of its
+    /// first step, as in the authors' simulator (before it the foot has `true_default`).
+    #[arg(long, value_enum)]
+    pub true_from: Option<TrueFrom>,
     /// Seed of the sensor noise (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -283,6 +288,7 @@ pub fn run_study_with(args: &ClimbArgs, study: Study, replay: bool) -> anyhow::R
             seed,
             true_contact: true_contact.clone(),
             assumed_override: args.assumed_contact,
+            true_from: args.true_from.unwrap_or(f.contact.true_from),
         };
         let r = run(&scenario, &cfg, &bar)?;
         bar.finish_and_clear();
@@ -471,9 +477,9 @@ fn slip_event(r: &RunResult, k: usize) -> Option<(usize, usize)> {
 /// Time from the slip onset until the Kalman `mu` is within 20 % of the truth and stays so
 /// to the end of the event, s.
 fn convergence_time(r: &RunResult, k: usize, ev: (usize, usize)) -> Option<f64> {
-    let mu = r.true_contact[k].mu;
     let mut since = None;
     for j in ev.0..ev.1 {
+        let mu = r.true_at(k, r.ticks[j].t).mu;
         let ok = (r.ticks[j].feet[k].kalman.mu - mu).abs() <= 0.2 * mu;
         since = match (ok, since) {
             (true, None) => Some(j),
@@ -496,7 +502,6 @@ fn draw_estimates(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> 
         None => (0.0, t_end(&[r]), 0, r.ticks.len()),
     };
     let ticks = &r.ticks[a..b];
-    let tc = r.true_contact[k];
     let line = |name: &str,
                 color: usize,
                 dashed: bool,
@@ -505,6 +510,16 @@ fn draw_estimates(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> 
         color: COLORS[color],
         dashed,
         runs: runs(ticks.iter().map(|t| (t.t, f(&t.feet[k])))),
+    };
+    // The truth over time (`true_from = "first-step"` changes it at the foot's first step).
+    let truth = |which: usize| Series {
+        name: "truth".into(),
+        color: COLORS[5],
+        dashed: true,
+        runs: runs(ticks.iter().map(|t| {
+            let c = r.true_at(k, t.t);
+            (t.t, Some(if which == 0 { c.mu } else { c.f_m }))
+        })),
     };
     let mu = Subplot {
         title: format!("{poor}: friction coefficient"),
@@ -518,7 +533,7 @@ fn draw_estimates(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> 
                 f.mu_only
             }),
             line("believed", 4, false, &|f| Some(f.believed.mu)),
-            line("truth", 5, true, &|_| Some(tc.mu)),
+            truth(0),
         ],
         shade: Vec::new(),
     };
@@ -531,7 +546,7 @@ fn draw_estimates(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> 
                 f.least_squares.map(|p| p.f_m)
             }),
             line("believed", 4, false, &|f| Some(f.believed.f_m)),
-            line("truth", 5, true, &|_| Some(tc.f_m)),
+            truth(1),
         ],
         shade: Vec::new(),
     };
@@ -546,7 +561,6 @@ fn draw_estimates(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> 
 
 fn draw_weights(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> {
     let k = foot_index(r, poor);
-    let tc = r.true_contact[k];
     let has_weights = r.ticks.iter().any(|t| t.feet[k].weights.is_some());
     let w = Subplot {
         title: if has_weights {
@@ -610,7 +624,10 @@ fn draw_weights(path: &Path, r: &RunResult, poor: &str) -> anyhow::Result<()> {
                 runs: runs(r.ticks.iter().map(|t| {
                     (
                         t.t,
-                        stance(t).then_some(tc.mu * (t.feet[k].f_C[2] + tc.f_m)),
+                        stance(t).then(|| {
+                            let tc = r.true_at(k, t.t);
+                            tc.mu * (t.feet[k].f_C[2] + tc.f_m)
+                        }),
                     )
                 })),
             },

@@ -125,6 +125,7 @@ pub fn run_episode(scenario: &Scenario, inputs: &SweepInputs, ep: &Episode) -> E
         seed: ep.seed,
         true_contact: ep.true_contact.clone(),
         assumed_override: None,
+        true_from: scenario.file.contact.true_from,
     };
     let outcome = run(scenario, &cfg, &ProgressBar::hidden())
         .map(|r| summary(&r, &inputs.structure, ep.seed));
