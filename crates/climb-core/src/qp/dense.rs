@@ -5,15 +5,8 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
-use crate::convert::as_faer_mut;
-use crate::linalg::dot;
-use faer::Par;
-use faer::dyn_stack::MemStack;
-use faer::linalg::cholesky::llt::factor::{
-    LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
-};
+use crate::linalg::{cholesky_in_place, dot};
 use nalgebra::{DMatrix, DVector};
-use std::mem::MaybeUninit;
 
 /// Settings of [`DenseQpSolver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,8 +100,8 @@ pub struct DenseQpSolver {
     /// The Cholesky factor `L` of `H = L L^T` (lower triangle, column-major; the strict upper
     /// triangle holds a copy of `H`'s, unused). `U = L^T`.
     l: DMatrix<f64>,
-    /// faer's scratch for the Cholesky factorisation (preallocated: a solve does not allocate).
-    chol_scratch: Vec<MaybeUninit<f64>>,
+    /// Scratch column of the Cholesky factorisation (`n`).
+    chol_scratch: Vec<f64>,
     /// `J = L^{-T} Q`, `n x n`, column-major (for a non-diagonal `H`: `Q` alone, see
     /// `reflectors`).
     j: DMatrix<f64>,
@@ -161,12 +154,7 @@ impl DenseQpSolver {
             h_cached: false,
             h_diagonal: false,
             l: DMatrix::zeros(n, n),
-            chol_scratch: vec![
-                MaybeUninit::new(0.0);
-                cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
-                    .unaligned_bytes_required()
-                    .div_ceil(size_of::<f64>())
-            ],
+            chol_scratch: vec![0.0; n],
             j: DMatrix::zeros(n, n),
             reflectors: false,
             v: DMatrix::zeros(n, n),
@@ -268,20 +256,13 @@ impl DenseQpSolver {
             }
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
-            // H = L L^T by faer's blocked SIMD Cholesky on a copy of H (the lower triangle is
-            // read and overwritten by L, column-major: `l[i * n + j] = L[j, i]`, so column `i`
-            // of `L` is row `i` of `U = L^T`, contiguous). The scalar Crout loop it replaces
-            // cost 4-5 instructions per multiply-add at n = 36 (its dot products are short).
+            // H = L L^T on a copy of H (the lower triangle is read and overwritten by L,
+            // column-major: `l[i * n + j] = L[j, i]`, so column `i` of `L` is row `i` of
+            // `U = L^T`, contiguous). The left-looking kernel of `linalg` costs about a third
+            // of faer's blocked Cholesky at n = 36 (whose recursion and dispatch dominate at
+            // that size), and a quarter of the scalar Crout loop before it.
             self.l.copy_from(h);
-            let stack = MemStack::new_any(&mut self.chol_scratch);
-            let factored = cholesky_in_place(
-                as_faer_mut(&mut self.l),
-                LltRegularization::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            );
-            if factored.is_err() {
+            if !cholesky_in_place(self.l.as_mut_slice(), n, &mut self.chol_scratch) {
                 return Err(singular);
             }
             let l = self.l.as_slice();
