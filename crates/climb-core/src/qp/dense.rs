@@ -5,7 +5,7 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
-use crate::linalg::{cholesky_in_place, dot};
+use crate::linalg::{NullaryFnOnce, cholesky_in_place, dot, vectorized};
 use nalgebra::{DMatrix, DVector};
 
 /// Settings of [`DenseQpSolver`].
@@ -282,6 +282,12 @@ impl DenseQpSolver {
     /// `x = -H^{-1} g`, the unconstrained minimum: through `J0` for a diagonal `H` (`x = -J0
     /// J0^T g`), else by the two triangular solves `U^T w = g`, `U x = -w`.
     fn unconstrained(&mut self, g: &[f64], x: &mut [f64]) {
+        vectorized(Unconstrained { s: self, g, x });
+    }
+
+    /// [`Self::unconstrained`]'s body.
+    #[inline(always)]
+    fn unconstrained_now(&mut self, g: &[f64], x: &mut [f64]) {
         let n = self.n;
         if self.h_diagonal {
             let j0 = self.j0.as_slice();
@@ -341,7 +347,7 @@ impl DenseQpSolver {
     }
 
     /// `x <- P_k x` for the stored reflector `k`.
-    #[inline]
+    #[inline(always)]
     fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64]) {
         if tau == 0.0 {
             return;
@@ -390,6 +396,12 @@ impl DenseQpSolver {
     /// non-diagonal `H`, `J = U^{-1} Q` with `Q` in `self.j`: `d = Q^T (U^{-T} n_p)` and
     /// `z = U^{-1} (Q_2 d_2)` (two triangular solves instead of forming `U^{-1}`).
     fn directions(&mut self, q: usize) -> (f64, f64) {
+        vectorized(Directions { s: self, q })
+    }
+
+    /// [`Self::directions`]' body.
+    #[inline(always)]
+    fn directions_now(&mut self, q: usize) -> (f64, f64) {
         if self.reflectors {
             return self.directions_reflectors(q);
         }
@@ -430,6 +442,7 @@ impl DenseQpSolver {
     /// [`Self::directions`] with `Q` kept as reflectors: `d = P_{q-1} ... P_0 (U^{-T} n_p)`,
     /// `z = U^{-1} P_0 ... P_{q-1} [0; d_2]` (`4 q n` multiply-adds instead of the `2 n^2 - q n`
     /// of the products with an explicit `Q`).
+    #[inline(always)]
     fn directions_reflectors(&mut self, q: usize) -> (f64, f64) {
         let n = self.n;
         let (u, v, tau) = (self.l.as_slice(), self.v.as_slice(), self.tau.as_slice());
@@ -578,7 +591,7 @@ impl DenseQpSolver {
     /// Residual of inequality-type constraint `id` (ineq row or bound) at `x`; returns
     /// `(residual, threshold)`. A row's residual is summed in the order of [`scan_kernel`]
     /// (`-b_i`, then column by column), so it equals the scan's `s_i` bitwise.
-    #[inline]
+    #[inline(always)]
     fn ineq_residual(&self, p: &QpProblem, x: &[f64], id: usize) -> (f64, f64) {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let tol = self.settings.tolerance;
@@ -603,6 +616,12 @@ impl DenseQpSolver {
     /// previous solve's active set: those residuals are computed one row at a time first, and
     /// `s = A_in x - b_in` is recomputed in full only when none of them is violated.
     fn most_violated(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
+        vectorized(MostViolated { s: self, p, x })
+    }
+
+    /// [`Self::most_violated`]'s body.
+    #[inline(always)]
+    fn most_violated_now(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let (a, b) = (p.a_in.as_slice(), p.b_in.as_slice());
         let tol = self.settings.tolerance;
@@ -841,7 +860,7 @@ fn directions_kernel<const N: usize>(
 
 /// `z <- U^{-T} z = L^{-1} z` by forward substitution over the contiguous columns of the
 /// lower-triangular `l` (`n x n`, column-major; its strict upper triangle is not read).
-#[inline]
+#[inline(always)]
 fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
     for k in 0..n {
         let col = &l[k * n..(k + 1) * n];
@@ -857,7 +876,7 @@ fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
 
 /// `z <- U^{-1} z = L^{-T} z` by back substitution, one dot product with a contiguous column
 /// of the lower-triangular `l` per entry.
-#[inline]
+#[inline(always)]
 fn back_u(l: &[f64], n: usize, z: &mut [f64]) {
     for k in (0..n).rev() {
         let col = &l[k * n..(k + 1) * n];
@@ -867,7 +886,7 @@ fn back_u(l: &[f64], n: usize, z: &mut [f64]) {
 
 /// `rr[..q] = R^{-1} d[..q]` with `R` the leading `q x q` block of the upper-triangular `r`
 /// (`n x n`, column-major).
-#[inline]
+#[inline(always)]
 fn back_r(r: &[f64], n: usize, q: usize, d: &[f64], rr: &mut [f64]) {
     for i in (0..q).rev() {
         let mut v = d[i];
@@ -942,6 +961,50 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
         let (x, y) = (*a, *b);
         *a = c * x + s * y;
         *b = -s * x + c * y;
+    }
+}
+
+/// The solver's loops as operations for [`vectorized`] (compiled for AVX2 where the CPU has
+/// it, with the same arithmetic): structs whose `call` is forced inline, as a closure's is
+/// only a hint and these bodies are large.
+struct Unconstrained<'a> {
+    s: &'a mut DenseQpSolver,
+    g: &'a [f64],
+    x: &'a mut [f64],
+}
+
+impl NullaryFnOnce for Unconstrained<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.s.unconstrained_now(self.g, self.x);
+    }
+}
+
+struct Directions<'a> {
+    s: &'a mut DenseQpSolver,
+    q: usize,
+}
+
+impl NullaryFnOnce for Directions<'_> {
+    type Output = (f64, f64);
+    #[inline(always)]
+    fn call(self) -> (f64, f64) {
+        self.s.directions_now(self.q)
+    }
+}
+
+struct MostViolated<'a> {
+    s: &'a mut DenseQpSolver,
+    p: &'a QpProblem,
+    x: &'a [f64],
+}
+
+impl NullaryFnOnce for MostViolated<'_> {
+    type Output = Option<(usize, f64)>;
+    #[inline(always)]
+    fn call(self) -> Option<(usize, f64)> {
+        self.s.most_violated_now(self.p, self.x)
     }
 }
 
