@@ -2,6 +2,7 @@
 
 use super::QpConstraint;
 use crate::CoreError;
+use crate::linalg::{NullaryFnOnce, vectorized};
 use nalgebra::{DMatrix, DVector};
 
 /// A convex quadratic program
@@ -121,12 +122,19 @@ impl QpProblem {
                 });
             }
         }
-        check_finite("qp.h", self.h.as_slice())?;
-        check_finite("qp.g", self.g.as_slice())?;
-        check_finite("qp.a_eq", self.a_eq.as_slice())?;
-        check_finite("qp.b_eq", self.b_eq.as_slice())?;
-        check_finite("qp.a_in", self.a_in.as_slice())?;
-        check_finite("qp.b_in", self.b_in.as_slice())?;
+        let finite = [
+            ("qp.h", self.h.as_slice()),
+            ("qp.g", self.g.as_slice()),
+            ("qp.a_eq", self.a_eq.as_slice()),
+            ("qp.b_eq", self.b_eq.as_slice()),
+            ("qp.a_in", self.a_in.as_slice()),
+            ("qp.b_in", self.b_in.as_slice()),
+        ];
+        if !vectorized(SumsFinite(&finite)) {
+            for (what, data) in finite {
+                check_finite(what, data)?;
+            }
+        }
         for (i, &l) in self.lb.as_slice().iter().enumerate() {
             if l.is_nan() || l == f64::INFINITY {
                 return Err(CoreError::NonFinite {
@@ -247,6 +255,37 @@ impl QpProblem {
     }
 }
 
+/// Whether the sum of every slice is finite (8 partial sums, one add per value; compiled
+/// for AVX2 where the CPU has it). A NaN or infinite value makes its slice's sum NaN or
+/// infinite, so `true` proves every value finite; `false` may also be an overflow of finite
+/// values, which [`check_finite`] then tells apart.
+struct SumsFinite<'a>(&'a [(&'static str, &'a [f64]); 6]);
+
+impl NullaryFnOnce for SumsFinite<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        let mut finite = true;
+        for &(_, data) in self.0 {
+            let mut acc = [0.0_f64; 8];
+            let chunks = data.chunks_exact(8);
+            let rest = chunks.remainder();
+            for c in chunks {
+                for k in 0..8 {
+                    acc[k] += c[k];
+                }
+            }
+            for (a, &v) in acc.iter_mut().zip(rest) {
+                *a += v;
+            }
+            let sum =
+                ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+            finite &= sum.is_finite();
+        }
+        finite
+    }
+}
+
 /// First non-finite entry of `data`, as a [`CoreError::NonFinite`].
 fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
     // Fast path: `v * 0` is NaN exactly when `v` is NaN or infinite (a signed zero otherwise),
@@ -276,6 +315,33 @@ fn check_finite(what: &'static str, data: &[f64]) -> Result<(), CoreError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Finite entries whose sum overflows pass; one NaN or infinity anywhere is reported with
+    /// its matrix and index.
+    #[test]
+    fn validation_tells_overflow_from_non_finite() {
+        let mut p = QpProblem::new(3, 1, 9);
+        p.h.fill_with_identity();
+        p.a_in.fill(f64::MAX);
+        assert!(p.validate_except_symmetry().is_ok());
+        p.a_in[(7, 2)] = f64::NAN;
+        assert!(matches!(
+            p.validate_except_symmetry(),
+            Err(CoreError::NonFinite {
+                what: "qp.a_in",
+                index: 25
+            })
+        ));
+        p.a_in[(7, 2)] = 0.0;
+        p.b_eq[0] = f64::NEG_INFINITY;
+        assert!(matches!(
+            p.validate_except_symmetry(),
+            Err(CoreError::NonFinite {
+                what: "qp.b_eq",
+                index: 0
+            })
+        ));
+    }
 
     #[test]
     fn check_finite_finds_every_non_finite_value_and_only_those() {
