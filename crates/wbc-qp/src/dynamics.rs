@@ -60,7 +60,7 @@
 
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
-use climb_core::linalg::dot;
+use climb_core::linalg::{NullaryFnOnce, dot, vectorized};
 use climb_core::qp::{DenseQpSolver, QpProblem, QpStatus};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::BlockStructure;
@@ -318,9 +318,16 @@ impl DynamicLevel {
         torque_limit: f64,
     ) -> Result<usize, DynFailure> {
         let nc = pads.len();
-        self.contact_cost(qdd_ref, pads);
-        self.torque_map(m, qdd_ref, nc);
-        let reduced = self.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit);
+        // Compiled for AVX2 where the CPU has it (the same arithmetic, fewer instructions).
+        let reduced = vectorized(Assemble {
+            level: self,
+            m,
+            qdd_ref,
+            pads,
+            stance,
+            half,
+            torque_limit,
+        });
         self.spaces[nc].used_reduced = reduced;
         let out = if reduced {
             let QpSpace { reduced, y, .. } = &mut self.spaces[nc];
@@ -361,6 +368,7 @@ impl DynamicLevel {
     }
 
     /// Contact-acceleration cost: `wj = W_x^1/2 J_c`, `wk = W_x^1/2 (J_c qdd_ref + Jdot_c v)`.
+    #[inline(always)]
     fn contact_cost(&mut self, qdd_ref: &DVector<f64>, pads: &[PadData]) {
         let nv = self.nv;
         let sp = &mut self.spaces[pads.len()];
@@ -402,6 +410,7 @@ impl DynamicLevel {
     }
 
     /// Torque map `G = [M_A., -J_cA^T]` and `tau0 = M_A. qdd_ref + b_A`.
+    #[inline(always)]
     fn torque_map(&mut self, m: &DMatrix<f64>, qdd_ref: &DVector<f64>, nc: usize) {
         let nv = self.nv;
         let sp = &mut self.spaces[nc];
@@ -535,6 +544,7 @@ impl DynamicLevel {
     ///
     /// Every product runs over contiguous columns (all matrices are column-major): `T_e`'s
     /// column `k` is the map of kept variable `k` into the eliminated ones.
+    #[inline(always)]
     fn assemble_reduced(
         &mut self,
         m: &DMatrix<f64>,
@@ -958,6 +968,37 @@ impl Reduced {
         for (a, &j) in self.elim.iter().enumerate() {
             y[j] = acc[a];
         }
+    }
+}
+
+/// [`DynamicLevel::solve`]'s assembly (`contact_cost`, `torque_map`, `assemble_reduced`) as
+/// an operation for [`vectorized`] (its `call` forced inline).
+struct Assemble<'a> {
+    level: &'a mut DynamicLevel,
+    m: &'a DMatrix<f64>,
+    qdd_ref: &'a DVector<f64>,
+    pads: &'a [PadData],
+    stance: &'a [usize],
+    half: [f64; 2],
+    torque_limit: f64,
+}
+
+impl NullaryFnOnce for Assemble<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        let Self {
+            level,
+            m,
+            qdd_ref,
+            pads,
+            stance,
+            half,
+            torque_limit,
+        } = self;
+        level.contact_cost(qdd_ref, pads);
+        level.torque_map(m, qdd_ref, pads.len());
+        level.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit)
     }
 }
 
