@@ -384,8 +384,75 @@ impl ContactSolver {
         )
     }
 
+    /// `b + W lambda` on rows `s..s + 3` as [`Self::row_dot3`], bitwise, with AVX2 where
+    /// `token` has it (the caller then runs inside `V3::vectorize`): rows 0 and 1 share one
+    /// 4-lane vector (their even and odd lanes side by side, each lane the same sequence of
+    /// multiplies and adds), row 2 keeps its 2-lane one.
+    #[inline(always)]
+    fn row_dot3_with(&self, s: usize, token: Token) -> Vector3<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = token {
+            use pulp::{Simd, f64x4};
+            let m = self.m;
+            let (w0, w1, w2) = (
+                &self.w[s * m..(s + 1) * m],
+                &self.w[(s + 1) * m..(s + 2) * m],
+                &self.w[(s + 2) * m..(s + 3) * m],
+            );
+            let l = &self.lambda[..m];
+            let n2 = m - m % 2;
+            let mut a01 = simd.splat_f64s(0.0);
+            let mut a2 = [0.0; 2];
+            for (((x0, x1), x2), y) in w0[..n2]
+                .chunks_exact(2)
+                .zip(w1[..n2].chunks_exact(2))
+                .zip(w2[..n2].chunks_exact(2))
+                .zip(l[..n2].chunks_exact(2))
+            {
+                let w = f64x4(x0[0], x0[1], x1[0], x1[1]);
+                let ly = f64x4(y[0], y[1], y[0], y[1]);
+                a01 = simd.add_f64s(a01, simd.mul_f64s(w, ly));
+                a2[0] += x2[0] * y[0];
+                a2[1] += x2[1] * y[1];
+            }
+            let acc = [[a01.0, a01.1], [a01.2, a01.3], a2];
+            let mut out = [0.0; 3];
+            for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip([w0, w1, w2])) {
+                let mut v = a[0] + a[1];
+                if n2 < m {
+                    v += w[n2] * l[n2];
+                }
+                *o = v;
+            }
+            return Vector3::new(
+                self.b[s] + out[0],
+                self.b[s + 1] + out[1],
+                self.b[s + 2] + out[2],
+            );
+        }
+        let _ = token;
+        self.row_dot3(s)
+    }
+
     /// Solves the problem (see the module documentation), starting from the current `lambda`.
+    ///
+    /// The sweeps' products run with AVX2 where the CPU has it (detected at run time; the
+    /// same arithmetic, fewer instructions).
     pub fn solve(&mut self, settings: &SolverSettings) -> SolveStatus {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            return simd.vectorize(Solve {
+                solver: self,
+                settings,
+                token: Some(simd),
+            });
+        }
+        self.solve_now(settings, Token::default())
+    }
+
+    /// [`Self::solve`]'s body.
+    #[inline(always)]
+    fn solve_now(&mut self, settings: &SolverSettings, token: Token) -> SolveStatus {
         let m = self.m;
         if m == 0 {
             return SolveStatus::Empty;
@@ -433,7 +500,7 @@ impl ContactSolver {
                         let a = self.diag[bi];
                         let li =
                             Vector3::new(self.lambda[s], self.lambda[s + 1], self.lambda[s + 2]);
-                        let ui = self.row_dot3(s);
+                        let ui = self.row_dot3_with(s, token);
                         let r = ui - a * li;
                         let exact = solve_local(&a, &self.inv[bi], &r, mu, &li);
                         // Under-relaxed after `relax_after` sweeps (the cone is convex, so the
@@ -983,6 +1050,27 @@ fn solve_sliding(
     project_cone(stick, mu)
 }
 
+/// The AVX2 token of the sweeps (`None`: plain loops).
+#[cfg(target_arch = "x86_64")]
+type Token = Option<pulp::x86::V3>;
+#[cfg(not(target_arch = "x86_64"))]
+type Token = ();
+
+/// [`ContactSolver::solve`] as an operation for `V3::vectorize` (its `call` forced inline).
+struct Solve<'a> {
+    solver: &'a mut ContactSolver,
+    settings: &'a SolverSettings,
+    token: Token,
+}
+
+impl pulp::NullaryFnOnce for Solve<'_> {
+    type Output = SolveStatus;
+    #[inline(always)]
+    fn call(self) -> SolveStatus {
+        self.solver.solve_now(self.settings, self.token)
+    }
+}
+
 /// Dot product with four independent accumulators (lets the compiler use SIMD lanes).
 #[inline]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
@@ -1198,6 +1286,49 @@ mod tests {
         }
         eprintln!("{sliding} of 20000 sliding, largest relative difference {worst:e}");
         assert!(sliding > 5_000, "only {sliding} sliding cases");
+    }
+
+    /// The AVX2 sweep product equals the plain one bitwise (even and odd row counts, with
+    /// the vector path inside `V3::vectorize` as in `solve`).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_row_products_equal_the_plain_ones_bitwise() {
+        struct Rows<'a>(&'a ContactSolver, pulp::x86::V3);
+        impl pulp::NullaryFnOnce for Rows<'_> {
+            type Output = Vec<Vector3<f64>>;
+            #[inline(always)]
+            fn call(self) -> Self::Output {
+                let n = self.0.rows();
+                (0..n - 2)
+                    .map(|s| self.0.row_dot3_with(s, Some(self.1)))
+                    .collect()
+            }
+        }
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            return;
+        };
+        for blocks in [3, 4] {
+            let mut c = ContactSolver::with_capacity(20);
+            for _ in 0..blocks {
+                c.push(BlockKind::Contact { mu: 0.5 });
+            }
+            c.push(BlockKind::Unilateral);
+            let m = c.rows();
+            let mut x = 0.1_f64;
+            let mut next = move || {
+                x = (x * 3.7 + 0.31).fract();
+                x - 0.5
+            };
+            c.w_mut()[..m * m].iter_mut().for_each(|v| *v = next());
+            c.b_mut()[..m].iter_mut().for_each(|v| *v = next());
+            c.lambda_mut()[..m]
+                .iter_mut()
+                .for_each(|v| *v = 1e3 * next());
+            let fast = simd.vectorize(Rows(&c, simd));
+            for (s, v) in fast.iter().enumerate() {
+                assert_eq!(*v, c.row_dot3(s), "m = {m}, s = {s}");
+            }
+        }
     }
 
     #[test]
