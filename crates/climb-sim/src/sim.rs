@@ -1298,6 +1298,17 @@ impl Simulator {
 
     #[inline(never)]
     fn build_constraints(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = pulp::x86::V3::try_new() {
+            simd.vectorize(BuildConstraints(self, Some(simd)));
+            return;
+        }
+        self.build_constraints_now(Token::default());
+    }
+
+    /// [`Self::build_constraints`]' body (inside `V3::vectorize` when `token` has AVX2).
+    #[inline(always)]
+    fn build_constraints_now(&mut self, token: Token) {
         let dt = self.settings.dt;
         let np = self.settings.rim_points;
         self.solver.clear();
@@ -1402,7 +1413,7 @@ impl Simulator {
             for pb in &self.points[ai..] {
                 let l = self.lcp[pa.foot * npaths + pb.foot];
                 let yb = &yp[pb.row * pm..(pb.row + 3) * pm];
-                let blk = dot3x3(ya, yb, pm, l);
+                let blk = dot3x3_with(ya, yb, pm, l, token);
                 for (x, row) in blk.iter().enumerate() {
                     let at = (pa.row + x) * m + pb.row;
                     w[at..at + 3].copy_from_slice(row);
@@ -1739,11 +1750,103 @@ fn dot3x3(ya: &[f64], yb: &[f64], pm: usize, l: usize) -> [[f64; 3]; 3] {
     out
 }
 
+/// The AVX2 token of [`Simulator::build_constraints`] (`None`: plain loops).
+#[cfg(target_arch = "x86_64")]
+type Token = Option<pulp::x86::V3>;
+#[cfg(not(target_arch = "x86_64"))]
+type Token = ();
+
+/// [`Simulator::build_constraints`] as an operation for `V3::vectorize` (its `call` forced
+/// inline).
+struct BuildConstraints<'a>(&'a mut Simulator, Token);
+
+impl pulp::NullaryFnOnce for BuildConstraints<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.0.build_constraints_now(self.1);
+    }
+}
+
+/// [`dot3x3`] bitwise, with AVX2 where `token` has it (the caller then runs inside
+/// `V3::vectorize`): per row of `Y_a`, the entries with rows 0 and 1 of `Y_b` share one 4-lane
+/// vector (their even and odd lanes side by side, each lane the same sequence of multiplies and
+/// adds), the entry with row 2 keeps its 2-lane one.
+#[inline(always)]
+fn dot3x3_with(ya: &[f64], yb: &[f64], pm: usize, l: usize, token: Token) -> [[f64; 3]; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = token {
+        use pulp::{Simd, f64x4};
+        let (a0, a1, a2) = (&ya[..l], &ya[pm..pm + l], &ya[2 * pm..2 * pm + l]);
+        let (b0, b1, b2) = (&yb[..l], &yb[pm..pm + l], &yb[2 * pm..2 * pm + l]);
+        let l2 = l - l % 2;
+        fn pairs(v: &[f64], n: usize) -> std::slice::ChunksExact<'_, f64> {
+            v[..n].chunks_exact(2)
+        }
+        let mut acc01 = [simd.splat_f64s(0.0); 3];
+        let mut acc2 = [[0.0; 2]; 3];
+        for (((x0, x1), x2), ((z0, z1), z2)) in pairs(a0, l2)
+            .zip(pairs(a1, l2))
+            .zip(pairs(a2, l2))
+            .zip(pairs(b0, l2).zip(pairs(b1, l2)).zip(pairs(b2, l2)))
+        {
+            let z01 = f64x4(z0[0], z0[1], z1[0], z1[1]);
+            for ((a01, a2), x) in acc01.iter_mut().zip(acc2.iter_mut()).zip([x0, x1, x2]) {
+                let xx = f64x4(x[0], x[1], x[0], x[1]);
+                *a01 = simd.add_f64s(*a01, simd.mul_f64s(xx, z01));
+                a2[0] += x[0] * z2[0];
+                a2[1] += x[1] * z2[1];
+            }
+        }
+        let mut out = [[0.0; 3]; 3];
+        for (i, outr) in out.iter_mut().enumerate() {
+            let v = acc01[i];
+            let acc = [[v.0, v.1], [v.2, v.3], acc2[i]];
+            for (j, (o, a)) in outr.iter_mut().zip(&acc).enumerate() {
+                *o = a[0] + a[1];
+                if l2 < l {
+                    *o += [a0, a1, a2][i][l2] * [b0, b1, b2][j][l2];
+                }
+            }
+        }
+        return out;
+    }
+    let _ = token;
+    dot3x3(ya, yb, pm, l)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
+
+    /// The AVX2 3 x 3 block product equals the plain one bitwise (even and odd lengths).
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn vector_block_products_equal_the_plain_ones_bitwise() {
+        struct Blocks<'a>(&'a [f64], &'a [f64], usize, pulp::x86::V3);
+        impl pulp::NullaryFnOnce for Blocks<'_> {
+            type Output = Vec<[[f64; 3]; 3]>;
+            #[inline(always)]
+            fn call(self) -> Self::Output {
+                (0..=self.2)
+                    .map(|l| dot3x3_with(self.0, self.1, self.2, l, Some(self.3)))
+                    .collect()
+            }
+        }
+        let Some(simd) = pulp::x86::V3::try_new() else {
+            return;
+        };
+        let pm = 11;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let ya: Vec<f64> = (0..3 * pm).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let yb: Vec<f64> = (0..3 * pm).map(|_| rng.random_range(-1.0..1.0)).collect();
+        let fast = simd.vectorize(Blocks(&ya, &yb, pm, simd));
+        for (l, blk) in fast.iter().enumerate() {
+            assert_eq!(*blk, dot3x3(&ya, &yb, pm, l), "l = {l}");
+        }
+    }
 
     /// `rim_phase` turns the rim: 4 points at radius `sqrt(2) a` and phase `pi/4` are the
     /// corners of the square `[-a, a]^2`; a phase that is not finite is rejected by name.
