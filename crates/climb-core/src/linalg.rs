@@ -26,6 +26,51 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     s
 }
 
+/// The run-time AVX2 + FMA token of the vector paths (`None`: plain loops; `()` off x86-64).
+#[cfg(target_arch = "x86_64")]
+pub type Token = Option<pulp::x86::V3>;
+/// The run-time AVX2 + FMA token of the vector paths (`None`: plain loops; `()` off x86-64).
+#[cfg(not(target_arch = "x86_64"))]
+pub type Token = ();
+
+/// The token of this CPU (detected at run time).
+#[inline(always)]
+#[must_use]
+pub fn token() -> Token {
+    #[cfg(target_arch = "x86_64")]
+    return pulp::x86::V3::try_new();
+    #[cfg(not(target_arch = "x86_64"))]
+    ()
+}
+
+/// [`dot`] bitwise: with AVX2 in `token` (the caller then runs inside `V3::vectorize`, as
+/// through [`vectorized`]) the four partial sums are one 4-lane vector, each lane the same
+/// sequence of multiplies and adds, combined in the same order.
+#[inline(always)]
+#[must_use]
+pub fn dot_with(token: Token, a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(simd) = token {
+        use pulp::{Simd, f64x4};
+        let n = a.len().min(b.len());
+        let (a, b) = (&a[..n], &b[..n]);
+        let mut acc = simd.splat_f64s(0.0);
+        let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+        let (ra, rb) = (ca.remainder(), cb.remainder());
+        for (x, y) in ca.zip(cb) {
+            let (x, y) = (f64x4(x[0], x[1], x[2], x[3]), f64x4(y[0], y[1], y[2], y[3]));
+            acc = simd.add_f64s(acc, simd.mul_f64s(x, y));
+        }
+        let mut s = (acc.0 + acc.2) + (acc.1 + acc.3);
+        for (x, y) in ra.iter().zip(rb) {
+            s += x * y;
+        }
+        return s;
+    }
+    let _ = token;
+    dot(a, b)
+}
+
 /// An operation for [`vectorized`] (`call` should be `#[inline(always)]`, and so should every
 /// function it calls that is to be compiled with the extra features).
 pub use pulp::NullaryFnOnce;
@@ -36,10 +81,18 @@ pub use pulp::NullaryFnOnce;
 /// every rounding) is the same either way: only the instruction count changes.
 #[inline(always)]
 pub fn vectorized<Op: NullaryFnOnce>(op: Op) -> Op::Output {
+    vectorized_with(token(), op)
+}
+
+/// [`vectorized`] with a token from [`token`] (which `op` may then use, e.g. in
+/// [`dot_with`]).
+#[inline(always)]
+pub fn vectorized_with<Op: NullaryFnOnce>(token: Token, op: Op) -> Op::Output {
     #[cfg(target_arch = "x86_64")]
-    if let Some(simd) = pulp::x86::V3::try_new() {
+    if let Some(simd) = token {
         return simd.vectorize(op);
     }
+    let _ = token;
     op.call()
 }
 
@@ -220,7 +273,10 @@ mod avx {
 
 #[cfg(test)]
 mod tests {
-    use super::{cholesky_in_place, cholesky_plain, dot};
+    use super::{
+        NullaryFnOnce, Token, cholesky_in_place, cholesky_plain, dot, dot_with, token,
+        vectorized_with,
+    };
 
     /// Equals the plain sum on every length around the 4-lane blocks, and uses the common
     /// length of unequal slices.
@@ -236,6 +292,27 @@ mod tests {
             );
         }
         assert_eq!(dot(&[1.0, 2.0, 3.0], &[4.0]), 4.0);
+    }
+
+    /// `dot_with` equals `dot` bitwise on every length around the 4-lane blocks.
+    #[test]
+    fn dot_with_equals_dot_bitwise() {
+        struct Dots(Token, Vec<f64>, Vec<f64>);
+        impl NullaryFnOnce for Dots {
+            type Output = Vec<f64>;
+            #[inline(always)]
+            fn call(self) -> Vec<f64> {
+                (0..self.1.len())
+                    .map(|n| dot_with(self.0, &self.1[..n], &self.2))
+                    .collect()
+            }
+        }
+        let (a, b) = (fill(23, 11), fill(23, 12));
+        let t = token();
+        let fast = vectorized_with(t, Dots(t, a.clone(), b.clone()));
+        for (n, v) in fast.iter().enumerate() {
+            assert_eq!(v.to_bits(), dot(&a[..n], &b).to_bits(), "n = {n}");
+        }
     }
 
     /// A deterministic fill in [-1, 1).

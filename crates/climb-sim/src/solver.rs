@@ -567,7 +567,7 @@ impl ContactSolver {
                     self.aa.next = 0;
                     self.aa.started = false;
                 } else {
-                    self.anderson_step();
+                    self.anderson_step(token);
                 }
                 self.aa.last_change = change;
             }
@@ -706,8 +706,22 @@ impl ContactSolver {
     /// `x`. Replaces `lambda` by `g - dG gamma` with `gamma` the least-squares fit of the
     /// residual `f = g - x` by the stored residual differences `dF`, then projects every block on
     /// its cone (so the iterate stays admissible).
+    ///
+    /// With AVX2 in `token` its loops run compiled for it (the same arithmetic).
     #[inline(never)]
-    fn anderson_step(&mut self) {
+    fn anderson_step(&mut self, token: Token) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = token {
+            simd.vectorize(AndersonStep(self));
+            return;
+        }
+        let _ = token;
+        self.anderson_now();
+    }
+
+    /// [`Self::anderson_step`]'s body.
+    #[inline(always)]
+    fn anderson_now(&mut self) {
         let m = self.m;
         let cap = self.capacity;
         let aa = &mut self.aa;
@@ -1068,6 +1082,17 @@ impl pulp::NullaryFnOnce for Solve<'_> {
     #[inline(always)]
     fn call(self) -> SolveStatus {
         self.solver.solve_now(self.settings, self.token)
+    }
+}
+
+/// [`ContactSolver::anderson_step`] as an operation for `V3::vectorize`.
+struct AndersonStep<'a>(&'a mut ContactSolver);
+
+impl pulp::NullaryFnOnce for AndersonStep<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.0.anderson_now();
     }
 }
 

@@ -5,7 +5,9 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
-use crate::linalg::{NullaryFnOnce, cholesky_in_place, dot, vectorized};
+use crate::linalg::{
+    NullaryFnOnce, Token, cholesky_in_place, dot, dot_with, token, vectorized, vectorized_with,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Settings of [`DenseQpSolver`].
@@ -282,12 +284,13 @@ impl DenseQpSolver {
     /// `x = -H^{-1} g`, the unconstrained minimum: through `J0` for a diagonal `H` (`x = -J0
     /// J0^T g`), else by the two triangular solves `U^T w = g`, `U x = -w`.
     fn unconstrained(&mut self, g: &[f64], x: &mut [f64]) {
-        vectorized(Unconstrained { s: self, g, x });
+        let t = token();
+        vectorized_with(t, Unconstrained { s: self, g, x, t });
     }
 
     /// [`Self::unconstrained`]'s body.
     #[inline(always)]
-    fn unconstrained_now(&mut self, g: &[f64], x: &mut [f64]) {
+    fn unconstrained_now(&mut self, g: &[f64], x: &mut [f64], t: Token) {
         let n = self.n;
         if self.h_diagonal {
             let j0 = self.j0.as_slice();
@@ -305,7 +308,7 @@ impl DenseQpSolver {
         }
         x.copy_from_slice(g);
         forward_ut(self.l.as_slice(), n, x);
-        back_u(self.l.as_slice(), n, x);
+        back_u(self.l.as_slice(), n, x, t);
         for v in x.iter_mut() {
             *v = -*v;
         }
@@ -348,14 +351,14 @@ impl DenseQpSolver {
 
     /// `x <- P_k x` for the stored reflector `k`.
     #[inline(always)]
-    fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64]) {
+    fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64], t: Token) {
         if tau == 0.0 {
             return;
         }
         let n = x.len();
         let vk = &v[k * n + k + 1..(k + 1) * n];
         let (head, tail) = x.split_at_mut(k + 1);
-        let s = tau * (head[k] + dot(vk, tail));
+        let s = tau * (head[k] + dot_with(t, vk, tail));
         head[k] -= s;
         for (t, &a) in tail.iter_mut().zip(vk) {
             *t -= s * a;
@@ -396,14 +399,15 @@ impl DenseQpSolver {
     /// non-diagonal `H`, `J = U^{-1} Q` with `Q` in `self.j`: `d = Q^T (U^{-T} n_p)` and
     /// `z = U^{-1} (Q_2 d_2)` (two triangular solves instead of forming `U^{-1}`).
     fn directions(&mut self, q: usize) -> (f64, f64) {
-        vectorized(Directions { s: self, q })
+        let t = token();
+        vectorized_with(t, Directions { s: self, q, t })
     }
 
     /// [`Self::directions`]' body.
     #[inline(always)]
-    fn directions_now(&mut self, q: usize) -> (f64, f64) {
+    fn directions_now(&mut self, q: usize, t: Token) -> (f64, f64) {
         if self.reflectors {
-            return self.directions_reflectors(q);
+            return self.directions_reflectors(q, t);
         }
         let n = self.n;
         let implicit = !self.h_diagonal;
@@ -426,15 +430,15 @@ impl DenseQpSolver {
         );
         let (j, np, r, d, z, rr) = args;
         let out = match n {
-            1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr),
-            2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr),
-            3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr),
-            4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr),
-            6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr),
-            _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr),
+            1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr, t),
+            2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr, t),
+            3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr, t),
+            4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr, t),
+            6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr, t),
+            _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr, t),
         };
         if implicit {
-            back_u(self.l.as_slice(), n, self.z.as_mut_slice());
+            back_u(self.l.as_slice(), n, self.z.as_mut_slice(), t);
         }
         out
     }
@@ -443,7 +447,7 @@ impl DenseQpSolver {
     /// `z = U^{-1} P_0 ... P_{q-1} [0; d_2]` (`4 q n` multiply-adds instead of the `2 n^2 - q n`
     /// of the products with an explicit `Q`).
     #[inline(always)]
-    fn directions_reflectors(&mut self, q: usize) -> (f64, f64) {
+    fn directions_reflectors(&mut self, q: usize, t: Token) -> (f64, f64) {
         let n = self.n;
         let (u, v, tau) = (self.l.as_slice(), self.v.as_slice(), self.tau.as_slice());
         let (d, z, rr, r) = (
@@ -456,7 +460,7 @@ impl DenseQpSolver {
         d.copy_from_slice(self.np.as_slice());
         forward_ut(u, n, d);
         for k in 0..q {
-            Self::apply_reflector(v, tau[k], k, d);
+            Self::apply_reflector(v, tau[k], k, d, t);
         }
         let mut dd = 0.0;
         let mut dd2 = 0.0;
@@ -469,9 +473,9 @@ impl DenseQpSolver {
         z[..q].fill(0.0);
         z[q..].copy_from_slice(&d[q..]);
         for k in (0..q).rev() {
-            Self::apply_reflector(v, tau[k], k, z);
+            Self::apply_reflector(v, tau[k], k, z, t);
         }
-        back_u(u, n, z);
+        back_u(u, n, z, t);
         back_r(r, n, q, d, rr);
         (dd2, dd)
     }
@@ -814,6 +818,7 @@ fn directions_kernel<const N: usize>(
     d: &mut [f64],
     z: &mut [f64],
     rr: &mut [f64],
+    t: Token,
 ) -> (f64, f64) {
     let n = if N == 0 { n } else { N };
     let (j, np, r, d, z, rr) = (
@@ -830,7 +835,7 @@ fn directions_kernel<const N: usize>(
         let col = &j[c * n..(c + 1) * n];
         let v = if N == 0 {
             // Run-time sizes are the larger problems: four partial sums.
-            dot(col, np)
+            dot_with(t, col, np)
         } else {
             let mut v = 0.0;
             for k in 0..n {
@@ -877,10 +882,10 @@ fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
 /// `z <- U^{-1} z = L^{-T} z` by back substitution, one dot product with a contiguous column
 /// of the lower-triangular `l` per entry.
 #[inline(always)]
-fn back_u(l: &[f64], n: usize, z: &mut [f64]) {
+fn back_u(l: &[f64], n: usize, z: &mut [f64], t: Token) {
     for k in (0..n).rev() {
         let col = &l[k * n..(k + 1) * n];
-        z[k] = (z[k] - dot(&col[k + 1..], &z[k + 1..n])) / col[k];
+        z[k] = (z[k] - dot_with(t, &col[k + 1..], &z[k + 1..n])) / col[k];
     }
 }
 
@@ -971,26 +976,28 @@ struct Unconstrained<'a> {
     s: &'a mut DenseQpSolver,
     g: &'a [f64],
     x: &'a mut [f64],
+    t: Token,
 }
 
 impl NullaryFnOnce for Unconstrained<'_> {
     type Output = ();
     #[inline(always)]
     fn call(self) {
-        self.s.unconstrained_now(self.g, self.x);
+        self.s.unconstrained_now(self.g, self.x, self.t);
     }
 }
 
 struct Directions<'a> {
     s: &'a mut DenseQpSolver,
     q: usize,
+    t: Token,
 }
 
 impl NullaryFnOnce for Directions<'_> {
     type Output = (f64, f64);
     #[inline(always)]
     fn call(self) -> (f64, f64) {
-        self.s.directions_now(self.q)
+        self.s.directions_now(self.q, self.t)
     }
 }
 
