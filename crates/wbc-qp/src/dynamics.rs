@@ -60,7 +60,7 @@
 
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
-use climb_core::linalg::{NullaryFnOnce, dot, vectorized};
+use climb_core::linalg::{NullaryFnOnce, Token, dot_with, token, vectorized_with};
 use climb_core::qp::{DenseQpSolver, QpProblem, QpStatus};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::BlockStructure;
@@ -319,15 +319,20 @@ impl DynamicLevel {
     ) -> Result<usize, DynFailure> {
         let nc = pads.len();
         // Compiled for AVX2 where the CPU has it (the same arithmetic, fewer instructions).
-        let reduced = vectorized(Assemble {
-            level: self,
-            m,
-            qdd_ref,
-            pads,
-            stance,
-            half,
-            torque_limit,
-        });
+        let t = token();
+        let reduced = vectorized_with(
+            t,
+            Assemble {
+                level: self,
+                m,
+                qdd_ref,
+                pads,
+                stance,
+                half,
+                torque_limit,
+                t,
+            },
+        );
         self.spaces[nc].used_reduced = reduced;
         let out = if reduced {
             let QpSpace { reduced, y, .. } = &mut self.spaces[nc];
@@ -553,6 +558,7 @@ impl DynamicLevel {
         stance: &[usize],
         half: [f64; 2],
         torque_limit: f64,
+        t: Token,
     ) -> bool {
         let nc = pads.len();
         let (nv, na) = (self.nv, self.na);
@@ -636,7 +642,7 @@ impl DynamicLevel {
         for a in 0..ne {
             let i = passive[rd.rows_elim[a]];
             rd.vrow[a] = i;
-            rd.cst[a] = b[i] + dot(&ms[i * nv..(i + 1) * nv], qdd_ref.as_slice());
+            rd.cst[a] = b[i] + dot_with(t, &ms[i * nv..(i + 1) * nv], qdd_ref.as_slice());
         }
         {
             let (ees, tes) = (rd.ee.as_mut_slice(), rd.ez.as_mut_slice());
@@ -765,7 +771,7 @@ impl DynamicLevel {
             let ds = rd.d.as_slice();
             for zk in 0..nz {
                 let col = &ds[zk * nd..(zk + 1) * nd];
-                pr.g[zk] = dot(col, rd.dv.as_slice());
+                pr.g[zk] = dot_with(t, col, rd.dv.as_slice());
             }
         }
         // Equalities: the swing legs' gimbal rows over z.
@@ -775,7 +781,7 @@ impl DynamicLevel {
                 rd.re[a] = rd.row[rd.elim[a]];
             }
             let re = &rd.re.as_slice()[..ne];
-            let dot = |t: &[f64]| -> f64 { dot(t, re) };
+            let dot = |v: &[f64]| -> f64 { dot_with(t, v, re) };
             pr.b_eq[e] = -c0 - dot(te_col(nz));
             for zk in 0..nz {
                 pr.a_eq[(e, zk)] = rd.row[rd.kept[zk]] + dot(te_col(zk));
@@ -981,6 +987,7 @@ struct Assemble<'a> {
     stance: &'a [usize],
     half: [f64; 2],
     torque_limit: f64,
+    t: Token,
 }
 
 impl NullaryFnOnce for Assemble<'_> {
@@ -995,10 +1002,11 @@ impl NullaryFnOnce for Assemble<'_> {
             stance,
             half,
             torque_limit,
+            t,
         } = self;
         level.contact_cost(qdd_ref, pads);
         level.torque_map(m, qdd_ref, pads.len());
-        level.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit)
+        level.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit, t)
     }
 }
 

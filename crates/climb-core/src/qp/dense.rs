@@ -696,19 +696,39 @@ impl DenseQpSolver {
             self.previous.clear();
             self.previous.extend_from_slice(&self.active);
         }
-        // 1/2 x^T H x + g^T x over contiguous column-major data.
-        let (n, h, g, xs) = (self.n, p.h.as_slice(), p.g.as_slice(), x.as_slice());
+        QpOutput {
+            status,
+            objective: {
+                let t = token();
+                vectorized_with(t, Objective { p, x, n: self.n, t })
+            },
+            iterations: it,
+        }
+    }
+}
+
+/// `1/2 x^T H x + g^T x` over contiguous column-major data, as an operation for
+/// [`vectorized_with`] (AVX2 where the CPU has it; bitwise the same).
+struct Objective<'a> {
+    p: &'a QpProblem,
+    x: &'a DVector<f64>,
+    n: usize,
+    t: Token,
+}
+
+impl NullaryFnOnce for Objective<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn call(self) -> f64 {
+        let (p, x, n, t) = (self.p, self.x, self.n, self.t);
+        let (h, g, xs) = (p.h.as_slice(), p.g.as_slice(), x.as_slice());
         let mut objective = 0.0;
         for c in 0..n {
             let col = &h[c * n..(c + 1) * n];
-            let hx = dot(col, xs);
+            let hx = dot_with(t, col, xs);
             objective += xs[c] * (0.5 * hx + g[c]);
         }
-        QpOutput {
-            status,
-            objective,
-            iterations: it,
-        }
+        objective
     }
 }
 
