@@ -549,7 +549,7 @@ impl ContactSolver {
                     // since the last sweep (which includes the Anderson step).
                     self.prev[..m].copy_from_slice(&self.aa.x[..m]);
                 }
-                (steady, jumped) = self.drift_step(steady);
+                (steady, jumped) = self.drift_step(steady, token);
             }
             if use_aa && jumped {
                 // The iterate jumped along the drift: the stored differences no longer apply.
@@ -600,8 +600,21 @@ impl ContactSolver {
     /// `delta` to the first cone boundary (or to 1e4 increments if no cone bounds the drift):
     /// the velocities `u` barely change, every block stays in its cone, and the iteration
     /// resumes from the state it was crawling towards.
+    ///
+    /// With AVX2 in `token` its loops run compiled for it (the same arithmetic).
     #[inline(never)]
-    fn drift_step(&mut self, steady: usize) -> (usize, bool) {
+    fn drift_step(&mut self, steady: usize, token: Token) -> (usize, bool) {
+        #[cfg(target_arch = "x86_64")]
+        if let Some(simd) = token {
+            return simd.vectorize(DriftStep(self, steady));
+        }
+        let _ = token;
+        self.drift_now(steady)
+    }
+
+    /// [`Self::drift_step`]'s body.
+    #[inline(always)]
+    fn drift_now(&mut self, steady: usize) -> (usize, bool) {
         let m = self.m;
         let mut dmax: f64 = 0.0;
         let mut diff: f64 = 0.0;
@@ -1082,6 +1095,17 @@ impl pulp::NullaryFnOnce for Solve<'_> {
     #[inline(always)]
     fn call(self) -> SolveStatus {
         self.solver.solve_now(self.settings, self.token)
+    }
+}
+
+/// [`ContactSolver::drift_step`] as an operation for `V3::vectorize`.
+struct DriftStep<'a>(&'a mut ContactSolver, usize);
+
+impl pulp::NullaryFnOnce for DriftStep<'_> {
+    type Output = (usize, bool);
+    #[inline(always)]
+    fn call(self) -> (usize, bool) {
+        self.0.drift_now(self.1)
     }
 }
 

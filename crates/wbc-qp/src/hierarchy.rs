@@ -69,7 +69,7 @@
 // `!(x > y)` is used on purpose: it is also true for NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-use climb_core::linalg::dot;
+use climb_core::linalg::{NullaryFnOnce, Token, dot, dot_with, token, vectorized_with};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use nalgebra::DMatrix;
@@ -247,6 +247,31 @@ impl TaskHierarchy {
     /// # Panics
     /// As [`TaskHierarchy::push`].
     pub fn push_blocks(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        blocks: &BlockColumns<'_>,
+        e_pos: &[f64],
+        xd: &[f64],
+        xdd_minus_bias: &[f64],
+    ) -> TaskOutcome {
+        let t = token();
+        vectorized_with(
+            t,
+            PushBlocks {
+                h: self,
+                jac,
+                row0,
+                blocks,
+                targets: [e_pos, xd, xdd_minus_bias],
+            },
+        )
+    }
+
+    /// [`Self::push_blocks`]' body (compiled for AVX2 where the CPU has it, the same
+    /// arithmetic).
+    #[inline(always)]
+    fn push_blocks_now(
         &mut self,
         jac: &DMatrix<f64>,
         row0: usize,
@@ -502,6 +527,32 @@ impl TaskHierarchy {
         xd: &[f64],
         xdd_minus_bias: &[f64],
     ) -> TaskOutcome {
+        let t = token();
+        vectorized_with(
+            t,
+            Push {
+                h: self,
+                jac,
+                row0,
+                m,
+                targets: [e_pos, xd, xdd_minus_bias],
+                t,
+            },
+        )
+    }
+
+    /// [`Self::push`]'s body (compiled for AVX2 where the CPU has it, the same arithmetic).
+    #[inline(always)]
+    fn push_now(
+        &mut self,
+        jac: &DMatrix<f64>,
+        row0: usize,
+        m: usize,
+        e_pos: &[f64],
+        xd: &[f64],
+        xdd_minus_bias: &[f64],
+        t: Token,
+    ) -> TaskOutcome {
         self.eliminated = false;
         let n = self.n;
         assert!(
@@ -582,7 +633,7 @@ impl TaskHierarchy {
                 Par::Seq,
             );
         }
-        let p = self.pivoted_qr(rq, m);
+        let p = self.pivoted_qr(rq, m, t);
         // Rank-deficient task: the least-squares solution over its rank-p part needs the Gram
         // matrix R R^T (p x p, R = the first p rows of the trapezoidal factor), Cholesky in place.
         if p < m {
@@ -660,7 +711,7 @@ impl TaskHierarchy {
             let y = &mut self.y[..rq];
             y.fill(0.0);
             y[..p].copy_from_slice(&self.u[..p]);
-            apply_q(&self.a, &self.tau, n, rq, p, y);
+            apply_q(&self.a, &self.tau, n, rq, p, y, t);
             let acc = match level {
                 0 => &mut self.dq,
                 1 => &mut self.dqd,
@@ -689,7 +740,7 @@ impl TaskHierarchy {
             let col = &mut self.q2[c * n..c * n + rq];
             col.fill(0.0);
             col[p + c] = 1.0;
-            apply_q(&self.a, &self.tau, n, rq, p, col);
+            apply_q(&self.a, &self.tau, n, rq, p, col, t);
         }
         if self.z_identity {
             // Q_2 on the live coordinates, then the unit vectors of the untouched ones.
@@ -739,7 +790,8 @@ impl TaskHierarchy {
     /// Householder QR with column pivoting of `a` (`r x m`, leading dimension `n`) in place;
     /// returns the numerical rank. Reflector `k` is `I - tau_k v_k v_k^T` with `v_k = [1;
     /// a[k+1.., k]]`; `R` is in the upper triangle; `perm[i]` is the task row of pivot `i`.
-    fn pivoted_qr(&mut self, r: usize, m: usize) -> usize {
+    #[inline(always)]
+    fn pivoted_qr(&mut self, r: usize, m: usize, t: Token) -> usize {
         let n = self.n;
         for j in 0..m {
             self.perm[j] = j;
@@ -749,7 +801,7 @@ impl TaskHierarchy {
         // (never downdated), first here, then while each reflector is applied.
         for k in 0..m {
             let col = &self.a[k * n..k * n + r];
-            self.norms[k] = dot(col, col);
+            self.norms[k] = dot_with(t, col, col);
         }
         for j in 0..kmax {
             let (mut best, mut best_norm) = (j, -1.0);
@@ -787,7 +839,7 @@ impl TaskHierarchy {
             for k in 0..(m - j - 1) {
                 let col = &mut tail[k * n + j..k * n + r];
                 let (c0, rest) = col.split_at_mut(1);
-                let s = tau * (c0[0] + dot(v, rest));
+                let s = tau * (c0[0] + dot_with(t, v, rest));
                 c0[0] -= s;
                 self.norms[j + 1 + k] = axpy_norm(rest, v, s);
             }
@@ -842,12 +894,52 @@ fn gauss_jordan<const D: usize, const S: usize>(
     true
 }
 
+/// [`TaskHierarchy::push`] as an operation for [`vectorized_with`] (its `call` forced inline).
+struct Push<'a> {
+    h: &'a mut TaskHierarchy,
+    jac: &'a DMatrix<f64>,
+    row0: usize,
+    m: usize,
+    targets: [&'a [f64]; 3],
+    t: Token,
+}
+
+impl NullaryFnOnce for Push<'_> {
+    type Output = TaskOutcome;
+    #[inline(always)]
+    fn call(self) -> TaskOutcome {
+        let [e, xd, xdd] = self.targets;
+        self.h
+            .push_now(self.jac, self.row0, self.m, e, xd, xdd, self.t)
+    }
+}
+
+/// [`TaskHierarchy::push_blocks`] as an operation for [`vectorized_with`].
+struct PushBlocks<'a, 'b> {
+    h: &'a mut TaskHierarchy,
+    jac: &'a DMatrix<f64>,
+    row0: usize,
+    blocks: &'a BlockColumns<'b>,
+    targets: [&'a [f64]; 3],
+}
+
+impl NullaryFnOnce for PushBlocks<'_, '_> {
+    type Output = TaskOutcome;
+    #[inline(always)]
+    fn call(self) -> TaskOutcome {
+        let [e, xd, xdd] = self.targets;
+        self.h
+            .push_blocks_now(self.jac, self.row0, self.blocks, e, xd, xdd)
+    }
+}
+
 /// `y <- Q y` with `Q = H_0 H_1 ... H_{p-1}` from the factors in `a` (`r` rows, leading
 /// dimension `n`).
-fn apply_q(a: &[f64], tau: &[f64], n: usize, r: usize, p: usize, y: &mut [f64]) {
+#[inline(always)]
+fn apply_q(a: &[f64], tau: &[f64], n: usize, r: usize, p: usize, y: &mut [f64], t: Token) {
     for k in (0..p).rev() {
         let v = &a[k * n..k * n + r];
-        let s = tau[k] * (y[k] + dot(&v[k + 1..r], &y[k + 1..r]));
+        let s = tau[k] * (y[k] + dot_with(t, &v[k + 1..r], &y[k + 1..r]));
         y[k] -= s;
         for i in k + 1..r {
             y[i] -= s * v[i];
