@@ -93,6 +93,13 @@ impl TreeCholesky {
     /// # Panics
     /// If `m` is not `nv x nv` or `shift` is not `nv` long.
     pub fn factor_shifted(&mut self, m: &DMatrix<f64>, shift: Option<&[f64]>) -> bool {
+        climb_core::linalg::vectorized(FactorShifted(self, m, shift))
+    }
+
+    /// [`Self::factor_shifted`]'s body (compiled for AVX2 where the CPU has it, the same
+    /// arithmetic).
+    #[inline(always)]
+    fn factor_now(&mut self, m: &DMatrix<f64>, shift: Option<&[f64]>) -> bool {
         let n = self.parent.len();
         assert!(m.nrows() == n && m.ncols() == n);
         if let Some(s) = shift {
@@ -191,6 +198,9 @@ impl TreeCholesky {
     ///
     /// # Panics
     /// If `path` is not a chain of this tree or `y` is shorter than `rows * stride`.
+    ///
+    /// Inlined into its callers (`Simulator::build_constraints` runs it compiled for AVX2).
+    #[inline(always)]
     pub fn solve_lt_path(&self, path: &[usize], y: &mut [f64], rows: usize, stride: usize) {
         let len = path.len();
         assert!(stride >= len && y.len() >= rows * stride);
@@ -241,6 +251,18 @@ impl TreeCholesky {
                 }
             }
         }
+    }
+}
+
+/// [`TreeCholesky::factor_shifted`] as an operation for `vectorized` (its `call` forced
+/// inline).
+struct FactorShifted<'a>(&'a mut TreeCholesky, &'a DMatrix<f64>, Option<&'a [f64]>);
+
+impl climb_core::linalg::NullaryFnOnce for FactorShifted<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        self.0.factor_now(self.1, self.2)
     }
 }
 
