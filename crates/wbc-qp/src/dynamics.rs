@@ -60,7 +60,7 @@
 
 use climb_core::cone::{CWC_ROWS, contact_wrench_cone_rows};
 use climb_core::convert::as_faer;
-use climb_core::linalg::dot;
+use climb_core::linalg::{NullaryFnOnce, Token, dot_with, token, vectorized_with};
 use climb_core::qp::{DenseQpSolver, QpProblem, QpStatus};
 use faer::linalg::matmul::matmul;
 use faer::linalg::matmul::triangular::BlockStructure;
@@ -318,9 +318,21 @@ impl DynamicLevel {
         torque_limit: f64,
     ) -> Result<usize, DynFailure> {
         let nc = pads.len();
-        self.contact_cost(qdd_ref, pads);
-        self.torque_map(m, qdd_ref, nc);
-        let reduced = self.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit);
+        // Compiled for AVX2 where the CPU has it (the same arithmetic, fewer instructions).
+        let t = token();
+        let reduced = vectorized_with(
+            t,
+            Assemble {
+                level: self,
+                m,
+                qdd_ref,
+                pads,
+                stance,
+                half,
+                torque_limit,
+                t,
+            },
+        );
         self.spaces[nc].used_reduced = reduced;
         let out = if reduced {
             let QpSpace { reduced, y, .. } = &mut self.spaces[nc];
@@ -361,6 +373,7 @@ impl DynamicLevel {
     }
 
     /// Contact-acceleration cost: `wj = W_x^1/2 J_c`, `wk = W_x^1/2 (J_c qdd_ref + Jdot_c v)`.
+    #[inline(always)]
     fn contact_cost(&mut self, qdd_ref: &DVector<f64>, pads: &[PadData]) {
         let nv = self.nv;
         let sp = &mut self.spaces[pads.len()];
@@ -402,6 +415,7 @@ impl DynamicLevel {
     }
 
     /// Torque map `G = [M_A., -J_cA^T]` and `tau0 = M_A. qdd_ref + b_A`.
+    #[inline(always)]
     fn torque_map(&mut self, m: &DMatrix<f64>, qdd_ref: &DVector<f64>, nc: usize) {
         let nv = self.nv;
         let sp = &mut self.spaces[nc];
@@ -535,6 +549,7 @@ impl DynamicLevel {
     ///
     /// Every product runs over contiguous columns (all matrices are column-major): `T_e`'s
     /// column `k` is the map of kept variable `k` into the eliminated ones.
+    #[inline(always)]
     fn assemble_reduced(
         &mut self,
         m: &DMatrix<f64>,
@@ -543,6 +558,7 @@ impl DynamicLevel {
         stance: &[usize],
         half: [f64; 2],
         torque_limit: f64,
+        t: Token,
     ) -> bool {
         let nc = pads.len();
         let (nv, na) = (self.nv, self.na);
@@ -626,7 +642,7 @@ impl DynamicLevel {
         for a in 0..ne {
             let i = passive[rd.rows_elim[a]];
             rd.vrow[a] = i;
-            rd.cst[a] = b[i] + dot(&ms[i * nv..(i + 1) * nv], qdd_ref.as_slice());
+            rd.cst[a] = b[i] + dot_with(t, &ms[i * nv..(i + 1) * nv], qdd_ref.as_slice());
         }
         {
             let (ees, tes) = (rd.ee.as_mut_slice(), rd.ez.as_mut_slice());
@@ -755,7 +771,7 @@ impl DynamicLevel {
             let ds = rd.d.as_slice();
             for zk in 0..nz {
                 let col = &ds[zk * nd..(zk + 1) * nd];
-                pr.g[zk] = dot(col, rd.dv.as_slice());
+                pr.g[zk] = dot_with(t, col, rd.dv.as_slice());
             }
         }
         // Equalities: the swing legs' gimbal rows over z.
@@ -765,7 +781,7 @@ impl DynamicLevel {
                 rd.re[a] = rd.row[rd.elim[a]];
             }
             let re = &rd.re.as_slice()[..ne];
-            let dot = |t: &[f64]| -> f64 { dot(t, re) };
+            let dot = |v: &[f64]| -> f64 { dot_with(t, v, re) };
             pr.b_eq[e] = -c0 - dot(te_col(nz));
             for zk in 0..nz {
                 pr.a_eq[(e, zk)] = rd.row[rd.kept[zk]] + dot(te_col(zk));
@@ -958,6 +974,39 @@ impl Reduced {
         for (a, &j) in self.elim.iter().enumerate() {
             y[j] = acc[a];
         }
+    }
+}
+
+/// [`DynamicLevel::solve`]'s assembly (`contact_cost`, `torque_map`, `assemble_reduced`) as
+/// an operation for [`vectorized`] (its `call` forced inline).
+struct Assemble<'a> {
+    level: &'a mut DynamicLevel,
+    m: &'a DMatrix<f64>,
+    qdd_ref: &'a DVector<f64>,
+    pads: &'a [PadData],
+    stance: &'a [usize],
+    half: [f64; 2],
+    torque_limit: f64,
+    t: Token,
+}
+
+impl NullaryFnOnce for Assemble<'_> {
+    type Output = bool;
+    #[inline(always)]
+    fn call(self) -> bool {
+        let Self {
+            level,
+            m,
+            qdd_ref,
+            pads,
+            stance,
+            half,
+            torque_limit,
+            t,
+        } = self;
+        level.contact_cost(qdd_ref, pads);
+        level.torque_map(m, qdd_ref, pads.len());
+        level.assemble_reduced(m, qdd_ref, pads, stance, half, torque_limit, t)
     }
 }
 

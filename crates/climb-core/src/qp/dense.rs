@@ -5,15 +5,10 @@
 
 use super::{QpConstraint, QpOutput, QpProblem, QpSolver, QpStatus};
 use crate::CoreError;
-use crate::convert::as_faer_mut;
-use crate::linalg::dot;
-use faer::Par;
-use faer::dyn_stack::MemStack;
-use faer::linalg::cholesky::llt::factor::{
-    LltRegularization, cholesky_in_place, cholesky_in_place_scratch,
+use crate::linalg::{
+    NullaryFnOnce, Token, cholesky_in_place, dot, dot_with, token, vectorized, vectorized_with,
 };
 use nalgebra::{DMatrix, DVector};
-use std::mem::MaybeUninit;
 
 /// Settings of [`DenseQpSolver`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -107,8 +102,8 @@ pub struct DenseQpSolver {
     /// The Cholesky factor `L` of `H = L L^T` (lower triangle, column-major; the strict upper
     /// triangle holds a copy of `H`'s, unused). `U = L^T`.
     l: DMatrix<f64>,
-    /// faer's scratch for the Cholesky factorisation (preallocated: a solve does not allocate).
-    chol_scratch: Vec<MaybeUninit<f64>>,
+    /// Scratch column of the Cholesky factorisation (`n`).
+    chol_scratch: Vec<f64>,
     /// `J = L^{-T} Q`, `n x n`, column-major (for a non-diagonal `H`: `Q` alone, see
     /// `reflectors`).
     j: DMatrix<f64>,
@@ -161,12 +156,7 @@ impl DenseQpSolver {
             h_cached: false,
             h_diagonal: false,
             l: DMatrix::zeros(n, n),
-            chol_scratch: vec![
-                MaybeUninit::new(0.0);
-                cholesky_in_place_scratch::<f64>(n, Par::Seq, Default::default())
-                    .unaligned_bytes_required()
-                    .div_ceil(size_of::<f64>())
-            ],
+            chol_scratch: vec![0.0; n],
             j: DMatrix::zeros(n, n),
             reflectors: false,
             v: DMatrix::zeros(n, n),
@@ -268,20 +258,13 @@ impl DenseQpSolver {
             }
         } else {
             let scale = (0..n).fold(0.0_f64, |m, i| m.max(hs[i * n + i].abs()));
-            // H = L L^T by faer's blocked SIMD Cholesky on a copy of H (the lower triangle is
-            // read and overwritten by L, column-major: `l[i * n + j] = L[j, i]`, so column `i`
-            // of `L` is row `i` of `U = L^T`, contiguous). The scalar Crout loop it replaces
-            // cost 4-5 instructions per multiply-add at n = 36 (its dot products are short).
+            // H = L L^T on a copy of H (the lower triangle is read and overwritten by L,
+            // column-major: `l[i * n + j] = L[j, i]`, so column `i` of `L` is row `i` of
+            // `U = L^T`, contiguous). The left-looking kernel of `linalg` costs about a third
+            // of faer's blocked Cholesky at n = 36 (whose recursion and dispatch dominate at
+            // that size), and a quarter of the scalar Crout loop before it.
             self.l.copy_from(h);
-            let stack = MemStack::new_any(&mut self.chol_scratch);
-            let factored = cholesky_in_place(
-                as_faer_mut(&mut self.l),
-                LltRegularization::default(),
-                Par::Seq,
-                stack,
-                Default::default(),
-            );
-            if factored.is_err() {
+            if !cholesky_in_place(self.l.as_mut_slice(), n, &mut self.chol_scratch) {
                 return Err(singular);
             }
             let l = self.l.as_slice();
@@ -301,6 +284,13 @@ impl DenseQpSolver {
     /// `x = -H^{-1} g`, the unconstrained minimum: through `J0` for a diagonal `H` (`x = -J0
     /// J0^T g`), else by the two triangular solves `U^T w = g`, `U x = -w`.
     fn unconstrained(&mut self, g: &[f64], x: &mut [f64]) {
+        let t = token();
+        vectorized_with(t, Unconstrained { s: self, g, x, t });
+    }
+
+    /// [`Self::unconstrained`]'s body.
+    #[inline(always)]
+    fn unconstrained_now(&mut self, g: &[f64], x: &mut [f64], t: Token) {
         let n = self.n;
         if self.h_diagonal {
             let j0 = self.j0.as_slice();
@@ -318,7 +308,7 @@ impl DenseQpSolver {
         }
         x.copy_from_slice(g);
         forward_ut(self.l.as_slice(), n, x);
-        back_u(self.l.as_slice(), n, x);
+        back_u(self.l.as_slice(), n, x, t);
         for v in x.iter_mut() {
             *v = -*v;
         }
@@ -360,15 +350,15 @@ impl DenseQpSolver {
     }
 
     /// `x <- P_k x` for the stored reflector `k`.
-    #[inline]
-    fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64]) {
+    #[inline(always)]
+    fn apply_reflector(v: &[f64], tau: f64, k: usize, x: &mut [f64], t: Token) {
         if tau == 0.0 {
             return;
         }
         let n = x.len();
         let vk = &v[k * n + k + 1..(k + 1) * n];
         let (head, tail) = x.split_at_mut(k + 1);
-        let s = tau * (head[k] + dot(vk, tail));
+        let s = tau * (head[k] + dot_with(t, vk, tail));
         head[k] -= s;
         for (t, &a) in tail.iter_mut().zip(vk) {
             *t -= s * a;
@@ -409,8 +399,15 @@ impl DenseQpSolver {
     /// non-diagonal `H`, `J = U^{-1} Q` with `Q` in `self.j`: `d = Q^T (U^{-T} n_p)` and
     /// `z = U^{-1} (Q_2 d_2)` (two triangular solves instead of forming `U^{-1}`).
     fn directions(&mut self, q: usize) -> (f64, f64) {
+        let t = token();
+        vectorized_with(t, Directions { s: self, q, t })
+    }
+
+    /// [`Self::directions`]' body.
+    #[inline(always)]
+    fn directions_now(&mut self, q: usize, t: Token) -> (f64, f64) {
         if self.reflectors {
-            return self.directions_reflectors(q);
+            return self.directions_reflectors(q, t);
         }
         let n = self.n;
         let implicit = !self.h_diagonal;
@@ -433,15 +430,15 @@ impl DenseQpSolver {
         );
         let (j, np, r, d, z, rr) = args;
         let out = match n {
-            1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr),
-            2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr),
-            3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr),
-            4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr),
-            6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr),
-            _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr),
+            1 => directions_kernel::<1>(n, q, j, np, r, d, z, rr, t),
+            2 => directions_kernel::<2>(n, q, j, np, r, d, z, rr, t),
+            3 => directions_kernel::<3>(n, q, j, np, r, d, z, rr, t),
+            4 => directions_kernel::<4>(n, q, j, np, r, d, z, rr, t),
+            6 => directions_kernel::<6>(n, q, j, np, r, d, z, rr, t),
+            _ => directions_kernel::<0>(n, q, j, np, r, d, z, rr, t),
         };
         if implicit {
-            back_u(self.l.as_slice(), n, self.z.as_mut_slice());
+            back_u(self.l.as_slice(), n, self.z.as_mut_slice(), t);
         }
         out
     }
@@ -449,7 +446,8 @@ impl DenseQpSolver {
     /// [`Self::directions`] with `Q` kept as reflectors: `d = P_{q-1} ... P_0 (U^{-T} n_p)`,
     /// `z = U^{-1} P_0 ... P_{q-1} [0; d_2]` (`4 q n` multiply-adds instead of the `2 n^2 - q n`
     /// of the products with an explicit `Q`).
-    fn directions_reflectors(&mut self, q: usize) -> (f64, f64) {
+    #[inline(always)]
+    fn directions_reflectors(&mut self, q: usize, t: Token) -> (f64, f64) {
         let n = self.n;
         let (u, v, tau) = (self.l.as_slice(), self.v.as_slice(), self.tau.as_slice());
         let (d, z, rr, r) = (
@@ -462,7 +460,7 @@ impl DenseQpSolver {
         d.copy_from_slice(self.np.as_slice());
         forward_ut(u, n, d);
         for k in 0..q {
-            Self::apply_reflector(v, tau[k], k, d);
+            Self::apply_reflector(v, tau[k], k, d, t);
         }
         let mut dd = 0.0;
         let mut dd2 = 0.0;
@@ -475,9 +473,9 @@ impl DenseQpSolver {
         z[..q].fill(0.0);
         z[q..].copy_from_slice(&d[q..]);
         for k in (0..q).rev() {
-            Self::apply_reflector(v, tau[k], k, z);
+            Self::apply_reflector(v, tau[k], k, z, t);
         }
-        back_u(u, n, z);
+        back_u(u, n, z, t);
         back_r(r, n, q, d, rr);
         (dd2, dd)
     }
@@ -597,7 +595,7 @@ impl DenseQpSolver {
     /// Residual of inequality-type constraint `id` (ineq row or bound) at `x`; returns
     /// `(residual, threshold)`. A row's residual is summed in the order of [`scan_kernel`]
     /// (`-b_i`, then column by column), so it equals the scan's `s_i` bitwise.
-    #[inline]
+    #[inline(always)]
     fn ineq_residual(&self, p: &QpProblem, x: &[f64], id: usize) -> (f64, f64) {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let tol = self.settings.tolerance;
@@ -622,6 +620,12 @@ impl DenseQpSolver {
     /// previous solve's active set: those residuals are computed one row at a time first, and
     /// `s = A_in x - b_in` is recomputed in full only when none of them is violated.
     fn most_violated(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
+        vectorized(MostViolated { s: self, p, x })
+    }
+
+    /// [`Self::most_violated`]'s body.
+    #[inline(always)]
+    fn most_violated_now(&mut self, p: &QpProblem, x: &[f64]) -> Option<(usize, f64)> {
         let (ne, ni, n) = (self.n_eq, self.n_in, self.n);
         let (a, b) = (p.a_in.as_slice(), p.b_in.as_slice());
         let tol = self.settings.tolerance;
@@ -692,19 +696,39 @@ impl DenseQpSolver {
             self.previous.clear();
             self.previous.extend_from_slice(&self.active);
         }
-        // 1/2 x^T H x + g^T x over contiguous column-major data.
-        let (n, h, g, xs) = (self.n, p.h.as_slice(), p.g.as_slice(), x.as_slice());
+        QpOutput {
+            status,
+            objective: {
+                let t = token();
+                vectorized_with(t, Objective { p, x, n: self.n, t })
+            },
+            iterations: it,
+        }
+    }
+}
+
+/// `1/2 x^T H x + g^T x` over contiguous column-major data, as an operation for
+/// [`vectorized_with`] (AVX2 where the CPU has it; bitwise the same).
+struct Objective<'a> {
+    p: &'a QpProblem,
+    x: &'a DVector<f64>,
+    n: usize,
+    t: Token,
+}
+
+impl NullaryFnOnce for Objective<'_> {
+    type Output = f64;
+    #[inline(always)]
+    fn call(self) -> f64 {
+        let (p, x, n, t) = (self.p, self.x, self.n, self.t);
+        let (h, g, xs) = (p.h.as_slice(), p.g.as_slice(), x.as_slice());
         let mut objective = 0.0;
         for c in 0..n {
             let col = &h[c * n..(c + 1) * n];
-            let hx = dot(col, xs);
+            let hx = dot_with(t, col, xs);
             objective += xs[c] * (0.5 * hx + g[c]);
         }
-        QpOutput {
-            status,
-            objective,
-            iterations: it,
-        }
+        objective
     }
 }
 
@@ -814,6 +838,7 @@ fn directions_kernel<const N: usize>(
     d: &mut [f64],
     z: &mut [f64],
     rr: &mut [f64],
+    t: Token,
 ) -> (f64, f64) {
     let n = if N == 0 { n } else { N };
     let (j, np, r, d, z, rr) = (
@@ -830,7 +855,7 @@ fn directions_kernel<const N: usize>(
         let col = &j[c * n..(c + 1) * n];
         let v = if N == 0 {
             // Run-time sizes are the larger problems: four partial sums.
-            dot(col, np)
+            dot_with(t, col, np)
         } else {
             let mut v = 0.0;
             for k in 0..n {
@@ -860,7 +885,7 @@ fn directions_kernel<const N: usize>(
 
 /// `z <- U^{-T} z = L^{-1} z` by forward substitution over the contiguous columns of the
 /// lower-triangular `l` (`n x n`, column-major; its strict upper triangle is not read).
-#[inline]
+#[inline(always)]
 fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
     for k in 0..n {
         let col = &l[k * n..(k + 1) * n];
@@ -876,17 +901,17 @@ fn forward_ut(l: &[f64], n: usize, z: &mut [f64]) {
 
 /// `z <- U^{-1} z = L^{-T} z` by back substitution, one dot product with a contiguous column
 /// of the lower-triangular `l` per entry.
-#[inline]
-fn back_u(l: &[f64], n: usize, z: &mut [f64]) {
+#[inline(always)]
+fn back_u(l: &[f64], n: usize, z: &mut [f64], t: Token) {
     for k in (0..n).rev() {
         let col = &l[k * n..(k + 1) * n];
-        z[k] = (z[k] - dot(&col[k + 1..], &z[k + 1..n])) / col[k];
+        z[k] = (z[k] - dot_with(t, &col[k + 1..], &z[k + 1..n])) / col[k];
     }
 }
 
 /// `rr[..q] = R^{-1} d[..q]` with `R` the leading `q x q` block of the upper-triangular `r`
 /// (`n x n`, column-major).
-#[inline]
+#[inline(always)]
 fn back_r(r: &[f64], n: usize, q: usize, d: &[f64], rr: &mut [f64]) {
     for i in (0..q).rev() {
         let mut v = d[i];
@@ -961,6 +986,52 @@ fn rotate_columns(m: &mut [f64], n: usize, i: usize, c: f64, s: f64) {
         let (x, y) = (*a, *b);
         *a = c * x + s * y;
         *b = -s * x + c * y;
+    }
+}
+
+/// The solver's loops as operations for [`vectorized`] (compiled for AVX2 where the CPU has
+/// it, with the same arithmetic): structs whose `call` is forced inline, as a closure's is
+/// only a hint and these bodies are large.
+struct Unconstrained<'a> {
+    s: &'a mut DenseQpSolver,
+    g: &'a [f64],
+    x: &'a mut [f64],
+    t: Token,
+}
+
+impl NullaryFnOnce for Unconstrained<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn call(self) {
+        self.s.unconstrained_now(self.g, self.x, self.t);
+    }
+}
+
+struct Directions<'a> {
+    s: &'a mut DenseQpSolver,
+    q: usize,
+    t: Token,
+}
+
+impl NullaryFnOnce for Directions<'_> {
+    type Output = (f64, f64);
+    #[inline(always)]
+    fn call(self) -> (f64, f64) {
+        self.s.directions_now(self.q, self.t)
+    }
+}
+
+struct MostViolated<'a> {
+    s: &'a mut DenseQpSolver,
+    p: &'a QpProblem,
+    x: &'a [f64],
+}
+
+impl NullaryFnOnce for MostViolated<'_> {
+    type Output = Option<(usize, f64)>;
+    #[inline(always)]
+    fn call(self) -> Option<(usize, f64)> {
+        self.s.most_violated_now(self.p, self.x)
     }
 }
 
