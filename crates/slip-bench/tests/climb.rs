@@ -660,7 +660,7 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 /// The rest of it, as far as it holds here: each method alone reduces the poor foot's slip,
 /// and both together slip less than weight adaptation alone and within 10 % of estimation
 /// alone (measured 2026-12-21 with the shipped scenario: AR slid 192 mm under `none` (lost at
-/// 4.42 s), 13.7 mm under `estimation`, 56.1 mm under `weights`, 14.7 mm under `both` (14.2 before session 10's solver rounding), the last
+/// 4.42 s), 13.7 mm under `estimation`, 56.1 mm under `weights`, 14.2 mm under `both` (14.7 between session 10's and session 11's solver rounding), the last
 /// three climbing all 8 steps). The paper has both least; here both and estimation tie (the
 /// 100-cell sweep: estimation 0.020 m mean slide, both 0.022 m; both succeeds in 100 cells,
 /// estimation in 87): docs/climbing.md section 11.
