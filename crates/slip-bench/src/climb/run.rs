@@ -23,18 +23,6 @@ use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario, ShortenSp
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
 
-impl RunResult {
-    /// Foot `k`'s true parameters at time `t` (s).
-    #[must_use]
-    pub fn true_at(&self, k: usize, t: f64) -> ContactSpec {
-        if t < self.true_since[k] {
-            self.true_before
-        } else {
-            self.true_contact[k]
-        }
-    }
-}
-
 /// Everything a run needs besides the scenario.
 #[derive(Debug, Clone)]
 pub struct RunConfig {
@@ -209,6 +197,18 @@ pub struct RunResult {
     pub sim_time: f64,
     /// Wall time, s.
     pub wall_time: f64,
+}
+
+impl RunResult {
+    /// Foot `k`'s true parameters at time `t` (s).
+    #[must_use]
+    pub fn true_at(&self, k: usize, t: f64) -> ContactSpec {
+        if t < self.true_since[k] {
+            self.true_before
+        } else {
+            self.true_contact[k]
+        }
+    }
 }
 
 /// Whether a pad with this gap (m, `inf` over no panel) is off its panel.
