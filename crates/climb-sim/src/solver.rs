@@ -346,14 +346,9 @@ impl ContactSolver {
     /// to rounding.
     #[inline]
     fn row_dot3(&self, s: usize) -> Vector3<f64> {
-        let m = self.m;
-        let (w0, w1, w2) = (
-            &self.w[s * m..(s + 1) * m],
-            &self.w[(s + 1) * m..(s + 2) * m],
-            &self.w[(s + 2) * m..(s + 3) * m],
-        );
-        let l = &self.lambda[..m];
-        let n2 = m - m % 2;
+        let [w0, w1, w2] = self.rows3(s);
+        let l = &self.lambda[..self.m];
+        let n2 = self.m - self.m % 2;
         let mut acc = [[0.0; 2]; 3];
         for (((x0, x1), x2), y) in w0[..n2]
             .chunks_exact(2)
@@ -368,9 +363,29 @@ impl ContactSolver {
         }
         // Opaque to the vectoriser: otherwise it pairs the rows' sums (for the vector below)
         // and then the rows' lanes, with shuffles in the loop.
-        let acc = std::hint::black_box(acc);
+        self.finish3(s, std::hint::black_box(acc))
+    }
+
+    /// Rows `s..s + 3` of `W`.
+    #[inline(always)]
+    fn rows3(&self, s: usize) -> [&[f64]; 3] {
+        let m = self.m;
+        [
+            &self.w[s * m..(s + 1) * m],
+            &self.w[(s + 1) * m..(s + 2) * m],
+            &self.w[(s + 2) * m..(s + 3) * m],
+        ]
+    }
+
+    /// `b + W lambda` on rows `s..s + 3` from each row's two lane sums over the even part of
+    /// the columns (`acc`): the lanes summed, then the odd tail column.
+    #[inline(always)]
+    fn finish3(&self, s: usize, acc: [[f64; 2]; 3]) -> Vector3<f64> {
+        let m = self.m;
+        let l = &self.lambda[..m];
+        let n2 = m - m % 2;
         let mut out = [0.0; 3];
-        for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip([w0, w1, w2])) {
+        for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip(self.rows3(s))) {
             let mut v = a[0] + a[1];
             if n2 < m {
                 v += w[n2] * l[n2];
@@ -393,14 +408,9 @@ impl ContactSolver {
         #[cfg(target_arch = "x86_64")]
         if let Some(simd) = token {
             use pulp::{Simd, f64x4};
-            let m = self.m;
-            let (w0, w1, w2) = (
-                &self.w[s * m..(s + 1) * m],
-                &self.w[(s + 1) * m..(s + 2) * m],
-                &self.w[(s + 2) * m..(s + 3) * m],
-            );
-            let l = &self.lambda[..m];
-            let n2 = m - m % 2;
+            let [w0, w1, w2] = self.rows3(s);
+            let l = &self.lambda[..self.m];
+            let n2 = self.m - self.m % 2;
             let mut a01 = simd.splat_f64s(0.0);
             let mut a2 = [0.0; 2];
             for (((x0, x1), x2), y) in w0[..n2]
@@ -415,20 +425,7 @@ impl ContactSolver {
                 a2[0] += x2[0] * y[0];
                 a2[1] += x2[1] * y[1];
             }
-            let acc = [[a01.0, a01.1], [a01.2, a01.3], a2];
-            let mut out = [0.0; 3];
-            for (o, (a, w)) in out.iter_mut().zip(acc.iter().zip([w0, w1, w2])) {
-                let mut v = a[0] + a[1];
-                if n2 < m {
-                    v += w[n2] * l[n2];
-                }
-                *o = v;
-            }
-            return Vector3::new(
-                self.b[s] + out[0],
-                self.b[s + 1] + out[1],
-                self.b[s + 2] + out[2],
-            );
+            return self.finish3(s, [[a01.0, a01.1], [a01.2, a01.3], a2]);
         }
         let _ = token;
         self.row_dot3(s)

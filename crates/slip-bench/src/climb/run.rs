@@ -375,8 +375,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         let rep = adapter.controller.report();
         // The moving foot's true parameters from its first step on (`TrueFrom::FirstStep`):
         // set before the next tick, the first of its full support after the planning tick.
-        if let Some(c) = rep.moving_foot.and_then(|k| pending.get_mut(k)?.take()) {
-            let k = rep.moving_foot.unwrap_or(0);
+        if let Some((k, c)) = rep
+            .moving_foot
+            .and_then(|k| Some((k, pending.get_mut(k)?.take()?)))
+        {
             sim.set_foot_params(k, c.mu, c.f_m)
                 .with_context(|| format!("true contact of foot {}", spec.feet[k].name))?;
             result.true_since[k] = sim.time();
@@ -395,6 +397,13 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         result.solver_capped_ticks += usize::from(solver_capped);
         let sensors = sim.sensors();
         let t = (sensors.step as f64) * dt;
+        // An event of the step's moving foot at this tick.
+        let moving_event = |kind: &'static str, detail: String| Event {
+            t,
+            kind,
+            foot: rep.moving_foot.map(|k| feet[k].clone()),
+            detail,
+        };
         // A step finished this tick: completed if the moving pad touches its panel.
         if let Some(i) = rep.completed_step {
             let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
@@ -411,12 +420,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         }
         if rep.touched_down_early && !early {
             result.early_touchdowns += 1;
-            result.events.push(Event {
-                t,
-                kind: "early-touchdown",
-                foot: rep.moving_foot.map(|k| feet[k].clone()),
-                detail: format!("step {}", rep.step.unwrap_or(0)),
-            });
+            result.events.push(moving_event(
+                "early-touchdown",
+                format!("step {}", rep.step.unwrap_or(0)),
+            ));
         }
         early = rep.touched_down_early;
         match rep.body_status {
@@ -425,16 +432,14 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             _ => {}
         }
         if rep.planned && rep.step_scale < 1.0 {
-            result.events.push(Event {
-                t,
-                kind: "step-shortened",
-                foot: rep.moving_foot.map(|k| feet[k].clone()),
-                detail: format!(
+            result.events.push(moving_event(
+                "step-shortened",
+                format!(
                     "step {}: {:.3} of the script's step",
                     rep.step.unwrap_or(0),
                     rep.step_scale
                 ),
-            });
+            ));
         }
         // A step's plan that the planner reports infeasible (the loop follows it, as the
         // authors do): the cause of most failures on the column.
@@ -454,22 +459,15 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 Some(PlanStatus::Solved) => None,
             };
             if let Some(detail) = detail {
-                result.events.push(Event {
-                    t,
-                    kind: "plan-infeasible",
-                    foot: rep.moving_foot.map(|k| feet[k].clone()),
-                    detail,
-                });
+                result.events.push(moving_event("plan-infeasible", detail));
             }
         }
         // A goal configuration the IK did not reach: the step's CoM goal is then the feet's
         // centroid rule (`climb_control` falls back to it).
         if let Some(g) = rep.goal.filter(|g| rep.planned && !g.usable()) {
-            result.events.push(Event {
-                t,
-                kind: "goal-not-converged",
-                foot: rep.moving_foot.map(|k| feet[k].clone()),
-                detail: format!(
+            result.events.push(moving_event(
+                "goal-not-converged",
+                format!(
                     "step {}: feet {:.2e} m / {:.2e} rad off after {} iterations{}",
                     rep.step.unwrap_or(0),
                     g.position_error,
@@ -481,7 +479,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                         ""
                     }
                 ),
-            });
+            ));
         }
         if let Some(r) = rep.replan {
             result.events.push(Event {
