@@ -25,7 +25,7 @@
 //! | [`hierarchy`] | eqs. 2-3 by an orthonormal null-space basis and pivoted QR (no SVD) |
 //! | [`dynamics`] | eq. 4 reduced to `n_v - 6 + 3 n_c` variables (stance gimbal rows solved for the pad moments, base rows for the base acceleration; the swing legs' gimbal rows stay equalities), dense solve |
 //! | [`contact`] | per-foot input, phase blends of the weights, eq. 25 |
-//! | [`phase`] | the four phases, the authors' cosine blends, early touchdown |
+//! | [`phase`] | the four phases, the authors' cosine blends, early touchdown, the seating wait |
 //! | [`swing`] | swing-foot trajectory: two Hermite pieces through a raised mid point |
 //! | [`settings`] | weights, gains, limits, friction model, adaptation rule |
 //! | [`wbc`] | [`Wbc::compute`], one tick |
@@ -85,7 +85,8 @@ pub use error::WbcError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};
 pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
-    EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, StepPhase, StepTimer, cosine_blend,
+    EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, Seating, StepPhase, StepTimer,
+    cosine_blend,
 };
 pub use settings::{AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, WbcSettings};
 pub use swing::{Landing, SwingReference, SwingTrajectory};

@@ -10,7 +10,10 @@
 //! The blend is the authors' `1/2 (1 - cos(pi s))` of the phase fraction `s`; it interpolates
 //! the moving foot's maximum normal force (250 -> 1 N), normal reaction weight (0.1 -> 0.5) and
 //! normal contact-acceleration weight (100 -> 0.001), see [`crate::FootContact::blend`].
-//! Durations come from the caller's motion script; the timer only counts.
+//! Durations come from the caller's motion script; the timer only counts, except for two
+//! sensor-driven options: [`EarlyTouchdown`] ends the swing when the pad touches, and
+//! [`Seating`] (ours) holds the end of the post-swing transition until the landed pad lies on
+//! its face.
 
 use crate::contact::FootContact;
 use crate::error::WbcError;
@@ -170,6 +173,59 @@ impl Default for EarlyTouchdown {
     }
 }
 
+/// Optional seating wait (ours, `docs/wbc.md` section 3): the step does not end with the
+/// post-swing transition's duration while the landed pad is still turning onto its face.
+///
+/// A pad hangs on its passive gimbals in the swing, so it meets the panel on one rim point,
+/// up to 0.5 rad off its face on the slope's bottom feet, and rolls flat under the magnet pull
+/// against the gimbals' damping, which takes about 0.2 s on Magneto: longer than the paper's
+/// post-swing transitions (0.10-0.15 s). While it rolls its centre moves along the panel at
+/// 10-40 mm/s without sliding, which a slip detector cannot tell from a slip. With this
+/// option the timer stays at the last instant of the post-swing transition (blend 1, the CoM
+/// reference at the plan's end, the moving foot in stance with its magnet on) until the
+/// landed pad's tilt, which the caller measures ([`StepTimer::advance_with_tilt`]), is within
+/// [`Seating::tilt`], or until [`Seating::timeout`] has passed; only then is the step done.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Seating {
+    /// Largest angle between the landed pad's normal and its target normal that counts as
+    /// seated, rad (`> 0`). Default 1 deg.
+    pub tilt: f64,
+    /// Longest wait after the transition's nominal end, s (`>= 0`): the step then ends
+    /// unseated ([`StepTimer::ended_unseated`]). Default 0.3 s.
+    pub timeout: f64,
+}
+
+impl Default for Seating {
+    fn default() -> Self {
+        Self {
+            tilt: 1f64.to_radians(),
+            timeout: 0.3,
+        }
+    }
+}
+
+impl Seating {
+    /// Checks both fields.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] naming `seating.tilt` or `seating.timeout`.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        if !(self.tilt.is_finite() && self.tilt > 0.0) {
+            return Err(WbcError::InvalidParameter {
+                name: "seating.tilt".into(),
+                value: self.tilt,
+                reason: "must be finite and > 0 rad",
+            });
+        }
+        crate::error::check_at_least(
+            "seating.timeout",
+            self.timeout,
+            0.0,
+            "must be finite and >= 0 s",
+        )
+    }
+}
+
 /// When the moving foot's magnet switches off ([`StepTimer::with_magnet_release`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MagnetRelease {
@@ -203,6 +259,12 @@ pub struct StepTimer {
     early_touchdown: Option<EarlyTouchdown>,
     touched_down_early: bool,
     magnet_release: MagnetRelease,
+    seating: Option<Seating>,
+    /// Waiting for the seating after the post-swing transition's nominal end.
+    waiting: bool,
+    /// Time waited for the seating, s.
+    seating_wait: f64,
+    ended_unseated: bool,
 }
 
 impl StepTimer {
@@ -241,7 +303,46 @@ impl StepTimer {
             early_touchdown,
             touched_down_early: false,
             magnet_release: MagnetRelease::default(),
+            seating: None,
+            waiting: false,
+            seating_wait: 0.0,
+            ended_unseated: false,
         })
+    }
+
+    /// The same timer with a [`Seating`] wait at the end of the post-swing transition.
+    ///
+    /// # Errors
+    /// As [`Seating::validate`].
+    pub fn with_seating(mut self, seating: Seating) -> Result<Self, WbcError> {
+        seating.validate()?;
+        self.seating = Some(seating);
+        Ok(self)
+    }
+
+    /// The seating wait, if any.
+    #[must_use]
+    pub fn seating(&self) -> Option<Seating> {
+        self.seating
+    }
+
+    /// `true` while the timer waits for the landed pad to seat: the post-swing transition's
+    /// duration has passed, the step is not done.
+    #[must_use]
+    pub fn is_seating(&self) -> bool {
+        self.waiting
+    }
+
+    /// Time waited for the seating so far (or in all, once done), s.
+    #[must_use]
+    pub fn seating_wait(&self) -> f64 {
+        self.seating_wait
+    }
+
+    /// `true` if the step ended by the seating timeout with the pad still tilted.
+    #[must_use]
+    pub fn ended_unseated(&self) -> bool {
+        self.ended_unseated
     }
 
     /// The same timer with the moving foot's magnet switched off at `release` (default
@@ -337,14 +438,45 @@ impl StepTimer {
     }
 
     /// Advances by `dt` (s). `sensed_normal_force` is the moving foot's sensed normal force
-    /// (N, foot frame `z`), used only by the early-touchdown option during the swing.
+    /// (N, foot frame `z`), used only by the early-touchdown option during the swing. A
+    /// [`Seating`] wait sees the pad as seated: use [`StepTimer::advance_with_tilt`] with it.
     ///
     /// # Errors
     /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt`.
     pub fn advance(&mut self, dt: f64, sensed_normal_force: f64) -> Result<PhaseEvent, WbcError> {
+        self.advance_with_tilt(dt, sensed_normal_force, 0.0)
+    }
+
+    /// [`StepTimer::advance`] with the landed pad's tilt `pad_tilt` (rad, `>= 0`: the angle
+    /// between the moving pad's normal and its target normal, from the kinematics of the
+    /// measured configuration), which the [`Seating`] wait reads at the end of the post-swing
+    /// transition.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt` or `pad_tilt`.
+    pub fn advance_with_tilt(
+        &mut self,
+        dt: f64,
+        sensed_normal_force: f64,
+        pad_tilt: f64,
+    ) -> Result<PhaseEvent, WbcError> {
         crate::error::check_at_least("dt", dt, 0.0, "time step must be finite and >= 0 s")?;
+        crate::error::check_at_least("pad_tilt", pad_tilt, 0.0, "must be finite and >= 0 rad")?;
         if self.done {
             return Ok(PhaseEvent::None);
+        }
+        if self.waiting
+            && let Some(s) = self.seating
+        {
+            // At the transition's last instant, until the pad seats or the wait times out.
+            self.seating_wait += dt;
+            if pad_tilt > s.tilt && self.seating_wait < s.timeout - 0.5 * dt {
+                return Ok(PhaseEvent::None);
+            }
+            self.ended_unseated = pad_tilt > s.tilt;
+            self.waiting = false;
+            self.done = true;
+            return Ok(PhaseEvent::StepDone);
         }
         self.t += dt;
         if self.phase == StepPhase::Swing
@@ -367,6 +499,17 @@ impl StepTimer {
             StepPhase::FullSupport => StepPhase::PreSwing,
             StepPhase::PreSwing => StepPhase::Swing,
             StepPhase::Swing => StepPhase::PostSwing,
+            StepPhase::PostSwing
+                if self
+                    .seating
+                    .is_some_and(|s| pad_tilt > s.tilt && s.timeout > 0.5 * dt) =>
+            {
+                // The pad is still tilted: wait at the transition's last instant.
+                self.waiting = true;
+                self.phase = StepPhase::PostSwing;
+                self.t = self.durations.post_swing;
+                return Ok(PhaseEvent::None);
+            }
             StepPhase::PostSwing => {
                 self.done = true;
                 self.phase = StepPhase::PostSwing;

@@ -23,16 +23,17 @@ const HOLDS: Limits = Limits {
     stance_speed: 0.15,
 };
 
-/// What holds with the climbing rig and the loop's goal IK (measured 2026-12-22: landing
-/// 1.5-4.2 mm, normal 0 deg; filtered stance speed peaks 10.2 / 9.7 / 0.8 / 5.3 mm/s: the
-/// landed AR and AL pads rolling flat from a corner into the hold (their rim points slide at
-/// 1.8 and 4.1 mm/s filtered) and AR's spin in BL's swing; no fallback, no `ContactsNotHeld`).
-/// Before the goal IK (the feet-centroid goal): landing 1.3-4.9 mm, peaks 6.8 / 6.2 / 2.0 / 9.2
-/// mm/s, AL's step with AL's tilt gimbal on its joint limit.
+/// What holds with the climbing rig, the loop's goal IK and the seating wait (measured
+/// 2026-12-22: landing 1.5-4.2 mm, normal 0 deg; filtered stance speed peaks 1.4 / 9.7 / 0.8 /
+/// 3.6 mm/s, over the 5 mm/s threshold only in BL's step: AR, the weak foot, spins and is
+/// pulled at its friction limit in BL's swing; no fallback, no `ContactsNotHeld`). Without the
+/// seating wait the landed AR and AL pads were still rolling flat from a corner in the hold:
+/// 10.2 and 5.3 mm/s. Before the goal IK (the feet-centroid goal): landing 1.3-4.9 mm, peaks
+/// 6.8 / 6.2 / 2.0 / 9.2 mm/s, AL's step with AL's tilt gimbal on its joint limit.
 const CLIMBING_HOLDS: Limits = Limits {
     landing: 0.005,
     normal_deg: 2.0,
-    stance_speed: 0.012,
+    stance_speed: 0.011,
 };
 
 /// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): open.
@@ -61,6 +62,7 @@ fn run(
         params[k] = (mu, fm);
     }
     let mut driver = WbcDriver::new(&sim, common::settings_with(rig), 0.5, 70.0);
+    driver.seating = common::seating_of(rig);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -178,7 +180,7 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
 }
 
 #[test]
-#[ignore = "open (issue 11): with the climbing rig and the goal IK every landing is within 1.5-4.2 mm and 0 deg (the targets), but stance pads peak at 0.8-10.2 mm/s filtered (the landed AR and AL pads rolling flat from a corner, AR's spin in BL's swing: docs/wbc.md section 6)"]
+#[ignore = "open (issue 11): with the climbing rig, the goal IK and the seating wait every landing is within 1.5-4.2 mm and 0 deg (the targets) and three steps keep every stance pad under 5 mm/s, but in BL's step AR peaks at 9.7 mm/s filtered (its spin and pull in BL's swing: docs/wbc.md section 6)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }

@@ -193,6 +193,96 @@ fn magnet_released_at_swing_start_stays_on_through_the_pre_swing_transition() {
     assert!(t.is_done());
 }
 
+/// Ticks of a step whose landed pad reports `tilt(tick in the post-swing transition)`.
+fn ticks_with_tilt(t: &mut StepTimer, tilt: impl Fn(usize) -> f64) -> (usize, usize) {
+    let (mut n, mut post) = (0, 0);
+    let mut c = vec![FootContact::stance(0.5, 70.0); 4];
+    while !t.is_done() {
+        t.write_contacts(&mut c).unwrap();
+        if t.phase() == StepPhase::PostSwing {
+            // The moving foot is a firm stance foot at the transition's end, and stays one
+            // while the timer waits.
+            assert!(c[1].stance && c[1].magnet_on);
+            if t.is_seating() {
+                assert_eq!(c[1].blend, 1.0);
+                assert_eq!(t.time_in_phase(), 0.15);
+                assert!((t.time_in_step() - 0.70).abs() < 1e-12);
+            }
+            post += 1;
+        }
+        let a = if t.phase() == StepPhase::PostSwing {
+            tilt(post)
+        } else {
+            0.3
+        };
+        t.advance_with_tilt(0.001, 0.0, a).unwrap();
+        n += 1;
+        assert!(n < 5000);
+    }
+    (n, post)
+}
+
+#[test]
+fn the_seating_wait_holds_the_step_until_the_pad_lies_flat() {
+    let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
+    let seating = wbc_qp::Seating::default();
+    let timer = || {
+        StepTimer::new(d, 1, None)
+            .unwrap()
+            .with_seating(seating)
+            .unwrap()
+    };
+    // Seated before the transition's end: exactly the plain timer's 700 ticks.
+    let mut t = timer();
+    assert_eq!(ticks_with_tilt(&mut t, |_| 0.0), (700, 150));
+    assert!(!t.ended_unseated() && t.seating_wait() == 0.0);
+    // Seated 80 ticks after the transition's end (the pad's tilt falls below 1 deg at tick
+    // 230 of the transition): 80 more ticks, all at the transition's last instant.
+    let mut t = timer();
+    let (n, post) = ticks_with_tilt(&mut t, |k| if k < 230 { 0.3 } else { 0.001 });
+    assert_eq!((n, post), (780, 230));
+    assert!(!t.ended_unseated());
+    assert!((t.seating_wait() - 0.080).abs() < 1e-9);
+    // Never seated: the wait ends with the timeout (0.3 s), and says so.
+    let mut t = timer();
+    assert_eq!(ticks_with_tilt(&mut t, |_| 0.3), (1000, 450));
+    assert!(t.ended_unseated());
+    // The plain `advance` sees a seated pad.
+    let mut t = timer();
+    let mut n = 0;
+    while t.advance(0.001, 0.0).unwrap() != PhaseEvent::StepDone {
+        n += 1;
+    }
+    assert_eq!(n + 1, 700);
+    // Bad settings and a bad tilt are typed errors naming the item.
+    for bad in [
+        wbc_qp::Seating {
+            tilt: 0.0,
+            ..seating
+        },
+        wbc_qp::Seating {
+            tilt: f64::NAN,
+            ..seating
+        },
+        wbc_qp::Seating {
+            timeout: -1.0,
+            ..seating
+        },
+    ] {
+        let e = StepTimer::new(d, 1, None).unwrap().with_seating(bad);
+        assert!(
+            matches!(e, Err(wbc_qp::WbcError::InvalidParameter { ref name, .. }) if name.starts_with("seating."))
+        );
+    }
+    let mut t = timer();
+    for tilt in [f64::NAN, -0.1, f64::INFINITY] {
+        assert!(matches!(
+            t.advance_with_tilt(0.001, 0.0, tilt),
+            Err(wbc_qp::WbcError::InvalidParameter { ref name, .. }) if name == "pad_tilt"
+        ));
+    }
+}
+
 #[test]
 fn phase_timer_runs_the_four_phases_with_the_authors_blends() {
     let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);

@@ -39,7 +39,8 @@ pub enum Rig {
     /// spring 1 N m/rad, none on the pad's yaw, the pad touching at the corners of the
     /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
     /// landing swing (the last 10 mm at 0.2 m/s), friction-normalised force weights and the moving
-    /// foot's magnet released at the start of the swing ([`magnet_release_of`]).
+    /// foot's magnet released at the start of the swing ([`magnet_release_of`]), the step
+    /// ending when the landed pad lies flat ([`seating_of`]).
     Climbing,
 }
 
@@ -99,6 +100,12 @@ pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
     })
 }
 
+/// The step timer's seating wait with `rig`: the climbing rig waits for the landed pad to lie
+/// within 1 deg of its face (`wbc_qp::Seating`, default), the authors' rig does not.
+pub fn seating_of(rig: Rig) -> Option<wbc_qp::Seating> {
+    (rig == Rig::Climbing).then(wbc_qp::Seating::default)
+}
+
 /// Base orientation of a configuration.
 pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
@@ -128,6 +135,8 @@ pub struct WbcDriver {
     pub fallbacks: usize,
     /// How [`climb_step`] places each step's CoM and posture goal.
     pub goal: StepGoal,
+    /// The step timer's seating wait ([`seating_of`]).
+    pub seating: Option<wbc_qp::Seating>,
 }
 
 /// The CoM and posture goal of a step.
@@ -194,6 +203,7 @@ impl WbcDriver {
             keep_report: false,
             fallbacks: 0,
             goal: StepGoal::FeetCentroid,
+            seating: None,
         }
     }
 }
@@ -413,6 +423,9 @@ pub fn climb_step_observed(
     )
     .unwrap()
     .with_magnet_release(magnet_release);
+    if let Some(seating) = driver.seating {
+        timer = timer.with_seating(seating).unwrap();
+    }
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -606,8 +619,13 @@ pub fn climb_step_observed(
             foot,
             filtered: &filtered,
         });
+        let tilt = sim
+            .foot_pose(foot)
+            .rotation
+            .column(2)
+            .angle(&target.rotation.column(2));
         if timer
-            .advance(dt, sim.sensors().feet[foot].wrench_F.linear.z)
+            .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt)
             .unwrap()
             == PhaseEvent::StepDone
         {
