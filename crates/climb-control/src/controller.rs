@@ -48,8 +48,8 @@ use magneto_model::{
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
     CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing, MagnetRelease,
-    PhaseDurations as WbcDurations, PhaseEvent, StepTimer, SwingReference, SwingTrajectory,
-    TickStatus, cosine_blend,
+    PhaseDurations as WbcDurations, PhaseEvent, Seating, StepTimer, SwingReference,
+    SwingTrajectory, TickStatus, cosine_blend,
 };
 
 use crate::body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights};
@@ -110,6 +110,12 @@ pub struct ClimbSettings {
     /// N) exceeds the threshold after a fraction of the swing. Default
     /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
     pub early_touchdown: Option<EarlyTouchdown>,
+    /// The seating wait (ours, [`Seating`]): a step ends when its landed pad lies within the
+    /// tilt of its target orientation, measured by the kinematics of the readings (the pad
+    /// frame's `z` against the swing target's), or after the timeout; until then the
+    /// controller holds the end of the post-swing transition. Default `None`: the step ends
+    /// with the transition's duration, as the authors.
+    pub seating: Option<Seating>,
     /// Rejects estimates from slides that are mostly a spin of the pad about its normal
     /// (default `Some(SpinGate::default())`; `None` accepts every estimate the estimator's
     /// gate accepts, as the authors). See [`SpinGate`].
@@ -283,6 +289,7 @@ impl Default for ClimbSettings {
             landing: Some(Landing::default()),
             magnet_release: MagnetRelease::default(),
             early_touchdown: Some(EarlyTouchdown::default()),
+            seating: None,
             spin_gate: Some(SpinGate::default()),
             seating_gate: true,
             seating_alpha_gate: false,
@@ -292,6 +299,21 @@ impl Default for ClimbSettings {
             goal_rule: GoalRule::Ik,
         }
     }
+}
+
+/// The phase timer of a step of `moving` with the settings' durations, early touchdown,
+/// magnet release and seating wait.
+fn step_timer(s: &ClimbSettings, moving: usize) -> Result<StepTimer, ControlError> {
+    let timer = StepTimer::new(
+        WbcDurations::from_array(s.script.durations),
+        moving,
+        s.early_touchdown,
+    )?
+    .with_magnet_release(s.magnet_release);
+    Ok(match s.seating {
+        Some(seating) => timer.with_seating(seating)?,
+        None => timer,
+    })
 }
 
 /// What the controller commands each tick.
@@ -424,6 +446,14 @@ pub struct TickReport {
     pub completed_step: Option<usize>,
     /// Whether the current step's swing was ended by early touchdown.
     pub touched_down_early: bool,
+    /// Whether the step waits this tick for its landed pad to seat
+    /// ([`ClimbSettings::seating`]).
+    pub seating: bool,
+    /// On the tick a step completes ([`TickReport::completed_step`]): how long it waited for
+    /// its landed pad to seat, s, and whether the wait timed out with the pad still tilted.
+    pub seating_wait: f64,
+    /// See [`TickReport::seating_wait`].
+    pub ended_unseated: bool,
     /// Per foot (spec order).
     pub feet: Vec<FootReport>,
     /// Number of actuated joints whose torque was clamped.
@@ -573,13 +603,8 @@ impl ClimbController {
                 ));
             }
         }
-        // The phase timer checks the durations and the early-touchdown values.
-        let timer = StepTimer::new(
-            WbcDurations::from_array(settings.script.durations),
-            0,
-            settings.early_touchdown,
-        )?
-        .with_magnet_release(settings.magnet_release);
+        // The phase timer checks the durations, the early-touchdown and the seating values.
+        let timer = step_timer(&settings, 0)?;
         let check = |name: String, p: ContactParameters| -> Result<(), ControlError> {
             if !(p.mu.is_finite() && p.mu > 0.0) {
                 return Err(ControlError::invalid(
@@ -728,6 +753,9 @@ impl ClimbController {
             swing: None,
             completed_step: None,
             touched_down_early: false,
+            seating: false,
+            seating_wait: 0.0,
+            ended_unseated: false,
             feet: vec![foot_report; nf],
             torque_clamped: 0,
             body_status: None,
@@ -919,6 +947,8 @@ impl ClimbController {
         self.report.planned = false;
         self.report.replan = None;
         self.report.completed_step = None;
+        self.report.seating_wait = 0.0;
+        self.report.ended_unseated = false;
         let mut start = None;
         match self.stage {
             // Half a microsecond of slack: sampled times are multiples of the period.
@@ -926,9 +956,15 @@ impl ClimbController {
             Stage::Stepping => {
                 let moving = self.step.moving;
                 let f_z = readings.feet[moving].wrench_F.linear.z;
-                let event = self.step.timer.advance(dt, f_z)?;
+                // The landed pad's tilt from its target orientation, for the seating wait.
+                let n_pad = self.data.oMf[self.frames[moving]].rotation.column(2);
+                let n_target = self.step.swing_target.rotation.column(2);
+                let tilt = n_pad.cross(&n_target).norm().atan2(n_pad.dot(&n_target));
+                let event = self.step.timer.advance_with_tilt(dt, f_z, tilt)?;
                 if event == PhaseEvent::StepDone {
                     self.report.completed_step = Some(self.step.index);
+                    self.report.seating_wait = self.step.timer.seating_wait();
+                    self.report.ended_unseated = self.step.timer.ended_unseated();
                     self.steps_done += 1;
                     start = Some(self.steps_done);
                 }
@@ -1260,6 +1296,7 @@ impl ClimbController {
         rep.com_velocity = vcom;
         rep.swing = self.request.swing;
         rep.touched_down_early = stepping && self.step.timer.touched_down_early();
+        rep.seating = stepping && self.step.timer.is_seating();
         rep.torque_clamped = clamped;
         rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;
@@ -1295,12 +1332,7 @@ impl ClimbController {
         let st = &mut self.step;
         st.index = index;
         st.moving = moving;
-        st.timer = StepTimer::new(
-            WbcDurations::from_array(s.script.durations),
-            moving,
-            s.early_touchdown,
-        )?
-        .with_magnet_release(s.magnet_release);
+        st.timer = step_timer(s, moving)?;
         for (a, &iq) in self.act_q.iter().enumerate() {
             st.q_hold[a] = q[iq];
         }

@@ -285,6 +285,26 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             Box::new(|t| t.replace("[contact]", "[contact]\ntrue_from = \"later\"")),
             vec!["true_from.toml", "later", "first-step"],
         ),
+        (
+            "seating.toml",
+            Box::new(|t| format!("{t}\n[controller.seating]\ntilt_deg = -1.0\n")),
+            vec![
+                "seating.toml",
+                "controller.seating",
+                "seating.tilt",
+                "tilt_deg = -1",
+            ],
+        ),
+        (
+            "seating_timeout.toml",
+            Box::new(|t| format!("{t}\n[controller.seating]\ntimeout = nan\n")),
+            vec!["seating_timeout.toml", "seating.timeout", "NaN"],
+        ),
+        (
+            "seating_key.toml",
+            Box::new(|t| format!("{t}\n[controller.seating]\ntilt = 1.0\n")),
+            vec!["seating_key.toml", "tilt"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);
@@ -741,4 +761,61 @@ fn event_line<'a>(events: &'a str, kind: &str) -> &'a str {
         .lines()
         .find(|l| l.contains(&needle))
         .unwrap_or_else(|| panic!("no {kind} event in\n{events}"))
+}
+
+/// `[controller.seating]` (`wbc_qp::Seating`): the loop holds the end of each post-swing
+/// transition until the landed pad lies flat. AR's first step lands its pad up to 0.5 rad off
+/// its face (docs/wbc.md section 6), so its post-swing transition outlasts the script's 0.10 s,
+/// the step still completes, and the run says why in its events.
+#[test]
+fn the_seating_wait_lengthens_the_post_swing_until_the_pad_lies_flat() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(asset("assets/scenarios/slope-known.toml")).unwrap();
+    let path = dir.path().join("seating.toml");
+    let text = text
+        .replace(
+            "\"../magneto.urdf\"",
+            &format!("{:?}", asset("assets/magneto.urdf").display().to_string()),
+        )
+        .replace(
+            "\"../scenes/slope.json\"",
+            &format!(
+                "{:?}",
+                asset("assets/scenes/slope.json").display().to_string()
+            ),
+        );
+    std::fs::write(
+        &path,
+        format!("{text}\n[controller.seating]\ntilt_deg = 1.0\n"),
+    )
+    .unwrap();
+    let out = dir.path().join("out");
+    let runs = {
+        let text = succeeds(
+            bench()
+                .args(["climb", "--steps", "1", "--scenario"])
+                .arg(&path)
+                .arg("--out")
+                .arg(&out)
+                .args(["--json", "-"]),
+        );
+        serde_json::from_str::<Value>(&text).unwrap()
+    };
+    assert_eq!(runs[0]["steps_completed"], 1);
+    assert!(runs[0]["contact_loss"].as_array().unwrap().is_empty());
+    let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = series.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (t, phase) = (col("t_s"), col("phase"));
+    let post: Vec<f64> = series
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[phase] == "post-swing")
+        .map(|r| r[t].parse().unwrap())
+        .collect();
+    let span = post.last().unwrap() - post.first().unwrap();
+    assert!(span > 0.12, "post-swing lasted {span} s");
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    assert!(events.contains("seated"), "{events}");
 }

@@ -18,7 +18,9 @@ use indicatif::ProgressBar;
 use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
-use super::scenario::{BodyChoice, ContactSpec, MagnetChoice, Scenario, ShortenSpec, TrueFrom};
+use super::scenario::{
+    BodyChoice, ContactSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec, TrueFrom,
+};
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
 pub const SLIP_THRESHOLD: f64 = 0.005;
@@ -287,6 +289,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             BodyChoice::JointPdHold => BodySettings::JointPdHold,
         },
         landing: f.controller.landing.map(|l| l.to_landing()),
+        seating: f.controller.seating.map(SeatingSpec::to_seating),
         magnet_release: f.controller.magnet_release.into(),
         planner: PlannerSettings {
             alpha_max: f.controller.alpha_max,
@@ -405,6 +408,24 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             detail,
         };
         // A step finished this tick: completed if the moving pad touches its panel.
+        if let Some(i) = rep.completed_step
+            && rep.seating_wait > 0.0
+        {
+            let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
+            result.events.push(Event {
+                t,
+                kind: if rep.ended_unseated {
+                    "unseated"
+                } else {
+                    "seated"
+                },
+                foot: Some(m),
+                detail: format!(
+                    "step {i}: waited {:.3} s for the pad to lie flat",
+                    rep.seating_wait
+                ),
+            });
+        }
         if let Some(i) = rep.completed_step {
             let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
             let k = spec.foot(&m).unwrap_or(0);

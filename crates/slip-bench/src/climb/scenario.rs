@@ -169,6 +169,43 @@ pub struct ControllerSection {
     /// (`climb_control::ClimbSettings::seating_alpha_gate`, ours). Default `false`.
     #[serde(default)]
     pub seating_alpha_gate: bool,
+    /// `[controller.seating]` (`climb_control::ClimbSettings::seating`, `wbc_qp::Seating`,
+    /// ours): a step ends only once its landed pad lies flat. Absent: the step ends with the
+    /// post-swing transition's duration, as the authors (default).
+    #[serde(default)]
+    pub seating: Option<SeatingSpec>,
+}
+
+/// `[controller.seating]`: the landed pad counts as seated within `tilt_deg` of its face; the
+/// wait ends after `timeout` s regardless.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SeatingSpec {
+    /// Largest tilt of the pad's normal from its target's that counts as seated, degrees,
+    /// `> 0`. Default 1.
+    #[serde(default = "default_seating_tilt")]
+    pub tilt_deg: f64,
+    /// Longest wait after the post-swing transition's end, s, `>= 0`. Default 0.3.
+    #[serde(default = "default_seating_timeout")]
+    pub timeout: f64,
+}
+
+fn default_seating_tilt() -> f64 {
+    wbc_qp::Seating::default().tilt.to_degrees()
+}
+fn default_seating_timeout() -> f64 {
+    wbc_qp::Seating::default().timeout
+}
+
+impl SeatingSpec {
+    /// The controller's seating wait.
+    #[must_use]
+    pub fn to_seating(self) -> wbc_qp::Seating {
+        wbc_qp::Seating {
+            tilt: self.tilt_deg.to_radians(),
+            timeout: self.timeout,
+        }
+    }
 }
 
 /// `[controller.shorten_infeasible]`: the step vector times `factor` per try, up to `tries`
@@ -311,6 +348,7 @@ impl Default for ControllerSection {
             shorten_infeasible: None,
             goal: GoalRuleSpec::default(),
             seating_alpha_gate: false,
+            seating: None,
         }
     }
 }
@@ -613,6 +651,16 @@ impl Scenario {
                 "{}: robot.pad_yaw_stiffness = {y}: must be a finite stiffness >= 0 N m/rad",
                 path.display()
             );
+        }
+        if let Some(w) = file.controller.seating {
+            w.to_seating().validate().map_err(|e| {
+                anyhow!(
+                    "{}: controller.seating: {e} (tilt_deg = {}, timeout = {})",
+                    path.display(),
+                    w.tilt_deg,
+                    w.timeout
+                )
+            })?;
         }
         if let Some(l) = file.controller.landing {
             l.to_landing()
