@@ -876,11 +876,13 @@ impl ClimbController {
         self.settings.initial_hold + index as f64 * self.settings.script.step_duration()
     }
 
-    /// Total scripted duration from the first tick to the end of the last step, s (an upper
-    /// bound with early touchdown: [`TickReport::stage`] says when the steps are done).
+    /// Total scripted duration from the first tick to the end of the last step, s: an upper
+    /// bound, with every seating wait ([`ClimbSettings::seating`]) at its timeout and no
+    /// early touchdown ([`TickReport::stage`] says when the steps are done).
     #[must_use]
     pub fn scripted_duration(&self) -> f64 {
-        self.step_start_time(self.settings.steps)
+        let waits = self.settings.seating.map_or(0.0, |s| s.timeout);
+        self.step_start_time(self.settings.steps) + self.settings.steps as f64 * waits
     }
 
     /// One control tick: reads `readings`, writes `commands` and returns the report.

@@ -273,3 +273,40 @@ fn tip_gate_flags_a_pad_on_its_edge_and_validates_its_settings() {
         assert!(e.contains(field), "{field}: {e}");
     }
 }
+
+/// A seating wait is validated when the controller is built, and the run's scripted duration
+/// bounds every step's wait at its timeout.
+#[test]
+fn seating_settings_are_checked_and_bound_the_scripted_duration() {
+    let plain = build(ClimbSettings::default()).unwrap().scripted_duration();
+    let seating = wbc_qp::Seating {
+        tilt: 0.02,
+        timeout: 0.25,
+    };
+    let s = ClimbSettings {
+        seating: Some(seating),
+        ..ClimbSettings::default()
+    };
+    let steps = s.steps as f64;
+    let with = build(s).unwrap().scripted_duration();
+    assert!(
+        (with - plain - steps * 0.25).abs() < 1e-9,
+        "{with} vs {plain}"
+    );
+    for bad in [
+        wbc_qp::Seating {
+            tilt: -0.1,
+            ..seating
+        },
+        wbc_qp::Seating {
+            timeout: f64::INFINITY,
+            ..seating
+        },
+    ] {
+        let e = err_text(ClimbSettings {
+            seating: Some(bad),
+            ..ClimbSettings::default()
+        });
+        assert!(e.contains("seating."), "{e}");
+    }
+}

@@ -287,7 +287,8 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "seating.toml",
-            Box::new(|t| format!("{t}\n[controller.seating]\ntilt_deg = -1.0\n")),
+            // The shipped key, edited.
+            Box::new(|t| t.replace("tilt_deg = 1.0", "tilt_deg = -1.0")),
             vec![
                 "seating.toml",
                 "controller.seating",
@@ -297,12 +298,12 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "seating_timeout.toml",
-            Box::new(|t| format!("{t}\n[controller.seating]\ntimeout = nan\n")),
+            Box::new(|t| t.replace("tilt_deg = 1.0", "tilt_deg = 1.0\ntimeout = nan")),
             vec!["seating_timeout.toml", "seating.timeout", "NaN"],
         ),
         (
             "seating_key.toml",
-            Box::new(|t| format!("{t}\n[controller.seating]\ntilt = 1.0\n")),
+            Box::new(|t| t.replace("tilt_deg = 1.0", "tilt = 1.0")),
             vec!["seating_key.toml", "tilt"],
         ),
     ];
@@ -632,20 +633,21 @@ fn true_contact_from_the_first_step_switches_the_poor_foot_at_its_step() {
 }
 
 /// With the authors' protocol (`--true-from first-step`: the poor foot turns poor at its first
-/// step, so the 0.5 s initial hold stands on good values) the paper's ordering holds (measured
-/// 2026-12-22: AR slid 279 mm under `none`, lost at 5.65 s after 7 of 8 steps; 18.0 mm under
-/// `estimation`, 59.7 mm under `weights`, 16.2 mm under `both`): each method reduces the slip,
-/// and both together slip least. From the start (the shipped scenario) AR already slides in
-/// the hold, 25 mm under `none` and `estimation` and 11 mm with weight adaptation, and from
-/// the first step on `both` slides 7 % more than `estimation` (docs/climbing.md section 11).
+/// step, so the 0.5 s initial hold stands on good values) `none` loses the poor foot, each
+/// method reduces its slip, and weight adaptation alone slips most of the three. Whether
+/// `both` or `estimation` slips less differs from run to run: measured 2026-12-22 with the
+/// seating wait, AR slid 25.5 mm under `both` and 17.1 mm under `estimation` in this run (16.2
+/// and 18.0 mm without the wait), while over the 100-cell sweep under this protocol `both`
+/// slides less on average (0.0217 against 0.0229 m) and in 65 of the 99 cells both complete
+/// (docs/climbing.md section 11, docs/sweep.md section 8).
 #[test]
-fn with_the_authors_protocol_both_methods_together_slip_least() {
+fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb", "--true-from", "first-step"]);
     let slip = |i: usize| runs[i]["feet"]["AR"]["slip_distance_m"].as_f64().unwrap();
     assert_eq!(runs.len(), 4);
     // none, estimation, weights, both.
-    assert!(slip(1) < slip(0) && slip(2) < slip(0));
-    assert!(slip(3) < slip(1) && slip(3) < slip(2));
+    assert!(slip(1) < slip(0) && slip(2) < slip(0) && slip(3) < slip(0));
+    assert!(slip(1) < slip(2) && slip(3) < slip(2));
     assert!(
         runs[0]["contact_loss"]
             .as_array()
@@ -763,32 +765,14 @@ fn event_line<'a>(events: &'a str, kind: &str) -> &'a str {
         .unwrap_or_else(|| panic!("no {kind} event in\n{events}"))
 }
 
-/// `[controller.seating]` (`wbc_qp::Seating`): the loop holds the end of each post-swing
-/// transition until the landed pad lies flat. AR's first step lands its pad up to 0.5 rad off
-/// its face (docs/wbc.md section 6), so its post-swing transition outlasts the script's 0.10 s,
-/// the step still completes, and the run says why in its events.
+/// `[controller.seating]` (`wbc_qp::Seating`, in every shipped scenario): the loop holds the
+/// end of each post-swing transition until the landed pad lies flat. AR's first step lands its
+/// pad up to 0.5 rad off its face (docs/wbc.md section 6), so its post-swing transition
+/// outlasts the script's 0.10 s, the step still completes, and the run says why in its events.
 #[test]
 fn the_seating_wait_lengthens_the_post_swing_until_the_pad_lies_flat() {
     let dir = tempfile::tempdir().unwrap();
-    let text = std::fs::read_to_string(asset("assets/scenarios/slope-known.toml")).unwrap();
-    let path = dir.path().join("seating.toml");
-    let text = text
-        .replace(
-            "\"../magneto.urdf\"",
-            &format!("{:?}", asset("assets/magneto.urdf").display().to_string()),
-        )
-        .replace(
-            "\"../scenes/slope.json\"",
-            &format!(
-                "{:?}",
-                asset("assets/scenes/slope.json").display().to_string()
-            ),
-        );
-    std::fs::write(
-        &path,
-        format!("{text}\n[controller.seating]\ntilt_deg = 1.0\n"),
-    )
-    .unwrap();
+    let path = asset("assets/scenarios/slope-known.toml");
     let out = dir.path().join("out");
     let runs = {
         let text = succeeds(
