@@ -28,9 +28,10 @@
 //!    `u_n = 0` gives `lambda_n(th) = -r_n / (A_nn + mu A_nt d)` and the remaining condition is that
 //!    the tangential velocity `u_t(th)` is anti-parallel to `d`: the scalar root
 //!    `d x u_t(th) = 0` with `d . u_t <= 0`, bracketed on 24 angles starting from the warm-start
-//!    direction (384 if that finds no admissible bracket) and refined by the Illinois method to
-//!    `1e-14` rad. If still no root is found (a numerically degenerate block) the stick impulse
-//!    is projected on the cone (exact for an isotropic block).
+//!    direction (384 if that finds no admissible bracket) and refined to `1e-14` rad by Newton's
+//!    method (safeguarded by the bracket) on the quartic that the condition becomes in
+//!    `tan(th / 2)` inside the bracket. If still no root is found (a numerically degenerate
+//!    block) the stick impulse is projected on the cone (exact for an isotropic block).
 //!
 //! **Stalled solves.** Two mechanisms make plain Gauss-Seidel crawl, both met when several rim
 //! points of one rigid pad touch (their rows make `W` singular):
@@ -922,54 +923,103 @@ fn slide_eval(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64, px: f64, py: f64) -> 
     }
 }
 
-/// Refines a sign change of `g` between the directions `lo` and `hi` (less than `pi` apart,
-/// `lo` first counter-clockwise) by the Illinois method on the chord `p(t) = lo + t (hi - lo)`,
-/// `t` in `[0, 1]` (monotone in the angle), to `tol` in `t`; returns the evaluation at the
-/// root.
+/// The product of two quadratics (coefficients of `1, u, u^2`): a quartic.
+#[inline(always)]
+fn quad_product(a: [f64; 3], b: [f64; 3]) -> [f64; 5] {
+    [
+        a[0] * b[0],
+        a[0] * b[1] + a[1] * b[0],
+        a[0] * b[2] + a[1] * b[1] + a[2] * b[0],
+        a[1] * b[2] + a[2] * b[1],
+        a[2] * b[2],
+    ]
+}
+
+/// Refines a sign change of `g` between the unit directions `lo` and `hi` (less than `pi`
+/// apart, `lo` first counter-clockwise; `elo`, `ehi` their evaluations) to `tol` rad and
+/// returns the evaluation at the root.
+///
+/// On the half-angle parametrisation `p(u) = (1 - u^2) lo + 2 u lo_perp`, `|p| = 1 + u^2`,
+/// `u = tan(angle from lo / 2)` in `[0, tan(h / 2)]`, the sliding condition scaled by
+/// `den |p|^2 > 0` is a quartic in `u` (see [`slide_eval`]: with `D = A_nn |p| + mu A_nt p`
+/// and `N_t = mu A_tt p + A_tn |p|`, `g den |p|^2 = -r_n (p x N_t) + D (p x r_t)`, each factor
+/// quadratic in `u`), the same roots as `g` and no square root or division to evaluate. Its
+/// root is found by Newton's method safeguarded by the bracket (bisection when a step leaves
+/// it), and `g` evaluated once at the root. Each iteration is a short chain of dependent
+/// operations (Horner, one division), where an evaluation of `g` is a square root and two
+/// divisions in a chain: the sliding solves were latency-bound on that chain.
 fn refine_slide(
     a: &Matrix3<f64>,
     r: &Vector3<f64>,
     mu: f64,
-    (lo, glo): ((f64, f64), f64),
-    (hi, ghi): ((f64, f64), f64),
+    (lo, elo): ((f64, f64), SlideEval),
+    (hi, ehi): ((f64, f64), SlideEval),
     tol: f64,
 ) -> SlideEval {
-    let (dx, dy) = (hi.0 - lo.0, hi.1 - lo.1);
-    let at = |t: f64| slide_eval(a, r, mu, lo.0 + t * dx, lo.1 + t * dy);
-    let (mut x0, mut g0, mut x1, mut g1) = (0.0, glo, 1.0, ghi);
-    let mut side = 0i8;
-    let mut root = 0.5;
+    let perp = (-lo.1, lo.0);
+    // tan(h / 2) = sin h / (1 + cos h).
+    let u_hi = (lo.0 * hi.1 - lo.1 * hi.0) / (1.0 + lo.0 * hi.0 + lo.1 * hi.1);
+    // A linear function `f` of `p` times `mu` plus `c |p|`, as a quadratic in `u`.
+    let quadratic = |f0: f64, f1: f64, c: f64| {
+        let (l, q) = (
+            mu * (f0 * lo.0 + f1 * lo.1),
+            mu * (f0 * perp.0 + f1 * perp.1),
+        );
+        [l + c, 2.0 * q, c - l]
+    };
+    let px = [lo.0, 2.0 * perp.0, -lo.0];
+    let py = [lo.1, 2.0 * perp.1, -lo.1];
+    let n0 = quadratic(a[(0, 0)], a[(0, 1)], a[(0, 2)]);
+    let n1 = quadratic(a[(1, 0)], a[(1, 1)], a[(1, 2)]);
+    let d = quadratic(a[(2, 0)], a[(2, 1)], a[(2, 2)]);
+    let (e0, e1) = (lo.0 * r.y - lo.1 * r.x, perp.0 * r.y - perp.1 * r.x);
+    let pn = quad_product(px, n1);
+    let qn = quad_product(py, n0);
+    let de = quad_product(d, [e0, 2.0 * e1, -e0]);
+    let c: [f64; 5] = std::array::from_fn(|k| -r.z * (pn[k] - qn[k]) + de[k]);
+    // The quartic and its derivative (Horner).
+    let eval = |x: f64| {
+        let (mut v, mut dv) = (c[4], 0.0);
+        for &ck in c[..4].iter().rev() {
+            dv = dv * x + v;
+            v = v * x + ck;
+        }
+        (v, dv)
+    };
+    let (mut xa, mut ha, mut xb) = (0.0, c[0], u_hi);
+    let hb = eval(u_hi).0;
+    if ha * hb > 0.0 {
+        // The sign change is within rounding of an end: that end is the root.
+        return if elo.g.abs() <= ehi.g.abs() { elo } else { ehi };
+    }
+    let tol = 0.5 * tol;
+    let mut x = if hb != ha {
+        (xa * hb - xb * ha) / (hb - ha)
+    } else {
+        0.5 * (xa + xb)
+    };
     for _ in 0..100 {
-        let x = if g1 != g0 {
-            (x0 * g1 - x1 * g0) / (g1 - g0)
-        } else {
-            0.5 * (x0 + x1)
-        };
-        let ex = at(x);
-        root = x;
-        if !ex.valid || ex.g == 0.0 || (x1 - x0).abs() < tol {
-            return ex;
+        let (hx, dhx) = eval(x);
+        if hx == 0.0 {
+            break;
         }
-        if ex.g * g1 < 0.0 {
-            x0 = x1;
-            g0 = g1;
-            x1 = x;
-            g1 = ex.g;
-            side = 0;
+        if (hx < 0.0) == (ha < 0.0) {
+            (xa, ha) = (x, hx);
         } else {
-            x1 = x;
-            g1 = ex.g;
-            if side == 1 {
-                g0 *= 0.5;
-            }
-            side = 1;
+            xb = x;
         }
-        if (x1 - x0).abs() < tol {
-            root = x1;
+        let mut next = x - hx / dhx;
+        if !(next > xa.min(xb) && next < xa.max(xb)) {
+            next = 0.5 * (xa + xb);
+        }
+        let step = (next - x).abs();
+        x = next;
+        if step < tol || (xb - xa).abs() < tol {
             break;
         }
     }
-    at(root)
+    let (cu, su) = (1.0 - x * x, 2.0 * x);
+    slide_eval(a, r, mu, cu * lo.0 + su * perp.0, cu * lo.1 + su * perp.1)
 }
 
 /// Exact solution of one contact's Coulomb law (see the module documentation): `a` is the
@@ -978,9 +1028,9 @@ fn refine_slide(
 ///
 /// The sliding direction is searched without trigonometry: the sample directions are the warm
 /// start's rotated by multiples of `2 pi / n` (a fixed rotation applied repeatedly, each sample
-/// evaluated once and shared by its two intervals), and a bracketed root is refined along the
-/// chord between its two samples. Take-off and stick are inlined into the caller's sweep, the
-/// sliding search is a call.
+/// evaluated once and shared by its two intervals), and a bracketed root is refined on a
+/// quartic in the half-angle from the bracket's first sample. Take-off and stick are inlined
+/// into the caller's sweep, the sliding search is a call.
 #[must_use]
 #[inline]
 pub fn solve_local(
@@ -1040,7 +1090,6 @@ fn solve_sliding(
             let (s, c) = h.sin_cos();
             (c, s)
         };
-        let tol = 1e-14 / h;
         // Visit intervals in order of distance from d0: [d0, d0 + h], [d0 - h, d0], ...; the
         // frontier samples of both sides (direction, evaluation).
         let (mut pos, mut neg) = ((d0, e0), (d0, e0));
@@ -1063,7 +1112,7 @@ fn solve_sliding(
             if !(elo.valid && ehi.valid) || elo.g * ehi.g > 0.0 {
                 continue;
             }
-            let e = refine_slide(a, r, mu, (lo, elo.g), (hi, ehi.g), tol);
+            let e = refine_slide(a, r, mu, (lo, elo), (hi, ehi), 1e-14);
             if e.valid && e.dot <= 0.0 && e.ln >= 0.0 {
                 return Vector3::new(mu * e.ln * e.c, mu * e.ln * e.s, e.ln);
             }
