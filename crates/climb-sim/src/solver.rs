@@ -875,54 +875,6 @@ pub fn project_cone(x: &Vector3<f64>, mu: f64) -> Vector3<f64> {
 /// 24-angle bracketing of [`solve_local`] (checked against `sin_cos` in the tests).
 const ROT_24: (f64, f64) = (0.965_925_826_289_068_3, 0.258_819_045_102_520_74);
 
-/// The sliding condition of one contact at a tangential direction.
-#[derive(Debug, Clone, Copy)]
-struct SlideEval {
-    /// `d x u_t`: zero at a sliding root.
-    g: f64,
-    /// `d . u_t`: non-positive at an admissible root (the contact slides against `d`).
-    dot: f64,
-    /// Normal impulse making `u_n = 0` along `d`.
-    ln: f64,
-    /// Whether `lambda_n`'s denominator is positive (the direction is admissible).
-    valid: bool,
-    /// The unit direction `d = (c, s)`.
-    c: f64,
-    s: f64,
-}
-
-/// The sliding condition at the unit direction of the non-zero 2-vector `(px, py)`: with
-/// `lambda = lambda_n (mu d, 1)`, `u_n = 0` gives `lambda_n = -r_n / (A_nn + mu A_nt d)` and
-/// `g = d x u_t`, `dot = d . u_t` (see the module documentation). Algebraic: the direction is
-/// normalised by one square root instead of being parametrised by an angle.
-#[inline]
-fn slide_eval(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64, px: f64, py: f64) -> SlideEval {
-    let inv_norm = 1.0 / (px * px + py * py).sqrt();
-    let (c, s) = (px * inv_norm, py * inv_norm);
-    let den = a[(2, 2)] + mu * (a[(2, 0)] * c + a[(2, 1)] * s);
-    if den <= 0.0 {
-        return SlideEval {
-            g: 0.0,
-            dot: 0.0,
-            ln: 0.0,
-            valid: false,
-            c,
-            s,
-        };
-    }
-    let ln = -r.z / den;
-    let ut0 = ln * (mu * (a[(0, 0)] * c + a[(0, 1)] * s) + a[(0, 2)]) + r.x;
-    let ut1 = ln * (mu * (a[(1, 0)] * c + a[(1, 1)] * s) + a[(1, 2)]) + r.y;
-    SlideEval {
-        g: c * ut1 - s * ut0,
-        dot: c * ut0 + s * ut1,
-        ln,
-        valid: true,
-        c,
-        s,
-    }
-}
-
 /// The product of two quadratics (coefficients of `1, u, u^2`): a quartic.
 #[inline(always)]
 fn quad_product(a: [f64; 3], b: [f64; 3]) -> [f64; 5] {
@@ -935,102 +887,148 @@ fn quad_product(a: [f64; 3], b: [f64; 3]) -> [f64; 5] {
     ]
 }
 
-/// Refines a sign change of `g` between the unit directions `lo` and `hi` (less than `pi`
-/// apart, `lo` first counter-clockwise; `elo`, `ehi` their evaluations) to `tol` rad and
-/// returns the evaluation at the root.
+/// A quadratic's value at `u` (Horner).
+#[inline(always)]
+fn quadratic_at(c: [f64; 3], u: f64) -> f64 {
+    (c[2] * u + c[1]) * u + c[0]
+}
+
+/// The sliding condition of one contact on the directions of an angular interval from the unit
+/// direction `lo`, in the half-angle parametrisation `p(u) = (1 - u^2) lo + 2 u lo_perp`
+/// (`|p| = 1 + u^2`, `u = tan(angle from lo / 2)`): with `lambda = lambda_n (mu d, 1)`,
+/// `d = p / |p|`, `u_n = 0` gives `lambda_n = -r_n |p| / D` with `D = A_nn |p| + mu A_nt p`
+/// (`|p|` times `lambda_n`'s denominator, positive where the direction is admissible), and
+/// `u_t = -r_n N_t / D + r_t` with `N_t = mu A_tt p + A_tn |p|`; the sliding condition
+/// `g = d x u_t` (zero at a root; see the module documentation) scaled by `D |p| > 0` is the
+/// quartic `-r_n (p x N_t) + D (p x r_t)`. `D` and `N_t` are quadratics in `u`.
 ///
-/// On the half-angle parametrisation `p(u) = (1 - u^2) lo + 2 u lo_perp`, `|p| = 1 + u^2`,
-/// `u = tan(angle from lo / 2)` in `[0, tan(h / 2)]`, the sliding condition scaled by
-/// `den |p|^2 > 0` is a quartic in `u` (see [`slide_eval`]: with `D = A_nn |p| + mu A_nt p`
-/// and `N_t = mu A_tt p + A_tn |p|`, `g den |p|^2 = -r_n (p x N_t) + D (p x r_t)`, each factor
-/// quadratic in `u`), the same roots as `g` and no square root or division to evaluate. Its
-/// root is found by Newton's method safeguarded by the bracket (bisection when a step leaves
-/// it), and `g` evaluated once at the root. Each iteration is a short chain of dependent
-/// operations (Horner, one division), where an evaluation of `g` is a square root and two
-/// divisions in a chain: the sliding solves were latency-bound on that chain.
-fn refine_slide(
-    a: &Matrix3<f64>,
-    r: &Vector3<f64>,
-    mu: f64,
-    (lo, elo): ((f64, f64), SlideEval),
-    (hi, ehi): ((f64, f64), SlideEval),
-    tol: f64,
-) -> SlideEval {
-    let perp = (-lo.1, lo.0);
-    // tan(h / 2) = sin h / (1 + cos h).
-    let u_hi = (lo.0 * hi.1 - lo.1 * hi.0) / (1.0 + lo.0 * hi.0 + lo.1 * hi.1);
-    // A linear function `f` of `p` times `mu` plus `c |p|`, as a quadratic in `u`.
-    let quadratic = |f0: f64, f1: f64, c: f64| {
-        let (l, q) = (
-            mu * (f0 * lo.0 + f1 * lo.1),
-            mu * (f0 * perp.0 + f1 * perp.1),
-        );
-        [l + c, 2.0 * q, c - l]
-    };
-    let px = [lo.0, 2.0 * perp.0, -lo.0];
-    let py = [lo.1, 2.0 * perp.1, -lo.1];
-    let n0 = quadratic(a[(0, 0)], a[(0, 1)], a[(0, 2)]);
-    let n1 = quadratic(a[(1, 0)], a[(1, 1)], a[(1, 2)]);
-    let d = quadratic(a[(2, 0)], a[(2, 1)], a[(2, 2)]);
-    let (e0, e1) = (lo.0 * r.y - lo.1 * r.x, perp.0 * r.y - perp.1 * r.x);
-    let pn = quad_product(px, n1);
-    let qn = quad_product(py, n0);
-    let de = quad_product(d, [e0, 2.0 * e1, -e0]);
-    let c: [f64; 5] = std::array::from_fn(|k| -r.z * (pn[k] - qn[k]) + de[k]);
-    // The quartic and its derivative (Horner).
-    let eval = |x: f64| {
+/// Algebraic and without square roots or divisions until the root: the sliding solves were
+/// latency-bound on the chain of a square root and two divisions that an evaluation of `g` at
+/// a direction is.
+struct SlideQuartic {
+    lo: (f64, f64),
+    perp: (f64, f64),
+    /// The scaled condition's coefficients (of `1, u, ..., u^4`).
+    g: [f64; 5],
+    /// `D`'s coefficients.
+    den: [f64; 3],
+    /// `N_t`'s coefficients.
+    n0: [f64; 3],
+    n1: [f64; 3],
+}
+
+impl SlideQuartic {
+    #[inline(always)]
+    fn new(a: &Matrix3<f64>, r: &Vector3<f64>, mu: f64, lo: (f64, f64)) -> Self {
+        let perp = (-lo.1, lo.0);
+        // `mu` times a linear function `f` of `p`, plus `c |p|`.
+        let quadratic = |f0: f64, f1: f64, c: f64| {
+            let (l, q) = (
+                mu * (f0 * lo.0 + f1 * lo.1),
+                mu * (f0 * perp.0 + f1 * perp.1),
+            );
+            [l + c, 2.0 * q, c - l]
+        };
+        let n0 = quadratic(a[(0, 0)], a[(0, 1)], a[(0, 2)]);
+        let n1 = quadratic(a[(1, 0)], a[(1, 1)], a[(1, 2)]);
+        let den = quadratic(a[(2, 0)], a[(2, 1)], a[(2, 2)]);
+        let px = [lo.0, 2.0 * perp.0, -lo.0];
+        let py = [lo.1, 2.0 * perp.1, -lo.1];
+        let (e0, e1) = (lo.0 * r.y - lo.1 * r.x, perp.0 * r.y - perp.1 * r.x);
+        let pn = quad_product(px, n1);
+        let qn = quad_product(py, n0);
+        let de = quad_product(den, [e0, 2.0 * e1, -e0]);
+        let g = std::array::from_fn(|k| -r.z * (pn[k] - qn[k]) + de[k]);
+        Self {
+            lo,
+            perp,
+            g,
+            den,
+            n0,
+            n1,
+        }
+    }
+
+    /// The scaled condition and its derivative at `u` (Horner).
+    #[inline(always)]
+    fn at(&self, u: f64) -> (f64, f64) {
+        let c = &self.g;
         let (mut v, mut dv) = (c[4], 0.0);
         for &ck in c[..4].iter().rev() {
-            dv = dv * x + v;
-            v = v * x + ck;
+            dv = dv * u + v;
+            v = v * u + ck;
         }
         (v, dv)
-    };
-    let (mut xa, mut ha, mut xb) = (0.0, c[0], u_hi);
-    let hb = eval(u_hi).0;
-    if ha * hb > 0.0 {
-        // The sign change is within rounding of an end: that end is the root.
-        return if elo.g.abs() <= ehi.g.abs() { elo } else { ehi };
     }
-    let tol = 0.5 * tol;
-    let mut x = if hb != ha {
-        (xa * hb - xb * ha) / (hb - ha)
-    } else {
-        0.5 * (xa + xb)
-    };
-    for _ in 0..100 {
-        let (hx, dhx) = eval(x);
-        if hx == 0.0 {
-            break;
-        }
-        if (hx < 0.0) == (ha < 0.0) {
-            (xa, ha) = (x, hx);
+
+    /// The root in `[0, u_hi]` of a sign change of the condition between the ends (values
+    /// `g0`, `g1`), to `tol` in `u`: Newton's method from the chord's root, safeguarded by the
+    /// bracket (bisection when a step leaves it).
+    #[inline(always)]
+    fn root(&self, u_hi: f64, g0: f64, g1: f64, tol: f64) -> f64 {
+        let (mut xa, mut ga, mut xb) = (0.0, g0, u_hi);
+        let mut x = if g1 != g0 {
+            (xa * g1 - xb * g0) / (g1 - g0)
         } else {
-            xb = x;
+            0.5 * (xa + xb)
+        };
+        for _ in 0..100 {
+            let (gx, dgx) = self.at(x);
+            if gx == 0.0 {
+                break;
+            }
+            if (gx < 0.0) == (ga < 0.0) {
+                (xa, ga) = (x, gx);
+            } else {
+                xb = x;
+            }
+            let mut next = x - gx / dgx;
+            if !(next > xa.min(xb) && next < xa.max(xb)) {
+                next = 0.5 * (xa + xb);
+            }
+            let step = (next - x).abs();
+            x = next;
+            if step < tol || (xb - xa).abs() < tol {
+                break;
+            }
         }
-        let mut next = x - hx / dhx;
-        if !(next > xa.min(xb) && next < xa.max(xb)) {
-            next = 0.5 * (xa + xb);
-        }
-        let step = (next - x).abs();
-        x = next;
-        if step < tol || (xb - xa).abs() < tol {
-            break;
-        }
+        x
     }
-    let (cu, su) = (1.0 - x * x, 2.0 * x);
-    slide_eval(a, r, mu, cu * lo.0 + su * perp.0, cu * lo.1 + su * perp.1)
+
+    /// The impulse `lambda_n (mu d, 1)` at `u` if the contact slides there (`D > 0`,
+    /// `lambda_n >= 0` and `d . u_t <= 0`: against `d`).
+    #[inline(always)]
+    fn impulse(&self, r: &Vector3<f64>, mu: f64, u: f64) -> Option<Vector3<f64>> {
+        let (cu, su) = (1.0 - u * u, 2.0 * u);
+        let (px, py) = (
+            cu * self.lo.0 + su * self.perp.0,
+            cu * self.lo.1 + su * self.perp.1,
+        );
+        let den = quadratic_at(self.den, u);
+        if den <= 0.0 {
+            return None;
+        }
+        let norm = (px * px + py * py).sqrt();
+        let k = -r.z / den;
+        let ln = k * norm;
+        let (ut0, ut1) = (
+            k * quadratic_at(self.n0, u) + r.x,
+            k * quadratic_at(self.n1, u) + r.y,
+        );
+        let (c, s) = (px / norm, py / norm);
+        (c * ut0 + s * ut1 <= 0.0 && ln >= 0.0).then(|| Vector3::new(mu * ln * c, mu * ln * s, ln))
+    }
 }
 
 /// Exact solution of one contact's Coulomb law (see the module documentation): `a` is the
 /// 3x3 SPD block `W_ii`, `inv` its inverse, `r` the velocity due to everything but this contact,
 /// `warm` the previous impulse (sets the search start of the sliding direction).
 ///
-/// The sliding direction is searched without trigonometry: the sample directions are the warm
-/// start's rotated by multiples of `2 pi / n` (a fixed rotation applied repeatedly, each sample
-/// evaluated once and shared by its two intervals), and a bracketed root is refined on a
-/// quartic in the half-angle from the bracket's first sample. Take-off and stick are inlined
-/// into the caller's sweep, the sliding search is a call.
+/// The sliding direction is searched without trigonometry: the intervals are bounded by the
+/// warm start's direction rotated by multiples of `2 pi / n` (a fixed rotation applied
+/// repeatedly), the condition on each is a quartic in the half-angle from its first end
+/// ([`SlideQuartic`]), and a root is refined on it. Take-off and stick are inlined into the
+/// caller's sweep, the sliding search is a call.
 #[must_use]
 #[inline]
 pub fn solve_local(
@@ -1079,42 +1077,42 @@ fn solve_sliding(
     };
     let n0 = (d0.0 * d0.0 + d0.1 * d0.1).sqrt();
     let d0 = (d0.0 / n0, d0.1 / n0);
-    let e0 = slide_eval(a, r, mu, d0.0, d0.1);
     // 24 intervals first; if no valid bracket is found (a root next to an angle where
     // lambda_n is not admissible, or two roots in one interval), 384.
     for n in [24usize, 384] {
-        let h = std::f64::consts::TAU / n as f64;
         let (ch, sh) = if n == 24 {
             ROT_24
         } else {
-            let (s, c) = h.sin_cos();
+            let (s, c) = (std::f64::consts::TAU / n as f64).sin_cos();
             (c, s)
         };
+        // The interval's end: tan(h / 2) = sin h / (1 + cos h).
+        let u_hi = sh / (1.0 + ch);
         // Visit intervals in order of distance from d0: [d0, d0 + h], [d0 - h, d0], ...; the
-        // frontier samples of both sides (direction, evaluation).
-        let (mut pos, mut neg) = ((d0, e0), (d0, e0));
+        // frontier directions of both sides.
+        let (mut pos, mut neg) = (d0, d0);
         for k in 0..n {
-            let ((lo, elo), (hi, ehi)) = if k % 2 == 0 {
-                let (p, _) = pos;
-                let q = (p.0 * ch - p.1 * sh, p.1 * ch + p.0 * sh);
-                let next = (q, slide_eval(a, r, mu, q.0, q.1));
-                let interval = (pos, next);
-                pos = next;
-                interval
+            let lo = if k % 2 == 0 {
+                let lo = pos;
+                pos = (lo.0 * ch - lo.1 * sh, lo.1 * ch + lo.0 * sh);
+                lo
             } else {
-                let (p, _) = neg;
-                let q = (p.0 * ch + p.1 * sh, p.1 * ch - p.0 * sh);
-                let next = (q, slide_eval(a, r, mu, q.0, q.1));
-                let interval = (next, neg);
-                neg = next;
-                interval
+                neg = (neg.0 * ch + neg.1 * sh, neg.1 * ch - neg.0 * sh);
+                neg
             };
-            if !(elo.valid && ehi.valid) || elo.g * ehi.g > 0.0 {
+            let f = SlideQuartic::new(a, r, mu, lo);
+            // Both ends admissible, and a sign change between them.
+            if !(f.den[0] > 0.0 && quadratic_at(f.den, u_hi) > 0.0) {
                 continue;
             }
-            let e = refine_slide(a, r, mu, (lo, elo), (hi, ehi), 1e-14);
-            if e.valid && e.dot <= 0.0 && e.ln >= 0.0 {
-                return Vector3::new(mu * e.ln * e.c, mu * e.ln * e.s, e.ln);
+            let (g0, g1) = (f.g[0], f.at(u_hi).0);
+            if g0 * g1 > 0.0 {
+                continue;
+            }
+            // 1e-14 rad (`u` is half the angle to first order).
+            let u = f.root(u_hi, g0, g1, 0.5e-14);
+            if let Some(l) = f.impulse(r, mu, u) {
+                return l;
             }
         }
     }
