@@ -962,21 +962,12 @@ impl SlideQuartic {
     }
 
     /// The root in `[0, u_hi]` of a sign change of the condition between the ends (values
-    /// `g0`, `g1`, the derivative at `u_hi` `dg1`), to `tol` in `u`: Newton's method
-    /// safeguarded by the bracket (bisection when a step leaves it), from the Newton step of
-    /// the end nearer the root in value (the warm-start direction is one end, usually near the
-    /// root), else the chord's root.
+    /// `g0`, `g1`), to `tol` in `u`: Newton's method from the chord's root, safeguarded by the
+    /// bracket (bisection when a step leaves it).
     #[inline(always)]
-    fn root(&self, u_hi: f64, g0: f64, (g1, dg1): (f64, f64), tol: f64) -> f64 {
+    fn root(&self, u_hi: f64, g0: f64, g1: f64, tol: f64) -> f64 {
         let (mut xa, mut ga, mut xb) = (0.0, g0, u_hi);
-        let newton = if g0.abs() <= g1.abs() {
-            -g0 / self.g[1]
-        } else {
-            u_hi - g1 / dg1
-        };
-        let mut x = if newton > 0.0 && newton < u_hi {
-            newton
-        } else if g1 != g0 {
+        let mut x = if g1 != g0 {
             (xa * g1 - xb * g0) / (g1 - g0)
         } else {
             0.5 * (xa + xb)
@@ -1114,12 +1105,12 @@ fn solve_sliding(
             if !(f.den[0] > 0.0 && quadratic_at(f.den, u_hi) > 0.0) {
                 continue;
             }
-            let (g0, hi) = (f.g[0], f.at(u_hi));
-            if g0 * hi.0 > 0.0 {
+            let (g0, g1) = (f.g[0], f.at(u_hi).0);
+            if g0 * g1 > 0.0 {
                 continue;
             }
             // 1e-14 rad (`u` is half the angle to first order).
-            let u = f.root(u_hi, g0, hi, 0.5e-14);
+            let u = f.root(u_hi, g0, g1, 0.5e-14);
             if let Some(l) = f.impulse(r, mu, u) {
                 return l;
             }
