@@ -11,7 +11,7 @@ use climb_control::{
 };
 use climb_sim::{MagnetLaw, Scene, SimError, SimSettings, Simulator, SolverSettings};
 use magneto_model::{Model, RobotSpec};
-use wbc_qp::{Landing, MagnetRelease, QpWeights, WbcSettings};
+use wbc_qp::{Landing, MagnetRelease, QpWeights, Seating, WbcSettings};
 
 /// The tests' fixtures, for their sensor-to-readings mapping ([`fixtures::fill`]).
 #[path = "../../tests/common/mod.rs"]
@@ -74,6 +74,7 @@ impl Loop {
                 ..Landing::default()
             }),
             magnet_release: MagnetRelease::SwingStart,
+            seating: Some(Seating::default()),
             infeasible_step: InfeasibleStep::Shorten {
                 factor: 0.5,
                 tries: 2,
