@@ -42,8 +42,8 @@ use contact_estimator::{
     EstimatorSettings, KalmanStatus, SlipEvent,
 };
 use magneto_model::{
-    Data, Model, RobotSpec, center_of_mass, center_of_mass_velocity_at_kinematics,
-    forward_kinematics, forward_kinematics_velocity,
+    Data, Model, ReferenceFrame, RobotSpec, center_of_mass, center_of_mass_velocity_at_kinematics,
+    forward_kinematics, forward_kinematics_velocity, frame_velocity,
 };
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
@@ -958,11 +958,21 @@ impl ClimbController {
             Stage::Stepping => {
                 let moving = self.step.moving;
                 let f_z = readings.feet[moving].wrench_F.linear.z;
-                // The landed pad's tilt from its target orientation, for the seating wait.
+                // The landed pad's tilt from its target orientation and the rate at which its
+                // normal turns (its angular velocity in its own frame, orthogonal to `z`), for
+                // the seating wait.
                 let n_pad = self.data.oMf[self.frames[moving]].rotation.column(2);
                 let n_target = self.step.swing_target.rotation.column(2);
                 let tilt = n_pad.cross(&n_target).norm().atan2(n_pad.dot(&n_target));
-                let event = self.step.timer.advance_with_tilt(dt, f_z, tilt)?;
+                let w = frame_velocity(
+                    &self.model,
+                    &self.data,
+                    self.frames[moving],
+                    ReferenceFrame::Local,
+                )
+                .angular;
+                let rate = w.x.hypot(w.y);
+                let event = self.step.timer.advance_with_tilt(dt, f_z, tilt, rate)?;
                 if event == PhaseEvent::StepDone {
                     self.report.completed_step = Some(self.step.index);
                     self.report.seating_wait = self.step.timer.seating_wait();

@@ -281,6 +281,7 @@ fn seating_settings_are_checked_and_bound_the_scripted_duration() {
     let plain = build(ClimbSettings::default()).unwrap().scripted_duration();
     let seating = wbc_qp::Seating {
         tilt: 0.02,
+        rate: 0.1,
         timeout: 0.25,
     };
     let s = ClimbSettings {

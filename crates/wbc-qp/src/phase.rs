@@ -183,13 +183,19 @@ impl Default for EarlyTouchdown {
 /// 10-40 mm/s without sliding, which a slip detector cannot tell from a slip. With this
 /// option the timer stays at the last instant of the post-swing transition (blend 1, the CoM
 /// reference at the plan's end, the moving foot in stance with its magnet on) until the
-/// landed pad's tilt, which the caller measures ([`StepTimer::advance_with_tilt`]), is within
-/// [`Seating::tilt`], or until [`Seating::timeout`] has passed; only then is the step done.
+/// landed pad, which the caller measures ([`StepTimer::advance_with_tilt`]), lies within
+/// [`Seating::tilt`] of its target orientation or has stopped turning ([`Seating::rate`]: a pad
+/// that rests tilted on a face that is not where the target put it, as on the column's
+/// non-coplanar faces, is seated as it lies), or until [`Seating::timeout`] has passed; only
+/// then is the step done.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Seating {
     /// Largest angle between the landed pad's normal and its target normal that counts as
     /// seated, rad (`> 0`). Default 1 deg.
     pub tilt: f64,
+    /// Rate below which the pad's normal counts as no longer turning, rad/s (`>= 0`; 0: only
+    /// the tilt counts). Default 0.05 rad/s (a rolling pad turns at 1-4 rad/s).
+    pub rate: f64,
     /// Longest wait after the transition's nominal end, s (`>= 0`): the step then ends
     /// unseated ([`StepTimer::ended_unseated`]). Default 0.3 s.
     pub timeout: f64,
@@ -199,16 +205,18 @@ impl Default for Seating {
     fn default() -> Self {
         Self {
             tilt: 1f64.to_radians(),
+            rate: 0.05,
             timeout: 0.3,
         }
     }
 }
 
 impl Seating {
-    /// Checks both fields.
+    /// Checks every field.
     ///
     /// # Errors
-    /// [`WbcError::InvalidParameter`] naming `seating.tilt` or `seating.timeout`.
+    /// [`WbcError::InvalidParameter`] naming `seating.tilt`, `seating.rate` or
+    /// `seating.timeout`.
     pub fn validate(&self) -> Result<(), WbcError> {
         if !(self.tilt.is_finite() && self.tilt > 0.0) {
             return Err(WbcError::InvalidParameter {
@@ -217,6 +225,12 @@ impl Seating {
                 reason: "must be finite and > 0 rad",
             });
         }
+        crate::error::check_at_least(
+            "seating.rate",
+            self.rate,
+            0.0,
+            "must be finite and >= 0 rad/s",
+        )?;
         crate::error::check_at_least(
             "seating.timeout",
             self.timeout,
@@ -339,7 +353,7 @@ impl StepTimer {
         self.seating_wait
     }
 
-    /// `true` if the step ended by the seating timeout with the pad still tilted.
+    /// `true` if the step ended by the seating timeout with the pad still tilted and turning.
     #[must_use]
     pub fn ended_unseated(&self) -> bool {
         self.ended_unseated
@@ -444,24 +458,29 @@ impl StepTimer {
     /// # Errors
     /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt`.
     pub fn advance(&mut self, dt: f64, sensed_normal_force: f64) -> Result<PhaseEvent, WbcError> {
-        self.advance_with_tilt(dt, sensed_normal_force, 0.0)
+        self.advance_with_tilt(dt, sensed_normal_force, 0.0, 0.0)
     }
 
     /// [`StepTimer::advance`] with the landed pad's tilt `pad_tilt` (rad, `>= 0`: the angle
-    /// between the moving pad's normal and its target normal, from the kinematics of the
-    /// measured configuration), which the [`Seating`] wait reads at the end of the post-swing
-    /// transition.
+    /// between the moving pad's normal and its target normal) and the rate `tilt_rate` at
+    /// which its normal turns (rad/s, `>= 0`: the pad's angular velocity orthogonal to its
+    /// normal), both from the kinematics of the measured state, which the [`Seating`] wait
+    /// reads at the end of the post-swing transition.
     ///
     /// # Errors
-    /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt` or `pad_tilt`.
+    /// [`WbcError::InvalidParameter`] for a non-finite or negative `dt`, `pad_tilt` or
+    /// `tilt_rate`.
     pub fn advance_with_tilt(
         &mut self,
         dt: f64,
         sensed_normal_force: f64,
         pad_tilt: f64,
+        tilt_rate: f64,
     ) -> Result<PhaseEvent, WbcError> {
         crate::error::check_at_least("dt", dt, 0.0, "time step must be finite and >= 0 s")?;
         crate::error::check_at_least("pad_tilt", pad_tilt, 0.0, "must be finite and >= 0 rad")?;
+        crate::error::check_at_least("tilt_rate", tilt_rate, 0.0, "must be finite and >= 0 rad/s")?;
+        let unseated = |s: &Seating| pad_tilt > s.tilt && tilt_rate > s.rate;
         if self.done {
             return Ok(PhaseEvent::None);
         }
@@ -470,10 +489,10 @@ impl StepTimer {
         {
             // At the transition's last instant, until the pad seats or the wait times out.
             self.seating_wait += dt;
-            if pad_tilt > s.tilt && self.seating_wait < s.timeout - 0.5 * dt {
+            if unseated(&s) && self.seating_wait < s.timeout - 0.5 * dt {
                 return Ok(PhaseEvent::None);
             }
-            self.ended_unseated = pad_tilt > s.tilt;
+            self.ended_unseated = unseated(&s);
             self.waiting = false;
             self.done = true;
             return Ok(PhaseEvent::StepDone);
@@ -502,7 +521,7 @@ impl StepTimer {
             StepPhase::PostSwing
                 if self
                     .seating
-                    .is_some_and(|s| pad_tilt > s.tilt && s.timeout > 0.5 * dt) =>
+                    .is_some_and(|s| unseated(&s) && s.timeout > 0.5 * dt) =>
             {
                 // The pad is still tilted: wait at the transition's last instant.
                 self.waiting = true;

@@ -193,8 +193,13 @@ fn magnet_released_at_swing_start_stays_on_through_the_pre_swing_transition() {
     assert!(t.is_done());
 }
 
-/// Ticks of a step whose landed pad reports `tilt(tick in the post-swing transition)`.
-fn ticks_with_tilt(t: &mut StepTimer, tilt: impl Fn(usize) -> f64) -> (usize, usize) {
+/// Ticks of a step whose landed pad reports `tilt(k)` and `rate(k)` at tick `k` of the
+/// post-swing transition.
+fn ticks_with_tilt(
+    t: &mut StepTimer,
+    tilt: impl Fn(usize) -> f64,
+    rate: impl Fn(usize) -> f64,
+) -> (usize, usize) {
     let (mut n, mut post) = (0, 0);
     let mut c = vec![FootContact::stance(0.5, 70.0); 4];
     while !t.is_done() {
@@ -215,7 +220,7 @@ fn ticks_with_tilt(t: &mut StepTimer, tilt: impl Fn(usize) -> f64) -> (usize, us
         } else {
             0.3
         };
-        t.advance_with_tilt(0.001, 0.0, a).unwrap();
+        t.advance_with_tilt(0.001, 0.0, a, rate(post)).unwrap();
         n += 1;
         assert!(n < 5000);
     }
@@ -234,19 +239,25 @@ fn the_seating_wait_holds_the_step_until_the_pad_lies_flat() {
     };
     // Seated before the transition's end: exactly the plain timer's 700 ticks.
     let mut t = timer();
-    assert_eq!(ticks_with_tilt(&mut t, |_| 0.0), (700, 150));
+    assert_eq!(ticks_with_tilt(&mut t, |_| 0.0, |_| 3.0), (700, 150));
     assert!(!t.ended_unseated() && t.seating_wait() == 0.0);
     // Seated 80 ticks after the transition's end (the pad's tilt falls below 1 deg at tick
     // 230 of the transition): 80 more ticks, all at the transition's last instant.
     let mut t = timer();
-    let (n, post) = ticks_with_tilt(&mut t, |k| if k < 230 { 0.3 } else { 0.001 });
+    let (n, post) = ticks_with_tilt(&mut t, |k| if k < 230 { 0.3 } else { 0.001 }, |_| 3.0);
     assert_eq!((n, post), (780, 230));
     assert!(!t.ended_unseated());
     assert!((t.seating_wait() - 0.080).abs() < 1e-9);
     // Never seated: the wait ends with the timeout (0.3 s), and says so.
     let mut t = timer();
-    assert_eq!(ticks_with_tilt(&mut t, |_| 0.3), (1000, 450));
+    assert_eq!(ticks_with_tilt(&mut t, |_| 0.3, |_| 3.0), (1000, 450));
     assert!(t.ended_unseated());
+    // Tilted but no longer turning from tick 200 (a pad resting on a face the target did not
+    // expect): seated as it lies.
+    let mut t = timer();
+    let (n, post) = ticks_with_tilt(&mut t, |_| 0.3, |k| if k < 200 { 3.0 } else { 0.01 });
+    assert_eq!((n, post), (750, 200));
+    assert!(!t.ended_unseated());
     // The plain `advance` sees a seated pad.
     let mut t = timer();
     let mut n = 0;
@@ -268,6 +279,10 @@ fn the_seating_wait_holds_the_step_until_the_pad_lies_flat() {
             timeout: -1.0,
             ..seating
         },
+        wbc_qp::Seating {
+            rate: f64::NAN,
+            ..seating
+        },
     ] {
         let e = StepTimer::new(d, 1, None).unwrap().with_seating(bad);
         assert!(
@@ -275,10 +290,14 @@ fn the_seating_wait_holds_the_step_until_the_pad_lies_flat() {
         );
     }
     let mut t = timer();
-    for tilt in [f64::NAN, -0.1, f64::INFINITY] {
+    for bad in [f64::NAN, -0.1, f64::INFINITY] {
         assert!(matches!(
-            t.advance_with_tilt(0.001, 0.0, tilt),
+            t.advance_with_tilt(0.001, 0.0, bad, 1.0),
             Err(wbc_qp::WbcError::InvalidParameter { ref name, .. }) if name == "pad_tilt"
+        ));
+        assert!(matches!(
+            t.advance_with_tilt(0.001, 0.0, 0.1, bad),
+            Err(wbc_qp::WbcError::InvalidParameter { ref name, .. }) if name == "tilt_rate"
         ));
     }
 }

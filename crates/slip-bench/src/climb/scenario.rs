@@ -185,6 +185,10 @@ pub struct SeatingSpec {
     /// `> 0`. Default 1.
     #[serde(default = "default_seating_tilt")]
     pub tilt_deg: f64,
+    /// Rate below which the pad's normal counts as no longer turning, degrees per second,
+    /// `>= 0` (0: only the tilt counts). Default about 2.9 (0.05 rad/s).
+    #[serde(default = "default_seating_rate")]
+    pub rate_deg_s: f64,
     /// Longest wait after the post-swing transition's end, s, `>= 0`. Default 0.3.
     #[serde(default = "default_seating_timeout")]
     pub timeout: f64,
@@ -192,6 +196,9 @@ pub struct SeatingSpec {
 
 fn default_seating_tilt() -> f64 {
     wbc_qp::Seating::default().tilt.to_degrees()
+}
+fn default_seating_rate() -> f64 {
+    wbc_qp::Seating::default().rate.to_degrees()
 }
 fn default_seating_timeout() -> f64 {
     wbc_qp::Seating::default().timeout
@@ -203,6 +210,7 @@ impl SeatingSpec {
     pub fn to_seating(self) -> wbc_qp::Seating {
         wbc_qp::Seating {
             tilt: self.tilt_deg.to_radians(),
+            rate: self.rate_deg_s.to_radians(),
             timeout: self.timeout,
         }
     }
@@ -655,9 +663,10 @@ impl Scenario {
         if let Some(w) = file.controller.seating {
             w.to_seating().validate().map_err(|e| {
                 anyhow!(
-                    "{}: controller.seating: {e} (tilt_deg = {}, timeout = {})",
+                    "{}: controller.seating: {e} (tilt_deg = {}, rate_deg_s = {}, timeout = {})",
                     path.display(),
                     w.tilt_deg,
+                    w.rate_deg_s,
                     w.timeout
                 )
             })?;

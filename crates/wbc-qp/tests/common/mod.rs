@@ -448,6 +448,7 @@ pub fn climb_step_observed(
     let start_pads: Vec<Vector3<f64>> = (0..nf).map(|k| sim.foot_pose(k).translation).collect();
     let mut peak_t = (0usize, 0.0f64, 0usize);
     let mut filtered = vec![Vector2::zeros(); nf];
+    let mut data_v = Data::new(&model);
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
@@ -624,8 +625,17 @@ pub fn climb_step_observed(
             .rotation
             .column(2)
             .angle(&target.rotation.column(2));
+        magneto_model::forward_kinematics_velocity(&model, &mut data_v, sim.q(), sim.v()).unwrap();
+        let w = magneto_model::frame_velocity(
+            &model,
+            &data_v,
+            spec.feet[foot].frame,
+            magneto_model::ReferenceFrame::Local,
+        )
+        .angular;
+        let rate = w.x.hypot(w.y);
         if timer
-            .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt)
+            .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
             .unwrap()
             == PhaseEvent::StepDone
         {
