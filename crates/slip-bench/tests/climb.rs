@@ -548,11 +548,12 @@ fn an_infeasible_step_plan_is_an_event() {
 }
 
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
-/// slip threshold. Fails today: the stance pads' centres move 1.7-2.7 mm over the run (27-72 mm
-/// with the authors' gimbal springs), but in short bursts up to 0.07-0.11 m/s, most of them
-/// while a landed pad seats from a corner (docs/climbing.md section 11).
+/// slip threshold. Fails today: the stance pads' centres move 1.7-2.9 mm over the run (27-72 mm
+/// with the authors' gimbal springs), but in short bursts up to 0.07-0.11 m/s; with the
+/// seating wait the landed pads no longer roll in stance, and the largest bursts are one- to
+/// four-tick jolts of the other pads at touchdown (docs/climbing.md section 11).
 #[test]
-#[ignore = "open (issue 12): stance pads move 1.7-2.7 mm in bursts up to 0.11 m/s (landed pads seating from a corner), docs/climbing.md section 11"]
+#[ignore = "open (issue 12): stance pads move 1.7-2.9 mm in bursts up to 0.11 m/s (jolts at touchdown), docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let runs = known_run(&[]);
     for (foot, f) in runs[0]["feet"].as_object().unwrap() {
@@ -564,10 +565,11 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
 /// A long climb with known parameters. Fails today: with no yaw spring on the pads (the
 /// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
 /// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
-/// +-2.08 rad URDF limits at 8.5 s and BL is lost at 9.05 s after 12 of 24 steps (measured
-/// 2026-12-21, docs/climbing.md section 11). `slope-long`'s weak yaw spring climbs them (below).
+/// +-2.08 rad URDF limits and BL is lost at 15.57 s after 20 of 24 steps (measured 2026-12-22
+/// with the seating wait; 9.05 s after 12 steps without it, docs/climbing.md section 11).
+/// `slope-long`'s weak yaw spring climbs them (below).
 #[test]
-#[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 12 steps, docs/climbing.md section 11"]
+#[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 20 steps, docs/climbing.md section 11"]
 fn known_parameters_climb_twenty_four_steps() {
     let runs = known_run(&["--steps", "24"]);
     let r = &runs[0];
@@ -638,7 +640,7 @@ fn true_contact_from_the_first_step_switches_the_poor_foot_at_its_step() {
 /// `both` or `estimation` slips less differs from run to run: measured 2026-12-22 with the
 /// seating wait, AR slid 25.5 mm under `both` and 17.1 mm under `estimation` in this run (16.2
 /// and 18.0 mm without the wait), while over the 100-cell sweep under this protocol `both`
-/// slides less on average (0.0217 against 0.0229 m) and in 65 of the 99 cells both complete
+/// slides less on average (0.0217 against 0.0229 m) and in 66 of the 99 cells both complete
 /// (docs/climbing.md section 11, docs/sweep.md section 8).
 #[test]
 fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
@@ -660,8 +662,9 @@ fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
     }
 }
 
-/// What holds of the paper's unknown-parameter outcome (measured 2026-12-21: `none` loses AR at
-/// 4.42 s after 5 of 8 steps, the paper's "after about four steps"; `weights` climbs all 8).
+/// What holds of the paper's unknown-parameter outcome (measured 2026-12-22 with the seating
+/// wait: `none` loses AR at 4.54 s after 5 of 8 steps, the paper's "after about four steps";
+/// `weights` climbs all 8).
 /// About two minutes in a debug build.
 #[test]
 fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() {
@@ -681,11 +684,12 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 
 /// The rest of it, as far as it holds here: each method alone reduces the poor foot's slip,
 /// and both together slip less than weight adaptation alone and within 10 % of estimation
-/// alone (measured 2026-12-21 with the shipped scenario: AR slid 192 mm under `none` (lost at
-/// 4.42 s), 13.7 mm under `estimation`, 56.1 mm under `weights`, 14.2 mm under `both` (14.7 between session 10's and session 11's solver rounding), the last
-/// three climbing all 8 steps). The paper has both least; here both and estimation tie (the
-/// 100-cell sweep: estimation 0.020 m mean slide, both 0.022 m; both succeeds in 100 cells,
-/// estimation in 87): docs/climbing.md section 11.
+/// alone (measured 2026-12-22 with the shipped scenario and its seating wait: AR slid 193 mm
+/// under `none` (lost at 4.54 s), 14.2 mm under `estimation`, 55.9 mm under `weights`, 12.9 mm
+/// under `both`, the last three climbing all 8 steps; before the wait 192 / 13.7 / 56.1 /
+/// 14.2 mm). Both least is the paper's finding and holds in this run, but by a margin that
+/// swaps with the protocol (`--true-from first-step`, below) and across the 100-cell sweep,
+/// so only the 10 % band is asserted: docs/climbing.md section 11.
 #[test]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
