@@ -14,8 +14,10 @@
 //!    Schedule: the phase timer of the step ([`wbc_qp::StepTimer`]) advances by the time
 //!    between two readings; with early touchdown ([`ClimbSettings::early_touchdown`]) the
 //!    swing ends when the moving foot's sensed normal force passes the threshold, so a step
-//!    can be shorter than the script's; the next step starts on the tick the previous one
-//!    ends.
+//!    can be shorter than the script's; with the seating wait ([`ClimbSettings::seating`]) the
+//!    post-swing transition lasts until the landed pad lies flat or has stopped turning (the
+//!    pad frame's tilt from the swing target and its rate, from the readings' kinematics), so
+//!    a step can be longer; the next step starts on the tick the previous one ends.
 //! 3. Estimator ([`contact_estimator`]) on every foot: slip detection, `alpha_s`, the
 //!    Kalman-like estimate and its acceptance; the steady-slide rule ([`crate::mode`]).
 //! 4. Planner: at the first tick of a step's full support, the goal configuration
