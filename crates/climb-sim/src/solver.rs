@@ -1027,7 +1027,7 @@ impl SlideQuartic {
 /// The sliding direction is searched without trigonometry: the intervals are bounded by the
 /// warm start's direction rotated by multiples of `2 pi / n` (a fixed rotation applied
 /// repeatedly), the condition on each is a quartic in the half-angle from its first end
-/// ([`SlideQuartic`]), and a root is refined on it. Take-off and stick are inlined into the
+/// (`SlideQuartic`), and a root is refined on it. Take-off and stick are inlined into the
 /// caller's sweep, the sliding search is a call.
 #[must_use]
 #[inline]
