@@ -193,8 +193,9 @@ pub struct Seating {
     /// Largest angle between the landed pad's normal and its target normal that counts as
     /// seated, rad (`> 0`). Default 1 deg.
     pub tilt: f64,
-    /// Rate below which the pad's normal counts as no longer turning, rad/s (`>= 0`; 0: only
-    /// the tilt counts). Default 0.05 rad/s (a rolling pad turns at 1-4 rad/s).
+    /// Rate at or below which the pad's normal counts as no longer turning, rad/s (`>= 0`; with
+    /// 0 only a pad exactly at rest is seated by its rate). Default 0.05 rad/s (a rolling pad
+    /// turns at 1-4 rad/s).
     pub rate: f64,
     /// Longest wait after the transition's nominal end, s (`>= 0`): the step then ends
     /// unseated ([`StepTimer::ended_unseated`]). Default 0.3 s.

@@ -185,8 +185,8 @@ pub struct SeatingSpec {
     /// `> 0`. Default 1.
     #[serde(default = "default_seating_tilt")]
     pub tilt_deg: f64,
-    /// Rate below which the pad's normal counts as no longer turning, degrees per second,
-    /// `>= 0` (0: only the tilt counts). Default about 2.9 (0.05 rad/s).
+    /// Rate at or below which the pad's normal counts as no longer turning, degrees per
+    /// second, `>= 0` (with 0 only a pad exactly at rest). Default about 2.9 (0.05 rad/s).
     #[serde(default = "default_seating_rate")]
     pub rate_deg_s: f64,
     /// Longest wait after the post-swing transition's end, s, `>= 0`. Default 0.3.
