@@ -6,7 +6,8 @@
 //! target orientation's `z` axis) and `h` the swing height, as the authors do.
 //!
 //! [`SwingTrajectory::with_landing`] (ours) shapes the set-down instead ([`Landing`]): the
-//! tangential motion (a smooth step, zero velocity at both ends) is done by
+//! tangential motion (a smooth step, zero velocity at both ends, or with
+//! [`Landing::minimum_jerk`] the minimum-jerk step, zero acceleration too) is done by
 //! `tangential_fraction * T_s`; along the normal the pad rises to `h` at `T_s / 2` and comes
 //! down to `approach_height` above the panel, reaching it at `T_a = T_s - approach_height /
 //! approach_speed` (which must exceed `T_s / 2`) with the slow `approach_speed`, descends at that
@@ -65,6 +66,13 @@ pub struct Landing {
     /// at the constant `approach_speed`; `approach_height / approach_speed` must be shorter
     /// than half the swing. Default 0 (the slow speed is reached at the panel only).
     pub approach_height: f64,
+    /// The tangential motion as the minimum-jerk step `10 x^3 - 15 x^4 + 6 x^5` (ours) instead
+    /// of the smooth step `3 x^2 - 2 x^3`: its acceleration is zero at lift-off and where the
+    /// tangential motion ends, where the smooth step's jumps by `6 d / T^2` (15 m/s^2 for the
+    /// slope's 0.1 m step in 0.2 s). The swing leg carries about a fifth of Magneto's mass, so
+    /// those jumps reach the stance pads as force steps (docs/wbc.md section 6). Default
+    /// `false`.
+    pub minimum_jerk: bool,
 }
 
 impl Default for Landing {
@@ -74,6 +82,7 @@ impl Default for Landing {
             approach_speed: 0.05,
             press_depth: 0.01,
             approach_height: 0.0,
+            minimum_jerk: false,
         }
     }
 }
@@ -367,14 +376,21 @@ impl SwingTrajectory {
                 lower,
                 landing,
             } => {
-                // Tangential: smooth step 3x^2 - 2x^3 over [0, t_tangential].
+                // Tangential: a step over [0, t_tangential], the smooth step 3x^2 - 2x^3 or the
+                // minimum-jerk 10x^3 - 15x^4 + 6x^5, with its derivatives in t.
                 let x = (t / t_tangential).min(1.0);
                 let (sg, dsg, ddsg) = if x < 1.0 {
-                    (
-                        x * x * (3.0 - 2.0 * x),
-                        6.0 * x * (1.0 - x) / t_tangential,
-                        (6.0 - 12.0 * x) / (t_tangential * t_tangential),
-                    )
+                    let (s, ds, dds) = if landing.minimum_jerk {
+                        let x2 = x * x;
+                        (
+                            x2 * x * (10.0 + x * (-15.0 + 6.0 * x)),
+                            30.0 * x2 * (1.0 - x) * (1.0 - x),
+                            60.0 * x * (1.0 - x) * (1.0 - 2.0 * x),
+                        )
+                    } else {
+                        (x * x * (3.0 - 2.0 * x), 6.0 * x * (1.0 - x), 6.0 - 12.0 * x)
+                    };
+                    (s, ds / t_tangential, dds / (t_tangential * t_tangential))
                 } else {
                     (1.0, 0.0, 0.0)
                 };

@@ -394,6 +394,68 @@ fn swing_trajectory_lifts_moves_and_sets_down() {
     assert!(SwingTrajectory::new(0, *tr.start(), *tr.target(), 0.05, 0.0).is_err());
 }
 
+/// The minimum-jerk tangential step: the same path and end points as the smooth step, its
+/// tangential acceleration zero at lift-off and where the tangential motion ends (the smooth
+/// step's jumps by `6 d / T^2` there), and the derivatives consistent.
+#[test]
+fn a_minimum_jerk_landing_starts_and_ends_its_tangential_motion_without_an_acceleration_jump() {
+    let (st, _) = settled(WbcSettings::default());
+    let (start, target) = (*st.swing.start(), *st.swing.target());
+    let smooth = Landing {
+        approach_speed: 0.2,
+        approach_height: 0.01,
+        ..Landing::default()
+    };
+    let jerk = Landing {
+        minimum_jerk: true,
+        ..smooth
+    };
+    let ts = 0.25;
+    let a = SwingTrajectory::with_landing(1, start, target, 0.05, ts, smooth).unwrap();
+    let b = SwingTrajectory::with_landing(1, start, target, 0.05, ts, jerk).unwrap();
+    let n = target.rotation.column(2).into_owned();
+    let tangential = |v: Vector3<f64>| v - n * n.dot(&v);
+    let d = tangential(target.translation - start.translation).norm();
+    assert!(d > 0.05, "a step of {d} m");
+    let t_end = 0.8 * ts;
+    for (t, smooth_jump) in [(0.0, true), (t_end - 1e-9, true)] {
+        let ja = tangential(a.sample(t).linear_acceleration).norm();
+        let jb = tangential(b.sample(t).linear_acceleration).norm();
+        assert!(
+            jb < 1e-6,
+            "minimum-jerk tangential acceleration {jb} at {t}"
+        );
+        if smooth_jump {
+            assert!(
+                (ja - 6.0 * d / (t_end * t_end)).abs() < 1e-6 * ja,
+                "smooth step {ja} at {t}"
+            );
+        }
+    }
+    // The same normal profile, end point and half-way point (both steps are symmetric).
+    for t in [0.0, 0.05, 0.5 * t_end, t_end, 0.22, ts] {
+        let (pa, pb) = (a.sample(t).pose.translation, b.sample(t).pose.translation);
+        assert!((n.dot(&(pa - pb))).abs() < 1e-12, "normal at {t}");
+        if t == 0.0 || t >= t_end || (t - 0.5 * t_end).abs() < 1e-15 {
+            assert!((pa - pb).norm() < 1e-12, "position at {t}");
+        }
+    }
+    let h = 1e-6;
+    for t in [0.03, 0.1, 0.15, 0.19] {
+        let v = |t: f64| b.sample(t).linear_velocity;
+        let p = |t: f64| b.sample(t).pose.translation;
+        assert!(
+            ((p(t + h) - p(t - h)) / (2.0 * h) - v(t)).norm() < 1e-6,
+            "v at {t}"
+        );
+        let acc = (v(t + h) - v(t - h)) / (2.0 * h);
+        assert!(
+            (acc - b.sample(t).linear_acceleration).norm() < 1e-4,
+            "a at {t}"
+        );
+    }
+}
+
 /// The landing shape: at rest at lift-off; the tangential motion done at
 /// `tangential_fraction * T_s` (and the pad at the target's tangential position from then on);
 /// on the panel at `T_s` moving into it at `approach_speed`; pressing on to `press_depth`, then at
@@ -407,6 +469,7 @@ fn landing_swing_finishes_the_tangential_motion_first_and_sets_down_slowly() {
         approach_speed: 0.1,
         press_depth: 0.01,
         approach_height: 0.0,
+        minimum_jerk: false,
     };
     let ts = 0.25;
     let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
@@ -495,6 +558,7 @@ fn approach_height_descends_the_last_millimetres_at_the_approach_speed() {
         approach_speed: 0.2,
         press_depth: 0.01,
         approach_height: 0.01,
+        minimum_jerk: false,
     };
     let ts = 0.25;
     let t_a = ts - 0.01 / 0.2;

@@ -304,6 +304,10 @@ pub struct LandingSpec {
     /// (shorter than half the swing at that speed). Default 0.
     #[serde(default)]
     pub approach_height: f64,
+    /// The tangential motion as the minimum-jerk step (`wbc_qp::Landing::minimum_jerk`,
+    /// ours). Default `false`.
+    #[serde(default)]
+    pub minimum_jerk: bool,
 }
 
 fn default_landing_fraction() -> f64 {
@@ -325,6 +329,7 @@ impl LandingSpec {
             approach_speed: self.approach_speed,
             press_depth: self.press_depth,
             approach_height: self.approach_height,
+            minimum_jerk: self.minimum_jerk,
         }
     }
 }
