@@ -113,10 +113,10 @@ pub struct ClimbSettings {
     /// `Some(EarlyTouchdown::default())` (half the swing, 5 N); `None` ends it on time only.
     pub early_touchdown: Option<EarlyTouchdown>,
     /// The seating wait (ours, [`Seating`]): a step ends when its landed pad lies within the
-    /// tilt of its target orientation, measured by the kinematics of the readings (the pad
-    /// frame's `z` against the swing target's), or after the timeout; until then the
-    /// controller holds the end of the post-swing transition. Default `None`: the step ends
-    /// with the transition's duration, as the authors.
+    /// tilt of its target orientation (the pad frame's `z` against the swing target's) or has
+    /// stopped turning, both from the kinematics of the readings, or after the timeout; until
+    /// then the controller holds the end of the post-swing transition. Default `None`: the
+    /// step ends with the transition's duration, as the authors.
     pub seating: Option<Seating>,
     /// Rejects estimates from slides that are mostly a spin of the pad about its normal
     /// (default `Some(SpinGate::default())`; `None` accepts every estimate the estimator's
@@ -961,19 +961,22 @@ impl ClimbController {
                 let moving = self.step.moving;
                 let f_z = readings.feet[moving].wrench_F.linear.z;
                 // The landed pad's tilt from its target orientation and the rate at which its
-                // normal turns (its angular velocity in its own frame, orthogonal to `z`), for
-                // the seating wait.
-                let n_pad = self.data.oMf[self.frames[moving]].rotation.column(2);
-                let n_target = self.step.swing_target.rotation.column(2);
-                let tilt = n_pad.cross(&n_target).norm().atan2(n_pad.dot(&n_target));
-                let w = frame_velocity(
-                    &self.model,
-                    &self.data,
-                    self.frames[moving],
-                    ReferenceFrame::Local,
-                )
-                .angular;
-                let rate = w.x.hypot(w.y);
+                // normal turns (its angular velocity in its own frame, orthogonal to `z`):
+                // the seating wait reads them in the post-swing transition only.
+                let (tilt, rate) = if self.step.timer.phase() == wbc_qp::StepPhase::PostSwing {
+                    let n_pad = self.data.oMf[self.frames[moving]].rotation.column(2);
+                    let n_target = self.step.swing_target.rotation.column(2);
+                    let w = frame_velocity(
+                        &self.model,
+                        &self.data,
+                        self.frames[moving],
+                        ReferenceFrame::Local,
+                    )
+                    .angular;
+                    (n_pad.angle(&n_target), w.x.hypot(w.y))
+                } else {
+                    (0.0, 0.0)
+                };
                 let event = self.step.timer.advance_with_tilt(dt, f_z, tilt, rate)?;
                 if event == PhaseEvent::StepDone {
                     self.report.completed_step = Some(self.step.index);

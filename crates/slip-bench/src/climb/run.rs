@@ -407,27 +407,25 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             foot: rep.moving_foot.map(|k| feet[k].clone()),
             detail,
         };
-        // A step finished this tick: completed if the moving pad touches its panel.
-        if let Some(i) = rep.completed_step
-            && rep.seating_wait > 0.0
-        {
-            let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
-            result.events.push(Event {
-                t,
-                kind: if rep.ended_unseated {
-                    "unseated"
-                } else {
-                    "seated"
-                },
-                foot: Some(m),
-                detail: format!(
-                    "step {i}: waited {:.3} s for the pad to lie flat",
-                    rep.seating_wait
-                ),
-            });
-        }
+        // A step finished this tick (the report's moving foot is already the next step's):
+        // how long it waited for its pad to seat, and completed if the pad touches its panel.
         if let Some(i) = rep.completed_step {
             let m = f.motion.sequence[i % f.motion.sequence.len()].clone();
+            if rep.seating_wait > 0.0 {
+                result.events.push(Event {
+                    t,
+                    kind: if rep.ended_unseated {
+                        "unseated"
+                    } else {
+                        "seated"
+                    },
+                    foot: Some(m.clone()),
+                    detail: format!(
+                        "step {i}: waited {:.3} s for the pad to lie flat",
+                        rep.seating_wait
+                    ),
+                });
+            }
             let k = spec.foot(&m).unwrap_or(0);
             if sensors.feet[k].in_contact {
                 result.steps_completed += 1;
