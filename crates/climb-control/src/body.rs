@@ -187,6 +187,14 @@ impl BodyBackend {
         })
     }
 
+    /// Clears the whole-body controller's carried swing-leg CoM offset
+    /// ([`wbc_qp::Wbc::clear_com_offset`]); nothing for the joint PD hold.
+    pub fn clear_com_offset(&mut self) {
+        if let Self::Wbc(w) = self {
+            w.clear_com_offset();
+        }
+    }
+
     /// The whole-body controller, if that is the backend.
     #[must_use]
     pub fn wbc(&self) -> Option<&Wbc> {

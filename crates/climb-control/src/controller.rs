@@ -167,6 +167,17 @@ pub enum GoalRule {
     /// limits and most of them do not converge (docs/climbing.md section 11, "The column's
     /// goal"): 8 of 8 steps under `none` against 3 with the IK; on the slope the IK is better.
     FeetCentroid,
+    /// The body-shift goal (ours): the base translates by `dp / n_feet` with its orientation
+    /// kept, and the legs reach their feet from there (the goal IK with the base fixed,
+    /// `base_free = false`); the CoM and actuated joints of that configuration are the goals.
+    /// The feet-centroid rule's body motion with a CoM goal that matches it: on the column a
+    /// base translation moves the CoM by only about 0.28 of it (the legs' mass stays near the
+    /// pads), so the feet-centroid rule's `dp / n_feet` CoM goal asks the body for 3.6 times
+    /// its share. With [`wbc_qp::SwingLegCom::Carried`] the CoM goal is
+    /// [`wbc_qp::goal::carried_com`] of that configuration. A solve that fails numerically
+    /// falls back to the feet-centroid rule; one that ends with a joint clamped at its limit
+    /// (its feet up to millimetres off) is used as it is.
+    BodyShift,
 }
 
 /// What [`ClimbController`] does when the planner reports the first plan of a step
@@ -508,6 +519,8 @@ pub struct ClimbController {
     frames: Vec<usize>,
     data: Data,
     data_goal: Data,
+    /// Start configuration of the body-shift goal's IK ([`GoalRule::BodyShift`]).
+    q_shift: DVector<f64>,
     sensing: PadSensing,
     estimator: ContactEstimator,
     /// Estimator foot index of each spec foot.
@@ -770,6 +783,7 @@ impl ClimbController {
         Ok(Self {
             data: Data::new(&model),
             data_goal: Data::new(&model),
+            q_shift: DVector::zeros(model.nq),
             sensing: PadSensing::new(&model),
             request: BodyRequest::new(&spec),
             body: BodyOutput::new(&spec),
@@ -1357,6 +1371,9 @@ impl ClimbController {
             InfeasibleStep::Execute => (1.0, 0),
             InfeasibleStep::Shorten { factor, tries } => (factor, tries),
         };
+        // A step planned from the measured CoM: the swing leg's carried CoM shift of the last
+        // step is in that CoM now (wbc_qp::SwingLegCom::Carried).
+        self.body_backend.clear_com_offset();
         let mut scale = 1.0;
         for attempt in 0..=tries {
             self.plan_step(scale, q, com, R_WB)?;
@@ -1404,13 +1421,46 @@ impl ClimbController {
                 true,
             )?),
             GoalRule::FeetCentroid => None,
+            GoalRule::BodyShift => {
+                self.q_shift.copy_from(q);
+                for i in 0..3 {
+                    self.q_shift[i] += dp[i] / nf as f64;
+                }
+                Some(self.ik.solve(
+                    &self.model,
+                    &self.frames,
+                    &self.targets,
+                    &R_WB,
+                    &self.q_shift,
+                    q,
+                    false,
+                )?)
+            }
         };
         let st = &mut self.step;
         st.goal = goal;
-        let usable = goal.is_some_and(|g| g.usable());
+        let usable = goal.is_some_and(|g| match s.goal_rule {
+            GoalRule::BodyShift => !g.numerical_failure,
+            _ => g.usable(),
+        });
+        let carried = matches!(
+            &s.body,
+            BodySettings::Wbc(w) if w.swing_leg_com == wbc_qp::SwingLegCom::Carried
+        );
         if usable {
             let q_goal = self.ik.q();
-            st.com_goal = center_of_mass(&self.model, &mut self.data_goal, q_goal)?;
+            st.com_goal = if carried {
+                wbc_qp::goal::carried_com(
+                    &self.model,
+                    &self.spec,
+                    moving,
+                    q,
+                    q_goal,
+                    &mut self.data_goal,
+                )?
+            } else {
+                center_of_mass(&self.model, &mut self.data_goal, q_goal)?
+            };
             st.base_goal = Vector3::new(q_goal[0], q_goal[1], q_goal[2]);
             for (a, &iq) in self.act_q.iter().enumerate() {
                 st.q_goal[a] = q_goal[iq];

@@ -251,6 +251,54 @@ fn the_seating_alpha_gate_holds_the_landed_feet_rate_at_one() {
 /// displacement, a quarter of AR's 0.1 m step up the slope (the IK's goal moves it by a
 /// different amount).
 #[test]
+fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
+    // The first plan of a one-step run under `rule` with the whole-body controller's CoM task
+    // `leg`: the measured CoM, the CoM goal, the goal IK's status.
+    let run = |rule: GoalRule, leg: wbc_qp::SwingLegCom| {
+        let base = common::settings();
+        let BodySettings::Wbc(ws) = base.body else {
+            unreachable!()
+        };
+        let settings = ClimbSettings {
+            initial_hold: 0.1,
+            steps: 1,
+            mode: ControllerMode::None,
+            goal_rule: rule,
+            body: BodySettings::Wbc(wbc_qp::WbcSettings {
+                swing_leg_com: leg,
+                ..ws
+            }),
+            ..base
+        };
+        let mut l = Loop::new(slope_sim(&[]), settings);
+        loop {
+            l.step();
+            let r = l.ctl.report();
+            if r.planned {
+                return (r.com, r.com_goal, r.goal);
+            }
+        }
+    };
+    let up = nalgebra::Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
+    let (com, goal, status) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Compensated);
+    assert!(status.is_some_and(|g| !g.numerical_failure), "{status:?}");
+    let d = goal - com;
+    // The base moves a quarter step (0.025 m) up the slope with the legs' mass partly left
+    // at the pads, and the moved leg's own mass a full step: the CoM goal moves up the slope,
+    // by other than the feet-centroid rule's quarter step.
+    assert!(d.dot(&up) > 0.005, "CoM goal moves {d:?}");
+    assert!((d.dot(&up) - 0.025).abs() > 1e-3, "{d:?}");
+    // Carried: the goal less the moved leg's own shift, which is up the slope.
+    let (com_c, goal_c, _) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Carried);
+    assert!((com_c - com).norm() < 1e-9, "same start");
+    let dc = goal_c - com_c;
+    assert!(
+        dc.dot(&up) > 0.0 && dc.dot(&up) < d.dot(&up) - 1e-3,
+        "{dc:?} vs {d:?}"
+    );
+}
+
+#[test]
 fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
     let run = |rule: GoalRule| {
         let settings = ClimbSettings {

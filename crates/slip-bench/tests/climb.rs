@@ -278,7 +278,12 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         (
             "goal_rule.toml",
             Box::new(|t| t.replace("[controller]", "[controller]\ngoal = \"magic\"")),
-            vec!["goal_rule.toml", "magic", "feet-centroid"],
+            vec!["goal_rule.toml", "magic", "feet-centroid", "body-shift"],
+        ),
+        (
+            "swing_leg_com.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\nswing_leg_com = \"floating\"")),
+            vec!["swing_leg_com.toml", "floating", "compensated", "carried"],
         ),
         (
             "true_from.toml",

@@ -426,6 +426,60 @@ fn cholesky_solve_in_place(h: &mut DMatrix<f64>, g: &DVector<f64>, x: &mut DVect
     x.iter().all(|v| v.is_finite())
 }
 
+/// The goal of the CoM task under [`crate::SwingLegCom::Carried`] for a step of foot `foot`
+/// from `q_start` to the goal configuration `q_goal` (both `nq`): the goal's CoM less the
+/// shift its leg makes relative to the base,
+/// `p_G(q_goal) - m_leg / m (c_leg(q_goal) - X_WB(q_goal) c_leg^B(q_start))` (world, m), where
+/// `c_leg^B(q_start)` is the leg's CoM in the base frame at the start. The planner's `p_b` for a
+/// controller that carries the swing leg: its CoM task reaches this when the robot reaches
+/// `q_goal`.
+///
+/// # Errors
+/// [`WbcError::UnknownFoot`] for a foot the spec lacks; [`WbcError::DimensionMismatch`] for
+/// configurations of the wrong size; [`WbcError::Model`] for non-finite ones.
+#[allow(non_snake_case)]
+pub fn carried_com(
+    model: &Model,
+    spec: &magneto_model::RobotSpec,
+    foot: usize,
+    q_start: &DVector<f64>,
+    q_goal: &DVector<f64>,
+    data: &mut Data,
+) -> Result<nalgebra::Vector3<f64>, WbcError> {
+    if foot >= spec.feet.len() {
+        return Err(WbcError::UnknownFoot {
+            name: format!("#{foot}"),
+        });
+    }
+    for (what, len) in [("q_start", q_start.len()), ("q_goal", q_goal.len())] {
+        if len != model.nq {
+            return Err(WbcError::DimensionMismatch {
+                what,
+                expected: model.nq,
+                got: len,
+            });
+        }
+    }
+    let (_, legs) = crate::wbc::leg_columns(model, spec);
+    let (top, end, m_leg) = crate::wbc::leg_subtree_of(model, &legs[foot]);
+    let leg_com = |data: &Data| {
+        let mut c = nalgebra::Vector3::zeros();
+        for j in top..end {
+            let I = &model.inertias[j];
+            let X = &data.oMi[j];
+            c += I.mass * (X.rotation * I.com + X.translation);
+        }
+        if m_leg > 0.0 { c / m_leg } else { c }
+    };
+    forward_kinematics(model, data, q_start)?;
+    let X0 = data.oMi[0];
+    let c0_B = X0.rotation.transpose() * (leg_com(data) - X0.translation);
+    let p_G = magneto_model::center_of_mass(model, data, q_goal)?;
+    let X = data.oMi[0];
+    let shift = leg_com(data) - (X.rotation * c0_B + X.translation);
+    Ok(p_G - m_leg / data.mass * shift)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

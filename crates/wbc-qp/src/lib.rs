@@ -88,6 +88,8 @@ pub use phase::{
     EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, Seating, StepPhase, StepTimer,
     cosine_blend,
 };
-pub use settings::{AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, WbcSettings};
+pub use settings::{
+    AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, SwingLegCom, WbcSettings,
+};
 pub use swing::{Landing, SwingReference, SwingTrajectory};
 pub use wbc::{CoMReference, FallbackReason, TickReport, TickStatus, Wbc, WbcInput, WbcOutput};

@@ -118,6 +118,30 @@ pub enum ContactsNotHeldPolicy {
     Fallback,
 }
 
+/// What the CoM task (task 2) holds while a foot swings.
+///
+/// The planner plans the CoM of the whole robot as a point mass, and the swing leg's own
+/// motion moves it: on Magneto a leg is a fifth of the mass, its tibia and pad near the foot.
+/// Holding the whole-robot CoM to the plan makes the body cancel the leg's motion. Where the
+/// CoM follows the body weakly (on the hexagonal column a base translation with the feet fixed
+/// moves the CoM by about 0.28 of it, the stance legs' mass staying near their pads), that
+/// cancellation is a large body motion: 65 mm in a 70 mm column step, which turns the stance
+/// pads' gimbals by up to 0.8 rad (docs/wbc.md section 6).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SwingLegCom {
+    /// The paper's task: the whole robot's CoM `p_G` tracks the reference. Default.
+    #[default]
+    Compensated,
+    /// Ours: from the first tick of a swing the task holds `p_G - s` to the reference, where
+    /// `s` is the CoM shift the swing leg's joints have made since then
+    /// (`s = m_leg / m (c_leg - X_WB c_leg,0^B)`, world axes, m; `c_leg,0^B` its CoM in the
+    /// base frame at the swing's start), and the task's Jacobian omits the swing leg's
+    /// columns. The body then moves as the plan says and the leg carries its own mass. After
+    /// the swing `s` stays frozen ([`crate::Wbc::com_offset`]) until the caller clears it
+    /// ([`crate::Wbc::clear_com_offset`]) when it plans the next step from the measured CoM.
+    Carried,
+}
+
 /// Settings of [`crate::Wbc`]. Every field documents its default.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WbcSettings {
@@ -162,6 +186,8 @@ pub struct WbcSettings {
     pub max_contact_acceleration: f64,
     /// What to do then (default [`ContactsNotHeldPolicy::BestEffort`]).
     pub contacts_not_held: ContactsNotHeldPolicy,
+    /// What the CoM task holds while a foot swings (default [`SwingLegCom::Compensated`]).
+    pub swing_leg_com: SwingLegCom,
 }
 
 impl Default for WbcSettings {
@@ -181,6 +207,7 @@ impl Default for WbcSettings {
             pad_yaw_stiffness: None,
             max_contact_acceleration: 5.0,
             contacts_not_held: ContactsNotHeldPolicy::BestEffort,
+            swing_leg_com: SwingLegCom::Compensated,
         }
     }
 }

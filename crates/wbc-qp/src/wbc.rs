@@ -19,7 +19,7 @@ use crate::contact::{FootContact, FootWeights, foot_weights};
 use crate::dynamics::{DynFailure, DynamicLevel, PadData};
 use crate::error::{WbcError, check_slice};
 use crate::hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
-use crate::settings::{ContactsNotHeldPolicy, FrictionModel, WbcSettings};
+use crate::settings::{ContactsNotHeldPolicy, FrictionModel, SwingLegCom, WbcSettings};
 use crate::swing::SwingReference;
 
 /// The CoM reference of one tick (world frame `W`): the planner's trajectory at `t`.
@@ -149,6 +149,9 @@ pub struct TickReport {
     pub tasks: [TaskOutcome; 6],
     /// Commanded generalized acceleration `qdd = qdd_ref + dqdd` (`nv`).
     pub qdd: DVector<f64>,
+    /// The swing leg's CoM shift `s` the CoM task subtracts from `p_G` this tick (world axes,
+    /// m; zero unless [`crate::SwingLegCom::Carried`]).
+    pub com_offset: Vector3<f64>,
 }
 
 /// The controller's command (actuated joints in spec order).
@@ -186,6 +189,7 @@ impl WbcOutput {
                 weights: vec![FootWeights::default(); nf],
                 tasks: [TaskOutcome::default(); 6],
                 qdd: DVector::zeros(nv),
+                com_offset: Vector3::zeros(),
             },
         }
     }
@@ -276,6 +280,19 @@ pub struct Wbc {
     have_solution: bool,
     last_nc: Option<usize>,
     output: WbcOutput,
+    /// Per foot: its leg's joints `top..end` (the subtree of the leg's first joint) and mass.
+    leg_subtree: Vec<(usize, usize, f64)>,
+    /// [`SwingLegCom::Carried`]: the swinging foot and its leg's CoM in the base frame at the
+    /// swing's first tick.
+    carry: Option<(usize, Vector3<f64>)>,
+    /// The CoM offset frozen before the current swing (world, m).
+    com_offset_frozen: Vector3<f64>,
+    /// The CoM offset of the last tick (world, m).
+    com_offset: Vector3<f64>,
+    /// Per foot: a known wrench on the pad while it is out of the contact set
+    /// ([`Wbc::set_external_wrench`]).
+    external: Vec<Option<[f64; 6]>>,
+    ext_jac: Matrix6xX<f64>,
 }
 
 impl Wbc {
@@ -320,7 +337,17 @@ impl Wbc {
         let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
         let output = WbcOutput::zeros(na, nv, nf);
         let (shared_cols, leg_cols) = leg_columns(&model, &spec);
+        let leg_subtree = leg_cols
+            .iter()
+            .map(|cols| leg_subtree_of(&model, cols))
+            .collect();
         Ok(Self {
+            leg_subtree,
+            carry: None,
+            com_offset_frozen: Vector3::zeros(),
+            com_offset: Vector3::zeros(),
+            external: vec![None; nf],
+            ext_jac: Matrix6xX::zeros(nv),
             hierarchy: TaskHierarchy::new(nv, max_rows, settings.task_rank_tolerance),
             own_cols: Vec::with_capacity(nv),
             shared_cols,
@@ -460,6 +487,64 @@ impl Wbc {
         for s in &mut self.dynamic.spaces {
             s.solver.reset();
         }
+    }
+
+    /// The swing leg's CoM shift the CoM task subtracted from `p_G` in the last tick
+    /// ([`SwingLegCom::Carried`]; world axes, m): frozen at its last value once the swing
+    /// ends. A caller that plans the next step from the measured CoM clears it first
+    /// ([`Wbc::clear_com_offset`]); one that keeps planning from its own last goal adds it.
+    #[must_use]
+    pub fn com_offset(&self) -> Vector3<f64> {
+        self.com_offset
+    }
+
+    /// Sets the CoM offset of [`SwingLegCom::Carried`] to zero (a step planned from the
+    /// measured CoM starts here). A swing in progress restarts its shift from the current
+    /// state.
+    pub fn clear_com_offset(&mut self) {
+        self.carry = None;
+        self.com_offset_frozen = Vector3::zeros();
+        self.com_offset = Vector3::zeros();
+    }
+
+    /// Sets (or with `None` clears) a known wrench `w = [force N; torque N m]` on foot `k`'s
+    /// pad, at the pad centre in the foot frame `F`, that acts on the robot while the foot is
+    /// out of the contact set (`stance == false`): for example the F/T reading of a landed
+    /// pad that touches on its rim and rolls under its magnet, whose wrench the contact model
+    /// cannot represent. The dynamics rows then include `J_F^T w`. Ignored while the foot is
+    /// in stance; kept until changed.
+    ///
+    /// # Errors
+    /// [`WbcError::UnknownFoot`] for a foot index the spec lacks; [`WbcError::NonFinite`] for a
+    /// non-finite component.
+    pub fn set_external_wrench(&mut self, k: usize, w: Option<[f64; 6]>) -> Result<(), WbcError> {
+        if k >= self.nf {
+            return Err(WbcError::UnknownFoot {
+                name: format!("#{k}"),
+            });
+        }
+        if let Some(w) = w {
+            if let Some(index) = w.iter().position(|x| !x.is_finite()) {
+                return Err(WbcError::NonFinite {
+                    what: "external_wrench",
+                    index,
+                });
+            }
+        }
+        self.external[k] = w;
+        Ok(())
+    }
+
+    /// The CoM of foot `k`'s leg (world, m) from the placements of the tick.
+    fn leg_com(&self, k: usize) -> Vector3<f64> {
+        let (top, end, mass) = self.leg_subtree[k];
+        let mut c = Vector3::zeros();
+        for j in top..end {
+            let I = &self.model.inertias[j];
+            let X = &self.data.oMi[j];
+            c += I.mass * (X.rotation * I.com + X.translation);
+        }
+        if mass > 0.0 { c / mass } else { c }
     }
 
     fn validate_input(&self, input: &WbcInput<'_>) -> Result<(), WbcError> {
@@ -605,6 +690,30 @@ impl Wbc {
             centroidal_map_bias_at_kinematics(&self.model, &mut self.data)?.linear / self.data.mass;
         jacobian_center_of_mass_at_placements(&self.model, &mut self.data)?;
         let p_WG = self.data.com;
+        // The swing leg's CoM shift (SwingLegCom::Carried).
+        let carried = match (st.swing_leg_com, &input.swing) {
+            (SwingLegCom::Carried, Some(sw)) if self.leg_subtree[sw.foot].2 > 0.0 => {
+                let k = sw.foot;
+                let c_leg = self.leg_com(k);
+                let c0 = match self.carry {
+                    Some((f, c0)) if f == k => c0,
+                    _ => {
+                        let c0 = X_WB.rotation.transpose() * (c_leg - X_WB.translation);
+                        self.com_offset_frozen = self.com_offset;
+                        self.carry = Some((k, c0));
+                        c0
+                    }
+                };
+                let c_fixed = X_WB.rotation * c0 + X_WB.translation;
+                self.com_offset = self.com_offset_frozen
+                    + self.leg_subtree[k].2 / self.data.mass * (c_leg - c_fixed);
+                Some(k)
+            }
+            _ => {
+                self.carry = None;
+                None
+            }
+        };
         // --- Kinematic level.
         let h = &mut self.hierarchy;
         h.reset();
@@ -662,11 +771,16 @@ impl Wbc {
             }
         }
         for r in 0..3 {
-            self.e_pos[r] = input.com.position[r] - p_WG[r];
+            self.e_pos[r] = input.com.position[r] - (p_WG[r] - self.com_offset[r]);
             self.e_vel[r] = input.com.velocity[r];
             self.e_acc[r] = input.com.acceleration[r] - com_bias[r];
             for &c in &self.unsupported {
                 self.jt[(r, c)] = 0.0;
+            }
+            if let Some(k) = carried {
+                for &c in &self.leg_cols[k] {
+                    self.jt[(r, c)] = 0.0;
+                }
             }
         }
         tasks[1] = h.push(
@@ -778,6 +892,26 @@ impl Wbc {
                 _ => st.passive_stiffness,
             };
             self.dynamic.b[jm.idx_v] += k * q[jm.idx_q];
+        }
+        // Known loads on feet out of the contact set (a landed pad that has not seated):
+        // `M qdd + b = S^T tau + J_c^T F_r + J_k^T w_k`, i.e. `b -= J_k^T w_k`.
+        for k in 0..self.nf {
+            let Some(w) = self.external[k] else { continue };
+            if input.contacts[k].stance {
+                continue;
+            }
+            frame_jacobian(
+                &self.model,
+                &self.data,
+                self.spec.feet[k].frame,
+                ReferenceFrame::Local,
+                &mut self.ext_jac,
+            )?;
+            let js = self.ext_jac.as_slice();
+            for i in 0..nv {
+                let col = &js[6 * i..6 * i + 6];
+                self.dynamic.b[i] -= col.iter().zip(&w).map(|(a, b)| a * b).sum::<f64>();
+            }
         }
         for &j in &self.spec.passive {
             let iv = self.model.joints[j].idx_v;
@@ -936,6 +1070,7 @@ impl Wbc {
             }
         }
         rep.status = status;
+        rep.com_offset = self.com_offset;
         if status.is_applied() {
             let mut clamped = 0;
             // tau = tau0 + G y, by columns of G.
@@ -1009,7 +1144,7 @@ fn gimbal_rows(model: &Model, spec: &RobotSpec) -> Vec<Option<[usize; 3]>> {
 /// The contact task's column structure: the velocity columns of the joints carrying more than
 /// one foot (the free-flyer's 6 always among them), and per foot those of the joints carrying
 /// it alone.
-fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>) {
+pub(crate) fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>) {
     let nf = spec.feet.len();
     let carries = |j: usize, k: usize| {
         let parent = model.frames[spec.feet[k].frame].parent;
@@ -1027,6 +1162,19 @@ fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>)
         }
     }
     (shared, legs)
+}
+
+/// The subtree `top..end` of the leg whose velocity columns are `cols` (the joints that carry
+/// one foot and no other, [`leg_columns`]) and its mass, kg; `(0, 0, 0)` for no columns.
+pub(crate) fn leg_subtree_of(model: &Model, cols: &[usize]) -> (usize, usize, f64) {
+    let top = model
+        .joints
+        .iter()
+        .position(|j| j.nv > 0 && cols.contains(&j.idx_v))
+        .unwrap_or(0);
+    let end = if top == 0 { 0 } else { model.subtree_end[top] };
+    let mass = (top..end).map(|j| model.inertias[j].mass).sum();
+    (top, end, mass)
 }
 
 /// Copies the 6 rows of `src` (`6 x n`) into rows `row0..row0 + 6` of `dst` (same columns),

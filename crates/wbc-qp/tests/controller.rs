@@ -13,8 +13,8 @@ use proptest::prelude::*;
 use wbc_qp::{
     AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights,
     FrictionModel, Landing, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer,
-    SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput, WbcSettings, adaptation_factor,
-    cosine_blend, foot_weights,
+    SwingLegCom, SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput, WbcSettings,
+    adaptation_factor, cosine_blend, foot_weights,
 };
 
 struct State {
@@ -649,6 +649,202 @@ fn dense_qp_agrees_with_clarabel_and_satisfies_the_dynamics() {
     }
 }
 
+/// `M qdd + b` by an independent RNEA (plus the joint damping the QP models), for the
+/// passive-coordinate rows.
+fn passive_rows_residual(
+    wbc: &Wbc,
+    st: &State,
+    qdd: &DVector<f64>,
+    contacts: &[FootContact],
+    reaction: &[[f64; 6]],
+    external: Option<(usize, [f64; 6])>,
+) -> f64 {
+    use magneto_model::{Data, ReferenceFrame, forward_kinematics, frame_jacobian, rnea};
+    use nalgebra::Matrix6xX;
+    let model = wbc.model();
+    let spec = wbc.spec();
+    let mut data = Data::new(model);
+    let mut lhs = rnea(model, &mut data, &st.q, &st.v, qdd, None)
+        .unwrap()
+        .clone();
+    for i in 0..model.nv {
+        lhs[i] += model.damping[i] * st.v[i];
+    }
+    forward_kinematics(model, &mut data, &st.q).unwrap();
+    let mut jac = Matrix6xX::zeros(model.nv);
+    let mut load = |k: usize, w: &[f64; 6], lhs: &mut DVector<f64>| {
+        frame_jacobian(
+            model,
+            &data,
+            spec.feet[k].frame,
+            ReferenceFrame::Local,
+            &mut jac,
+        )
+        .unwrap();
+        let w = nalgebra::Vector6::from_column_slice(w);
+        *lhs -= jac.transpose() * w;
+    };
+    for (k, c) in contacts.iter().enumerate() {
+        if c.stance {
+            load(k, &reaction[k], &mut lhs);
+        }
+    }
+    if let Some((k, w)) = external {
+        load(k, &w, &mut lhs);
+    }
+    let mut rows: Vec<usize> = (0..6).collect();
+    rows.extend(spec.passive_v_indices(model));
+    rows.iter().map(|&i| lhs[i].abs()).fold(0.0, f64::max)
+}
+
+#[test]
+fn a_known_wrench_on_a_foot_out_of_the_contact_set_enters_the_dynamics() {
+    let (st, mut wbc) = settled(WbcSettings::default());
+    let nf = wbc.n_feet();
+    let ar = st.swing.foot();
+    let contacts = swing_contacts(nf, ar);
+    let input = st.input(&contacts, Some(0.1));
+    // Without a load, and with one: the QP's passive rows hold with the load included.
+    let w = [-12.0, 8.0, -20.0, 0.3, -0.2, 0.05];
+    let plain = wbc.compute(&input).unwrap().report.clone();
+    assert!(plain.status.is_applied());
+    let r0 = passive_rows_residual(&wbc, &st, &plain.qdd, &contacts, &plain.reaction, None);
+    assert!(r0 < 1e-8, "no load: residual {r0}");
+    wbc.set_external_wrench(ar, Some(w)).unwrap();
+    let loaded = wbc.compute(&input).unwrap().report.clone();
+    assert!(loaded.status.is_applied());
+    let r1 = passive_rows_residual(
+        &wbc,
+        &st,
+        &loaded.qdd,
+        &contacts,
+        &loaded.reaction,
+        Some((ar, w)),
+    );
+    assert!(r1 < 1e-8, "load: residual {r1}");
+    // The stance pads take the load: their net force changes by about the load's force.
+    let wrong = passive_rows_residual(&wbc, &st, &loaded.qdd, &contacts, &loaded.reaction, None);
+    assert!(wrong > 1.0, "the load changed nothing ({wrong})");
+    // Ignored while the foot is in stance, and cleared by None.
+    let stance = vec![FootContact::stance(0.5, 70.0); nf];
+    let a = wbc
+        .compute(&st.input(&stance, None))
+        .unwrap()
+        .tau_ff
+        .clone();
+    wbc.set_external_wrench(ar, None).unwrap();
+    let b = wbc
+        .compute(&st.input(&stance, None))
+        .unwrap()
+        .tau_ff
+        .clone();
+    assert!((a - b).amax() < 1e-9);
+    // Bad input.
+    assert!(matches!(
+        wbc.set_external_wrench(nf, Some(w)),
+        Err(WbcError::UnknownFoot { .. })
+    ));
+    assert!(matches!(
+        wbc.set_external_wrench(ar, Some([0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0])),
+        Err(WbcError::NonFinite { index: 1, .. })
+    ));
+}
+
+#[test]
+fn the_carried_swing_leg_com_offset_is_the_legs_own_shift() {
+    use magneto_model::{Data, center_of_mass};
+    let settings = WbcSettings {
+        swing_leg_com: SwingLegCom::Carried,
+        ..WbcSettings::default()
+    };
+    let (st, mut wbc) = settled(settings);
+    let nf = wbc.n_feet();
+    let ar = st.swing.foot();
+    let contacts = swing_contacts(nf, ar);
+    let model = wbc.model().clone();
+    let spec = wbc.spec().clone();
+    let mut data = Data::new(&model);
+    // The first swing tick captures the leg: no offset yet.
+    let r = wbc
+        .compute(&st.input(&contacts, Some(0.1)))
+        .unwrap()
+        .report
+        .clone();
+    assert!(r.com_offset.norm() < 1e-12, "{:?}", r.com_offset);
+    // Move only AR's leg joints (base and other legs fixed): the offset is the whole CoM
+    // change, which the leg alone made.
+    let mut moved = State {
+        q: st.q.clone(),
+        v: st.v.clone(),
+        com: st.com,
+        base: st.base,
+        posture: st.posture.clone(),
+        swing: st.swing,
+    };
+    let leg: Vec<usize> = spec
+        .actuated
+        .iter()
+        .chain(&spec.passive)
+        .filter(|&&j| {
+            let parent = model.frames[spec.feet[ar].frame].parent;
+            j <= parent && parent < model.subtree_end[j]
+        })
+        .map(|&j| model.joints[j].idx_q)
+        .collect();
+    assert_eq!(leg.len(), 6);
+    for (n, &i) in leg.iter().enumerate() {
+        moved.q[i] += 0.05 * (n as f64 + 1.0);
+    }
+    let c0 = center_of_mass(&model, &mut data, &st.q).unwrap();
+    let c1 = center_of_mass(&model, &mut data, &moved.q).unwrap();
+    let r = wbc
+        .compute(&moved.input(&contacts, Some(0.12)))
+        .unwrap()
+        .report
+        .clone();
+    assert!(
+        (r.com_offset - (c1 - c0)).norm() < 1e-12,
+        "{:?} vs {:?}",
+        r.com_offset,
+        c1 - c0
+    );
+    assert!((c1 - c0).norm() > 1e-3);
+    // goal::carried_com of that configuration is the start CoM; of the start itself, its CoM.
+    let g = wbc_qp::goal::carried_com(&model, &spec, ar, &st.q, &moved.q, &mut data).unwrap();
+    assert!((g - c0).norm() < 1e-12);
+    let g0 = wbc_qp::goal::carried_com(&model, &spec, ar, &st.q, &st.q, &mut data).unwrap();
+    assert!((g0 - c0).norm() < 1e-12);
+    // The swing ends: the offset stays frozen, in stance too, until cleared.
+    let stance = vec![FootContact::stance(0.5, 70.0); nf];
+    let r = wbc
+        .compute(&moved.input(&stance, None))
+        .unwrap()
+        .report
+        .clone();
+    assert!((r.com_offset - (c1 - c0)).norm() < 1e-12);
+    assert_eq!(wbc.com_offset(), r.com_offset);
+    wbc.clear_com_offset();
+    assert_eq!(wbc.com_offset(), Vector3::zeros());
+    // The paper's task: never an offset.
+    let (st2, mut plain) = settled(WbcSettings::default());
+    plain.compute(&st2.input(&contacts, Some(0.1))).unwrap();
+    let r = plain
+        .compute(&moved.input(&contacts, Some(0.12)))
+        .unwrap()
+        .report
+        .clone();
+    assert_eq!(r.com_offset, Vector3::zeros());
+    // Bad input.
+    assert!(matches!(
+        wbc_qp::goal::carried_com(&model, &spec, nf, &st.q, &st.q, &mut data),
+        Err(WbcError::UnknownFoot { .. })
+    ));
+    assert!(matches!(
+        wbc_qp::goal::carried_com(&model, &spec, ar, &st.q, &DVector::zeros(3), &mut data),
+        Err(WbcError::DimensionMismatch { .. })
+    ));
+}
+
 #[test]
 fn second_order_cone_variant_stays_inside_the_exact_cone() {
     let settings = WbcSettings {
@@ -861,6 +1057,22 @@ fn the_tick_does_not_allocate() {
         }
     });
     assert_eq!(info.count_total, 0, "allocations in the tick");
+    // The carried swing leg and a known load on the swing foot.
+    wbc.set_settings(WbcSettings {
+        swing_leg_com: SwingLegCom::Carried,
+        ..WbcSettings::default()
+    })
+    .unwrap();
+    wbc.set_external_wrench(st.swing.foot(), Some([1.0, 2.0, -3.0, 0.0, 0.1, 0.0]))
+        .unwrap();
+    wbc.compute(&st.input(&sw, Some(0.1))).unwrap();
+    let info = allocation_counter::measure(|| {
+        for i in 0..20 {
+            wbc.compute(&st.input(&full, None)).unwrap();
+            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
+        }
+    });
+    assert_eq!(info.count_total, 0, "allocations in the carried tick");
 }
 
 proptest! {

@@ -280,6 +280,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 passive_stiffness: f.robot.passive_stiffness,
                 pad_yaw_stiffness: f.robot.pad_yaw_stiffness,
                 pad_half_size: f.controller.cop_half_size,
+                swing_leg_com: f.controller.swing_leg_com.into(),
                 weights: QpWeights {
                     friction_normalised: f.controller.friction_normalised,
                     ..QpWeights::default()

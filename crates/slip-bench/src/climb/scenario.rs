@@ -162,9 +162,14 @@ pub struct ControllerSection {
     #[serde(default)]
     pub shorten_infeasible: Option<ShortenSpec>,
     /// How a step's CoM goal and posture goal are chosen (`climb_control::GoalRule`):
-    /// `"ik"` (the goal IK, default) or `"feet-centroid"` (ours).
+    /// `"ik"` (the goal IK, default), `"feet-centroid"` or `"body-shift"` (ours).
     #[serde(default)]
     pub goal: GoalRuleSpec,
+    /// What the whole-body controller's CoM task holds while a foot swings
+    /// (`wbc_qp::SwingLegCom`): `"compensated"` (the paper's whole-robot CoM, default) or
+    /// `"carried"` (ours: the swing leg carries its own CoM shift).
+    #[serde(default)]
+    pub swing_leg_com: SwingLegComSpec,
     /// Hold the moving foot's slippage rate at 1 while it seats in its post-swing transition
     /// (`climb_control::ClimbSettings::seating_alpha_gate`, ours). Default `false`.
     #[serde(default)]
@@ -256,6 +261,29 @@ pub enum GoalRuleSpec {
     Ik,
     /// The CoM and base move by the feet's mean displacement, the posture is held (ours).
     FeetCentroid,
+    /// The base moves by the feet's mean displacement, the legs reach their feet from there;
+    /// that configuration's CoM and joints are the goals (ours).
+    BodyShift,
+}
+
+/// `[controller] swing_leg_com`: `wbc_qp::SwingLegCom` in the scenario format.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SwingLegComSpec {
+    /// The whole robot's CoM follows the plan (the paper; default).
+    #[default]
+    Compensated,
+    /// The CoM task omits the swing leg's own motion (ours).
+    Carried,
+}
+
+impl From<SwingLegComSpec> for wbc_qp::SwingLegCom {
+    fn from(g: SwingLegComSpec) -> Self {
+        match g {
+            SwingLegComSpec::Compensated => Self::Compensated,
+            SwingLegComSpec::Carried => Self::Carried,
+        }
+    }
 }
 
 impl From<GoalRuleSpec> for climb_control::GoalRule {
@@ -263,6 +291,7 @@ impl From<GoalRuleSpec> for climb_control::GoalRule {
         match g {
             GoalRuleSpec::Ik => Self::Ik,
             GoalRuleSpec::FeetCentroid => Self::FeetCentroid,
+            GoalRuleSpec::BodyShift => Self::BodyShift,
         }
     }
 }
@@ -360,6 +389,7 @@ impl Default for ControllerSection {
             alpha_max: None,
             shorten_infeasible: None,
             goal: GoalRuleSpec::default(),
+            swing_leg_com: SwingLegComSpec::default(),
             seating_alpha_gate: false,
             seating: None,
         }
