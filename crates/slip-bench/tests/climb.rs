@@ -525,9 +525,10 @@ fn known_parameters_complete_eight_steps() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces, all eight steps without a contact loss
-/// (measured 2026-12-22 with the scenario's feet-centroid goal: 8/8, 16/16 with `--steps 16`;
-/// with the goal IK 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating
-/// fixes of session 7 every column run ended at t = 0 or in the first step).
+/// (measured 2026-12-22 with the scenario's body-shift goal and carried swing leg: 8/8, the
+/// four pads sliding 138 mm in all; with the feet-centroid goal 8/8 and 169 mm; with the goal
+/// IK 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating fixes of session
+/// 7 every column run ended at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
     let scenario = asset("assets/scenarios/hexagonal-known.toml");
@@ -739,14 +740,19 @@ fn first_accepted_mu_estimate_is_within_20_percent() {
 
 /// A goal IK that stops short is an event: on the known slope AL's last goal does not converge
 /// (measured 2026-12-22: the feet 0.47 mm / 0.015 rad off after 100 iterations; the step uses
-/// the feet-centroid rule), and under the column's feet-centroid rule no IK runs.
+/// the feet-centroid rule); under the column's body-shift rule BL's goal ends with a joint on
+/// its limit and its feet 0.7 mm / 0.022 rad off, and the step uses it as it is.
 #[test]
 fn a_goal_that_does_not_converge_is_an_event() {
     let events = climb_events("slope-known.toml", &[]);
     let line = event_line(&events, "goal-not-converged");
-    assert!(line.contains(" iterations"), "{line}");
+    assert!(line.contains(" iterations: feet-centroid rule"), "{line}");
     let events = climb_events("hexagonal-known.toml", &["--steps", "2"]);
-    assert!(!events.contains("goal-not-converged"), "{events}");
+    let line = event_line(&events, "goal-not-converged");
+    assert!(
+        line.contains(",BL,step 1: ") && line.contains("used as it is"),
+        "{line}"
+    );
 }
 
 /// `events.csv` of `climb` on the shipped scenario `file` with `extra` arguments.

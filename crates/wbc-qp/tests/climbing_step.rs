@@ -16,7 +16,8 @@ struct Limits {
 }
 
 /// What holds today (measured 2026-12-17 on the slope: landing 7.7-11.8 mm, normal 0-11.9 deg,
-/// filtered stance speed peaks 58-106 mm/s, no fallback, QP residual <= 5e-13).
+/// filtered stance speed peaks 58-106 mm/s, no fallback, QP residual <= 5e-13; 2026-12-22,
+/// counting the moving foot in its own full support too: peaks 61 / 99 / 106 / 58 mm/s).
 const HOLDS: Limits = Limits {
     landing: 0.015,
     normal_deg: 15.0,
@@ -43,6 +44,17 @@ const TARGET: Limits = Limits {
     stance_speed: 0.005,
 };
 
+/// The step goal and CoM task of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Goal {
+    /// The loop's goal IK (the slope scenarios).
+    Ik,
+    /// The feet-centroid rule (the authors' rig).
+    FeetCentroid,
+    /// The body-shift rule with the swing leg's CoM carried (the column scenarios).
+    BodyShiftCarried,
+}
+
 fn run(
     scene: climb_sim::SceneSpec,
     params_by_name: &[(&str, f64, f64)],
@@ -51,7 +63,7 @@ fn run(
     durations: [f64; 4],
     limits: &Limits,
     rig: Rig,
-    ik_goal: bool,
+    goal: Goal,
 ) {
     let mut sim = sim_with(scene, rig);
     let spec = sim.spec().clone();
@@ -61,7 +73,11 @@ fn run(
         sim.set_foot_params(k, mu, fm).unwrap();
         params[k] = (mu, fm);
     }
-    let mut driver = WbcDriver::new(&sim, common::settings_with(rig), 0.5, 70.0);
+    let mut settings = common::settings_with(rig);
+    if goal == Goal::BodyShiftCarried {
+        settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
+    }
+    let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
     driver.seating = common::seating_of(rig);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
@@ -71,8 +87,14 @@ fn run(
     for _ in 0..500 {
         sim.step_with(&mut driver).unwrap();
     }
-    if ik_goal {
-        driver.goal = StepGoal::ik(&sim);
+    match goal {
+        Goal::Ik => driver.goal = StepGoal::ik(&sim),
+        Goal::FeetCentroid => {}
+        Goal::BodyShiftCarried => {
+            driver.goal = StepGoal::BodyShift(Box::new(
+                wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
+            ));
+        }
     }
     for name in ORDER {
         let k = sim.foot_index(name).unwrap();
@@ -161,7 +183,11 @@ fn slope(limits: &Limits, rig: Rig) {
         [0.25, 0.05, 0.25, 0.10],
         limits,
         rig,
-        rig == Rig::Climbing,
+        if rig == Rig::Climbing {
+            Goal::Ik
+        } else {
+            Goal::FeetCentroid
+        },
     );
 }
 
@@ -185,7 +211,8 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
 
-/// The column (feet-centroid goal, as the column scenarios) with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
+/// The column (the body-shift goal and the carried swing leg, as the column scenarios) with
+/// its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
 /// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
 /// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
 fn column(limits: &Limits) {
@@ -204,14 +231,15 @@ fn column(limits: &Limits) {
         [0.30, 0.05, 0.30, 0.15],
         limits,
         Rig::Climbing,
-        false,
+        Goal::BodyShiftCarried,
     );
 }
 
-/// What holds on the column (measured 2026-12-18 with the approach height: landing 2.5-9.2 mm,
-/// normal 0-4.1 deg, filtered stance speed peaks 36-92 mm/s, every plan solved, no fallback,
-/// residual <= 1.1e-13; without it 2.3-8.9 mm and 43-104 mm/s; before the pads were seated the
-/// robot left the column in the first step).
+/// What holds on the column (measured 2026-12-22 with the body-shift goal and the carried swing
+/// leg: landing 4.2-9.7 mm, normal 0-1.9 deg, filtered stance speed peaks 93 / 8.7 / 60 / 119
+/// mm/s (AR / BL / BR / AL), every plan solved, no fallback, residual <= 1.1e-13; with the
+/// feet-centroid goal and the whole-robot CoM task 9.2 / 3.9 / 2.4 / 4.5 mm, up to 4.1 deg, 65 /
+/// 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first step).
 const COLUMN_HOLDS: Limits = Limits {
     landing: 0.012,
     normal_deg: 6.0,
@@ -224,7 +252,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column the landings are 2.5-9.2 mm off and up to 4.1 deg, stance pads peak at 36-92 mm/s filtered"]
+#[ignore = "open (issue 11): on the column, with the body-shift goal and the carried swing leg, the landings are 4.2-9.7 mm off and up to 1.9 deg, stance pads peak at 8.7-119 mm/s filtered, at the touchdowns of pads that land up to 0.4 rad off their faces (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }

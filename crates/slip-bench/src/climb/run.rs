@@ -19,7 +19,8 @@ use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
 use super::scenario::{
-    BodyChoice, ContactSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec, TrueFrom,
+    BodyChoice, ContactSpec, GoalRuleSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec,
+    TrueFrom,
 };
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
@@ -483,8 +484,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             }
         }
         // A goal configuration the IK did not reach: the step's CoM goal is then the feet's
-        // centroid rule (`climb_control` falls back to it).
+        // centroid rule (`climb_control` falls back to it), except under the body-shift rule,
+        // which uses the configuration unless the solve failed numerically.
         if let Some(g) = rep.goal.filter(|g| rep.planned && !g.usable()) {
+            let body_shift = scenario.file.controller.goal == GoalRuleSpec::BodyShift;
             result.events.push(moving_event(
                 "goal-not-converged",
                 format!(
@@ -494,9 +497,11 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                     g.orientation_error,
                     g.iterations,
                     if g.numerical_failure {
-                        ", numerical failure"
+                        "; numerical failure: feet-centroid rule"
+                    } else if body_shift {
+                        "; used as it is"
                     } else {
-                        ""
+                        ": feet-centroid rule"
                     }
                 ),
             ));

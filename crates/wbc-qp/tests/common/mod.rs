@@ -153,6 +153,11 @@ pub enum StepGoal {
         q_start: DVector<f64>,
         R_WB0: nalgebra::Matrix3<f64>,
     },
+    /// The column scenarios' body-shift rule (`climb_control::GoalRule::BodyShift`): the base
+    /// moves `dp / n_feet` with its orientation kept, the legs reach their feet from there (the
+    /// goal IK with the base fixed); that configuration's CoM (carried:
+    /// `wbc_qp::goal::carried_com`) and actuated joints are the goals.
+    BodyShift(Box<wbc_qp::GoalIk>),
 }
 
 impl StepGoal {
@@ -390,6 +395,30 @@ pub fn climb_step_observed(
     let dpos = R_WB * Vector3::new(-step, 0.0, 0.0);
     let dp = dpos - n_swing * dpos.dot(&n_swing);
     let mut p_b = p_a + dp / nf as f64;
+    let carried = driver.wbc.settings().swing_leg_com == wbc_qp::SwingLegCom::Carried;
+    if let StepGoal::BodyShift(ik) = &mut driver.goal {
+        let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
+        let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
+        targets[foot].translation += dp;
+        let mut q_shift = q.clone();
+        for i in 0..3 {
+            q_shift[i] += dp[i] / nf as f64;
+        }
+        let R = *R_WB.to_rotation_matrix().matrix();
+        let status = ik
+            .solve(&model, &frames, &targets, &R, &q_shift, &q, false)
+            .unwrap();
+        if !status.numerical_failure {
+            p_b = if carried {
+                wbc_qp::goal::carried_com(&model, &spec, foot, &q, ik.q(), &mut data).unwrap()
+            } else {
+                center_of_mass(&model, &mut data, ik.q()).unwrap()
+            };
+            for (a, &iq) in driver.act_q.iter().enumerate() {
+                driver.refs.posture[a] = ik.q()[iq];
+            }
+        }
+    }
     if let StepGoal::Ik { ik, q_start, R_WB0 } = &mut driver.goal {
         let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
         let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
@@ -398,7 +427,11 @@ pub fn climb_step_observed(
             .solve(&model, &frames, &targets, R_WB0, &q, q_start, true)
             .unwrap();
         if status.usable() {
-            p_b = center_of_mass(&model, &mut data, ik.q()).unwrap();
+            p_b = if carried {
+                wbc_qp::goal::carried_com(&model, &spec, foot, &q, ik.q(), &mut data).unwrap()
+            } else {
+                center_of_mass(&model, &mut data, ik.q()).unwrap()
+            };
             for (a, &iq) in driver.act_q.iter().enumerate() {
                 driver.refs.posture[a] = ik.q()[iq];
             }
@@ -406,6 +439,8 @@ pub fn climb_step_observed(
             println!("goal IK did not converge: {status:?}");
         }
     }
+    // The step is planned from the measured CoM (a carried swing leg's last shift is in it).
+    driver.wbc.clear_com_offset();
     let plan_d =
         PlanDurations::from_state_machine(durations[0], durations[1], durations[2], durations[3]);
     let problem = StepProblem::new(data.mass, feet.clone(), foot, dp, p_a, p_b, plan_d);
@@ -598,7 +633,10 @@ pub fn climb_step_observed(
                 timer.phase().index()
             };
             stats.peaks[k][slot] = stats.peaks[k][slot].max(f.norm());
-            let stance_now = k != foot || timer.is_done();
+            // The moving foot is a stance foot too in its full support and once its step is
+            // done (in its transitions it is being released or seated).
+            let stance_now =
+                k != foot || timer.is_done() || timer.phase() == StepPhase::FullSupport;
             if stance_now && vs.norm() > peak_t.1 {
                 peak_t = (k, vs.norm(), sim.sensors().feet[k].active_points);
             }
