@@ -106,6 +106,16 @@ fn burst_probe() {
     if let Ok(x) = std::env::var("BURST_PROBE_WX") {
         settings.weights.xddot = x.parse().unwrap();
     }
+    // The column's goal rule and CoM task (as the column scenarios) unless
+    // BURST_PROBE_GOAL says otherwise.
+    let body_shift = match std::env::var("BURST_PROBE_GOAL").as_deref() {
+        Ok("body-shift") => true,
+        Ok(_) => false,
+        Err(_) => column,
+    };
+    if body_shift {
+        settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
+    }
     let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
@@ -114,15 +124,20 @@ fn burst_probe() {
     for _ in 0..500 {
         sim.step_with(&mut driver).unwrap();
     }
-    // The step goal of the step test: the goal IK on the slope, the feet centroid on the column
-    // (as the shipped scenarios); BURST_PROBE_GOAL=centroid | ik overrides.
+    // The step goal of the step test: the goal IK on the slope, the body shift with the
+    // carried swing leg on the column (as the shipped scenarios); BURST_PROBE_GOAL=centroid |
+    // ik | body-shift overrides.
     let ik_goal = match std::env::var("BURST_PROBE_GOAL").as_deref() {
         Ok("ik") => true,
-        Ok("centroid") => false,
+        Ok(_) => false,
         _ => !column,
     };
     if ik_goal {
         driver.goal = StepGoal::ik(&sim);
+    } else if body_shift {
+        driver.goal = StepGoal::BodyShift(Box::new(
+            wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
+        ));
     }
     let half = driver.wbc.settings().pad_half_size;
     for (si, name) in ORDER.iter().enumerate() {

@@ -106,6 +106,9 @@ pub fn seating_of(rig: Rig) -> Option<wbc_qp::Seating> {
     (rig == Rig::Climbing).then(wbc_qp::Seating::default)
 }
 
+/// Gimbal centre to pad centre along the pad normal, m (URDF `*_foot_joint`).
+pub const GIMBAL_H: f64 = 0.031;
+
 /// Base orientation of a configuration.
 pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
@@ -484,6 +487,10 @@ pub fn climb_step_observed(
     let mut peak_t = (0usize, 0.0f64, 0usize);
     let mut filtered = vec![Vector2::zeros(); nf];
     let mut data_v = Data::new(&model);
+    let roll_t: f64 = std::env::var("ROLL").map_or(0.0, |v| v.parse().unwrap());
+    let mut td_wait = 0.0;
+    let mut holding = false;
+    let mut g0 = Vector3::zeros();
     for _ in 0..total {
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
@@ -522,6 +529,31 @@ pub fn climb_step_observed(
             driver.refs.swing = Some(traj.sample(timer.time_in_phase()));
         } else {
             driver.refs.swing = None;
+        }
+        let ext = (holding && std::env::var("ROLLNOEXT").is_err()).then(|| {
+            let w = &sim.sensors().feet[foot].wrench_F;
+            [w.linear.x, w.linear.y, w.linear.z, w.angular.x, w.angular.y, w.angular.z]
+        });
+        driver.wbc.set_external_wrench(foot, ext).unwrap();
+        if holding {
+            driver.refs.contacts[foot].stance = false;
+            driver.refs.contacts[foot].magnet_on = std::env::var("ROLLMAGOFF").is_err();
+            let g_star = target.translation + GIMBAL_H * target.rotation.column(2).into_owned();
+            let x = (td_wait / roll_t).min(1.0);
+            let sm = x * x * (3.0 - 2.0 * x);
+            let dsm = 6.0 * x * (1.0 - x) / roll_t;
+            let dd = 6.0 * (1.0 - 2.0 * x) / (roll_t * roll_t);
+            let (dsm, dd) = if x >= 1.0 { (0.0, 0.0) } else { (dsm, dd) };
+            let g_ref = g0 + sm * (g_star - g0);
+            let X = sim.foot_pose(foot);
+            driver.refs.swing = Some(wbc_qp::SwingReference {
+                foot,
+                pose: Se3::new(X.rotation, g_ref - GIMBAL_H * X.rotation.column(2).into_owned()),
+                linear_velocity: dsm * (g_star - g0),
+                angular_velocity: Vector3::zeros(),
+                linear_acceleration: dd * (g_star - g0),
+                angular_acceleration: Vector3::zeros(),
+            });
         }
         if !timer.is_done() {
             stats.ticks[timer.phase().index()] += 1;
@@ -672,7 +704,23 @@ pub fn climb_step_observed(
         )
         .angular;
         let rate = w.x.hypot(w.y);
-        if timer
+        // EXPERIMENT ROLL: hold the post-swing start while the landed pad rolls flat.
+        let td_hold = roll_t > 0.0
+            && timer.phase() == StepPhase::PostSwing
+            && !timer.is_done()
+            && timer.time_in_phase() == 0.0
+            && tilt > 1f64.to_radians()
+            && rate > 0.05
+            && td_wait < 0.3;
+        if td_hold {
+            if td_wait == 0.0 {
+                g0 = sim.foot_pose(foot).translation
+                    + GIMBAL_H * sim.foot_pose(foot).rotation.column(2).into_owned();
+            }
+            td_wait += dt;
+        }
+        holding = td_hold;
+        if !td_hold && timer
             .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
             .unwrap()
             == PhaseEvent::StepDone
