@@ -256,3 +256,75 @@ fn four_steps_on_the_hexagonal_column() {
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }
+
+/// The base's largest distance from where it stood when the swing started, over AR's first
+/// column step swing, with the paper's CoM task and the feet-centroid goal (`carried = false`)
+/// or the column scenarios' carried swing leg and body-shift goal.
+fn column_swing_base_travel(carried: bool) -> f64 {
+    use common::climb_step_observed;
+    use wbc_qp::StepPhase;
+    let mut scene = Scene::hexagonal_column();
+    scene.initial.as_mut().unwrap().seat_pads = true;
+    let mut sim = sim_with(scene, Rig::Climbing);
+    let nf = sim.spec().feet.len();
+    let params = vec![(0.7, 80.0); nf];
+    for k in 0..nf {
+        sim.set_foot_params(k, 0.7, 80.0).unwrap();
+    }
+    let mut settings = common::settings_with(Rig::Climbing);
+    if carried {
+        settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
+    }
+    let mut driver = WbcDriver::new(&sim, settings, 0.7, 80.0);
+    driver.seating = common::seating_of(Rig::Climbing);
+    for _ in 0..500 {
+        sim.step_with(&mut driver).unwrap();
+    }
+    if carried {
+        driver.goal = StepGoal::BodyShift(Box::new(
+            wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
+        ));
+    }
+    let ar = sim.foot_index("AR").unwrap();
+    let mut start: Option<nalgebra::Vector3<f64>> = None;
+    let mut travel: f64 = 0.0;
+    climb_step_observed(
+        &mut sim,
+        &mut driver,
+        ar,
+        &params,
+        0.07,
+        0.03,
+        [0.30, 0.05, 0.30, 0.15],
+        0.0,
+        landing_of(Rig::Climbing),
+        magnet_release_of(Rig::Climbing),
+        &mut |v| {
+            if v.timer.phase() != StepPhase::Swing || v.timer.is_done() {
+                return;
+            }
+            let q = v.sim.q();
+            let p = nalgebra::Vector3::new(q[0], q[1], q[2]);
+            let p0 = *start.get_or_insert(p);
+            travel = travel.max((p - p0).norm());
+        },
+    );
+    travel
+}
+
+/// On the column a base translation with the feet fixed moves the CoM by only about 0.28 of
+/// it, so the paper's whole-robot CoM task moves the body a long way to cancel the swing leg's
+/// own motion; the carried swing leg keeps it nearly still (measured 2026-12-22: 65.9 and 0.9
+/// mm over AR's swing; docs/wbc.md section 1).
+#[test]
+fn carrying_the_swing_leg_keeps_the_column_body_still_in_the_swing() {
+    let paper = column_swing_base_travel(false);
+    let carried = column_swing_base_travel(true);
+    println!(
+        "base travel in AR's swing: paper's task {:.1} mm, carried {:.1} mm",
+        paper * 1e3,
+        carried * 1e3
+    );
+    assert!(paper > 0.04, "paper's task: {paper} m");
+    assert!(carried < 0.01, "carried: {carried} m");
+}

@@ -532,7 +532,14 @@ pub fn climb_step_observed(
         }
         let ext = (holding && std::env::var("ROLLNOEXT").is_err()).then(|| {
             let w = &sim.sensors().feet[foot].wrench_F;
-            [w.linear.x, w.linear.y, w.linear.z, w.angular.x, w.angular.y, w.angular.z]
+            [
+                w.linear.x,
+                w.linear.y,
+                w.linear.z,
+                w.angular.x,
+                w.angular.y,
+                w.angular.z,
+            ]
         });
         driver.wbc.set_external_wrench(foot, ext).unwrap();
         if holding {
@@ -548,7 +555,10 @@ pub fn climb_step_observed(
             let X = sim.foot_pose(foot);
             driver.refs.swing = Some(wbc_qp::SwingReference {
                 foot,
-                pose: Se3::new(X.rotation, g_ref - GIMBAL_H * X.rotation.column(2).into_owned()),
+                pose: Se3::new(
+                    X.rotation,
+                    g_ref - GIMBAL_H * X.rotation.column(2).into_owned(),
+                ),
                 linear_velocity: dsm * (g_star - g0),
                 angular_velocity: Vector3::zeros(),
                 linear_acceleration: dd * (g_star - g0),
@@ -720,10 +730,11 @@ pub fn climb_step_observed(
             td_wait += dt;
         }
         holding = td_hold;
-        if !td_hold && timer
-            .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
-            .unwrap()
-            == PhaseEvent::StepDone
+        if !td_hold
+            && timer
+                .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
+                .unwrap()
+                == PhaseEvent::StepDone
         {
             // Keep holding at the goal.
         }
