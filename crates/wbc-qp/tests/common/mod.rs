@@ -358,6 +358,13 @@ pub struct TickView<'a> {
 }
 
 /// [`climb_step`] with a per-tick observer (diagnostics).
+///
+/// Study switches (environment, off by default; docs/wbc.md section 6, session 13): `ROLL=T`
+/// holds the post-swing start while the landed pad is tilted and turning (up to 0.3 s), with
+/// the foot out of the contact set and its gimbal centre guided from its touchdown point to
+/// its seated point by a smooth step of `T` s; its F/T wrench enters the dynamics as a known
+/// load (`Wbc::set_external_wrench`) unless `ROLLNOEXT` is set, and its magnet stays off in
+/// the hold with `ROLLMAGOFF`.
 pub fn climb_step_observed(
     sim: &mut Simulator,
     driver: &mut WbcDriver,
