@@ -3,7 +3,7 @@
 
 mod common;
 
-use climb_control::{ClimbSettings, ControllerMode};
+use climb_control::{BodySettings, ClimbSettings, ControllerMode, GoalRule};
 use common::{Loop, fill, slope_sim};
 
 #[test]
@@ -16,13 +16,35 @@ fn the_counter_counts() {
 
 #[test]
 fn tick_does_not_allocate() {
+    count_allocations(common::settings());
+}
+
+/// The column scenarios' step goal and CoM task (`GoalRule::BodyShift`,
+/// `SwingLegCom::Carried`): their planning ticks do not allocate either.
+#[test]
+fn tick_does_not_allocate_with_the_body_shift_goal_and_the_carried_leg() {
+    let base = common::settings();
+    let BodySettings::Wbc(ws) = base.body else {
+        unreachable!()
+    };
+    count_allocations(ClimbSettings {
+        goal_rule: GoalRule::BodyShift,
+        body: BodySettings::Wbc(wbc_qp::WbcSettings {
+            swing_leg_com: wbc_qp::SwingLegCom::Carried,
+            ..ws
+        }),
+        ..base
+    });
+}
+
+fn count_allocations(base: ClimbSettings) {
     // The paper's unknown-slope setting: AR is poor, so it slips and the estimator runs.
     let sim = slope_sim(&[("AR", 0.3, 20.0)]);
     let settings = ClimbSettings {
         mode: ControllerMode::Both,
         initial_hold: 0.1,
         steps: 3,
-        ..common::settings()
+        ..base
     };
     // faer's matrix product (the whole-body QP's Hessian) allocates a 4 MiB packing buffer
     // once per thread, on the first product of the process's thread (measured: one

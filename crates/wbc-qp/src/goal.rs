@@ -434,6 +434,8 @@ fn cholesky_solve_in_place(h: &mut DMatrix<f64>, g: &DVector<f64>, x: &mut DVect
 /// controller that carries the swing leg: its CoM task reaches this when the robot reaches
 /// `q_goal`.
 ///
+/// Allocation-free.
+///
 /// # Errors
 /// [`WbcError::UnknownFoot`] for a foot the spec lacks; [`WbcError::DimensionMismatch`] for
 /// configurations of the wrong size; [`WbcError::Model`] for non-finite ones.
@@ -460,8 +462,7 @@ pub fn carried_com(
             });
         }
     }
-    let (_, legs) = crate::wbc::leg_columns(model, spec);
-    let (top, end, m_leg) = crate::wbc::leg_subtree_of(model, &legs[foot]);
+    let (top, end, m_leg) = crate::wbc::leg_subtree_of(model, spec, foot);
     let leg_com = |data: &Data| {
         let mut c = nalgebra::Vector3::zeros();
         for j in top..end {

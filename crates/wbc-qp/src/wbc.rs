@@ -337,10 +337,7 @@ impl Wbc {
         let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
         let output = WbcOutput::zeros(na, nv, nf);
         let (shared_cols, leg_cols) = leg_columns(&model, &spec);
-        let leg_subtree = leg_cols
-            .iter()
-            .map(|cols| leg_subtree_of(&model, cols))
-            .collect();
+        let leg_subtree = (0..nf).map(|k| leg_subtree_of(&model, &spec, k)).collect();
         Ok(Self {
             leg_subtree,
             carry: None,
@@ -1144,7 +1141,7 @@ fn gimbal_rows(model: &Model, spec: &RobotSpec) -> Vec<Option<[usize; 3]>> {
 /// The contact task's column structure: the velocity columns of the joints carrying more than
 /// one foot (the free-flyer's 6 always among them), and per foot those of the joints carrying
 /// it alone.
-pub(crate) fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>) {
+fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>) {
     let nf = spec.feet.len();
     let carries = |j: usize, k: usize| {
         let parent = model.frames[spec.feet[k].frame].parent;
@@ -1164,17 +1161,28 @@ pub(crate) fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<V
     (shared, legs)
 }
 
-/// The subtree `top..end` of the leg whose velocity columns are `cols` (the joints that carry
-/// one foot and no other, [`leg_columns`]) and its mass, kg; `(0, 0, 0)` for no columns.
-pub(crate) fn leg_subtree_of(model: &Model, cols: &[usize]) -> (usize, usize, f64) {
-    let top = model
-        .joints
-        .iter()
-        .position(|j| j.nv > 0 && cols.contains(&j.idx_v))
-        .unwrap_or(0);
-    let end = if top == 0 { 0 } else { model.subtree_end[top] };
-    let mass = (top..end).map(|j| model.inertias[j].mass).sum();
-    (top, end, mass)
+/// The subtree `top..end` of foot `k`'s leg (the joints that carry foot `k` and no other foot,
+/// as [`leg_columns`], the root excluded) and its mass, kg; `(0, 0, 0)` when the foot hangs on
+/// a shared joint. Allocation-free.
+pub(crate) fn leg_subtree_of(model: &Model, spec: &RobotSpec, k: usize) -> (usize, usize, f64) {
+    let parent_of = |f: usize| model.frames[spec.feet[f].frame].parent;
+    let carries = |j: usize, f: usize| j <= parent_of(f) && parent_of(f) < model.subtree_end[j];
+    let only_k = |j: usize| (0..spec.feet.len()).all(|f| f == k || !carries(j, f));
+    let mut j = parent_of(k);
+    if j == magneto_model::ROOT_JOINT || !only_k(j) {
+        return (0, 0, 0.0);
+    }
+    // Walk up while the parent still carries foot `k` alone.
+    loop {
+        let p = model.parents[j];
+        if p == magneto_model::ROOT_JOINT || !only_k(p) {
+            break;
+        }
+        j = p;
+    }
+    let end = model.subtree_end[j];
+    let mass = (j..end).map(|i| model.inertias[i].mass).sum();
+    (j, end, mass)
 }
 
 /// Copies the 6 rows of `src` (`6 x n`) into rows `row0..row0 + 6` of `dst` (same columns),
