@@ -117,6 +117,9 @@ impl BodyOutput {
 }
 
 /// Which body backend the controller builds ([`crate::ClimbSettings::body`]).
+// Settings are built once per controller and kept `Copy`: boxing the large variant would buy
+// nothing on any hot path.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum BodySettings {
     /// The whole-body controller with these settings (its `adaptation` is replaced by the

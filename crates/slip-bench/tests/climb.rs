@@ -281,6 +281,15 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             vec!["goal_rule.toml", "magic", "feet-centroid", "body-shift"],
         ),
         (
+            "limit_margin.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\npassive_limit_margin = -0.01")),
+            vec![
+                "limit_margin.toml",
+                "controller.passive_limit_margin",
+                "-0.01",
+            ],
+        ),
+        (
             "swing_leg_com.toml",
             Box::new(|t| t.replace("[controller]", "[controller]\nswing_leg_com = \"floating\"")),
             vec!["swing_leg_com.toml", "floating", "compensated", "carried"],
@@ -525,10 +534,11 @@ fn known_parameters_complete_eight_steps() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces, all eight steps without a contact loss
-/// (measured 2026-12-22 with the scenario's body-shift goal and carried swing leg: 8/8, the
-/// four pads sliding 138 mm in all; with the feet-centroid goal 8/8 and 169 mm; with the goal
-/// IK 3 of 8 steps, then AR lost at 4.61 s; before the fall-event and seating fixes of session
-/// 7 every column run ended at t = 0 or in the first step).
+/// (measured 2026-12-22 with the scenario's body-shift goal, carried swing leg and joint-limit
+/// task: 8/8, the four pads sliding 32.7 mm in all; without the limit task 138 mm; with the
+/// feet-centroid goal and the paper's CoM task 169 mm; with the goal IK 3 of 8 steps, then AR
+/// lost at 4.61 s; before the fall-event and seating fixes of session 7 every column run ended
+/// at t = 0 or in the first step).
 #[test]
 fn known_parameters_climb_the_column() {
     let scenario = asset("assets/scenarios/hexagonal-known.toml");
@@ -537,6 +547,13 @@ fn known_parameters_climb_the_column() {
     assert_eq!(r["steps_completed"], 8);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
     assert_eq!(r["fell"], false);
+    let slide: f64 = r["feet"]
+        .as_object()
+        .unwrap()
+        .values()
+        .map(|f| f["slip_distance_m"].as_f64().unwrap())
+        .sum();
+    assert!(slide < 0.06, "the pads slid {slide} m in all");
 }
 
 /// The paper's column values (0.5 / 70 N, believed 0.5 / 50 N) make the seated robot's first

@@ -188,6 +188,13 @@ pub struct WbcSettings {
     pub contacts_not_held: ContactsNotHeldPolicy,
     /// What the CoM task holds while a foot swings (default [`SwingLegCom::Compensated`]).
     pub swing_leg_com: SwingLegCom,
+    /// Joint-limit task (ours; default `None`, off): a passive joint of a stance leg closer
+    /// than this to a joint limit (rad, `> 0`) is driven back to this distance from it by a
+    /// task between the contacts and the CoM. A limit stop carries a moment the QP does not
+    /// model, and the pad then tips onto its rim: measured on the hexagonal column, where the
+    /// stance pads' tilt gimbals sit at 0.37-0.47 rad against their 0.419 rad limits
+    /// (`docs/wbc.md` section 6).
+    pub passive_limit_margin: Option<f64>,
 }
 
 impl Default for WbcSettings {
@@ -208,6 +215,7 @@ impl Default for WbcSettings {
             max_contact_acceleration: 5.0,
             contacts_not_held: ContactsNotHeldPolicy::BestEffort,
             swing_leg_com: SwingLegCom::Compensated,
+            passive_limit_margin: None,
         }
     }
 }
@@ -279,6 +287,15 @@ impl WbcSettings {
                     name: name.into(),
                     value: v,
                     reason: "must be finite and > 0",
+                });
+            }
+        }
+        if let Some(m) = self.passive_limit_margin {
+            if !(m.is_finite() && m > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: "passive_limit_margin".into(),
+                    value: m,
+                    reason: "must be finite and > 0 rad",
                 });
             }
         }

@@ -152,6 +152,9 @@ pub struct TickReport {
     /// The swing leg's CoM shift `s` the CoM task subtracts from `p_G` this tick (world axes,
     /// m; zero unless [`crate::SwingLegCom::Carried`]).
     pub com_offset: Vector3<f64>,
+    /// Stance-leg passive joints the joint-limit task pushed back this tick
+    /// ([`crate::WbcSettings::passive_limit_margin`]).
+    pub limit_rows: usize,
 }
 
 /// The controller's command (actuated joints in spec order).
@@ -190,6 +193,7 @@ impl WbcOutput {
                 tasks: [TaskOutcome::default(); 6],
                 qdd: DVector::zeros(nv),
                 com_offset: Vector3::zeros(),
+                limit_rows: 0,
             },
         }
     }
@@ -437,6 +441,13 @@ impl Wbc {
     #[must_use]
     pub fn output(&self) -> &WbcOutput {
         &self.output
+    }
+
+    /// The kinematic level's position increment `dq` of the last tick (`nv`, the tangent of
+    /// `q_des = q (+) dq`; base part in the base frame), for diagnostics and tests.
+    #[must_use]
+    pub fn kinematic_increment(&self) -> &DVector<f64> {
+        &self.dq
     }
 
     /// The QP the dense solver solved in the last tick with `n_c` stance pads and its solution
@@ -759,6 +770,49 @@ impl Wbc {
                 &self.e_acc[..m6],
             )
         };
+        // 1b. Passive joints of the stance legs within a margin of a joint limit: back to the
+        // margin (ours, `WbcSettings::passive_limit_margin`). A stance leg's gimbals follow the
+        // base through the contact task, so this task moves the body.
+        let mut limit_rows = 0;
+        if let Some(margin) = st.passive_limit_margin {
+            let rows = self.jt.nrows();
+            zero_rows(&mut self.jt, rows.min(self.spec.passive.len()));
+            let mut m = 0;
+            for &j in &self.spec.passive {
+                let jm = &self.model.joints[j];
+                let (iq, iv) = (jm.idx_q, jm.idx_v);
+                if self.unsupported.contains(&iv) || m >= rows {
+                    continue;
+                }
+                let (lo, hi) = (
+                    self.model.lower_position_limit[iq],
+                    self.model.upper_position_limit[iq],
+                );
+                let target = if q[iq] > hi - margin {
+                    hi - margin
+                } else if q[iq] < lo + margin {
+                    lo + margin
+                } else {
+                    continue;
+                };
+                self.jt[(m, iv)] = 1.0;
+                self.e_pos[m] = target - q[iq];
+                self.e_vel[m] = 0.0;
+                self.e_acc[m] = 0.0;
+                m += 1;
+            }
+            if m > 0 {
+                h.push(
+                    &self.jt,
+                    0,
+                    m,
+                    &self.e_pos[..m],
+                    &self.e_vel[..m],
+                    &self.e_acc[..m],
+                );
+            }
+            limit_rows = m;
+        }
         // 2. CoM (world).
         {
             let (ld, src) = (self.jt.nrows(), self.data.Jcom.as_slice());
@@ -1068,6 +1122,7 @@ impl Wbc {
         }
         rep.status = status;
         rep.com_offset = self.com_offset;
+        rep.limit_rows = limit_rows;
         if status.is_applied() {
             let mut clamped = 0;
             // tau = tau0 + G y, by columns of G.

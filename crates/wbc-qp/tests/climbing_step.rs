@@ -44,6 +44,9 @@ const TARGET: Limits = Limits {
     stance_speed: 0.005,
 };
 
+/// The column scenarios' joint-limit margin (`WbcSettings::passive_limit_margin`), rad.
+const COLUMN_LIMIT_MARGIN: f64 = 0.01;
+
 /// The step goal and CoM task of a run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Goal {
@@ -51,7 +54,8 @@ enum Goal {
     Ik,
     /// The feet-centroid rule (the authors' rig).
     FeetCentroid,
-    /// The body-shift rule with the swing leg's CoM carried (the column scenarios).
+    /// The body-shift rule with the swing leg's CoM carried and the joint-limit task (the
+    /// column scenarios).
     BodyShiftCarried,
 }
 
@@ -76,6 +80,7 @@ fn run(
     let mut settings = common::settings_with(rig);
     if goal == Goal::BodyShiftCarried {
         settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
+        settings.passive_limit_margin = Some(COLUMN_LIMIT_MARGIN);
     }
     let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
     driver.seating = common::seating_of(rig);
@@ -211,8 +216,8 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
 
-/// The column (the body-shift goal and the carried swing leg, as the column scenarios) with
-/// its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
+/// The column (the body-shift goal, the carried swing leg and the joint-limit task, as the
+/// column scenarios) with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
 /// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
 /// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
 fn column(limits: &Limits) {
@@ -235,15 +240,16 @@ fn column(limits: &Limits) {
     );
 }
 
-/// What holds on the column (measured 2026-12-22 with the body-shift goal and the carried swing
-/// leg: landing 4.2-9.7 mm, normal 0-1.9 deg, filtered stance speed peaks 93 / 8.7 / 60 / 119
-/// mm/s (AR / BL / BR / AL), every plan solved, no fallback, residual <= 1.1e-13; with the
+/// What holds on the column (measured 2026-12-22 with the body-shift goal, the carried swing
+/// leg and the joint-limit task: landing 3.1 / 3.6 / 6.0 / 7.0 mm, normal 0-0.6 deg, filtered
+/// stance speed peaks 99.8 / 0.62 / 3.7 / 1.9 mm/s (AR / BL / BR / AL), every plan solved, no
+/// fallback, residual <= 1e-13; without the limit task 93 / 8.7 / 60 / 119 mm/s; with the
 /// feet-centroid goal and the whole-robot CoM task 9.2 / 3.9 / 2.4 / 4.5 mm, up to 4.1 deg, 65 /
 /// 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first step).
 const COLUMN_HOLDS: Limits = Limits {
-    landing: 0.012,
-    normal_deg: 6.0,
-    stance_speed: 0.15,
+    landing: 0.01,
+    normal_deg: 2.0,
+    stance_speed: 0.12,
 };
 
 #[test]
@@ -252,7 +258,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column, with the body-shift goal and the carried swing leg, the landings are 4.2-9.7 mm off and up to 1.9 deg, stance pads peak at 8.7-119 mm/s filtered, at the touchdowns of pads that land up to 0.4 rad off their faces (docs/wbc.md section 6)"]
+#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.6 / 3.7 / 1.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 100 mm/s, and BR and AL land 6.0 and 7.0 mm off (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }

@@ -751,6 +751,81 @@ fn a_known_wrench_on_a_foot_out_of_the_contact_set_enters_the_dynamics() {
 }
 
 #[test]
+fn the_joint_limit_task_drives_a_stance_gimbal_back_inside_its_margin() {
+    use magneto_model::{Data, ReferenceFrame, forward_kinematics, frame_jacobian};
+    use nalgebra::Matrix6xX;
+    let margin = 0.02;
+    let (mut st, mut wbc) = settled(WbcSettings {
+        passive_limit_margin: Some(margin),
+        ..WbcSettings::default()
+    });
+    let model = wbc.model().clone();
+    let spec = wbc.spec().clone();
+    let nf = wbc.n_feet();
+    let stance = vec![FootContact::stance(0.5, 70.0); nf];
+    // No gimbal near a limit on the settled slope: no row.
+    let r = wbc
+        .compute(&st.input(&stance, None))
+        .unwrap()
+        .report
+        .clone();
+    assert_eq!(r.limit_rows, 0);
+    // Put AL's tilt gimbal 5 mrad from its upper limit (the contact task holds the pads where
+    // they now are).
+    let j = spec
+        .passive
+        .iter()
+        .copied()
+        .find(|&j| model.joints[j].name == "AL_foot_joint_2")
+        .unwrap();
+    let (iq, iv) = (model.joints[j].idx_q, model.joints[j].idx_v);
+    let hi = model.upper_position_limit[iq];
+    st.q[iq] = hi - 0.005;
+    let r = wbc
+        .compute(&st.input(&stance, None))
+        .unwrap()
+        .report
+        .clone();
+    assert_eq!(r.limit_rows, 1);
+    let dq = wbc.kinematic_increment().clone();
+    // The increment takes it to the margin exactly, and the higher-priority contact task
+    // still holds every pad (J_c dq = 0).
+    assert!((dq[iv] - (-(margin - 0.005))).abs() < 1e-9, "{}", dq[iv]);
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &st.q).unwrap();
+    let mut jac = Matrix6xX::zeros(model.nv);
+    for k in 0..nf {
+        frame_jacobian(
+            &model,
+            &data,
+            spec.feet[k].frame,
+            ReferenceFrame::Local,
+            &mut jac,
+        )
+        .unwrap();
+        assert!(
+            (&jac * &dq).amax() < 1e-9,
+            "pad {k} moved: {}",
+            (&jac * &dq).amax()
+        );
+    }
+    // Bad settings.
+    for m in [0.0, -0.01, f64::NAN] {
+        assert!(matches!(
+            Wbc::new(
+                model.clone(),
+                spec.clone(),
+                WbcSettings {
+                    passive_limit_margin: Some(m),
+                    ..WbcSettings::default()
+                }
+            ),
+            Err(WbcError::InvalidParameter { .. })
+        ));
+    }
+}
+
+#[test]
 fn the_carried_swing_leg_com_offset_is_the_legs_own_shift() {
     use magneto_model::{Data, center_of_mass};
     let settings = WbcSettings {

@@ -282,6 +282,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 pad_yaw_stiffness: f.robot.pad_yaw_stiffness,
                 pad_half_size: f.controller.cop_half_size,
                 swing_leg_com: f.controller.swing_leg_com.into(),
+                passive_limit_margin: f.controller.passive_limit_margin,
                 weights: QpWeights {
                     friction_normalised: f.controller.friction_normalised,
                     ..QpWeights::default()

@@ -170,6 +170,11 @@ pub struct ControllerSection {
     /// `"carried"` (ours: the swing leg carries its own CoM shift).
     #[serde(default)]
     pub swing_leg_com: SwingLegComSpec,
+    /// The whole-body controller's joint-limit task (`WbcSettings::passive_limit_margin`,
+    /// ours): a stance leg's passive joint closer than this to a joint limit (rad, `> 0`) is
+    /// driven back to it. Absent: off (default).
+    #[serde(default)]
+    pub passive_limit_margin: Option<f64>,
     /// Hold the moving foot's slippage rate at 1 while it seats in its post-swing transition
     /// (`climb_control::ClimbSettings::seating_alpha_gate`, ours). Default `false`.
     #[serde(default)]
@@ -390,6 +395,7 @@ impl Default for ControllerSection {
             shorten_infeasible: None,
             goal: GoalRuleSpec::default(),
             swing_leg_com: SwingLegComSpec::default(),
+            passive_limit_margin: None,
             seating_alpha_gate: false,
             seating: None,
         }
@@ -743,6 +749,14 @@ impl Scenario {
             if !(a.is_finite() && a > 0.0) {
                 bail!(
                     "{}: controller.alpha_max = {a}: must be a finite acceleration > 0 m/s^2",
+                    path.display()
+                );
+            }
+        }
+        if let Some(m) = file.controller.passive_limit_margin {
+            if !(m.is_finite() && m > 0.0) {
+                bail!(
+                    "{}: controller.passive_limit_margin = {m}: must be a finite angle > 0 rad",
                     path.display()
                 );
             }
