@@ -1148,6 +1148,20 @@ fn the_tick_does_not_allocate() {
         }
     });
     assert_eq!(info.count_total, 0, "allocations in the carried tick");
+    // The joint-limit task with rows (a margin wide enough to take every tilt gimbal).
+    wbc.set_settings(WbcSettings {
+        passive_limit_margin: Some(0.45),
+        ..WbcSettings::default()
+    })
+    .unwrap();
+    assert!(wbc.compute(&st.input(&full, None)).unwrap().report.limit_rows > 0);
+    let info = allocation_counter::measure(|| {
+        for i in 0..20 {
+            wbc.compute(&st.input(&full, None)).unwrap();
+            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
+        }
+    });
+    assert_eq!(info.count_total, 0, "allocations in the tick with the joint-limit task");
 }
 
 proptest! {
