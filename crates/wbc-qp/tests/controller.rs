@@ -1154,14 +1154,23 @@ fn the_tick_does_not_allocate() {
         ..WbcSettings::default()
     })
     .unwrap();
-    assert!(wbc.compute(&st.input(&full, None)).unwrap().report.limit_rows > 0);
+    assert!(
+        wbc.compute(&st.input(&full, None))
+            .unwrap()
+            .report
+            .limit_rows
+            > 0
+    );
     let info = allocation_counter::measure(|| {
         for i in 0..20 {
             wbc.compute(&st.input(&full, None)).unwrap();
             wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
         }
     });
-    assert_eq!(info.count_total, 0, "allocations in the tick with the joint-limit task");
+    assert_eq!(
+        info.count_total, 0,
+        "allocations in the tick with the joint-limit task"
+    );
 }
 
 proptest! {
