@@ -206,7 +206,7 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         ),
         (
             "stiffness.toml",
-            Box::new(|t| t.replace("passive_stiffness = 1.0", "passive_stiffness = -1.0")),
+            Box::new(|t| t.replace("passive_stiffness = 0.75", "passive_stiffness = -1.0")),
             vec!["stiffness.toml", "robot.passive_stiffness", "-1"],
         ),
         (
@@ -588,8 +588,9 @@ fn known_parameters_keep_every_pad_within_the_slip_threshold() {
 /// A long climb with known parameters. Fails today: with no yaw spring on the pads (the
 /// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
 /// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
-/// +-2.08 rad URDF limits and BL is lost at 15.57 s after 20 of 24 steps (measured 2026-12-22
-/// with the seating wait; 9.05 s after 12 steps without it, docs/climbing.md section 11).
+/// +-2.08 rad URDF limits and BL is lost at 15.50 s after 21 of 24 steps (measured 2026-12-22
+/// with the 0.75 N m/rad gimbal spring; 15.57 s after 20 steps with 1 N m/rad, 9.05 s after
+/// 12 steps without the seating wait, docs/climbing.md section 11).
 /// `slope-long`'s weak yaw spring climbs them (below).
 #[test]
 #[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 20 steps, docs/climbing.md section 11"]

@@ -25,19 +25,22 @@ const HOLDS: Limits = Limits {
 };
 
 /// What holds with the climbing rig, the loop's goal IK and the seating wait (measured
-/// 2026-12-22: landing 1.5-4.2 mm, normal 0 deg; filtered stance speed peaks 1.4 / 9.7 / 0.8 /
-/// 3.6 mm/s, over the 5 mm/s threshold only in BL's step: AR, the weak foot, spins and is
-/// pulled at its friction limit in BL's swing; no fallback, no `ContactsNotHeld`). Without the
-/// seating wait the landed AR and AL pads were still rolling flat from a corner in the hold:
-/// 10.2 and 5.3 mm/s. Before the goal IK (the feet-centroid goal): landing 1.3-4.9 mm, peaks
-/// 6.8 / 6.2 / 2.0 / 9.2 mm/s, AL's step with AL's tilt gimbal on its joint limit.
+/// 2026-12-22 with the 0.75 N m/rad gimbal spring and the minimum-jerk landing: landing 0.9-4.1
+/// mm, normal 0 deg; filtered stance speed peaks 3.3 / 4.4 / 0.6 / 4.4 mm/s, the issue's
+/// targets, [`TARGET`]; with the 1 N m/rad spring and the smooth step 1.4 / 9.7 / 0.8 / 3.6
+/// mm/s, BL's step over the threshold: AR, the weak foot, spins and is pulled at its friction
+/// limit in BL's swing; no fallback, no `ContactsNotHeld`). Without the seating wait the landed
+/// AR and AL pads were still rolling flat from a corner in the hold: 10.2 and 5.3 mm/s. Before
+/// the goal IK (the feet-centroid goal): landing 1.3-4.9 mm, peaks 6.8 / 6.2 / 2.0 / 9.2 mm/s,
+/// AL's step with AL's tilt gimbal on its joint limit.
 const CLIMBING_HOLDS: Limits = Limits {
     landing: 0.005,
     normal_deg: 2.0,
     stance_speed: 0.011,
 };
 
-/// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): open.
+/// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): met on
+/// the slope, open on the column.
 const TARGET: Limits = Limits {
     landing: 0.005,
     normal_deg: 2.0,
@@ -210,8 +213,13 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
     slope(&CLIMBING_HOLDS, Rig::Climbing);
 }
 
+/// The issue's targets on the slope (measured 2026-12-22 with the 0.75 N m/rad gimbal spring
+/// and the minimum-jerk landing: landing 1.6 / 4.1 / 2.7 / 0.9 mm, normal 0 deg, filtered
+/// stance speed peaks 3.31 / 4.44 / 0.60 / 4.37 mm/s). The margin is thin: BL's step peaks at
+/// 4.44 mm/s (AR's spin in BL's swing), AL's at 4.37 (BR's jolt at AL's touchdown), and a
+/// 0.70 or 0.73 N m/rad spring, or an approach 10 % faster or slower, puts AL's touchdown over
+/// 5 mm/s (docs/wbc.md section 6, session 14).
 #[test]
-#[ignore = "open (issue 11): with the climbing rig, the goal IK and the seating wait every landing is within 1.5-4.2 mm and 0 deg (the targets) and three steps keep every stance pad under 5 mm/s, but in BL's step AR peaks at 9.7 mm/s filtered (its spin and pull in BL's swing: docs/wbc.md section 6)"]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
@@ -241,8 +249,10 @@ fn column(limits: &Limits) {
 }
 
 /// What holds on the column (measured 2026-12-22 with the body-shift goal, the carried swing
-/// leg and the joint-limit task: landing 3.1 / 3.6 / 6.0 / 7.0 mm, normal 0-0.6 deg, filtered
-/// stance speed peaks 99.8 / 0.62 / 3.7 / 1.9 mm/s (AR / BL / BR / AL), every plan solved, no
+/// leg and the joint-limit task: landing 2.5 / 4.1 / 6.2 / 6.1 mm, normal 0 deg, filtered
+/// stance speed peaks 107 / 0.43 / 4.5 / 2.9 mm/s (AR / BL / BR / AL) with the 0.75 N m/rad
+/// spring and the minimum-jerk landing; 3.1 / 3.6 / 6.0 / 7.0 mm and 99.8 / 0.62 / 3.7 / 1.9
+/// mm/s with 1 N m/rad and the smooth step), every plan solved, no
 /// fallback, residual <= 1e-13; without the limit task 93 / 8.7 / 60 / 119 mm/s; with the
 /// feet-centroid goal and the whole-robot CoM task 9.2 / 3.9 / 2.4 / 4.5 mm, up to 4.1 deg, 65 /
 /// 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first step).
@@ -258,7 +268,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.6 / 3.7 / 1.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 100 mm/s, and BR and AL land 6.0 and 7.0 mm off (docs/wbc.md section 6)"]
+#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.4 / 4.5 / 2.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 107 mm/s, and BR and AL land 6.2 and 6.1 mm off (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }

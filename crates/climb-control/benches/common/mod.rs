@@ -19,7 +19,7 @@ mod fixtures;
 
 /// The climbing rig's gimbal spring, N m/rad (simulator and controller model; none on the
 /// pad's yaw).
-pub const GIMBAL_SPRING: f64 = 1.0;
+pub const GIMBAL_SPRING: f64 = 0.75;
 
 /// Simulator, controller and the preallocated messages between them.
 #[derive(Clone)]
@@ -71,6 +71,7 @@ impl Loop {
             landing: Some(Landing {
                 approach_speed: 0.2,
                 approach_height: 0.01,
+                minimum_jerk: true,
                 ..Landing::default()
             }),
             magnet_release: MagnetRelease::SwingStart,

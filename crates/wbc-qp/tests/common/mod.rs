@@ -9,6 +9,11 @@ use wbc_qp::{CoMReference, FootContact, SwingReference, TickReport, Wbc, WbcInpu
 /// The authors' gimbal spring (PAPER-NOTES 5), N m/rad, in the simulator and the controller.
 pub const GIMBAL_SPRING: f64 = 5.0;
 
+/// The shipped scenarios' gimbal spring, N m/rad (simulator and controller; none on the pad's
+/// yaw). 1 N m/rad until session 14; 0.75 lands the pads as flat and shifts the stance pads'
+/// centres of pressure less (docs/wbc.md section 6).
+pub const CLIMBING_GIMBAL_SPRING: f64 = 0.75;
+
 /// Default controller settings with the gimbal spring modelled.
 pub fn settings() -> WbcSettings {
     WbcSettings {
@@ -36,9 +41,10 @@ pub enum Rig {
     /// pad and decaying magnet law; the authors' swing and uniform force weights.
     Authors,
     /// The shipped scenarios' robot (assets/scenarios, docs/climbing.md section 11): gimbal
-    /// spring 1 N m/rad, none on the pad's yaw, the pad touching at the corners of the
+    /// spring [`CLIMBING_GIMBAL_SPRING`], none on the pad's yaw, the pad touching at the corners of the
     /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
-    /// landing swing (the last 10 mm at 0.2 m/s), friction-normalised force weights and the moving
+    /// landing swing (the last 10 mm at 0.2 m/s, the tangential motion as the minimum-jerk
+    /// step), friction-normalised force weights and the moving
     /// foot's magnet released at the start of the swing ([`magnet_release_of`]), the step
     /// ending when the landed pad lies flat ([`seating_of`]).
     Climbing,
@@ -54,7 +60,7 @@ pub fn sim_with(scene: SceneSpec, rig: Rig) -> Simulator {
             ..SimSettings::default()
         },
         Rig::Climbing => SimSettings {
-            passive_stiffness: 1.0,
+            passive_stiffness: CLIMBING_GIMBAL_SPRING,
             pad_yaw_stiffness: Some(0.0),
             rim_points: 4,
             pad_radius: 0.02 * std::f64::consts::SQRT_2,
@@ -71,7 +77,7 @@ pub fn settings_with(rig: Rig) -> WbcSettings {
     match rig {
         Rig::Authors => settings(),
         Rig::Climbing => WbcSettings {
-            passive_stiffness: 1.0,
+            passive_stiffness: CLIMBING_GIMBAL_SPRING,
             pad_yaw_stiffness: Some(0.0),
             weights: wbc_qp::QpWeights {
                 friction_normalised: Some(0.5),
@@ -96,6 +102,7 @@ pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
     (rig == Rig::Climbing).then_some(wbc_qp::Landing {
         approach_speed: 0.2,
         approach_height: 0.01,
+        minimum_jerk: true,
         ..wbc_qp::Landing::default()
     })
 }
