@@ -660,12 +660,11 @@ fn true_contact_from_the_first_step_switches_the_poor_foot_at_its_step() {
 
 /// With the authors' protocol (`--true-from first-step`: the poor foot turns poor at its first
 /// step, so the 0.5 s initial hold stands on good values) `none` loses the poor foot, each
-/// method reduces its slip, and weight adaptation alone slips most of the three. Whether
-/// `both` or `estimation` slips less differs from run to run: measured 2026-12-22 with the
-/// seating wait, AR slid 25.5 mm under `both` and 17.1 mm under `estimation` in this run (16.2
-/// and 18.0 mm without the wait), while over the 100-cell sweep under this protocol `both`
-/// slides less on average (0.0217 against 0.0229 m) and in 66 of the 99 cells both complete
-/// (docs/climbing.md section 11, docs/sweep.md section 8).
+/// method reduces its slip, weight adaptation alone slips most of the three, and both together
+/// slip least, the paper's finding: measured 2026-12-22 with the 0.75 N m/rad gimbal spring and
+/// the minimum-jerk landing (session 14), AR slid 15.3 mm under `both` and 20.6 mm under
+/// `estimation` (25.5 and 17.1 mm with the 1 N m/rad spring and the smooth step, when the
+/// ranking was the other way round; docs/climbing.md section 11, docs/sweep.md section 8).
 #[test]
 fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb", "--true-from", "first-step"]);
@@ -674,6 +673,12 @@ fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
     // none, estimation, weights, both.
     assert!(slip(1) < slip(0) && slip(2) < slip(0) && slip(3) < slip(0));
     assert!(slip(1) < slip(2) && slip(3) < slip(2));
+    assert!(
+        slip(3) < slip(1),
+        "both {} m, estimation {} m",
+        slip(3),
+        slip(1)
+    );
     assert!(
         runs[0]["contact_loss"]
             .as_array()
@@ -686,8 +691,8 @@ fn with_the_authors_protocol_each_method_reduces_the_poor_foots_slip() {
     }
 }
 
-/// What holds of the paper's unknown-parameter outcome (measured 2026-12-22 with the seating
-/// wait: `none` loses AR at 4.54 s after 5 of 8 steps, the paper's "after about four steps";
+/// What holds of the paper's unknown-parameter outcome (measured 2026-12-22, session 14:
+/// `none` loses AR at 4.51 s after 5 of 8 steps, the paper's "after about four steps";
 /// `weights` climbs all 8).
 /// About two minutes in a debug build.
 #[test]
@@ -708,12 +713,12 @@ fn unknown_parameters_none_loses_the_poor_foot_and_weight_adaptation_keeps_it() 
 
 /// The rest of it, as far as it holds here: each method alone reduces the poor foot's slip,
 /// and both together slip less than weight adaptation alone and within 10 % of estimation
-/// alone (measured 2026-12-22 with the shipped scenario and its seating wait: AR slid 193 mm
-/// under `none` (lost at 4.54 s), 14.2 mm under `estimation`, 55.9 mm under `weights`, 12.9 mm
-/// under `both`, the last three climbing all 8 steps; before the wait 192 / 13.7 / 56.1 /
-/// 14.2 mm). Both least is the paper's finding and holds in this run, but by a margin that
-/// swaps with the protocol (`--true-from first-step`, below) and across the 100-cell sweep,
-/// so only the 10 % band is asserted: docs/climbing.md section 11.
+/// alone (measured 2026-12-22 with the shipped scenario, session 14: AR slid 191 mm under
+/// `none` (lost at 4.51 s), 10.9 mm under `estimation`, 57.0 mm under `weights`, 10.0 mm under
+/// `both`, the last three climbing all 8 steps; session 12: 193 / 14.2 / 55.9 / 12.9 mm). Both
+/// least is the paper's finding and holds in this run, by less than a millimetre, and in 70 of
+/// the 100 sweep cells, so only the 10 % band is asserted here (the authors' protocol, above,
+/// asserts it): docs/climbing.md section 11.
 #[test]
 fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
     let runs = full_run(&["climb"]);
@@ -728,7 +733,8 @@ fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
 }
 
 /// The estimation outcome: the poor foot's first accepted `mu` estimate is within 20 %
-/// of the truth (measured: 0.3037 / 19.5 N at 0.501 s for 0.3 / 20 N; the last one of the
+/// of the truth (measured: 0.3005 / 19.86 N at 0.501 s for 0.3 / 20 N, session 14; 0.3037 /
+/// 19.5 N before; the last one of the
 /// 8-step run is 0.22, 27 % off, after the re-plans). Two steps suffice.
 #[test]
 fn first_accepted_mu_estimate_is_within_20_percent() {
