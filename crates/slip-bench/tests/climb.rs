@@ -571,12 +571,15 @@ fn an_infeasible_step_plan_is_an_event() {
 }
 
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
-/// slip threshold. Fails today: the stance pads' centres move 1.7-2.9 mm over the run (27-72 mm
-/// with the authors' gimbal springs), but in short bursts up to 0.07-0.11 m/s; with the
-/// seating wait the landed pads no longer roll in stance, and the largest bursts are one- to
-/// four-tick jolts of the other pads at touchdown (docs/climbing.md section 11).
+/// slip threshold. Fails today: the stance pads' centres move 1.6-3.0 mm over the run (27-72 mm
+/// with the authors' gimbal springs), but in short bursts up to 0.07-0.10 m/s (their rim
+/// points sliding at up to 0.07-0.10 m/s too). Measured 2026-12-22 (session 14), the ticks
+/// over 5 mm/s after the first step: 351 on the landed pad as it rolls flat in its own
+/// post-swing transition (up to 0.10 m/s), 27 on the other pads in the one to four ticks after
+/// a touchdown (the impact, up to 0.06 m/s), 10 in full support and 4 in a swing (up to 0.03
+/// m/s): docs/climbing.md section 11.
 #[test]
-#[ignore = "open (issue 12): stance pads move 1.7-2.9 mm in bursts up to 0.11 m/s (jolts at touchdown), docs/climbing.md section 11"]
+#[ignore = "open (issue 12): stance pads move 1.6-3.0 mm in bursts up to 0.10 m/s (the landed pad's roll and jolts at touchdown), docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let runs = known_run(&[]);
     for (foot, f) in runs[0]["feet"].as_object().unwrap() {
