@@ -437,7 +437,9 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
     assert_eq!(
         fk,
         [
+            "final_fm_believed_n",
             "final_fm_estimate_n",
+            "final_mu_believed",
             "final_mu_estimate",
             "max_sliding_speed_mps",
             "max_slip_speed_mps",
@@ -742,27 +744,43 @@ fn unknown_parameters_each_method_reduces_the_poor_foots_slip() {
 #[test]
 fn first_accepted_mu_estimate_is_within_20_percent() {
     let dir = tempfile::tempdir().unwrap();
-    succeeds(
+    let text = succeeds(
         bench()
-            .args(["estimate", "--steps", "2", "--out"])
+            .args(["estimate", "--steps", "2", "--json", "-", "--out"])
             .arg(dir.path()),
     );
     let events = std::fs::read_to_string(dir.path().join("events.csv")).unwrap();
-    let first = events
-        .lines()
-        .find(|l| l.contains(",accepted-estimate,AR,"))
-        .expect("an accepted AR estimate");
     // `t,accepted-estimate,AR,"mu 0.3037, f_m 19.53 N"`
-    let mu: f64 = first
-        .split("mu ")
-        .nth(1)
-        .and_then(|r| r.split(',').next())
-        .and_then(|x| x.parse().ok())
-        .unwrap_or_else(|| panic!("no mu in {first}"));
+    let mu_of = |line: &str| -> f64 {
+        line.split("mu ")
+            .nth(1)
+            .and_then(|r| r.split(',').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap_or_else(|| panic!("no mu in {line}"))
+    };
+    let accepted: Vec<&str> = events
+        .lines()
+        .filter(|l| l.contains(",accepted-estimate,AR,"))
+        .collect();
+    let first = accepted.first().expect("an accepted AR estimate");
+    let mu = mu_of(first);
     assert!(
         (mu - 0.3).abs() <= 0.2 * 0.3,
         "first accepted mu {mu}: {first}"
     );
+    // The summary's believed values: the last accepted estimate, and the assumed values on a
+    // foot none was accepted for.
+    let runs: Value = serde_json::from_str(&text).unwrap();
+    let feet = &runs[0]["feet"];
+    let last = mu_of(accepted.last().unwrap());
+    let believed = feet["AR"]["final_mu_believed"].as_f64().unwrap();
+    assert!((believed - last).abs() <= 5e-5, "{believed} against {last}");
+    for (name, f) in feet.as_object().unwrap() {
+        if !events.contains(&format!(",accepted-estimate,{name},")) {
+            assert_eq!(f["final_mu_believed"], 0.5, "{name}");
+            assert_eq!(f["final_fm_believed_n"], 50.0, "{name}");
+        }
+    }
 }
 
 /// A goal IK that stops short is an event: on the known slope AL's last goal does not converge

@@ -291,6 +291,10 @@ pub fn summary(r: &RunResult, structure: &str, seed: u64) -> Summary {
             let f = &t.feet[k];
             f.ever_estimated.then_some(f.kalman)
         });
+        // What the controller believed at the end: the assumed values unless an estimate was
+        // accepted (the Kalman-like state above may sit anywhere in its box without ever
+        // passing the acceptance gate).
+        let believed = last.map(|t| t.feet[k].believed);
         feet.insert(
             name.clone(),
             json!({
@@ -303,6 +307,8 @@ pub fn summary(r: &RunResult, structure: &str, seed: u64) -> Summary {
                 "true_fm_n": r.true_contact[k].f_m,
                 "final_mu_estimate": est.map(|p| p.mu),
                 "final_fm_estimate_n": est.map(|p| p.f_m),
+                "final_mu_believed": believed.map(|p| p.mu),
+                "final_fm_believed_n": believed.map(|p| p.f_m),
             }),
         );
     }

@@ -702,9 +702,12 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
     );
     let _ = writeln!(
         md,
-        "| foot | true mu | true f_m (N) | max slip speed (m/s) | slip distance (m) | slip time (s) | final mu estimate | final f_m estimate (N) |"
+        "| foot | true mu | true f_m (N) | max slip speed (m/s) | slip distance (m) | slip time (s) | final mu estimate | final f_m estimate (N) | final believed mu, f_m (N) |"
     );
-    let _ = writeln!(md, "| --- | --- | --- | --- | --- | --- | --- | --- |");
+    let _ = writeln!(
+        md,
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+    );
     for (k, name) in r.feet.iter().enumerate() {
         let st = r.stats[k];
         let last = r.ticks.last().map(|t| t.feet[k]);
@@ -715,9 +718,13 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
             ),
             None => ("-".into(), "-".into()),
         };
+        let b = last.map_or_else(
+            || "-".into(),
+            |x| format!("{:.3}, {:.1}", x.believed.mu, x.believed.f_m),
+        );
         let _ = writeln!(
             md,
-            "| {name} | {} | {} | {:.4} | {:.4} | {:.3} | {m} | {f} |",
+            "| {name} | {} | {} | {:.4} | {:.4} | {:.3} | {m} | {f} | {b} |",
             r.true_contact[k].mu,
             r.true_contact[k].f_m,
             st.max_slip_speed,
