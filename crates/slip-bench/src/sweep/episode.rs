@@ -20,7 +20,7 @@ use crate::climb::scenario::Scenario;
 
 /// Per-foot summary fields of `climb --json` besides the true parameters (which are inputs),
 /// as `(json key, CSV column suffix)`.
-pub const FOOT_FIELDS: [&str; 7] = [
+pub const FOOT_FIELDS: [&str; 9] = [
     "max_slip_speed_mps",
     "slip_distance_m",
     "slip_time_s",
@@ -28,6 +28,8 @@ pub const FOOT_FIELDS: [&str; 7] = [
     "sliding_distance_m",
     "final_mu_estimate",
     "final_fm_estimate_n",
+    "final_mu_believed",
+    "final_fm_believed_n",
 ];
 
 /// An input value in the fixed format (6 decimals).
