@@ -155,6 +155,10 @@ pub struct TickReport {
     /// Stance-leg passive joints the joint-limit task pushed back this tick
     /// ([`crate::WbcSettings::passive_limit_margin`]).
     pub limit_rows: usize,
+    /// The joint-limit task's outcome in the hierarchy (between the contacts and the CoM;
+    /// zero when it was not pushed): a rank below [`TickReport::limit_rows`] means some of those
+    /// joints could not be moved without disturbing the contacts.
+    pub limit_task: TaskOutcome,
 }
 
 /// The controller's command (actuated joints in spec order).
@@ -194,6 +198,7 @@ impl WbcOutput {
                 qdd: DVector::zeros(nv),
                 com_offset: Vector3::zeros(),
                 limit_rows: 0,
+                limit_task: TaskOutcome::default(),
             },
         }
     }
@@ -774,6 +779,7 @@ impl Wbc {
         // margin (ours, `WbcSettings::passive_limit_margin`). A stance leg's gimbals follow the
         // base through the contact task, so this task moves the body.
         let mut limit_rows = 0;
+        let mut limit_task = TaskOutcome::default();
         if let Some(margin) = st.passive_limit_margin {
             let rows = self.jt.nrows();
             zero_rows(&mut self.jt, rows.min(self.spec.passive.len()));
@@ -802,7 +808,7 @@ impl Wbc {
                 m += 1;
             }
             if m > 0 {
-                h.push(
+                limit_task = h.push(
                     &self.jt,
                     0,
                     m,
@@ -1123,6 +1129,7 @@ impl Wbc {
         rep.status = status;
         rep.com_offset = self.com_offset;
         rep.limit_rows = limit_rows;
+        rep.limit_task = limit_task;
         if status.is_applied() {
             let mut clamped = 0;
             // tau = tau0 + G y, by columns of G.

@@ -770,6 +770,7 @@ fn the_joint_limit_task_drives_a_stance_gimbal_back_inside_its_margin() {
         .report
         .clone();
     assert_eq!(r.limit_rows, 0);
+    assert_eq!(r.limit_task, wbc_qp::TaskOutcome::default());
     // Put AL's tilt gimbal 5 mrad from its upper limit (the contact task holds the pads where
     // they now are).
     let j = spec
@@ -787,6 +788,9 @@ fn the_joint_limit_task_drives_a_stance_gimbal_back_inside_its_margin() {
         .report
         .clone();
     assert_eq!(r.limit_rows, 1);
+    // One row, served in full, one dimension less for the CoM and the tasks below it.
+    assert_eq!((r.limit_task.rank, r.limit_task.dropped), (1, 0));
+    assert_eq!(r.limit_task.null_space + 1, r.tasks[0].null_space);
     let dq = wbc.kinematic_increment().clone();
     // The increment takes it to the margin exactly, and the higher-priority contact task
     // still holds every pad (J_c dq = 0).
