@@ -45,6 +45,38 @@ pub fn center_of_mass(
     Ok(data.com)
 }
 
+/// Centre of mass of the subtree of joint `j` (the bodies of `j..model.subtree_end[j]`; world,
+/// m) at the joint placements `data.oMi` computed last (by [`crate::forward_kinematics`] or
+/// any other algorithm with a `q` argument): `sum_i m_i p_WCi / sum_i m_i` over the subtree,
+/// for example one leg of a legged robot. Joint 0 gives the whole robot's CoM. Allocation-free
+/// unless it fails.
+///
+/// # Errors
+/// [`ModelError::UnknownJoint`] (named `#j`) for `j >= model.njoints()`;
+/// [`ModelError::ZeroMass`] when the subtree has no mass.
+pub fn subtree_center_of_mass_at_placements(
+    model: &Model,
+    data: &Data,
+    j: usize,
+) -> Result<Vector3<f64>, ModelError> {
+    if j >= model.njoints() {
+        return Err(ModelError::UnknownJoint {
+            name: format!("#{j}"),
+        });
+    }
+    let (mut m, mut mc) = (0.0, Vector3::zeros());
+    for i in j..model.subtree_end[j] {
+        let y = &model.inertias[i];
+        mc += data.oMi[i].act_point(&y.com) * y.mass;
+        m += y.mass;
+    }
+    if m > 0.0 {
+        Ok(mc / m)
+    } else {
+        Err(ModelError::ZeroMass)
+    }
+}
+
 /// Centre of mass and its velocity (world axes, m and m/s) into `data.com` and `data.vcom`;
 /// runs the velocity kinematics.
 ///

@@ -76,6 +76,7 @@ pub use centroidal::{
 pub use com::{
     center_of_mass, center_of_mass_velocity, center_of_mass_velocity_at_kinematics,
     jacobian_center_of_mass, jacobian_center_of_mass_at_placements,
+    subtree_center_of_mass_at_placements,
 };
 pub use config::{check_configuration, check_velocity, difference, integrate, neutral, random};
 pub use crba::{crba, crba_at_placements};

@@ -224,6 +224,42 @@ fn kinetic_energy_rate_equals_power_without_gravity() {
 }
 
 #[test]
+fn subtree_coms_compose_the_robot_com() {
+    for (name, model) in robots() {
+        let mut data = Data::new(&model);
+        let mut r = rng(9);
+        for _ in 0..STATES {
+            let q = random(&model, &mut r);
+            let c = center_of_mass(&model, &mut data, &q).unwrap();
+            let c0 = subtree_center_of_mass_at_placements(&model, &data, 0).unwrap();
+            assert!((c0 - c).amax() < 1e-12, "{name}: root subtree = robot CoM");
+            // The root body's own moment plus its children's subtree moments.
+            let x0 = data.oMi[0];
+            let y0 = &model.inertias[0];
+            let mut mc = x0.act_point(&y0.com) * y0.mass;
+            for j in (1..model.njoints()).filter(|&j| model.parents[j] == 0) {
+                let m: f64 = (j..model.subtree_end[j])
+                    .map(|i| model.inertias[i].mass)
+                    .sum();
+                if m > 0.0 {
+                    mc += subtree_center_of_mass_at_placements(&model, &data, j).unwrap() * m;
+                }
+            }
+            assert!(
+                (mc / data.mass - c).amax() < 1e-12,
+                "{name}: children's subtrees compose the CoM"
+            );
+        }
+    }
+    let model = robots().remove(0).1;
+    let data = Data::new(&model);
+    assert!(matches!(
+        subtree_center_of_mass_at_placements(&model, &data, model.njoints()),
+        Err(ModelError::UnknownJoint { .. })
+    ));
+}
+
+#[test]
 fn centroidal_momentum_is_sum_of_body_momenta() {
     for (name, model) in robots() {
         let mut data = Data::new(&model);

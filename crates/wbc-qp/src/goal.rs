@@ -33,6 +33,7 @@ use climb_core::linalg::dot;
 use climb_core::spatial::{Se3, log3};
 use magneto_model::{
     Data, Model, ReferenceFrame, forward_kinematics, frame_jacobian, frame_placement, integrate,
+    subtree_center_of_mass_at_placements,
 };
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6xX, Vector6};
 
@@ -462,22 +463,16 @@ pub fn carried_com(
             });
         }
     }
-    let (top, end, m_leg) = crate::wbc::leg_subtree_of(model, spec, foot);
-    let leg_com = |data: &Data| {
-        let mut c = nalgebra::Vector3::zeros();
-        for j in top..end {
-            let I = &model.inertias[j];
-            let X = &data.oMi[j];
-            c += I.mass * (X.rotation * I.com + X.translation);
-        }
-        if m_leg > 0.0 { c / m_leg } else { c }
+    let Some((top, m_leg)) = crate::wbc::leg_root_of(model, spec, foot) else {
+        // A foot on a shared joint or a massless leg carries nothing.
+        return Ok(magneto_model::center_of_mass(model, data, q_goal)?);
     };
+    // The leg's CoM in the base frame at the start, then where the goal's base takes it.
     forward_kinematics(model, data, q_start)?;
-    let X0 = data.oMi[0];
-    let c0_B = X0.rotation.transpose() * (leg_com(data) - X0.translation);
+    let c0_B = data.oMi[0].inv_act_point(&subtree_center_of_mass_at_placements(model, data, top)?);
     let p_G = magneto_model::center_of_mass(model, data, q_goal)?;
-    let X = data.oMi[0];
-    let shift = leg_com(data) - (X.rotation * c0_B + X.translation);
+    let shift =
+        subtree_center_of_mass_at_placements(model, data, top)? - data.oMi[0].act_point(&c0_B);
     Ok(p_G - m_leg / data.mass * shift)
 }
 

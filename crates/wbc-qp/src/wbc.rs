@@ -12,6 +12,7 @@ use magneto_model::{
     Data, Model, ReferenceFrame, RobotSpec, centroidal_map_bias_at_kinematics, crba_at_placements,
     forward_kinematics_acceleration, frame_acceleration, frame_jacobian, integrate,
     jacobian_center_of_mass_at_placements, nonlinear_effects_at_placements,
+    subtree_center_of_mass_at_placements,
 };
 use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
 
@@ -289,8 +290,9 @@ pub struct Wbc {
     have_solution: bool,
     last_nc: Option<usize>,
     output: WbcOutput,
-    /// Per foot: its leg's joints `top..end` (the subtree of the leg's first joint) and mass.
-    leg_subtree: Vec<(usize, usize, f64)>,
+    /// Per foot: its leg's first joint (the subtree that carries that foot alone) and the
+    /// leg's mass, kg; `None` when the foot hangs on a shared joint or the leg has no mass.
+    leg_root: Vec<Option<(usize, f64)>>,
     /// [`SwingLegCom::Carried`]: the swinging foot and its leg's CoM in the base frame at the
     /// swing's first tick.
     carry: Option<(usize, Vector3<f64>)>,
@@ -346,9 +348,9 @@ impl Wbc {
         let dynamic = DynamicLevel::new(nv, passive, act_v.clone(), foot_rows, damping);
         let output = WbcOutput::zeros(na, nv, nf);
         let (shared_cols, leg_cols) = leg_columns(&model, &spec);
-        let leg_subtree = (0..nf).map(|k| leg_subtree_of(&model, &spec, k)).collect();
+        let leg_root = (0..nf).map(|k| leg_root_of(&model, &spec, k)).collect();
         Ok(Self {
-            leg_subtree,
+            leg_root,
             carry: None,
             com_offset_frozen: Vector3::zeros(),
             com_offset: Vector3::zeros(),
@@ -548,18 +550,6 @@ impl Wbc {
         Ok(())
     }
 
-    /// The CoM of foot `k`'s leg (world, m) from the placements of the tick.
-    fn leg_com(&self, k: usize) -> Vector3<f64> {
-        let (top, end, mass) = self.leg_subtree[k];
-        let mut c = Vector3::zeros();
-        for j in top..end {
-            let I = &self.model.inertias[j];
-            let X = &self.data.oMi[j];
-            c += I.mass * (X.rotation * I.com + X.translation);
-        }
-        if mass > 0.0 { c / mass } else { c }
-    }
-
     fn validate_input(&self, input: &WbcInput<'_>) -> Result<(), WbcError> {
         let m = &self.model;
         check_slice("q", input.q.as_slice(), m.nq)?;
@@ -704,22 +694,24 @@ impl Wbc {
         jacobian_center_of_mass_at_placements(&self.model, &mut self.data)?;
         let p_WG = self.data.com;
         // The swing leg's CoM shift (SwingLegCom::Carried).
-        let carried = match (st.swing_leg_com, &input.swing) {
-            (SwingLegCom::Carried, Some(sw)) if self.leg_subtree[sw.foot].2 > 0.0 => {
-                let k = sw.foot;
-                let c_leg = self.leg_com(k);
+        let carried = match (
+            st.swing_leg_com,
+            input.swing.map(|s| (s.foot, self.leg_root[s.foot])),
+        ) {
+            (SwingLegCom::Carried, Some((k, Some((top, m_leg))))) => {
+                let c_leg = subtree_center_of_mass_at_placements(&self.model, &self.data, top)?;
                 let c0 = match self.carry {
                     Some((f, c0)) if f == k => c0,
                     _ => {
-                        let c0 = X_WB.rotation.transpose() * (c_leg - X_WB.translation);
+                        let c0 = X_WB.inv_act_point(&c_leg);
                         self.com_offset_frozen = self.com_offset;
                         self.carry = Some((k, c0));
                         c0
                     }
                 };
-                let c_fixed = X_WB.rotation * c0 + X_WB.translation;
-                self.com_offset = self.com_offset_frozen
-                    + self.leg_subtree[k].2 / self.data.mass * (c_leg - c_fixed);
+                let c_fixed = X_WB.act_point(&c0);
+                self.com_offset =
+                    self.com_offset_frozen + m_leg / self.data.mass * (c_leg - c_fixed);
                 Some(k)
             }
             _ => {
@@ -1223,16 +1215,16 @@ fn leg_columns(model: &Model, spec: &RobotSpec) -> (Vec<usize>, Vec<Vec<usize>>)
     (shared, legs)
 }
 
-/// The subtree `top..end` of foot `k`'s leg (the joints that carry foot `k` and no other foot,
-/// as [`leg_columns`], the root excluded) and its mass, kg; `(0, 0, 0)` when the foot hangs on
-/// a shared joint. Allocation-free.
-pub(crate) fn leg_subtree_of(model: &Model, spec: &RobotSpec, k: usize) -> (usize, usize, f64) {
+/// The first joint of foot `k`'s leg (its subtree holds the joints that carry foot `k` and no
+/// other foot, as [`leg_columns`], the root excluded) and the leg's mass, kg; `None` when the
+/// foot hangs on a shared joint or the leg has no mass. Allocation-free.
+pub(crate) fn leg_root_of(model: &Model, spec: &RobotSpec, k: usize) -> Option<(usize, f64)> {
     let parent_of = |f: usize| model.frames[spec.feet[f].frame].parent;
     let carries = |j: usize, f: usize| j <= parent_of(f) && parent_of(f) < model.subtree_end[j];
     let only_k = |j: usize| (0..spec.feet.len()).all(|f| f == k || !carries(j, f));
     let mut j = parent_of(k);
     if j == magneto_model::ROOT_JOINT || !only_k(j) {
-        return (0, 0, 0.0);
+        return None;
     }
     // Walk up while the parent still carries foot `k` alone.
     loop {
@@ -1242,9 +1234,10 @@ pub(crate) fn leg_subtree_of(model: &Model, spec: &RobotSpec, k: usize) -> (usiz
         }
         j = p;
     }
-    let end = model.subtree_end[j];
-    let mass = (j..end).map(|i| model.inertias[i].mass).sum();
-    (j, end, mass)
+    let mass: f64 = (j..model.subtree_end[j])
+        .map(|i| model.inertias[i].mass)
+        .sum();
+    (mass > 0.0).then_some((j, mass))
 }
 
 /// Copies the 6 rows of `src` (`6 x n`) into rows `row0..row0 + 6` of `dst` (same columns),
