@@ -413,47 +413,41 @@ pub fn climb_step_observed(
     let dp = dpos - n_swing * dpos.dot(&n_swing);
     let mut p_b = p_a + dp / nf as f64;
     let carried = driver.wbc.settings().swing_leg_com == wbc_qp::SwingLegCom::Carried;
-    if let StepGoal::BodyShift(ik) = &mut driver.goal {
-        let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
-        let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
-        targets[foot].translation += dp;
-        let mut q_shift = q.clone();
-        for i in 0..3 {
-            q_shift[i] += dp[i] / nf as f64;
-        }
-        let R = *R_WB.to_rotation_matrix().matrix();
-        let status = ik
-            .solve(&model, &frames, &targets, &R, &q_shift, &q, false)
-            .unwrap();
-        if !status.numerical_failure {
-            p_b = if carried {
-                wbc_qp::goal::carried_com(&model, &spec, foot, &q, ik.q(), &mut data).unwrap()
-            } else {
-                center_of_mass(&model, &mut data, ik.q()).unwrap()
-            };
-            for (a, &iq) in driver.act_q.iter().enumerate() {
-                driver.refs.posture[a] = ik.q()[iq];
+    let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
+    let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
+    targets[foot].translation += dp;
+    // The goal IK of the step's rule and whether its configuration is used.
+    let solved = match &mut driver.goal {
+        StepGoal::FeetCentroid => None,
+        StepGoal::BodyShift(ik) => {
+            let mut q_shift = q.clone();
+            for i in 0..3 {
+                q_shift[i] += dp[i] / nf as f64;
             }
+            let R = *R_WB.to_rotation_matrix().matrix();
+            let status = ik
+                .solve(&model, &frames, &targets, &R, &q_shift, &q, false)
+                .unwrap();
+            Some((ik.q().clone(), !status.numerical_failure))
         }
-    }
-    if let StepGoal::Ik { ik, q_start, R_WB0 } = &mut driver.goal {
-        let frames: Vec<usize> = spec.feet.iter().map(|f| f.frame).collect();
-        let mut targets: Vec<Se3> = (0..nf).map(|k| sim.foot_pose(k)).collect();
-        targets[foot].translation += dp;
-        let status = ik
-            .solve(&model, &frames, &targets, R_WB0, &q, q_start, true)
-            .unwrap();
-        if status.usable() {
-            p_b = if carried {
-                wbc_qp::goal::carried_com(&model, &spec, foot, &q, ik.q(), &mut data).unwrap()
-            } else {
-                center_of_mass(&model, &mut data, ik.q()).unwrap()
-            };
-            for (a, &iq) in driver.act_q.iter().enumerate() {
-                driver.refs.posture[a] = ik.q()[iq];
+        StepGoal::Ik { ik, q_start, R_WB0 } => {
+            let status = ik
+                .solve(&model, &frames, &targets, R_WB0, &q, q_start, true)
+                .unwrap();
+            if !status.usable() {
+                println!("goal IK did not converge: {status:?}");
             }
+            Some((ik.q().clone(), status.usable()))
+        }
+    };
+    if let Some((q_goal, true)) = solved {
+        p_b = if carried {
+            wbc_qp::goal::carried_com(&model, &spec, foot, &q, &q_goal, &mut data).unwrap()
         } else {
-            println!("goal IK did not converge: {status:?}");
+            center_of_mass(&model, &mut data, &q_goal).unwrap()
+        };
+        for (a, &iq) in driver.act_q.iter().enumerate() {
+            driver.refs.posture[a] = q_goal[iq];
         }
     }
     // The step is planned from the measured CoM (a carried swing leg's last shift is in it).
