@@ -270,14 +270,7 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
             }),
             ..base
         };
-        let mut l = Loop::new(slope_sim(&[]), settings);
-        loop {
-            l.step();
-            let r = l.ctl.report();
-            if r.planned {
-                return (r.com, r.com_goal, r.goal);
-            }
-        }
+        first_plan(settings)
     };
     let up = nalgebra::Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
     let (com, goal, status) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Compensated);
@@ -298,6 +291,25 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
     );
 }
 
+/// The first plan of a run on the slope under `settings`: the measured CoM, the CoM goal and
+/// the goal IK's status.
+fn first_plan(
+    settings: ClimbSettings,
+) -> (
+    nalgebra::Vector3<f64>,
+    nalgebra::Vector3<f64>,
+    Option<wbc_qp::GoalStatus>,
+) {
+    let mut l = Loop::new(slope_sim(&[]), settings);
+    loop {
+        l.step();
+        let r = l.ctl.report();
+        if r.planned {
+            return (r.com, r.com_goal, r.goal);
+        }
+    }
+}
+
 #[test]
 fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
     let run = |rule: GoalRule| {
@@ -308,14 +320,7 @@ fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
             goal_rule: rule,
             ..common::settings()
         };
-        let mut l = Loop::new(slope_sim(&[]), settings);
-        loop {
-            l.step();
-            let r = l.ctl.report();
-            if r.planned {
-                return (r.com, r.com_goal, r.goal);
-            }
-        }
+        first_plan(settings)
     };
     let (com, goal, status) = run(GoalRule::FeetCentroid);
     assert!(status.is_none(), "no goal IK: {status:?}");
