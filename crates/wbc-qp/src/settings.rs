@@ -281,21 +281,17 @@ impl WbcSettings {
             ("max_normal_force_released", self.max_normal_force_released),
             ("task_rank_tolerance", self.task_rank_tolerance),
             ("max_contact_acceleration", self.max_contact_acceleration),
-        ] {
+        ]
+        .into_iter()
+        .chain(
+            self.passive_limit_margin
+                .map(|m| ("passive_limit_margin", m)),
+        ) {
             if !(v.is_finite() && v > 0.0) {
                 return Err(WbcError::InvalidParameter {
                     name: name.into(),
                     value: v,
                     reason: "must be finite and > 0",
-                });
-            }
-        }
-        if let Some(m) = self.passive_limit_margin {
-            if !(m.is_finite() && m > 0.0) {
-                return Err(WbcError::InvalidParameter {
-                    name: "passive_limit_margin".into(),
-                    value: m,
-                    reason: "must be finite and > 0 rad",
                 });
             }
         }
