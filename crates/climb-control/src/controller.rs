@@ -443,6 +443,10 @@ pub struct TickReport {
     /// The current step's goal IK outcome (`None` outside a step and under
     /// [`GoalRule::FeetCentroid`]).
     pub goal: Option<GoalStatus>,
+    /// Whether the current step's CoM and posture goals come from that goal configuration
+    /// (`false` outside a step and when the rule fell back to the feet-centroid goals: see
+    /// [`GoalRule`] for which outcomes each rule uses).
+    pub goal_used: bool,
     /// CoM reference position, velocity, acceleration (`W`).
     pub com_reference: [Vector3<f64>; 3],
     /// Measured CoM (from the model and the readings), m, `W`.
@@ -487,6 +491,7 @@ struct StepState {
     timer: StepTimer,
     plan_valid: bool,
     goal: Option<GoalStatus>,
+    goal_used: bool,
     com_goal: Vector3<f64>,
     base_goal: Vector3<f64>,
     /// The swing pad's target (aimed `touchdown_depth` into the panel), `X_WF`.
@@ -760,6 +765,7 @@ impl ClimbController {
             replan: None,
             replans: 0,
             goal: None,
+            goal_used: false,
             com_reference: [Vector3::zeros(); 3],
             com: Vector3::zeros(),
             com_velocity: Vector3::zeros(),
@@ -794,6 +800,7 @@ impl ClimbController {
                 timer,
                 plan_valid: false,
                 goal: None,
+                goal_used: false,
                 com_goal: Vector3::zeros(),
                 base_goal: Vector3::zeros(),
                 swing_target: Se3::identity(),
@@ -1332,6 +1339,7 @@ impl ClimbController {
         rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;
         rep.goal = rep.step.and(self.step.goal);
+        rep.goal_used = rep.step.is_some() && self.step.goal_used;
         rep.com_goal = self.step.com_goal;
         rep.base_goal = self.step.base_goal;
         for k in 0..nf {
@@ -1443,6 +1451,7 @@ impl ClimbController {
             GoalRule::BodyShift => !g.numerical_failure,
             _ => g.usable(),
         });
+        st.goal_used = usable;
         let carried = matches!(
             &s.body,
             BodySettings::Wbc(w) if w.swing_leg_com == wbc_qp::SwingLegCom::Carried

@@ -273,8 +273,9 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
         first_plan(settings)
     };
     let up = nalgebra::Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
-    let (com, goal, status) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Compensated);
+    let (com, goal, status, used) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Compensated);
     assert!(status.is_some_and(|g| !g.numerical_failure), "{status:?}");
+    assert!(used);
     let d = goal - com;
     // The base moves a quarter step (0.025 m) up the slope with the legs' mass partly left
     // at the pads, and the moved leg's own mass a full step: the CoM goal moves up the slope,
@@ -282,7 +283,7 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
     assert!(d.dot(&up) > 0.005, "CoM goal moves {d:?}");
     assert!((d.dot(&up) - 0.025).abs() > 1e-3, "{d:?}");
     // Carried: the goal less the moved leg's own shift, which is up the slope.
-    let (com_c, goal_c, _) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Carried);
+    let (com_c, goal_c, _, _) = run(GoalRule::BodyShift, wbc_qp::SwingLegCom::Carried);
     assert!((com_c - com).norm() < 1e-9, "same start");
     let dc = goal_c - com_c;
     assert!(
@@ -291,21 +292,22 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
     );
 }
 
-/// The first plan of a run on the slope under `settings`: the measured CoM, the CoM goal and
-/// the goal IK's status.
+/// The first plan of a run on the slope under `settings`: the measured CoM, the CoM goal, the
+/// goal IK's status and whether the goals came from its configuration.
 fn first_plan(
     settings: ClimbSettings,
 ) -> (
     nalgebra::Vector3<f64>,
     nalgebra::Vector3<f64>,
     Option<wbc_qp::GoalStatus>,
+    bool,
 ) {
     let mut l = Loop::new(slope_sim(&[]), settings);
     loop {
         l.step();
         let r = l.ctl.report();
         if r.planned {
-            return (r.com, r.com_goal, r.goal);
+            return (r.com, r.com_goal, r.goal, r.goal_used);
         }
     }
 }
@@ -322,8 +324,9 @@ fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
         };
         first_plan(settings)
     };
-    let (com, goal, status) = run(GoalRule::FeetCentroid);
+    let (com, goal, status, used) = run(GoalRule::FeetCentroid);
     assert!(status.is_none(), "no goal IK: {status:?}");
+    assert!(!used);
     let up = nalgebra::Vector3::new(-(1f64.cos()), 0.0, 1f64.sin());
     let d = goal - com;
     assert!((d.dot(&up) - 0.025).abs() < 1e-3, "CoM goal moves {d:?}");
@@ -331,8 +334,9 @@ fn the_feet_centroid_goal_moves_the_com_by_a_quarter_step() {
         (d - up * d.dot(&up)).norm() < 1e-3,
         "along the slope: {d:?}"
     );
-    let (com_ik, goal_ik, status_ik) = run(GoalRule::Ik);
+    let (com_ik, goal_ik, status_ik, used_ik) = run(GoalRule::Ik);
     assert!(status_ik.is_some_and(|g| g.converged), "{status_ik:?}");
+    assert!(used_ik);
     assert!(
         ((goal_ik - com_ik) - d).norm() > 1e-3,
         "the IK's goal differs"

@@ -19,8 +19,7 @@ use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
 use super::scenario::{
-    BodyChoice, ContactSpec, GoalRuleSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec,
-    TrueFrom,
+    BodyChoice, ContactSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec, TrueFrom,
 };
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
@@ -484,11 +483,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 result.events.push(moving_event("plan-infeasible", detail));
             }
         }
-        // A goal configuration the IK did not reach: the step's CoM goal is then the feet's
-        // centroid rule (`climb_control` falls back to it), except under the body-shift rule,
-        // which uses the configuration unless the solve failed numerically.
+        // A goal configuration the IK did not reach: the controller reports whether the step
+        // uses it anyway (the body-shift rule, unless the solve failed numerically) or the
+        // feet-centroid goals.
         if let Some(g) = rep.goal.filter(|g| rep.planned && !g.usable()) {
-            let body_shift = scenario.file.controller.goal == GoalRuleSpec::BodyShift;
             result.events.push(moving_event(
                 "goal-not-converged",
                 format!(
@@ -499,7 +497,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                     g.iterations,
                     if g.numerical_failure {
                         "; numerical failure: feet-centroid rule"
-                    } else if body_shift {
+                    } else if rep.goal_used {
                         "; used as it is"
                     } else {
                         ": feet-centroid rule"
