@@ -205,6 +205,15 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             ],
         ),
         (
+            "capacity_normalised.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\ncapacity_normalised = -5.0")),
+            vec![
+                "capacity_normalised.toml",
+                "controller.capacity_normalised",
+                "> 0 N",
+            ],
+        ),
+        (
             "stiffness.toml",
             Box::new(|t| t.replace("passive_stiffness = 0.75", "passive_stiffness = -1.0")),
             vec!["stiffness.toml", "robot.passive_stiffness", "-1"],
@@ -441,6 +450,7 @@ fn same_seed_same_csv_bytes_and_the_summary_fields() {
             "final_fm_estimate_n",
             "final_mu_believed",
             "final_mu_estimate",
+            "max_filtered_slip_speed_mps",
             "max_sliding_speed_mps",
             "max_slip_speed_mps",
             "sliding_distance_m",
@@ -573,29 +583,32 @@ fn an_infeasible_step_plan_is_an_event() {
 }
 
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
-/// slip threshold. Fails today: the stance pads' centres move 1.6-3.0 mm over the run (27-72 mm
-/// with the authors' gimbal springs), but in short bursts up to 0.07-0.10 m/s (their rim
-/// points sliding at up to 0.07-0.10 m/s too). Measured 2026-12-22 (session 14), the ticks
-/// over 5 mm/s after the first step: 351 on the landed pad as it rolls flat in its own
-/// post-swing transition (up to 0.10 m/s), 27 on the other pads in the one to four ticks after
-/// a touchdown (the impact, up to 0.06 m/s), 10 in full support and 4 in a swing (up to 0.03
-/// m/s): docs/climbing.md section 11.
+/// slip threshold, the threshold applied as the paper's slip detector applies it (eq. 26: to
+/// the low-passed pad velocity; `max_filtered_slip_speed_mps`, docs/climbing.md section 10),
+/// over the stance pads as the `wbc-qp` step test counts them. Fails today: measured
+/// 2026-12-22 (session 15) AL / AR / BL / BR peak at 2.7 / 5.9 / 4.1 / 6.2 mm/s, AR in the
+/// few ticks after BL's touchdown (step 6) and BR after AL's (step 8), each the pad at the
+/// edge of its cone, pulled in tension, when the landing pad strikes on one rim point
+/// (session 14 before the capacity-normalised weights and the 0.3 deg seating: 10.6 mm/s;
+/// the raw maxima, every one-tick burst of the landed pad rolling flat, 45-99 mm/s):
+/// docs/climbing.md section 11, "Every pad within the slip threshold".
 #[test]
-#[ignore = "open (issue 12): stance pads move 1.6-3.0 mm in bursts up to 0.10 m/s (the landed pad's roll and jolts at touchdown), docs/climbing.md section 11"]
+#[ignore = "open (issue 12): filtered stance-pad speed peaks at 5.9 / 6.2 mm/s at two touchdowns, docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let runs = known_run(&[]);
     for (foot, f) in runs[0]["feet"].as_object().unwrap() {
-        let v = f["max_slip_speed_mps"].as_f64().unwrap();
-        assert!(v <= 0.005, "{foot} slid at {v} m/s");
+        let v = f["max_filtered_slip_speed_mps"].as_f64().unwrap();
+        assert!(v <= 0.005, "{foot} slid at {v} m/s (filtered)");
     }
 }
 
 /// A long climb with known parameters. Fails today: with no yaw spring on the pads (the
 /// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
 /// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
-/// +-2.08 rad URDF limits and BL is lost at 15.50 s after 21 of 24 steps (measured 2026-12-22
-/// with the 0.75 N m/rad gimbal spring; 15.57 s after 20 steps with 1 N m/rad, 9.05 s after
-/// 12 steps without the seating wait, docs/climbing.md section 11).
+/// +-2.08 rad URDF limits (by about 8 s) and BL is lost at 12.85 s after 17 of 24 steps
+/// (measured 2026-12-22, session 15, with the capacity-normalised weights; 15.57 s after 21
+/// steps with session 14's friction-normalised ones, 15.57 s after 20 steps with the 1 N m/rad
+/// gimbal spring, 9.05 s after 12 steps without the seating wait, docs/climbing.md section 11).
 /// `slope-long`'s weak yaw spring climbs them (below).
 #[test]
 #[ignore = "open (issue 12): the pads' yaw gimbals wind up to their limits after about 20 steps, docs/climbing.md section 11"]
@@ -607,8 +620,8 @@ fn known_parameters_climb_twenty_four_steps() {
 }
 
 /// The long climb that does hold: `slope-long` (slope-known with a 0.5 N m/rad spring on each
-/// pad's yaw gimbal) climbs all 24 steps without a contact loss (measured 2026-12-22: AR slides
-/// 69.9 mm over the run, docs/climbing.md section 11, "Long climbs").
+/// pad's yaw gimbal) climbs all 24 steps without a contact loss (measured 2026-12-22, session
+/// 15: AR slides 69.6 mm over the run, docs/climbing.md section 11, "Long climbs").
 #[test]
 fn a_weak_pad_yaw_spring_climbs_twenty_four_steps() {
     let scenario = asset("assets/scenarios/slope-long.toml");

@@ -112,6 +112,52 @@ pub struct FootWeights {
     pub w_x: [f64; 6],
 }
 
+/// Capacity-normalised tangential weights ([`QpWeights::capacity_normalised`], ours): for
+/// every stance foot `k`, `W_f,xy <- W_f,xy (c_mean / c_k)^2` with the friction capacity
+/// `c_k = mu_k max(contact_normal[k], floor)`, N, and `c_mean` the mean of the stance feet's
+/// capacities. `contact_normal[k]` is the foot's contact normal force `F_c,z` (foot frame
+/// `z`, N; the net reaction plus the believed pull), from the previous tick. The ratio is capped
+/// at 100 (a foot of `mu = 0`); with every stance capacity 0 nothing changes. Applied to the
+/// output of [`foot_weights`]: the scalings commute.
+///
+/// Why (docs/climbing.md section 11): the minimum-norm cost of the paper spreads the
+/// tangential load without regard to how much friction each pad has left, and on the slope
+/// the upper pads, pulled in tension, sat at 96-100 % of their cone when a touchdown jolted
+/// them.
+///
+/// # Panics
+/// If the three slices differ in length (a caller bug).
+pub fn capacity_weights(
+    contacts: &[FootContact],
+    contact_normal: &[f64],
+    floor: f64,
+    out: &mut [FootWeights],
+) {
+    assert!(
+        contacts.len() == contact_normal.len() && contacts.len() == out.len(),
+        "capacity_weights: one normal force and one output per foot"
+    );
+    let capacity = |c: &FootContact, f: f64| c.mu * f.max(floor);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (c, &f) in contacts.iter().zip(contact_normal) {
+        if c.stance {
+            sum += capacity(c, f);
+            n += 1;
+        }
+    }
+    if n == 0 || !(sum > 0.0) {
+        return;
+    }
+    let mean = sum / n as f64;
+    for ((c, &f), w) in contacts.iter().zip(contact_normal).zip(out.iter_mut()) {
+        if c.stance {
+            let r = (mean / capacity(c, f).max(0.01 * mean)).powi(2);
+            w.w_f[0] *= r;
+            w.w_f[1] *= r;
+        }
+    }
+}
+
 /// Exact at both ends (`blend = 0` gives `released`, `1` gives `contact`).
 fn lerp(released: f64, contact: f64, blend: f64) -> f64 {
     released * (1.0 - blend) + contact * blend

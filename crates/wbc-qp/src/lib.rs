@@ -79,7 +79,7 @@ pub mod settings;
 pub mod swing;
 pub mod wbc;
 
-pub use contact::{FootContact, FootWeights, adaptation_factor, foot_weights};
+pub use contact::{FootContact, FootWeights, adaptation_factor, capacity_weights, foot_weights};
 pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};

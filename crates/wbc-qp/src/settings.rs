@@ -43,6 +43,17 @@ pub struct QpWeights {
     /// before the slip adaptation of eq. 25, which scales on top of it. `mu_ref > 0`; the ratio
     /// `mu_ref / mu` is capped at 100 (a foot believed frictionless).
     pub friction_normalised: Option<f64>,
+    /// Capacity-normalised tangential weights (ours; `None`, the default, leaves them
+    /// alone). With `Some(floor)` ([`crate::capacity_weights`]) each stance foot's `W_f,xy`
+    /// is scaled by `(c_mean / c_k)^2`, where `c_k = mu_k max(F_c,z, floor)` is the foot's
+    /// friction capacity, N: its believed `mu` times its contact normal force
+    /// `F_c,z = F_r,z + f_m` (foot frame `z`, N) from the previous tick's QP solution, and
+    /// `c_mean` is the mean capacity over the stance feet. The cost then weighs each pad's
+    /// friction usage `f_t / c_k`, so a pad pulled in tension (`F_c,z` well below `f_m`) or
+    /// of low `mu` is given less tangential load. `floor > 0`, N (a pad the last tick did not
+    /// load, or one that just entered the contact set, has `F_c,z = f_m`); the ratio is
+    /// capped at 100. Composes multiplicatively with `friction_normalised` and eq. 25.
+    pub capacity_normalised: Option<f64>,
 }
 
 impl Default for QpWeights {
@@ -57,6 +68,7 @@ impl Default for QpWeights {
             rf_normal: 0.1,
             rf_normal_released: 0.5,
             friction_normalised: None,
+            capacity_normalised: None,
         }
     }
 }
@@ -254,6 +266,15 @@ impl WbcSettings {
                     name: "weights.friction_normalised".into(),
                     value: m,
                     reason: "the reference friction coefficient must be finite and > 0",
+                });
+            }
+        }
+        if let Some(f) = w.capacity_normalised {
+            if !(f.is_finite() && f > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: "weights.capacity_normalised".into(),
+                    value: f,
+                    reason: "the normal-force floor must be finite and > 0 N",
                 });
             }
         }

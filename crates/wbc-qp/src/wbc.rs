@@ -16,7 +16,7 @@ use magneto_model::{
 };
 use nalgebra::{DMatrix, DVector, Matrix6xX, UnitQuaternion, Vector3};
 
-use crate::contact::{FootContact, FootWeights, foot_weights};
+use crate::contact::{FootContact, FootWeights, capacity_weights, foot_weights};
 use crate::dynamics::{DynFailure, DynamicLevel, PadData};
 use crate::error::{WbcError, check_slice};
 use crate::hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
@@ -282,6 +282,12 @@ pub struct Wbc {
     /// carries (0 when none).
     passive_blend: Vec<f64>,
     weights: Vec<FootWeights>,
+    /// Per foot: the net normal reaction `F_r,z` of the last tick's QP solution (foot frame,
+    /// N; 0 out of the contact set, after a fallback and after [`Wbc::reset`]), and this tick's
+    /// contact normal force `F_c,z = F_r,z + pull` from it, for
+    /// [`crate::QpWeights::capacity_normalised`].
+    last_normal_reaction: Vec<f64>,
+    contact_normal: Vec<f64>,
     /// Scratch of `max(6 n_feet, n_a)` and of `n_v` for the outputs.
     scratch: Vec<f64>,
     scratch_nv: Vec<f64>,
@@ -350,6 +356,8 @@ impl Wbc {
         let (shared_cols, leg_cols) = leg_columns(&model, &spec);
         let leg_root = (0..nf).map(|k| leg_root_of(&model, &spec, k)).collect();
         Ok(Self {
+            last_normal_reaction: vec![0.0; nf],
+            contact_normal: vec![0.0; nf],
             leg_root,
             carry: None,
             com_offset_frozen: Vector3::zeros(),
@@ -499,6 +507,7 @@ impl Wbc {
     pub fn reset(&mut self) {
         self.have_solution = false;
         self.last_tau.fill(0.0);
+        self.last_normal_reaction.fill(0.0);
         for s in &mut self.dynamic.spaces {
             s.solver.reset();
         }
@@ -983,6 +992,17 @@ impl Wbc {
             input.contacts,
             &mut self.weights,
         );
+        if let Some(floor) = st.weights.capacity_normalised {
+            for (k, c) in input.contacts.iter().enumerate() {
+                self.contact_normal[k] = self.last_normal_reaction[k] + c.pull();
+            }
+            capacity_weights(
+                input.contacts,
+                &self.contact_normal,
+                floor,
+                &mut self.weights,
+            );
+        }
         self.pads.clear();
         {
             let sp = &mut self.dynamic.spaces[nc];
@@ -1119,6 +1139,13 @@ impl Wbc {
             }
         }
         rep.status = status;
+        for k in 0..self.nf {
+            self.last_normal_reaction[k] = if status.is_applied() {
+                rep.reaction[k][2]
+            } else {
+                0.0
+            };
+        }
         rep.com_offset = self.com_offset;
         rep.limit_rows = limit_rows;
         rep.limit_task = limit_task;

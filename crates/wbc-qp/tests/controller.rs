@@ -14,7 +14,7 @@ use wbc_qp::{
     AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights,
     FrictionModel, Landing, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer,
     SwingLegCom, SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput, WbcSettings,
-    adaptation_factor, cosine_blend, foot_weights,
+    adaptation_factor, capacity_weights, cosine_blend, foot_weights,
 };
 
 struct State {
@@ -168,6 +168,130 @@ fn friction_normalised_weights_weigh_friction_usage() {
         let err = s.validate().unwrap_err().to_string();
         assert!(err.contains("weights.friction_normalised"), "{err}");
     }
+}
+
+/// Capacity-normalised tangential weights: `W_f,xy <- W_f,xy (c_mean / c_k)^2` with
+/// `c_k = mu_k max(F_c,z, floor)` over the stance feet only; equal capacities change nothing,
+/// a foot of `mu = 0` is capped at 100^2, the normal and moment weights are untouched, and
+/// with every capacity 0 nothing changes. A bad floor is a typed error naming the field.
+#[test]
+fn capacity_normalised_weights_weigh_the_friction_left() {
+    let w = QpWeights::default();
+    let mut contacts = vec![FootContact::stance(0.5, 70.0); 4];
+    let mut out = vec![FootWeights::default(); 4];
+    foot_weights(&w, AdaptationRule::Off, &contacts, &mut out);
+    let nominal = out.clone();
+    capacity_weights(&contacts, &[40.0; 4], 5.0, &mut out);
+    assert_eq!(out, nominal, "equal capacities");
+    // Foot 0 in tension (F_c,z 10 N), foot 1 of mu 0.3, foot 2 below the floor, foot 3 out of
+    // the contact set (excluded from the mean, untouched).
+    contacts[1].mu = 0.3;
+    contacts[3].stance = false;
+    let fz = [10.0, 50.0, 1.0, 1e6];
+    let caps = [0.5 * 10.0, 0.3 * 50.0, 0.5 * 5.0];
+    let mean = caps.iter().sum::<f64>() / 3.0;
+    let mut out = nominal.clone();
+    capacity_weights(&contacts, &fz, 5.0, &mut out);
+    for k in 0..3 {
+        let r = (mean / caps[k]).powi(2);
+        close(out[k].w_f[0], nominal[k].w_f[0] * r);
+        close(out[k].w_f[1], nominal[k].w_f[1] * r);
+        assert_eq!(out[k].w_f[2..], nominal[k].w_f[2..]);
+        assert_eq!(out[k].w_x, nominal[k].w_x);
+    }
+    assert_eq!(out[3], nominal[3]);
+    // The tension-loaded pad (capacity 5 N against a mean of 7.5 N) weighs more than the
+    // compressed one of lower friction (15 N).
+    assert!(out[0].w_f[0] > out[1].w_f[0]);
+    // A frictionless foot: capped at 100^2 of the mean's weight.
+    contacts[2].mu = 0.0;
+    let mut out = nominal.clone();
+    capacity_weights(&contacts, &fz, 5.0, &mut out);
+    let mean = (caps[0] + caps[1]) / 3.0;
+    close(out[2].w_f[0], nominal[2].w_f[0] * 1e4);
+    close(out[0].w_f[0], nominal[0].w_f[0] * (mean / caps[0]).powi(2));
+    // Every stance capacity zero: unchanged, finite.
+    for c in &mut contacts {
+        c.mu = 0.0;
+    }
+    let mut out = nominal.clone();
+    capacity_weights(&contacts, &fz, 5.0, &mut out);
+    assert_eq!(out, nominal);
+    for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+        let s = WbcSettings {
+            weights: QpWeights {
+                capacity_normalised: Some(bad),
+                ..QpWeights::default()
+            },
+            ..WbcSettings::default()
+        };
+        let err = s.validate().unwrap_err().to_string();
+        assert!(err.contains("weights.capacity_normalised"), "{err}");
+    }
+}
+
+/// In the controller the capacities come from the previous tick's QP reactions: each tick's
+/// reported tangential weights are the nominal ones scaled by the capacities of the reactions
+/// the tick before reported (`F_c,z = F_r,z + f_m`), and after `Wbc::reset` the first tick
+/// takes every pad at its pull alone.
+#[test]
+fn the_controller_normalises_by_the_last_ticks_capacities() {
+    let floor = 5.0;
+    let settings = WbcSettings {
+        weights: QpWeights {
+            capacity_normalised: Some(floor),
+            ..QpWeights::default()
+        },
+        ..WbcSettings::default()
+    };
+    let (st, mut wbc) = settled(settings);
+    let nf = wbc.n_feet();
+    let mut contacts = vec![FootContact::stance(0.5, 70.0); nf];
+    contacts[1].mu = 0.3;
+    contacts[2].f_m = 20.0;
+    let mut nominal = vec![FootWeights::default(); nf];
+    foot_weights(
+        &settings.weights,
+        settings.adaptation,
+        &contacts,
+        &mut nominal,
+    );
+    let expected = |fz: &[f64]| {
+        let mut w = nominal.clone();
+        capacity_weights(&contacts, fz, floor, &mut w);
+        w
+    };
+    let first = wbc
+        .compute(&st.input(&contacts, None))
+        .unwrap()
+        .report
+        .clone();
+    assert_eq!(first.status, TickStatus::Solved);
+    let pulls: Vec<f64> = contacts.iter().map(|c| c.f_m).collect();
+    assert_eq!(first.weights, expected(&pulls));
+    let mut prev = first;
+    for _ in 0..3 {
+        let rep = wbc
+            .compute(&st.input(&contacts, None))
+            .unwrap()
+            .report
+            .clone();
+        assert_eq!(rep.status, TickStatus::Solved);
+        let fz: Vec<f64> = (0..nf)
+            .map(|k| prev.reaction[k][2] + contacts[k].f_m)
+            .collect();
+        assert_eq!(rep.weights, expected(&fz));
+        // The reactions differ from the pulls: the scaling is not the first tick's.
+        assert_ne!(rep.weights, expected(&pulls));
+        prev = rep;
+    }
+    wbc.reset();
+    let rep = wbc
+        .compute(&st.input(&contacts, None))
+        .unwrap()
+        .report
+        .clone();
+    assert_eq!(rep.weights, expected(&pulls));
 }
 
 #[test]
@@ -1174,6 +1298,26 @@ fn the_tick_does_not_allocate() {
     assert_eq!(
         info.count_total, 0,
         "allocations in the tick with the joint-limit task"
+    );
+    // Capacity-normalised weights.
+    wbc.set_settings(WbcSettings {
+        weights: QpWeights {
+            capacity_normalised: Some(5.0),
+            ..QpWeights::default()
+        },
+        ..WbcSettings::default()
+    })
+    .unwrap();
+    wbc.compute(&st.input(&full, None)).unwrap();
+    let info = allocation_counter::measure(|| {
+        for i in 0..20 {
+            wbc.compute(&st.input(&full, None)).unwrap();
+            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
+        }
+    });
+    assert_eq!(
+        info.count_total, 0,
+        "allocations in the capacity-normalised tick"
     );
 }
 

@@ -299,6 +299,7 @@ pub fn summary(r: &RunResult, structure: &str, seed: u64) -> Summary {
             name.clone(),
             json!({
                 "max_slip_speed_mps": s.max_slip_speed,
+                "max_filtered_slip_speed_mps": s.max_filtered_slip_speed,
                 "slip_distance_m": s.slip_distance,
                 "slip_time_s": s.slip_time,
                 "max_sliding_speed_mps": s.max_sliding_speed,

@@ -12,9 +12,11 @@ use climb_control::{
     BodySettings, ClimbController, ClimbSettings, ControllerMode, InfeasibleStep, Stage, StepPhase,
     TipGate,
 };
+use climb_core::filter::{SecondOrderLowPass, SecondOrderSettings};
 use climb_sim::{MagnetLaw, SimSettings, Simulator, SolveStatus};
 use contact_estimator::ContactParameters;
 use indicatif::ProgressBar;
+use nalgebra::Vector2;
 use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
@@ -143,6 +145,15 @@ pub struct Event {
 pub struct FootStats {
     /// Largest true slip speed in stance, m/s.
     pub max_slip_speed: f64,
+    /// Largest slip speed as the paper's slip detector sees it (eq. 26: the pad velocity
+    /// through a low-pass), m/s: the true tangential pad velocity (contact frame `C`) through
+    /// the authors' 30 Hz, `zeta = 0.9` second-order filter
+    /// (`climb_core::filter::SecondOrderSettings::default`), restarted whenever the pad
+    /// leaves the contact set or its panel. Taken from the first step on, over the stance
+    /// feet, without the moving foot in its own pre- and post-swing transitions (the pad is
+    /// being released or seated there), as the `wbc-qp` step test counts its stance pads.
+    /// This is the figure the slip threshold applies to (docs/climbing.md section 7).
+    pub max_filtered_slip_speed: f64,
     /// Distance slid in stance above the threshold, m.
     pub slip_distance: f64,
     /// Time slipping in stance above the threshold, s.
@@ -284,6 +295,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 passive_limit_margin: f.controller.passive_limit_margin,
                 weights: QpWeights {
                     friction_normalised: f.controller.friction_normalised,
+                    capacity_normalised: f.controller.capacity_normalised,
                     ..QpWeights::default()
                 },
                 ..WbcSettings::default()
@@ -360,6 +372,12 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
     let wall = Instant::now();
     let mut done_ticks = 0;
     let mut early = false;
+    let mut slip_filters =
+        vec![
+            SecondOrderLowPass::<Vector2<f64>>::try_new(SecondOrderSettings::default())
+                .expect("the default filter settings are valid");
+            nf
+        ];
     bar.set_length(n_ticks);
     for _ in 0..n_ticks {
         if let Err(e) = sim.step_with(&mut adapter) {
@@ -535,11 +553,24 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             let fr = &rep.feet[k];
             let s = &sensors.feet[k];
             let speed = s.slip_velocity_C.norm();
+            let filtered = if fr.stance && s.in_contact {
+                slip_filters[k]
+                    .update(s.slip_velocity_C)
+                    .map_or(speed, |v| v.norm())
+            } else {
+                slip_filters[k].reset();
+                0.0
+            };
+            let transition = rep.moving_foot == Some(k)
+                && matches!(rep.phase, Some(StepPhase::PreSwing | StepPhase::PostSwing));
             // From the first step on, as the events: in the hold the pads seat.
             let touching = fr.stance && s.in_contact && rep.stage != Stage::Settling;
             if touching {
                 let st = &mut result.stats[k];
                 st.max_slip_speed = st.max_slip_speed.max(speed);
+                if !transition {
+                    st.max_filtered_slip_speed = st.max_filtered_slip_speed.max(filtered);
+                }
                 if speed > SLIP_THRESHOLD {
                     st.slip_distance += speed * dt;
                     st.slip_time += dt;

@@ -142,6 +142,12 @@ pub struct ControllerSection {
     /// uniform weights (default).
     #[serde(default)]
     pub friction_normalised: Option<f64>,
+    /// Capacity-normalised tangential weights of the whole-body QP
+    /// (`QpWeights::capacity_normalised`, ours): the floor on the contact normal force, N, or
+    /// absent (default) for none. Each stance pad's tangential weight then grows as the
+    /// square of its friction capacity's shortfall from the mean (docs/climbing.md section 11).
+    #[serde(default)]
+    pub capacity_normalised: Option<f64>,
     /// The swing's set-down (`[controller.landing]`, `wbc_qp::Landing`, ours): the tangential
     /// motion done first, then a slow approach onto the panel. Absent: the authors' swing,
     /// aimed 0.01 m into the panel.
@@ -389,6 +395,7 @@ impl Default for ControllerSection {
             body: BodyChoice::default(),
             cop_half_size: default_cop(),
             friction_normalised: None,
+            capacity_normalised: None,
             landing: None,
             magnet_release: MagnetReleaseSpec::default(),
             alpha_max: None,
@@ -780,6 +787,14 @@ impl Scenario {
             if !(m.is_finite() && m > 0.0) {
                 bail!(
                     "{}: controller.friction_normalised = {m}: must be a finite friction coefficient > 0",
+                    path.display()
+                );
+            }
+        }
+        if let Some(f) = file.controller.capacity_normalised {
+            if !(f.is_finite() && f > 0.0) {
+                bail!(
+                    "{}: controller.capacity_normalised = {f}: must be a finite normal-force floor > 0 N",
                     path.display()
                 );
             }

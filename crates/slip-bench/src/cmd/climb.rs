@@ -702,11 +702,11 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
     );
     let _ = writeln!(
         md,
-        "| foot | true mu | true f_m (N) | max slip speed (m/s) | slip distance (m) | slip time (s) | final mu estimate | final f_m estimate (N) | final believed mu, f_m (N) |"
+        "| foot | true mu | true f_m (N) | max slip speed (m/s) | max filtered slip speed (m/s) | slip distance (m) | slip time (s) | final mu estimate | final f_m estimate (N) | final believed mu, f_m (N) |"
     );
     let _ = writeln!(
         md,
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
     );
     for (k, name) in r.feet.iter().enumerate() {
         let st = r.stats[k];
@@ -724,10 +724,11 @@ fn run_report(sc: &Scenario, r: &RunResult, s: &Summary, poor: &str, study: Stud
         );
         let _ = writeln!(
             md,
-            "| {name} | {} | {} | {:.4} | {:.4} | {:.3} | {m} | {f} | {b} |",
+            "| {name} | {} | {} | {:.4} | {:.4} | {:.4} | {:.3} | {m} | {f} | {b} |",
             r.true_contact[k].mu,
             r.true_contact[k].f_m,
             st.max_slip_speed,
+            st.max_filtered_slip_speed,
             st.slip_distance,
             st.slip_time
         );

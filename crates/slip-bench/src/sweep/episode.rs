@@ -20,8 +20,9 @@ use crate::climb::scenario::Scenario;
 
 /// Per-foot summary fields of `climb --json` besides the true parameters (which are inputs),
 /// as `(json key, CSV column suffix)`.
-pub const FOOT_FIELDS: [&str; 9] = [
+pub const FOOT_FIELDS: [&str; 10] = [
     "max_slip_speed_mps",
+    "max_filtered_slip_speed_mps",
     "slip_distance_m",
     "slip_time_s",
     "max_sliding_speed_mps",
