@@ -1290,7 +1290,12 @@ impl ClimbController {
                         st.q_hold[a]
                     };
                 }
-                req.swing = st.swing.as_ref().map(|tr| tr.sample(t_phase));
+                // With `Landing::rim` the set-down follows the measured pad's lowest rim point.
+                let R_WF = self.data.oMf[self.frames[st.moving]].rotation;
+                req.swing = st
+                    .swing
+                    .as_ref()
+                    .map(|tr| tr.sample_following_rim(t_phase, &R_WF));
             }
             (Stage::Stepping, Some(StepPhase::PostSwing)) => {
                 let b = cosine_blend(t_phase / s.script.durations[3]);

@@ -254,6 +254,17 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             ],
         ),
         (
+            // The approach starts at 0.8 of the swing: a rim correction from 0.9 is too late.
+            "rim.toml",
+            Box::new(|t| t.replace("rim_from = 0.6", "rim_from = 0.9")),
+            vec![
+                "rim.toml",
+                "controller.landing",
+                "landing.rim.from",
+                "before the constant-speed approach",
+            ],
+        ),
+        (
             "magnet.toml",
             Box::new(|t| t.replace("magnet = \"constant\"", "magnet = \"sticky\"")),
             vec!["magnet.toml", "sticky", "constant"],
@@ -585,15 +596,12 @@ fn an_infeasible_step_plan_is_an_event() {
 /// The rest of the issue's known-parameter outcome: every pad inside its cone to within the
 /// slip threshold, the threshold applied as the paper's slip detector applies it (eq. 26: to
 /// the low-passed pad velocity; `max_filtered_slip_speed_mps`, docs/climbing.md section 10),
-/// over the stance pads as the `wbc-qp` step test counts them. Fails today: measured
-/// 2026-12-22 (session 15) AL / AR / BL / BR peak at 2.7 / 5.9 / 4.1 / 6.2 mm/s, AR in the
-/// few ticks after BL's touchdown (step 6) and BR after AL's (step 8), each the pad at the
-/// edge of its cone, pulled in tension, when the landing pad strikes on one rim point
-/// (session 14 before the capacity-normalised weights and the 0.3 deg seating: 10.6 mm/s;
-/// the raw maxima, every one-tick burst of the landed pad rolling flat, 45-99 mm/s):
-/// docs/climbing.md section 11, "Every pad within the slip threshold".
+/// over the stance pads as the `wbc-qp` step test counts them. Measured 2026-12-22 (session
+/// 15): AL / AR / BL / BR peak at 2.8 / 3.5 / 1.8 / 1.8 mm/s with the shipped capacity weights,
+/// 0.3 deg seating and rim-following set-down (10.6 mm/s in session 14; the raw maxima, with
+/// every one-tick burst of the landed pad rolling flat, 45-99 mm/s): docs/climbing.md section
+/// 11, "Every pad within the slip threshold".
 #[test]
-#[ignore = "open (issue 12): filtered stance-pad speed peaks at 5.9 / 6.2 mm/s at two touchdowns, docs/climbing.md section 11"]
 fn known_parameters_keep_every_pad_within_the_slip_threshold() {
     let runs = known_run(&[]);
     for (foot, f) in runs[0]["feet"].as_object().unwrap() {

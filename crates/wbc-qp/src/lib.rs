@@ -91,5 +91,5 @@ pub use phase::{
 pub use settings::{
     AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, SwingLegCom, WbcSettings,
 };
-pub use swing::{Landing, SwingReference, SwingTrajectory};
+pub use swing::{Landing, RimFollow, SwingReference, SwingTrajectory};
 pub use wbc::{CoMReference, FallbackReason, TickReport, TickStatus, Wbc, WbcInput, WbcOutput};

@@ -19,6 +19,12 @@
 //! 0.55 m/s along the normal (h 0.05 m, aimed 0.01 m in, T_s 0.25 s) while still moving 0.1-0.2
 //! m/s along it: an early touchdown there lands the pad short of its target and it slides.
 //!
+//! With [`Landing::rim`] ([`RimFollow`], ours) the set-down follows the pad's lowest rim point
+//! instead of its centre: [`SwingTrajectory::sample_following_rim`] raises the reference along
+//! the normal by how far the measured pad's lowest rim corner hangs below its centre, blended
+//! in from a fraction of the swing to the approach's start, so the rim, not the centre, comes
+//! down the approach and meets the panel at the approach speed whatever the pad's tilt.
+//!
 //! Orientation: from the lift-off orientation `R_0` to the target `R_g` along the geodesic,
 //! `R(t) = R_0 exp(sigma(t) log(R_0^T R_g))` with the smooth-step `sigma = 3 tau^2 - 2 tau^3`,
 //! so the pad's normal ends aligned with the panel's and the angular velocity is zero at both
@@ -73,6 +79,9 @@ pub struct Landing {
     /// those jumps reach the stance pads as force steps (docs/wbc.md section 6). Default
     /// `false`.
     pub minimum_jerk: bool,
+    /// The set-down follows the pad's lowest rim point (ours; [`SwingTrajectory::sample_following_rim`]).
+    /// Default `None`: the profile is the pad centre's.
+    pub rim: Option<RimFollow>,
 }
 
 impl Default for Landing {
@@ -83,7 +92,41 @@ impl Default for Landing {
             press_depth: 0.01,
             approach_height: 0.0,
             minimum_jerk: false,
+            rim: None,
         }
+    }
+}
+
+/// A set-down measured from the pad's lowest rim point ([`Landing::rim`], ours).
+///
+/// A pad hangs tilted on its passive gimbals in the swing, so its lowest rim corner meets the
+/// panel while its centre is still `d` away (on the slope 11 mm, above a 10 mm approach
+/// height: the pad struck at 0.3-0.4 m/s instead of the approach's 0.2 m/s). With this the
+/// reference centre is raised along the panel normal by `w(t) d`, where `d >= 0` is how far
+/// the measured pad's lowest corner of the `half_size` rectangle lies below its centre along
+/// the target's normal, and `w` the smooth step from `from * T_s` to the approach's start
+/// `T_a` (1 from there on). Only the position moves: the reference velocity and acceleration
+/// stay the profile's (the correction is feedback on the measured tilt).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RimFollow {
+    /// Fraction of the swing from which the correction is blended in, in `[0, 1)`; it must
+    /// start before the approach does ([`Landing::validate_for`]).
+    pub from: f64,
+    /// Half-sizes of the pad's rim rectangle in the foot frame's `x` and `y`, m (`> 0`; the
+    /// authors' pad: `[0.02, 0.02]`, the corners the contact wrench cone assumes).
+    pub half_size: [f64; 2],
+}
+
+impl RimFollow {
+    /// How far the lowest corner of a pad of orientation `pad_rotation` (`R_WF`) lies below
+    /// its centre along the unit normal `n`, m (`>= 0`; 0 for a pad flat on its panel).
+    #[must_use]
+    pub fn drop_below_centre(&self, pad_rotation: &Matrix3<f64>, n: &Vector3<f64>) -> f64 {
+        // The depth of the corner (+-a, +-b, 0) is -(a x + b y) . n with x, y the pad's axes:
+        // the deepest corner takes both terms with the sign that makes them positive.
+        let dx = pad_rotation.column(0).dot(n);
+        let dy = pad_rotation.column(1).dot(n);
+        self.half_size[0] * dx.abs() + self.half_size[1] * dy.abs()
     }
 }
 
@@ -119,6 +162,24 @@ impl Landing {
             0.0,
             "must be finite and >= 0 m",
         )?;
+        if let Some(r) = self.rim {
+            if !(r.from.is_finite() && (0.0..1.0).contains(&r.from)) {
+                return Err(WbcError::InvalidParameter {
+                    name: "landing.rim.from".into(),
+                    value: r.from,
+                    reason: "must lie in [0, 1)",
+                });
+            }
+            for v in r.half_size {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(WbcError::InvalidParameter {
+                        name: "landing.rim.half_size".into(),
+                        value: v,
+                        reason: "must be finite and > 0 m",
+                    });
+                }
+            }
+        }
         if self.approach_height > 0.0 && self.approach_speed <= 0.0 {
             return Err(WbcError::InvalidParameter {
                 name: "landing.approach_speed".into(),
@@ -143,6 +204,15 @@ impl Landing {
                 value: self.approach_height,
                 reason: "the constant-speed approach must take less than half the swing",
             });
+        }
+        if let Some(r) = self.rim {
+            if r.from * swing_duration >= swing_duration - self.approach_time() {
+                return Err(WbcError::InvalidParameter {
+                    name: "landing.rim.from".into(),
+                    value: r.from,
+                    reason: "the rim correction must start before the constant-speed approach",
+                });
+            }
         }
         Ok(())
     }
@@ -346,6 +416,31 @@ impl SwingTrajectory {
     #[must_use]
     pub fn target(&self) -> &Se3 {
         &self.target
+    }
+
+    /// [`SwingTrajectory::sample`] with the set-down measured from the pad's lowest rim point
+    /// ([`RimFollow`]): the position raised along the panel normal by the blend times how far
+    /// the lowest rim corner of a pad of the measured orientation `pad_rotation` (`R_WF`, world
+    /// axes) lies below its centre. Without [`Landing::rim`] (or for the authors' profile) the
+    /// same as [`SwingTrajectory::sample`]. Allocation-free.
+    #[must_use]
+    pub fn sample_following_rim(&self, t: f64, pad_rotation: &Matrix3<f64>) -> SwingReference {
+        let mut r = self.sample(t);
+        if let Profile::Landing {
+            n,
+            t_approach,
+            landing: Landing { rim: Some(rim), .. },
+            ..
+        } = &self.profile
+        {
+            let t0 = rim.from * self.duration;
+            let x = ((t - t0) / (t_approach - t0)).clamp(0.0, 1.0);
+            let w = x * x * (3.0 - 2.0 * x);
+            if w > 0.0 {
+                r.pose.translation += n * (w * rim.drop_below_centre(pad_rotation, n));
+            }
+        }
+        r
     }
 
     /// The reference at time `t` s since lift-off (clamped to `[0, duration]`: at rest at

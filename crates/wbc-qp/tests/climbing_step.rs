@@ -213,12 +213,11 @@ fn four_steps_on_the_slope_with_the_climbing_rig() {
     slope(&CLIMBING_HOLDS, Rig::Climbing);
 }
 
-/// The issue's targets on the slope (measured 2026-12-22 with the 0.75 N m/rad gimbal spring
-/// and the minimum-jerk landing: landing 1.6 / 4.1 / 2.7 / 0.9 mm, normal 0 deg, filtered
-/// stance speed peaks 3.31 / 4.44 / 0.60 / 4.37 mm/s). The margin is thin: BL's step peaks at
-/// 4.44 mm/s (AR's spin in BL's swing), AL's at 4.37 (BR's jolt at AL's touchdown), and a
-/// 0.70 or 0.73 N m/rad spring, or an approach 10 % faster or slower, puts AL's touchdown over
-/// 5 mm/s (docs/wbc.md section 6, session 14).
+/// The issue's targets on the slope (measured 2026-12-22, session 15, with slope-known's
+/// controller: landing 1.4 / 3.9 / 2.7 / 0.6 mm, normal 0 deg, filtered stance speed peaks
+/// 1.21 / 4.64 / 0.74 / 2.46 mm/s; session 14, before the capacity weights, the rim-following
+/// set-down and the 0.3 deg seating: 3.31 / 4.44 / 0.60 / 4.37, AL's touchdown jolting BR).
+/// BL's step is the thin one: 4.64 mm/s, AR's spin in BL's swing (docs/wbc.md section 6).
 #[test]
 fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
@@ -249,9 +248,11 @@ fn column(limits: &Limits) {
 }
 
 /// What holds on the column (measured 2026-12-22 with the body-shift goal, the carried swing
-/// leg and the joint-limit task: landing 2.5 / 4.1 / 6.2 / 6.1 mm, normal 0 deg, filtered
-/// stance speed peaks 107 / 0.43 / 4.5 / 2.9 mm/s (AR / BL / BR / AL) with the 0.75 N m/rad
-/// spring and the minimum-jerk landing; 3.1 / 3.6 / 6.0 / 7.0 mm and 99.8 / 0.62 / 3.7 / 1.9
+/// leg and the joint-limit task: landing 2.7 / 4.1 / 6.0 / 6.2 mm, normal 0 deg, filtered
+/// stance speed peaks 109 / 0.47 / 3.8 / 2.9 mm/s (AR / BL / BR / AL) with session 15's rig
+/// (capacity-normalised weights, rim-following set-down, 0.3 deg seating); 2.5 / 4.1 / 6.2 /
+/// 6.1 mm and 107 / 0.43 / 4.5 / 2.9 mm/s with session 14's (the 0.75 N m/rad spring and
+/// the minimum-jerk landing); 3.1 / 3.6 / 6.0 / 7.0 mm and 99.8 / 0.62 / 3.7 / 1.9
 /// mm/s with 1 N m/rad and the smooth step), every plan solved, no
 /// fallback, residual <= 1e-13; without the limit task 93 / 8.7 / 60 / 119 mm/s; with the
 /// feet-centroid goal and the whole-robot CoM task 9.2 / 3.9 / 2.4 / 4.5 mm, up to 4.1 deg, 65 /
@@ -268,7 +269,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.4 / 4.5 / 2.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 107 mm/s, and BR and AL land 6.2 and 6.1 mm off (docs/wbc.md section 6)"]
+#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.5 / 3.8 / 2.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 109 mm/s, and BR and AL land 6.0 and 6.2 mm off (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }

@@ -12,7 +12,7 @@ use nalgebra::{DVector, UnitQuaternion, Vector3};
 use proptest::prelude::*;
 use wbc_qp::{
     AdaptationRule, CoMReference, ContactsNotHeldPolicy, FallbackReason, FootContact, FootWeights,
-    FrictionModel, Landing, PhaseDurations, PhaseEvent, QpWeights, StepPhase, StepTimer,
+    FrictionModel, Landing, PhaseDurations, PhaseEvent, QpWeights, RimFollow, StepPhase, StepTimer,
     SwingLegCom, SwingTrajectory, TickStatus, Wbc, WbcError, WbcInput, WbcSettings,
     adaptation_factor, capacity_weights, cosine_blend, foot_weights,
 };
@@ -594,6 +594,7 @@ fn landing_swing_finishes_the_tangential_motion_first_and_sets_down_slowly() {
         press_depth: 0.01,
         approach_height: 0.0,
         minimum_jerk: false,
+        rim: None,
     };
     let ts = 0.25;
     let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
@@ -683,6 +684,7 @@ fn approach_height_descends_the_last_millimetres_at_the_approach_speed() {
         press_depth: 0.01,
         approach_height: 0.01,
         minimum_jerk: false,
+        rim: None,
     };
     let ts = 0.25;
     let t_a = ts - 0.01 / 0.2;
@@ -737,6 +739,112 @@ fn approach_height_descends_the_last_millimetres_at_the_approach_speed() {
         .unwrap_err(),
     ] {
         assert!(r.to_string().contains("landing.approach_"), "{r}");
+    }
+}
+
+/// The rim-following set-down: a pad flat on the target's plane has no drop (the reference is
+/// `sample`'s); a pad tilted by `theta` about its `x` axis hangs `b sin(theta)` below its centre
+/// (about both axes, `a |sin| + b |sin|`, checked against the deepest of the four corners), and
+/// the reference centre is raised along the normal by the smooth-step blend of that drop from
+/// `from T_s` to the approach's start and by all of it from there on, its velocity and
+/// acceleration untouched. Without `rim` the method is `sample`. A `from` outside `[0, 1)`, one
+/// at or after the approach's start, or a bad half-size is a typed error naming the field.
+#[test]
+fn the_rim_following_set_down_lifts_the_reference_by_the_rims_drop() {
+    let (st, _) = settled(WbcSettings::default());
+    let (start, target) = (*st.swing.start(), *st.swing.target());
+    let rim = RimFollow {
+        from: 0.6,
+        half_size: [0.02, 0.03],
+    };
+    let landing = Landing {
+        approach_speed: 0.2,
+        approach_height: 0.01,
+        minimum_jerk: true,
+        rim: Some(rim),
+        ..Landing::default()
+    };
+    let ts = 0.25;
+    let t_a = ts - 0.01 / 0.2;
+    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
+    let plain = SwingTrajectory::with_landing(
+        1,
+        start,
+        target,
+        0.05,
+        ts,
+        Landing {
+            rim: None,
+            ..landing
+        },
+    )
+    .unwrap();
+    let n = target.rotation.column(2).into_owned();
+    let r_g = target.rotation;
+    for i in 0..=300 {
+        let t = f64::from(i) * 1e-3;
+        assert_eq!(
+            tr.sample_following_rim(t, &r_g),
+            tr.sample(t),
+            "flat, t = {t}"
+        );
+        assert_eq!(plain.sample_following_rim(t, &r_g), plain.sample(t));
+    }
+    let tilt = |ax: f64, ay: f64| {
+        r_g * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), ax).into_inner()
+            * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), ay).into_inner()
+    };
+    let deepest = |r: &nalgebra::Matrix3<f64>| {
+        [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+            .iter()
+            .map(|&(sx, sy)| -(r * Vector3::new(sx * 0.02, sy * 0.03, 0.0)).dot(&n))
+            .fold(0.0f64, f64::max)
+    };
+    let r = tilt(0.3, 0.0);
+    close(rim.drop_below_centre(&r, &n), 0.03 * 0.3f64.sin());
+    for (ax, ay) in [(0.3, 0.0), (-0.2, 0.4), (0.5, -0.1), (0.0, 0.0)] {
+        let r = tilt(ax, ay);
+        assert!((rim.drop_below_centre(&r, &n) - deepest(&r)).abs() < 1e-15);
+    }
+    let r = tilt(-0.2, 0.4);
+    let d = rim.drop_below_centre(&r, &n);
+    assert!(d > 0.005);
+    for i in 0..=300 {
+        let t = f64::from(i) * 1e-3;
+        let a = tr.sample_following_rim(t, &r);
+        let b = tr.sample(t);
+        let x = ((t - 0.6 * ts) / (t_a - 0.6 * ts)).clamp(0.0, 1.0);
+        let w = x * x * (3.0 - 2.0 * x);
+        let lift = a.pose.translation - b.pose.translation;
+        assert!((lift - n * (w * d)).norm() < 1e-15, "t = {t}");
+        assert_eq!(a.linear_velocity, b.linear_velocity);
+        assert_eq!(a.linear_acceleration, b.linear_acceleration);
+        assert_eq!(a.pose.rotation, b.pose.rotation);
+        if t <= 0.6 * ts {
+            assert_eq!(a, b, "before the blend, t = {t}");
+        }
+        if t >= t_a {
+            assert!((lift.dot(&n) - d).abs() < 1e-15, "the whole drop, t = {t}");
+        }
+    }
+    for (bad, field) in [
+        (RimFollow { from: 1.0, ..rim }, "landing.rim.from"),
+        (RimFollow { from: -0.1, ..rim }, "landing.rim.from"),
+        (RimFollow { from: 0.85, ..rim }, "landing.rim.from"),
+        (
+            RimFollow {
+                half_size: [0.02, f64::NAN],
+                ..rim
+            },
+            "landing.rim.half_size",
+        ),
+    ] {
+        let l = Landing {
+            rim: Some(bad),
+            ..landing
+        };
+        let e = SwingTrajectory::with_landing(1, start, target, 0.05, ts, l).unwrap_err();
+        assert!(e.to_string().contains(field), "{e}");
     }
 }
 

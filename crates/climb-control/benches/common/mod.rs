@@ -11,7 +11,7 @@ use climb_control::{
 };
 use climb_sim::{MagnetLaw, Scene, SimError, SimSettings, Simulator, SolverSettings};
 use magneto_model::{Model, RobotSpec};
-use wbc_qp::{Landing, MagnetRelease, QpWeights, Seating, WbcSettings};
+use wbc_qp::{Landing, MagnetRelease, QpWeights, RimFollow, Seating, WbcSettings};
 
 /// The tests' fixtures, for their sensor-to-readings mapping ([`fixtures::fill`]).
 #[path = "../../tests/common/mod.rs"]
@@ -63,7 +63,7 @@ impl Loop {
                 passive_stiffness: GIMBAL_SPRING,
                 pad_yaw_stiffness: Some(0.0),
                 weights: QpWeights {
-                    friction_normalised: Some(0.5),
+                    capacity_normalised: Some(5.0),
                     ..QpWeights::default()
                 },
                 ..WbcSettings::default()
@@ -72,6 +72,10 @@ impl Loop {
                 approach_speed: 0.2,
                 approach_height: 0.01,
                 minimum_jerk: true,
+                rim: Some(RimFollow {
+                    from: 0.6,
+                    half_size: [0.02, 0.02],
+                }),
                 ..Landing::default()
             }),
             magnet_release: MagnetRelease::SwingStart,

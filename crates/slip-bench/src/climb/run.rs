@@ -302,7 +302,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             }),
             BodyChoice::JointPdHold => BodySettings::JointPdHold,
         },
-        landing: f.controller.landing.map(|l| l.to_landing()),
+        landing: f
+            .controller
+            .landing
+            .map(|l| l.to_landing(f.controller.cop_half_size)),
         seating: f.controller.seating.map(SeatingSpec::to_seating),
         magnet_release: f.controller.magnet_release.into(),
         planner: PlannerSettings {

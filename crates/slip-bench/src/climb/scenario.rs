@@ -348,6 +348,11 @@ pub struct LandingSpec {
     /// ours). Default `false`.
     #[serde(default)]
     pub minimum_jerk: bool,
+    /// The set-down follows the pad's lowest rim point from this fraction of the swing on
+    /// (`wbc_qp::RimFollow`, ours; the rim is the corners of `controller.cop_half_size`), in
+    /// `[0, 1)` and before the approach starts. Absent (default): the pad centre's profile.
+    #[serde(default)]
+    pub rim_from: Option<f64>,
 }
 
 fn default_landing_fraction() -> f64 {
@@ -361,15 +366,19 @@ fn default_landing_depth() -> f64 {
 }
 
 impl LandingSpec {
-    /// The controller's landing.
+    /// The controller's landing, for a pad whose rim is the corners of the `half_size`
+    /// rectangle (m).
     #[must_use]
-    pub fn to_landing(self) -> wbc_qp::Landing {
+    pub fn to_landing(self, half_size: [f64; 2]) -> wbc_qp::Landing {
         wbc_qp::Landing {
             tangential_fraction: self.tangential_fraction,
             approach_speed: self.approach_speed,
             press_depth: self.press_depth,
             approach_height: self.approach_height,
             minimum_jerk: self.minimum_jerk,
+            rim: self
+                .rim_from
+                .map(|from| wbc_qp::RimFollow { from, half_size }),
         }
     }
 }
@@ -719,11 +728,6 @@ impl Scenario {
                 )
             })?;
         }
-        if let Some(l) = file.controller.landing {
-            l.to_landing()
-                .validate_for(file.motion.durations[2])
-                .map_err(|e| anyhow!("{}: controller.landing: {e}", path.display()))?;
-        }
         let k = file.robot.passive_stiffness;
         if !(k.is_finite() && k >= 0.0) {
             bail!(
@@ -806,6 +810,12 @@ impl Scenario {
                     path.display()
                 );
             }
+        }
+        // After the CoP square: the rim-following set-down takes its corners.
+        if let Some(l) = file.controller.landing {
+            l.to_landing(file.controller.cop_half_size)
+                .validate_for(file.motion.durations[2])
+                .map_err(|e| anyhow!("{}: controller.landing: {e}", path.display()))?;
         }
         let h = file.controller.initial_hold;
         if !(h.is_finite() && h >= 0.0) {

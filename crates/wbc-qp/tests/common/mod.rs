@@ -43,10 +43,11 @@ pub enum Rig {
     /// The shipped scenarios' robot (assets/scenarios, docs/climbing.md section 11): gimbal
     /// spring [`CLIMBING_GIMBAL_SPRING`], none on the pad's yaw, the pad touching at the corners of the
     /// controller's 40 mm CoP square, the constant magnet law of the authors' simulator; the
-    /// landing swing (the last 10 mm at 0.2 m/s, the tangential motion as the minimum-jerk
-    /// step), friction-normalised force weights and the moving
-    /// foot's magnet released at the start of the swing ([`magnet_release_of`]), the step
-    /// ending when the landed pad lies flat ([`seating_of`]).
+    /// landing swing (the last 10 mm at 0.2 m/s, measured from the pad's lowest rim point from
+    /// 0.6 of the swing on, the tangential motion as the minimum-jerk step), capacity-normalised
+    /// force weights and the moving foot's magnet released at the start of the swing
+    /// ([`magnet_release_of`]), the step ending when the landed pad lies flat
+    /// ([`seating_of`]): slope-known's controller.
     Climbing,
 }
 
@@ -80,7 +81,7 @@ pub fn settings_with(rig: Rig) -> WbcSettings {
             passive_stiffness: CLIMBING_GIMBAL_SPRING,
             pad_yaw_stiffness: Some(0.0),
             weights: wbc_qp::QpWeights {
-                friction_normalised: Some(0.5),
+                capacity_normalised: Some(5.0),
                 ..wbc_qp::QpWeights::default()
             },
             ..WbcSettings::default()
@@ -103,14 +104,22 @@ pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
         approach_speed: 0.2,
         approach_height: 0.01,
         minimum_jerk: true,
+        rim: Some(wbc_qp::RimFollow {
+            from: 0.6,
+            half_size: [0.02, 0.02],
+        }),
         ..wbc_qp::Landing::default()
     })
 }
 
 /// The step timer's seating wait with `rig`: the climbing rig waits for the landed pad to lie
-/// within 1 deg of its face (`wbc_qp::Seating`, default), the authors' rig does not.
+/// within 0.3 deg of its face (`wbc_qp::Seating` with slope-known's tilt), the authors' rig
+/// does not.
 pub fn seating_of(rig: Rig) -> Option<wbc_qp::Seating> {
-    (rig == Rig::Climbing).then(wbc_qp::Seating::default)
+    (rig == Rig::Climbing).then(|| wbc_qp::Seating {
+        tilt: 0.3f64.to_radians(),
+        ..wbc_qp::Seating::default()
+    })
 }
 
 /// Gimbal centre to pad centre along the pad normal, m (URDF `*_foot_joint`).
@@ -534,7 +543,9 @@ pub fn climb_step_observed(
                 }
                 .unwrap()
             });
-            driver.refs.swing = Some(traj.sample(timer.time_in_phase()));
+            // With `Landing::rim` the set-down follows the pad's lowest rim point.
+            let R_WF = sim.foot_pose(foot).rotation;
+            driver.refs.swing = Some(traj.sample_following_rim(timer.time_in_phase(), &R_WF));
         } else {
             driver.refs.swing = None;
         }
