@@ -36,7 +36,8 @@
 use std::collections::BTreeMap;
 
 use centroidal_planner::{
-    CoMTrajectory, FootContact, PhaseDurations, PlanStatus, Planner, PlannerSettings, StepProblem,
+    CoMTrajectory, FootContact, Phase, PhaseDurations, PlanStatus, Planner, PlannerSettings,
+    StepProblem,
 };
 use climb_core::spatial::Se3;
 use contact_estimator::{
@@ -433,6 +434,13 @@ pub struct TickReport {
     pub planned: bool,
     /// Status of the current plan (`None` before the first plan or when the planner failed).
     pub plan_status: Option<PlanStatus>,
+    /// The current plan's smallest friction-pyramid margin over the stance feet in its
+    /// pre-swing phase (`ClimbPlan::min_margin(Phase::PreSwing)`), N: negative when a planned
+    /// force leaves its pyramid by that much (section 5 of docs/climbing.md, "Pre-swing
+    /// failures"). `None` before the first plan, when the planner failed, or with
+    /// `PreSwingCheck::Skip`. With `PreSwingCheck::Enforce` a negative margin makes the plan
+    /// infeasible, so [`InfeasibleStep::Shorten`] shortens the step.
+    pub pre_swing_margin: Option<f64>,
     /// Scale of the current step's step vector: 1 for the script's step, less after
     /// [`InfeasibleStep::Shorten`] shortened it.
     pub step_scale: f64,
@@ -761,6 +769,7 @@ impl ClimbController {
             moving_foot: None,
             planned: false,
             plan_status: None,
+            pre_swing_margin: None,
             step_scale: 1.0,
             replan: None,
             replans: 0,
@@ -1224,6 +1233,8 @@ impl ClimbController {
                     }
                 }
                 self.report.plan_status = Some(self.planner.climb_plan().status());
+                self.report.pre_swing_margin =
+                    self.planner.climb_plan().min_margin(Phase::PreSwing);
             } else {
                 com_ref.position = st.com_goal;
             }
@@ -1533,6 +1544,11 @@ impl ClimbController {
         st.plan_valid = self.planner.plan(&self.problem).is_ok();
         st.track = self.planner.climb_plan().com_trajectory();
         self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
+        self.report.pre_swing_margin = if st.plan_valid {
+            self.planner.climb_plan().min_margin(Phase::PreSwing)
+        } else {
+            None
+        };
         Ok(())
     }
 }

@@ -846,6 +846,89 @@ fn event_line<'a>(events: &'a str, kind: &str) -> &'a str {
         .unwrap_or_else(|| panic!("no {kind} event in\n{events}"))
 }
 
+/// The steps of a run, from its events of `kind` (`step N: ...` details).
+fn event_steps(events: &str, kind: &str) -> Vec<usize> {
+    let needle = format!(",{kind},");
+    events
+        .lines()
+        .filter(|l| l.contains(&needle))
+        .map(|l| {
+            let d = l.split(",step ").nth(1).unwrap();
+            d.split(':').next().unwrap().parse().unwrap()
+        })
+        .collect()
+}
+
+/// Pre-swing failures (docs/climbing.md section 5): a step plan whose pre-swing phase leaves
+/// the pyramids is an event. With the default `pre_swing_check = "report"` the loop executes
+/// such plans, as the authors; with `"enforce"` they count as infeasible, so the shipped
+/// `[controller.shorten_infeasible]` shortens those steps, and a violation is executed only
+/// where the shortest try still has one (measured on `slope-unknown`, `estimation`, 4 steps:
+/// violations at steps 1-3, none shortened; with enforce steps 1-3 shortened, 2 and 3 to a
+/// quarter, still 8.2 and 8.9 N outside).
+#[test]
+fn pre_swing_violations_are_events_and_enforce_shortens_those_steps() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |name: &str, edit: fn(String) -> String| {
+        let path = scenario_with(dir.path(), name, edit);
+        let out = dir.path().join(name.replace(".toml", ""));
+        succeeds(
+            bench()
+                .args(["climb", "--controller", "estimation", "--steps", "4"])
+                .arg("--scenario")
+                .arg(&path)
+                .arg("--out")
+                .arg(&out),
+        );
+        std::fs::read_to_string(out.join("events.csv")).unwrap()
+    };
+    let report = run("report.toml", |t| t);
+    let enforce = run("enforce.toml", |t| {
+        t.replace(
+            "[controller]",
+            "[controller]\npre_swing_check = \"enforce\"",
+        )
+    });
+    let outside = event_steps(&report, "pre-swing-outside");
+    let shortened = event_steps(&report, "step-shortened");
+    assert!(
+        outside.iter().any(|s| !shortened.contains(s)),
+        "report executes a violating plan: {report}"
+    );
+    assert!(
+        event_line(&report, "pre-swing-outside").contains(" N in the pre-swing"),
+        "{report}"
+    );
+    let outside_e = event_steps(&enforce, "pre-swing-outside");
+    let shortened_e = event_steps(&enforce, "step-shortened");
+    assert!(shortened_e.len() > shortened.len(), "{enforce}");
+    for s in &outside_e {
+        assert!(
+            shortened_e.contains(s),
+            "step {s} executed outside unshortened: {enforce}"
+        );
+    }
+    for s in &outside {
+        assert!(
+            shortened_e.contains(s),
+            "enforce shortens the violating step {s}: {enforce}"
+        );
+    }
+    // A bad value names the key.
+    let bad = scenario_with(dir.path(), "bad.toml", |t| {
+        t.replace("[controller]", "[controller]\npre_swing_check = \"skip\"")
+    });
+    let err = fails(
+        bench()
+            .args(["climb", "--validate-only", "--scenario"])
+            .arg(&bad),
+    );
+    assert!(
+        err.contains("bad.toml") && err.contains("pre_swing_check"),
+        "{err}"
+    );
+}
+
 /// `[controller.seating]` (`wbc_qp::Seating`, in every shipped scenario): the loop holds the
 /// end of each post-swing transition until the landed pad lies flat. AR's first step lands its
 /// pad up to 0.5 rad off its face (docs/wbc.md section 6), so its post-swing transition

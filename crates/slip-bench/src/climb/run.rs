@@ -132,7 +132,8 @@ pub struct Event {
     /// Time, s.
     pub t: f64,
     /// `contact-loss`, `fall`, `step-completed`, `replan`, `accepted-estimate`,
-    /// `plan-infeasible`, `step-shortened`, `goal-not-converged`, `early-touchdown`.
+    /// `plan-infeasible`, `pre-swing-outside`, `step-shortened`, `goal-not-converged`,
+    /// `early-touchdown`.
     pub kind: &'static str,
     /// Foot name, if any.
     pub foot: Option<String>,
@@ -310,6 +311,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
         magnet_release: f.controller.magnet_release.into(),
         planner: PlannerSettings {
             alpha_max: f.controller.alpha_max,
+            pre_swing: f.controller.pre_swing_check.into(),
             ..PlannerSettings::default()
         },
         infeasible_step: f
@@ -502,6 +504,17 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             };
             if let Some(detail) = detail {
                 result.events.push(moving_event("plan-infeasible", detail));
+            }
+            // The pre-swing phase, which the paper's QP does not constrain (section 5).
+            if let Some(m) = rep.pre_swing_margin.filter(|&m| m < 0.0) {
+                result.events.push(moving_event(
+                    "pre-swing-outside",
+                    format!(
+                        "step {}: a planned force leaves its pyramid by {:.1} N in the pre-swing",
+                        rep.step.unwrap_or(0),
+                        -m
+                    ),
+                ));
             }
         }
         // A goal configuration the IK did not reach: the controller reports whether the step

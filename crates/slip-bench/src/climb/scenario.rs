@@ -162,6 +162,12 @@ pub struct ControllerSection {
     /// Absent: no clamp (the paper; default).
     #[serde(default)]
     pub alpha_max: Option<f64>,
+    /// What the planner does with a plan whose pre-swing phase leaves the pyramids
+    /// (`centroidal_planner::PreSwingCheck`): `"report"` (default: the margin is reported and
+    /// the plan executed) or `"enforce"` (the plan counts as infeasible, so
+    /// `[controller.shorten_infeasible]` shortens the step; docs/climbing.md section 5).
+    #[serde(default)]
+    pub pre_swing_check: PreSwingCheckSpec,
     /// `[controller.shorten_infeasible]` (`climb_control::InfeasibleStep::Shorten`, ours): a
     /// step whose first plan is infeasible is re-planned shorter. Absent: the plan is executed
     /// as the authors do (default).
@@ -307,6 +313,27 @@ impl From<GoalRuleSpec> for climb_control::GoalRule {
     }
 }
 
+/// `[controller] pre_swing_check`: `centroidal_planner::PreSwingCheck` in the scenario format
+/// (`Skip` is not offered: the loop reports the margin).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PreSwingCheckSpec {
+    /// Report the pre-swing margin and execute the plan (default).
+    #[default]
+    Report,
+    /// A negative pre-swing margin makes the plan infeasible.
+    Enforce,
+}
+
+impl From<PreSwingCheckSpec> for centroidal_planner::PreSwingCheck {
+    fn from(p: PreSwingCheckSpec) -> Self {
+        match p {
+            PreSwingCheckSpec::Report => Self::Report,
+            PreSwingCheckSpec::Enforce => Self::Enforce,
+        }
+    }
+}
+
 /// `[controller] magnet_release`: `wbc_qp::MagnetRelease` in the scenario format.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -408,6 +435,7 @@ impl Default for ControllerSection {
             landing: None,
             magnet_release: MagnetReleaseSpec::default(),
             alpha_max: None,
+            pre_swing_check: PreSwingCheckSpec::default(),
             shorten_infeasible: None,
             goal: GoalRuleSpec::default(),
             swing_leg_com: SwingLegComSpec::default(),
