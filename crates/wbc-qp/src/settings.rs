@@ -260,21 +260,23 @@ impl WbcSettings {
                 });
             }
         }
-        if let Some(m) = w.friction_normalised {
-            if !(m.is_finite() && m > 0.0) {
+        for (name, value, reason) in [
+            (
+                "weights.friction_normalised",
+                w.friction_normalised,
+                "the reference friction coefficient must be finite and > 0",
+            ),
+            (
+                "weights.capacity_normalised",
+                w.capacity_normalised,
+                "the normal-force floor must be finite and > 0 N",
+            ),
+        ] {
+            if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
                 return Err(WbcError::InvalidParameter {
-                    name: "weights.friction_normalised".into(),
-                    value: m,
-                    reason: "the reference friction coefficient must be finite and > 0",
-                });
-            }
-        }
-        if let Some(f) = w.capacity_normalised {
-            if !(f.is_finite() && f > 0.0) {
-                return Err(WbcError::InvalidParameter {
-                    name: "weights.capacity_normalised".into(),
-                    value: f,
-                    reason: "the normal-force floor must be finite and > 0 N",
+                    name: name.into(),
+                    value: v,
+                    reason,
                 });
             }
         }

@@ -157,16 +157,23 @@ fn friction_normalised_weights_weigh_friction_usage() {
         out[1].w_f[0],
         2.0 * w.rf_tangential * (0.5f64 / 0.3).powi(2),
     );
-    for bad in [0.0, -0.5, f64::NAN] {
+    rejects_bad_weights("weights.friction_normalised", &[0.0, -0.5, f64::NAN], |b| {
+        QpWeights {
+            friction_normalised: Some(b),
+            ..QpWeights::default()
+        }
+    });
+}
+
+/// Each of `bad` in the weights `with` makes the settings a typed error naming `field`.
+fn rejects_bad_weights(field: &str, bad: &[f64], with: impl Fn(f64) -> QpWeights) {
+    for &b in bad {
         let s = WbcSettings {
-            weights: QpWeights {
-                friction_normalised: Some(bad),
-                ..QpWeights::default()
-            },
+            weights: with(b),
             ..WbcSettings::default()
         };
         let err = s.validate().unwrap_err().to_string();
-        assert!(err.contains("weights.friction_normalised"), "{err}");
+        assert!(err.contains(field), "{b}: {err}");
     }
 }
 
@@ -217,17 +224,14 @@ fn capacity_normalised_weights_weigh_the_friction_left() {
     let mut out = nominal.clone();
     capacity_weights(&contacts, &fz, 5.0, &mut out);
     assert_eq!(out, nominal);
-    for bad in [0.0, -5.0, f64::NAN, f64::INFINITY] {
-        let s = WbcSettings {
-            weights: QpWeights {
-                capacity_normalised: Some(bad),
-                ..QpWeights::default()
-            },
-            ..WbcSettings::default()
-        };
-        let err = s.validate().unwrap_err().to_string();
-        assert!(err.contains("weights.capacity_normalised"), "{err}");
-    }
+    rejects_bad_weights(
+        "weights.capacity_normalised",
+        &[0.0, -5.0, f64::NAN, f64::INFINITY],
+        |b| QpWeights {
+            capacity_normalised: Some(b),
+            ..QpWeights::default()
+        },
+    );
 }
 
 /// In the controller the capacities come from the previous tick's QP reactions: each tick's
