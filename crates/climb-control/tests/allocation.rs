@@ -37,6 +37,36 @@ fn tick_does_not_allocate_with_the_body_shift_goal_and_the_carried_leg() {
     });
 }
 
+/// `slope-known`'s controller options: the capacity-normalised weights and the rim-following
+/// set-down (the rim sampled from the measured pad every swing tick).
+#[test]
+fn tick_does_not_allocate_with_the_capacity_weights_and_the_rim_following_landing() {
+    let base = common::settings();
+    let BodySettings::Wbc(ws) = base.body else {
+        unreachable!()
+    };
+    count_allocations(ClimbSettings {
+        body: BodySettings::Wbc(wbc_qp::WbcSettings {
+            weights: wbc_qp::QpWeights {
+                capacity_normalised: Some(5.0),
+                ..ws.weights
+            },
+            ..ws
+        }),
+        landing: Some(wbc_qp::Landing {
+            approach_speed: 0.2,
+            approach_height: 0.01,
+            minimum_jerk: true,
+            rim: Some(wbc_qp::RimFollow {
+                from: 0.6,
+                half_size: [0.02, 0.02],
+            }),
+            ..wbc_qp::Landing::default()
+        }),
+        ..base
+    });
+}
+
 fn count_allocations(base: ClimbSettings) {
     // The paper's unknown-slope setting: AR is poor, so it slips and the estimator runs.
     let sim = slope_sim(&[("AR", 0.3, 20.0)]);
