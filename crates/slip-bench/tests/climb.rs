@@ -74,6 +74,7 @@ fn shipped_scenarios_load_and_validate() {
         "hexagonal-unknown",
         "hexagonal-known",
         "overhang",
+        "slope-long",
     ] {
         let path = asset(&format!("assets/scenarios/{name}.toml"));
         let text = succeeds(
@@ -625,6 +626,24 @@ fn known_parameters_climb_twenty_four_steps() {
     let r = &runs[0];
     assert_eq!(r["steps_completed"], 24);
     assert!(r["contact_loss"].as_array().unwrap().is_empty());
+}
+
+/// Climbing under the reversed slope (`overhang`, the scenario's controller): eight steps, no
+/// contact loss, and every pad within the slip threshold as the paper's detector measures it
+/// (measured 2026-12-22, session 15: filtered peaks AL / AR / BL / BR 4.2 / 0.4 / 0.5 / 0.5
+/// mm/s; AL's in the full support before its own step).
+#[test]
+fn the_overhang_is_climbed_with_every_pad_within_the_slip_threshold() {
+    let scenario = asset("assets/scenarios/overhang.toml");
+    let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
+    let r = &runs[0];
+    assert_eq!(r["steps_completed"], 8);
+    assert!(r["contact_loss"].as_array().unwrap().is_empty());
+    assert_eq!(r["fell"], false);
+    for (foot, f) in r["feet"].as_object().unwrap() {
+        let v = f["max_filtered_slip_speed_mps"].as_f64().unwrap();
+        assert!(v <= 0.005, "{foot} slid at {v} m/s (filtered)");
+    }
 }
 
 /// The long climb that does hold: `slope-long` (slope-known with a 0.5 N m/rad spring on each
