@@ -153,7 +153,7 @@ pub struct FootStats {
     /// leaves the contact set or its panel. Taken from the first step on, over the stance
     /// feet, without the moving foot in its own pre- and post-swing transitions (the pad is
     /// being released or seated there), as the `wbc-qp` step test counts its stance pads.
-    /// This is the figure the slip threshold applies to (docs/climbing.md section 7).
+    /// This is the figure the slip threshold applies to (docs/climbing.md section 10).
     pub max_filtered_slip_speed: f64,
     /// Distance slid in stance above the threshold, m.
     pub slip_distance: f64,

@@ -784,20 +784,28 @@ impl Scenario {
                 file.sim.rim_phase
             );
         }
-        if let Some(a) = file.controller.alpha_max {
-            if !(a.is_finite() && a > 0.0) {
-                bail!(
-                    "{}: controller.alpha_max = {a}: must be a finite acceleration > 0 m/s^2",
-                    path.display()
-                );
-            }
-        }
-        if let Some(m) = file.controller.passive_limit_margin {
-            if !(m.is_finite() && m > 0.0) {
-                bail!(
-                    "{}: controller.passive_limit_margin = {m}: must be a finite angle > 0 rad",
-                    path.display()
-                );
+        // The optional positive values of the controller table.
+        let c = &file.controller;
+        for (key, value, what) in [
+            ("alpha_max", c.alpha_max, "a finite acceleration > 0 m/s^2"),
+            (
+                "passive_limit_margin",
+                c.passive_limit_margin,
+                "a finite angle > 0 rad",
+            ),
+            (
+                "friction_normalised",
+                c.friction_normalised,
+                "a finite friction coefficient > 0",
+            ),
+            (
+                "capacity_normalised",
+                c.capacity_normalised,
+                "a finite normal-force floor > 0 N",
+            ),
+        ] {
+            if let Some(v) = value.filter(|v| !(v.is_finite() && *v > 0.0)) {
+                bail!("{}: controller.{key} = {v}: must be {what}", path.display());
             }
         }
         if let Some(sh) = file.controller.shorten_infeasible {
@@ -811,22 +819,6 @@ impl Scenario {
             if sh.tries == 0 {
                 bail!(
                     "{}: controller.shorten_infeasible.tries = 0: must be >= 1",
-                    path.display()
-                );
-            }
-        }
-        if let Some(m) = file.controller.friction_normalised {
-            if !(m.is_finite() && m > 0.0) {
-                bail!(
-                    "{}: controller.friction_normalised = {m}: must be a finite friction coefficient > 0",
-                    path.display()
-                );
-            }
-        }
-        if let Some(f) = file.controller.capacity_normalised {
-            if !(f.is_finite() && f > 0.0) {
-                bail!(
-                    "{}: controller.capacity_normalised = {f}: must be a finite normal-force floor > 0 N",
                     path.display()
                 );
             }
