@@ -114,9 +114,10 @@ pub struct FootWeights {
 
 /// Capacity-normalised tangential weights ([`QpWeights::capacity_normalised`], ours): for
 /// every stance foot `k`, `W_f,xy <- W_f,xy (c_mean / c_k)^2` with the friction capacity
-/// `c_k = mu_k max(contact_normal[k], floor)`, N, and `c_mean` the mean of the stance feet's
-/// capacities. `contact_normal[k]` is the foot's contact normal force `F_c,z` (foot frame
-/// `z`, N; the net reaction plus the believed pull), from the previous tick. The ratio is capped
+/// `c_k = mu_k max(F_c,z, floor)`, N, and `c_mean` the mean of the stance feet's capacities.
+/// `F_c,z = normal_reaction[k] + pull` is the foot's contact normal force (foot frame `z`, N):
+/// its net normal reaction `F_r,z` from the previous tick plus this tick's believed pull
+/// ([`FootContact::pull`]). The ratio is capped
 /// at 100 (a foot of `mu = 0`); with every stance capacity 0 nothing changes. Applied to the
 /// output of [`foot_weights`]: the scalings commute.
 ///
@@ -129,17 +130,17 @@ pub struct FootWeights {
 /// If the three slices differ in length (a caller bug).
 pub fn capacity_weights(
     contacts: &[FootContact],
-    contact_normal: &[f64],
+    normal_reaction: &[f64],
     floor: f64,
     out: &mut [FootWeights],
 ) {
     assert!(
-        contacts.len() == contact_normal.len() && contacts.len() == out.len(),
+        contacts.len() == normal_reaction.len() && contacts.len() == out.len(),
         "capacity_weights: one normal force and one output per foot"
     );
-    let capacity = |c: &FootContact, f: f64| c.mu * f.max(floor);
+    let capacity = |c: &FootContact, f_rz: f64| c.mu * (f_rz + c.pull()).max(floor);
     let (mut sum, mut n) = (0.0, 0usize);
-    for (c, &f) in contacts.iter().zip(contact_normal) {
+    for (c, &f) in contacts.iter().zip(normal_reaction) {
         if c.stance {
             sum += capacity(c, f);
             n += 1;
@@ -149,7 +150,7 @@ pub fn capacity_weights(
         return;
     }
     let mean = sum / n as f64;
-    for ((c, &f), w) in contacts.iter().zip(contact_normal).zip(out.iter_mut()) {
+    for ((c, &f), w) in contacts.iter().zip(normal_reaction).zip(out.iter_mut()) {
         if c.stance {
             let r = (mean / capacity(c, f).max(0.01 * mean)).powi(2);
             w.w_f[0] *= r;

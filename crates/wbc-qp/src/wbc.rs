@@ -283,11 +283,9 @@ pub struct Wbc {
     passive_blend: Vec<f64>,
     weights: Vec<FootWeights>,
     /// Per foot: the net normal reaction `F_r,z` of the last tick's QP solution (foot frame,
-    /// N; 0 out of the contact set, after a fallback and after [`Wbc::reset`]), and this tick's
-    /// contact normal force `F_c,z = F_r,z + pull` from it, for
+    /// N; 0 out of the contact set, after a fallback and after [`Wbc::reset`]), for
     /// [`crate::QpWeights::capacity_normalised`].
     last_normal_reaction: Vec<f64>,
-    contact_normal: Vec<f64>,
     /// Scratch of `max(6 n_feet, n_a)` and of `n_v` for the outputs.
     scratch: Vec<f64>,
     scratch_nv: Vec<f64>,
@@ -357,7 +355,6 @@ impl Wbc {
         let leg_root = (0..nf).map(|k| leg_root_of(&model, &spec, k)).collect();
         Ok(Self {
             last_normal_reaction: vec![0.0; nf],
-            contact_normal: vec![0.0; nf],
             leg_root,
             carry: None,
             com_offset_frozen: Vector3::zeros(),
@@ -993,12 +990,9 @@ impl Wbc {
             &mut self.weights,
         );
         if let Some(floor) = st.weights.capacity_normalised {
-            for (k, c) in input.contacts.iter().enumerate() {
-                self.contact_normal[k] = self.last_normal_reaction[k] + c.pull();
-            }
             capacity_weights(
                 input.contacts,
-                &self.contact_normal,
+                &self.last_normal_reaction,
                 floor,
                 &mut self.weights,
             );

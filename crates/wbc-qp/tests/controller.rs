@@ -188,13 +188,14 @@ fn capacity_normalised_weights_weigh_the_friction_left() {
     let mut out = vec![FootWeights::default(); 4];
     foot_weights(&w, AdaptationRule::Off, &contacts, &mut out);
     let nominal = out.clone();
-    capacity_weights(&contacts, &[40.0; 4], 5.0, &mut out);
+    // The net normal reactions F_r,z = F_c,z - 70 N (the pads' pull).
+    capacity_weights(&contacts, &[40.0 - 70.0; 4], 5.0, &mut out);
     assert_eq!(out, nominal, "equal capacities");
     // Foot 0 in tension (F_c,z 10 N), foot 1 of mu 0.3, foot 2 below the floor, foot 3 out of
     // the contact set (excluded from the mean, untouched).
     contacts[1].mu = 0.3;
     contacts[3].stance = false;
-    let fz = [10.0, 50.0, 1.0, 1e6];
+    let fz = [10.0 - 70.0, 50.0 - 70.0, 1.0 - 70.0, 1e6];
     let caps = [0.5 * 10.0, 0.3 * 50.0, 0.5 * 5.0];
     let mean = caps.iter().sum::<f64>() / 3.0;
     let mut out = nominal.clone();
@@ -237,7 +238,7 @@ fn capacity_normalised_weights_weigh_the_friction_left() {
 /// In the controller the capacities come from the previous tick's QP reactions: each tick's
 /// reported tangential weights are the nominal ones scaled by the capacities of the reactions
 /// the tick before reported (`F_c,z = F_r,z + f_m`), and after `Wbc::reset` the first tick
-/// takes every pad at its pull alone.
+/// takes every pad at its pull alone (`F_r,z = 0`).
 #[test]
 fn the_controller_normalises_by_the_last_ticks_capacities() {
     let floor = 5.0;
@@ -271,8 +272,8 @@ fn the_controller_normalises_by_the_last_ticks_capacities() {
         .report
         .clone();
     assert_eq!(first.status, TickStatus::Solved);
-    let pulls: Vec<f64> = contacts.iter().map(|c| c.f_m).collect();
-    assert_eq!(first.weights, expected(&pulls));
+    let pulls_alone = vec![0.0; nf];
+    assert_eq!(first.weights, expected(&pulls_alone));
     let mut prev = first;
     for _ in 0..3 {
         let rep = wbc
@@ -281,12 +282,10 @@ fn the_controller_normalises_by_the_last_ticks_capacities() {
             .report
             .clone();
         assert_eq!(rep.status, TickStatus::Solved);
-        let fz: Vec<f64> = (0..nf)
-            .map(|k| prev.reaction[k][2] + contacts[k].f_m)
-            .collect();
+        let fz: Vec<f64> = (0..nf).map(|k| prev.reaction[k][2]).collect();
         assert_eq!(rep.weights, expected(&fz));
-        // The reactions differ from the pulls: the scaling is not the first tick's.
-        assert_ne!(rep.weights, expected(&pulls));
+        // The reactions are not zero: the scaling is not the first tick's.
+        assert_ne!(rep.weights, expected(&pulls_alone));
         prev = rep;
     }
     wbc.reset();
@@ -295,7 +294,7 @@ fn the_controller_normalises_by_the_last_ticks_capacities() {
         .unwrap()
         .report
         .clone();
-    assert_eq!(rep.weights, expected(&pulls));
+    assert_eq!(rep.weights, expected(&pulls_alone));
 }
 
 #[test]
@@ -1365,12 +1364,14 @@ fn the_tick_does_not_allocate() {
     // Warm up both contact counts, then count.
     wbc.compute(&st.input(&full, None)).unwrap();
     wbc.compute(&st.input(&sw, Some(0.1))).unwrap();
-    let info = allocation_counter::measure(|| {
+    // Twenty full-support and swing ticks.
+    let ticks = |wbc: &mut Wbc| {
         for i in 0..20 {
             wbc.compute(&st.input(&full, None)).unwrap();
             wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
         }
-    });
+    };
+    let info = allocation_counter::measure(|| ticks(&mut wbc));
     assert_eq!(info.count_total, 0, "allocations in the tick");
     // The carried swing leg and a known load on the swing foot.
     wbc.set_settings(WbcSettings {
@@ -1381,12 +1382,7 @@ fn the_tick_does_not_allocate() {
     wbc.set_external_wrench(st.swing.foot(), Some([1.0, 2.0, -3.0, 0.0, 0.1, 0.0]))
         .unwrap();
     wbc.compute(&st.input(&sw, Some(0.1))).unwrap();
-    let info = allocation_counter::measure(|| {
-        for i in 0..20 {
-            wbc.compute(&st.input(&full, None)).unwrap();
-            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
-        }
-    });
+    let info = allocation_counter::measure(|| ticks(&mut wbc));
     assert_eq!(info.count_total, 0, "allocations in the carried tick");
     // The joint-limit task with rows (a margin wide enough to take every tilt gimbal).
     wbc.set_settings(WbcSettings {
@@ -1401,12 +1397,7 @@ fn the_tick_does_not_allocate() {
             .limit_rows
             > 0
     );
-    let info = allocation_counter::measure(|| {
-        for i in 0..20 {
-            wbc.compute(&st.input(&full, None)).unwrap();
-            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
-        }
-    });
+    let info = allocation_counter::measure(|| ticks(&mut wbc));
     assert_eq!(
         info.count_total, 0,
         "allocations in the tick with the joint-limit task"
@@ -1421,12 +1412,7 @@ fn the_tick_does_not_allocate() {
     })
     .unwrap();
     wbc.compute(&st.input(&full, None)).unwrap();
-    let info = allocation_counter::measure(|| {
-        for i in 0..20 {
-            wbc.compute(&st.input(&full, None)).unwrap();
-            wbc.compute(&st.input(&sw, Some(0.01 * i as f64))).unwrap();
-        }
-    });
+    let info = allocation_counter::measure(|| ticks(&mut wbc));
     assert_eq!(
         info.count_total, 0,
         "allocations in the capacity-normalised tick"
