@@ -23,17 +23,12 @@ fn tick_does_not_allocate() {
 /// `SwingLegCom::Carried`): their planning ticks do not allocate either.
 #[test]
 fn tick_does_not_allocate_with_the_body_shift_goal_and_the_carried_leg() {
-    let base = common::settings();
-    let BodySettings::Wbc(ws) = base.body else {
-        unreachable!()
-    };
     count_allocations(ClimbSettings {
         goal_rule: GoalRule::BodyShift,
-        body: BodySettings::Wbc(wbc_qp::WbcSettings {
+        ..with_wbc(|ws| wbc_qp::WbcSettings {
             swing_leg_com: wbc_qp::SwingLegCom::Carried,
             ..ws
-        }),
-        ..base
+        })
     });
 }
 
@@ -41,18 +36,7 @@ fn tick_does_not_allocate_with_the_body_shift_goal_and_the_carried_leg() {
 /// set-down (the rim sampled from the measured pad every swing tick).
 #[test]
 fn tick_does_not_allocate_with_the_capacity_weights_and_the_rim_following_landing() {
-    let base = common::settings();
-    let BodySettings::Wbc(ws) = base.body else {
-        unreachable!()
-    };
     count_allocations(ClimbSettings {
-        body: BodySettings::Wbc(wbc_qp::WbcSettings {
-            weights: wbc_qp::QpWeights {
-                capacity_normalised: Some(5.0),
-                ..ws.weights
-            },
-            ..ws
-        }),
         landing: Some(wbc_qp::Landing {
             approach_speed: 0.2,
             approach_height: 0.01,
@@ -63,8 +47,26 @@ fn tick_does_not_allocate_with_the_capacity_weights_and_the_rim_following_landin
             }),
             ..wbc_qp::Landing::default()
         }),
-        ..base
+        ..with_wbc(|ws| wbc_qp::WbcSettings {
+            weights: wbc_qp::QpWeights {
+                capacity_normalised: Some(5.0),
+                ..ws.weights
+            },
+            ..ws
+        })
     });
+}
+
+/// The test settings with their whole-body controller's settings edited by `edit`.
+fn with_wbc(edit: impl FnOnce(wbc_qp::WbcSettings) -> wbc_qp::WbcSettings) -> ClimbSettings {
+    let base = common::settings();
+    let BodySettings::Wbc(ws) = base.body else {
+        unreachable!("the test settings use the WBC")
+    };
+    ClimbSettings {
+        body: BodySettings::Wbc(edit(ws)),
+        ..base
+    }
 }
 
 fn count_allocations(base: ClimbSettings) {

@@ -545,15 +545,36 @@ fn known_run(extra: &[&str]) -> Vec<Value> {
     full_run(&args)
 }
 
-/// Known parameters: eight steps, no contact loss, no fall (measured: 8/8). About a minute in
-/// a debug build.
-#[test]
-fn known_parameters_complete_eight_steps() {
-    let runs = known_run(&[]);
-    let r = &runs[0];
-    assert_eq!(r["steps_completed"], 8);
-    assert!(r["contact_loss"].as_array().unwrap().is_empty());
+/// A run's summary: `steps` steps completed, no contact loss, no fall.
+fn assert_climbed(r: &Value, steps: u64) {
+    assert_eq!(r["steps_completed"], steps, "{r}");
+    assert!(r["contact_loss"].as_array().unwrap().is_empty(), "{r}");
     assert_eq!(r["fell"], false);
+}
+
+/// Every pad of a run's summary within the slip threshold, as the paper's slip detector
+/// measures it (`max_filtered_slip_speed_mps`).
+fn assert_within_slip_threshold(r: &Value) {
+    for (foot, f) in r["feet"].as_object().unwrap() {
+        let v = f["max_filtered_slip_speed_mps"].as_f64().unwrap();
+        assert!(v <= 0.005, "{foot} slid at {v} m/s (filtered)");
+    }
+}
+
+/// The known-parameter outcome (`slope-known`, controller `none`; about a minute in a
+/// debug build): eight steps, no contact loss, no fall (measured: 8/8), and every pad inside
+/// its cone to within the slip threshold, the threshold applied as the paper's slip detector
+/// applies it (eq. 26: to the low-passed pad velocity; `max_filtered_slip_speed_mps`,
+/// docs/climbing.md section 10), over the stance pads as the `wbc-qp` step test counts them.
+/// Measured 2026-12-22 (session 15): AL / AR / BL / BR peak at 2.8 / 3.5 / 1.8 / 1.8 mm/s with
+/// the shipped capacity weights, 0.3 deg seating and rim-following set-down (10.6 mm/s in
+/// session 14; the raw maxima, with every one-tick burst of the landed pad rolling flat, 45-99
+/// mm/s): docs/climbing.md section 11, "Every pad within the slip threshold".
+#[test]
+fn known_parameters_complete_eight_steps_within_the_slip_threshold() {
+    let runs = known_run(&[]);
+    assert_climbed(&runs[0], 8);
+    assert_within_slip_threshold(&runs[0]);
 }
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
@@ -568,9 +589,7 @@ fn known_parameters_climb_the_column() {
     let scenario = asset("assets/scenarios/hexagonal-known.toml");
     let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
     let r = &runs[0];
-    assert_eq!(r["steps_completed"], 8);
-    assert!(r["contact_loss"].as_array().unwrap().is_empty());
-    assert_eq!(r["fell"], false);
+    assert_climbed(r, 8);
     let slide: f64 = r["feet"]
         .as_object()
         .unwrap()
@@ -594,27 +613,10 @@ fn an_infeasible_step_plan_is_an_event() {
     );
 }
 
-/// The rest of the known-parameter outcome: every pad inside its cone to within the
-/// slip threshold, the threshold applied as the paper's slip detector applies it (eq. 26: to
-/// the low-passed pad velocity; `max_filtered_slip_speed_mps`, docs/climbing.md section 10),
-/// over the stance pads as the `wbc-qp` step test counts them. Measured 2026-12-22 (session
-/// 15): AL / AR / BL / BR peak at 2.8 / 3.5 / 1.8 / 1.8 mm/s with the shipped capacity weights,
-/// 0.3 deg seating and rim-following set-down (10.6 mm/s in session 14; the raw maxima, with
-/// every one-tick burst of the landed pad rolling flat, 45-99 mm/s): docs/climbing.md section
-/// 11, "Every pad within the slip threshold".
-#[test]
-fn known_parameters_keep_every_pad_within_the_slip_threshold() {
-    let runs = known_run(&[]);
-    for (foot, f) in runs[0]["feet"].as_object().unwrap() {
-        let v = f["max_filtered_slip_speed_mps"].as_f64().unwrap();
-        assert!(v <= 0.005, "{foot} slid at {v} m/s (filtered)");
-    }
-}
-
 /// A long climb with known parameters. Fails today: with no yaw spring on the pads (the
 /// scenarios' `pad_yaw_stiffness = 0`) each stance sweep of a leg winds its yaw gimbal by about
 /// 0.2 rad and nothing unwinds it in the swing, so AL's and AR's yaw gimbals reach their
-/// +-2.08 rad URDF limits (by about 8 s) and BL is lost at 12.85 s after 17 of 24 steps
+/// +-2.08 rad URDF limits (by about 8 s) and BL is lost at 12.91 s after 17 of 24 steps
 /// (measured 2026-12-22, session 15, with the capacity-normalised weights; 15.57 s after 21
 /// steps with session 14's friction-normalised ones, 15.57 s after 20 steps with the 1 N m/rad
 /// gimbal spring, 9.05 s after 12 steps without the seating wait, docs/climbing.md section 11).
@@ -636,28 +638,20 @@ fn known_parameters_climb_twenty_four_steps() {
 fn the_overhang_is_climbed_with_every_pad_within_the_slip_threshold() {
     let scenario = asset("assets/scenarios/overhang.toml");
     let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
-    let r = &runs[0];
-    assert_eq!(r["steps_completed"], 8);
-    assert!(r["contact_loss"].as_array().unwrap().is_empty());
-    assert_eq!(r["fell"], false);
-    for (foot, f) in r["feet"].as_object().unwrap() {
-        let v = f["max_filtered_slip_speed_mps"].as_f64().unwrap();
-        assert!(v <= 0.005, "{foot} slid at {v} m/s (filtered)");
-    }
+    assert_climbed(&runs[0], 8);
+    assert_within_slip_threshold(&runs[0]);
 }
 
 /// The long climb that does hold: `slope-long` (slope-known with a 0.5 N m/rad spring on each
 /// pad's yaw gimbal) climbs all 24 steps without a contact loss (measured 2026-12-22, session
-/// 15: AR slides 69.6 mm over the run, docs/climbing.md section 11, "Long climbs").
+/// 15: AR slides 72.0 mm over the run, docs/climbing.md section 11, "Long climbs").
 #[test]
 fn a_weak_pad_yaw_spring_climbs_twenty_four_steps() {
     let scenario = asset("assets/scenarios/slope-long.toml");
     let runs = full_run(&["climb", "--scenario", scenario.to_str().unwrap()]);
     let r = &runs[0];
     assert_eq!(r["steps_planned"], 24);
-    assert_eq!(r["steps_completed"], 24);
-    assert!(r["contact_loss"].as_array().unwrap().is_empty());
-    assert_eq!(r["fell"], false);
+    assert_climbed(r, 24);
 }
 
 /// `--true-from first-step` (the authors' simulator, PAPER-NOTES 5): the poor foot has the
