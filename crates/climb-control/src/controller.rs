@@ -1544,11 +1544,10 @@ impl ClimbController {
         st.plan_valid = self.planner.plan(&self.problem).is_ok();
         st.track = self.planner.climb_plan().com_trajectory();
         self.report.plan_status = st.plan_valid.then(|| self.planner.climb_plan().status());
-        self.report.pre_swing_margin = if st.plan_valid {
-            self.planner.climb_plan().min_margin(Phase::PreSwing)
-        } else {
-            None
-        };
+        self.report.pre_swing_margin = st
+            .plan_valid
+            .then(|| self.planner.climb_plan().min_margin(Phase::PreSwing))
+            .flatten();
         Ok(())
     }
 }
