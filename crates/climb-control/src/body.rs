@@ -49,6 +49,11 @@ pub struct BodyRequest {
     /// The joint PD hold's target of the actuated joints this tick, rad (read by
     /// [`BodyBackend::JointPdHold`] only).
     pub joint_hold: DVector<f64>,
+    /// Per foot (spec order): a known wrench on a pad out of the contact set
+    /// ([`wbc_qp::Wbc::set_external_wrench`]: foot frame, `[force N; torque N m]`), the F/T
+    /// reading of a landed pad while it rolls ([`crate::ClimbSettings::roll_yield`]); `None`
+    /// for the others.
+    pub external_wrench: Vec<Option<[f64; 6]>>,
 }
 
 impl BodyRequest {
@@ -63,6 +68,7 @@ impl BodyRequest {
             swing: None,
             posture_goal: DVector::zeros(na),
             joint_hold: DVector::zeros(na),
+            external_wrench: vec![None; spec.feet.len()],
         }
     }
 }
@@ -222,6 +228,9 @@ impl BodyBackend {
     ) -> Result<&WbcOutput, ControlError> {
         match self {
             Self::Wbc(wbc) => {
+                for (k, w) in req.external_wrench.iter().enumerate() {
+                    wbc.set_external_wrench(k, *w)?;
+                }
                 let input = WbcInput {
                     q,
                     v,

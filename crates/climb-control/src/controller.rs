@@ -51,7 +51,7 @@ use magneto_model::{
 use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
     CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing, MagnetRelease,
-    PhaseDurations as WbcDurations, PhaseEvent, Seating, StepTimer, SwingReference,
+    PhaseDurations as WbcDurations, PhaseEvent, RollYield, Seating, StepTimer, SwingReference,
     SwingTrajectory, TickStatus, cosine_blend,
 };
 
@@ -119,6 +119,12 @@ pub struct ClimbSettings {
     /// then the controller holds the end of the post-swing transition. Default `None`: the
     /// step ends with the transition's duration, as the authors.
     pub seating: Option<Seating>,
+    /// The landed pad's roll onto its face with its leg yielding (ours, [`RollYield`]): while
+    /// the pad is tilted and turning at the start of the post-swing transition, the foot is
+    /// out of the contact set with its magnet on, its F/T wrench is a known load of the
+    /// whole-body controller and its swing reference is [`RollYield::reference`] of the
+    /// readings. Default `None`: the pad is a rigid contact from touchdown, as the authors.
+    pub roll_yield: Option<RollYield>,
     /// Rejects estimates from slides that are mostly a spin of the pad about its normal
     /// (default `Some(SpinGate::default())`; `None` accepts every estimate the estimator's
     /// gate accepts, as the authors). See [`SpinGate`].
@@ -304,6 +310,7 @@ impl Default for ClimbSettings {
             magnet_release: MagnetRelease::default(),
             early_touchdown: Some(EarlyTouchdown::default()),
             seating: None,
+            roll_yield: None,
             spin_gate: Some(SpinGate::default()),
             seating_gate: true,
             seating_alpha_gate: false,
@@ -316,7 +323,7 @@ impl Default for ClimbSettings {
 }
 
 /// The phase timer of a step of `moving` with the settings' durations, early touchdown,
-/// magnet release and seating wait.
+/// magnet release, seating wait and roll hold.
 fn step_timer(s: &ClimbSettings, moving: usize) -> Result<StepTimer, ControlError> {
     let timer = StepTimer::new(
         WbcDurations::from_array(s.script.durations),
@@ -324,8 +331,12 @@ fn step_timer(s: &ClimbSettings, moving: usize) -> Result<StepTimer, ControlErro
         s.early_touchdown,
     )?
     .with_magnet_release(s.magnet_release);
-    Ok(match s.seating {
+    let timer = match s.seating {
         Some(seating) => timer.with_seating(seating)?,
+        None => timer,
+    };
+    Ok(match s.roll_yield {
+        Some(roll) => timer.with_roll_yield(roll)?,
         None => timer,
     })
 }
@@ -474,6 +485,9 @@ pub struct TickReport {
     /// Whether the step waits this tick for its landed pad to seat
     /// ([`ClimbSettings::seating`]).
     pub seating: bool,
+    /// Whether the step holds its post-swing start this tick while the landed pad rolls
+    /// ([`ClimbSettings::roll_yield`]).
+    pub rolling: bool,
     /// On the tick a step completes ([`TickReport::completed_step`]): how long it waited for
     /// its landed pad to seat, s, and whether the wait timed out with the pad still tilted.
     pub seating_wait: f64,
@@ -784,6 +798,7 @@ impl ClimbController {
             completed_step: None,
             touched_down_early: false,
             seating: false,
+            rolling: false,
             seating_wait: 0.0,
             ended_unseated: false,
             feet: vec![foot_report; nf],
@@ -1317,6 +1332,22 @@ impl ClimbController {
             (Stage::Stepping, _) | (Stage::Settling, _) => req.joint_hold.copy_from(&st.q_hold),
             (Stage::Done, _) => req.joint_hold.copy_from(&st.q_goal),
         }
+        // The landed pad's roll (`RollYield`): its F/T wrench is a known load and its leg
+        // yields along the sensed force.
+        req.external_wrench.iter_mut().for_each(|w| *w = None);
+        if let (true, Some(roll)) = (stepping && st.timer.is_rolling(), s.roll_yield) {
+            let w = &readings.feet[st.moving].wrench_F;
+            let X_WF = &self.data.oMf[self.frames[st.moving]];
+            req.swing = Some(roll.reference(st.moving, X_WF, &w.linear));
+            req.external_wrench[st.moving] = Some([
+                w.linear.x,
+                w.linear.y,
+                w.linear.z,
+                w.angular.x,
+                w.angular.y,
+                w.angular.z,
+            ]);
+        }
         for (a, (&iq, &iv)) in self.act_q.iter().zip(&self.act_v).enumerate() {
             self.q_act[a] = q[iq];
             self.v_act[a] = v[iv];
@@ -1351,6 +1382,7 @@ impl ClimbController {
         rep.swing = self.request.swing;
         rep.touched_down_early = stepping && self.step.timer.touched_down_early();
         rep.seating = stepping && self.step.timer.is_seating();
+        rep.rolling = stepping && self.step.timer.is_rolling();
         rep.torque_clamped = clamped;
         rep.body_status = self.body.status;
         rep.fallback = self.body.fallback;

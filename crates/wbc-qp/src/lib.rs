@@ -85,8 +85,8 @@ pub use error::WbcError;
 pub use goal::{GoalIk, GoalSettings, GoalStatus};
 pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
-    EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, Seating, StepPhase, StepTimer,
-    cosine_blend,
+    EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, RollYield, Seating, StepPhase,
+    StepTimer, cosine_blend,
 };
 pub use settings::{
     AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, SwingLegCom, WbcSettings,

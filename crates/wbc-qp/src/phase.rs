@@ -11,12 +11,17 @@
 //! the moving foot's maximum normal force (250 -> 1 N), normal reaction weight (0.1 -> 0.5) and
 //! normal contact-acceleration weight (100 -> 0.001), see [`crate::FootContact::blend`].
 //! Durations come from the caller's motion script; the timer only counts, except for two
-//! sensor-driven options: [`EarlyTouchdown`] ends the swing when the pad touches, and
-//! [`Seating`] (ours) holds the end of the post-swing transition until the landed pad lies on
-//! its face.
+//! sensor-driven options: [`EarlyTouchdown`] ends the swing when the pad touches,
+//! [`RollYield`] (ours) holds the start of the post-swing transition while the landed pad rolls
+//! onto its face with its leg yielding, and [`Seating`] (ours) holds the end of the post-swing
+//! transition until the landed pad lies on its face.
+
+use climb_core::spatial::Se3;
+use nalgebra::Vector3;
 
 use crate::contact::FootContact;
 use crate::error::WbcError;
+use crate::swing::SwingReference;
 
 /// One phase of a climbing step.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -241,6 +246,111 @@ impl Seating {
     }
 }
 
+/// The landed pad's roll onto its face with its leg yielding (ours; off unless
+/// [`StepTimer::with_roll_yield`]).
+///
+/// A pad lifted from a tilted stance turns back on its gimbal spring in the swing and meets its
+/// panel on one rim corner, up to 45 deg off its face on the hexagonal column, and the magnet's
+/// pull at the pad centre rolls it flat. In the post-swing transition the pad is a rigid 6-D
+/// contact, so the leg holds the pad where it touched: the pad then turns about its gimbal
+/// instead of its corner, the corner's friction pushes the leg along the face (30-45 N sensed),
+/// and the stance pads carry that load, which the QP does not know (the column's first step:
+/// BR slides at 0.1 m/s). With this option the timer stays at the first instant of the
+/// post-swing transition while the landed pad, as the caller measures it
+/// ([`StepTimer::advance_with_tilt`]), is tilted by more than [`RollYield::tilt`] and turns
+/// faster than [`RollYield::rate`], for at most [`RollYield::timeout`]
+/// ([`StepTimer::is_rolling`]). Meanwhile the foot is out of the contact set with its magnet on
+/// ([`StepTimer::write_contacts`]), and the caller gives the controller the pad's sensed wrench
+/// as a known load ([`crate::Wbc::set_external_wrench`]) and the swing reference of
+/// [`RollYield::reference`]: the pad where it is, its centre yielding along the sensed force.
+/// Then the transition runs as without the option.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollYield {
+    /// Admittance of the yield: the pad centre's reference velocity per newton of the pad's
+    /// sensed force, (m/s)/N (`> 0`). Default 0.002 (the column's best of 0.0005-0.02,
+    /// `docs/wbc.md` section 3).
+    pub admittance: f64,
+    /// The pad rolls while its normal is more than this off its target normal, rad (`> 0`).
+    /// Default 1 deg.
+    pub tilt: f64,
+    /// ... and while its normal turns faster than this, rad/s (`>= 0`). Default 0.05 rad/s.
+    pub rate: f64,
+    /// Longest hold, s (`>= 0`). Default 0.3 s.
+    pub timeout: f64,
+}
+
+impl Default for RollYield {
+    fn default() -> Self {
+        Self {
+            admittance: 0.002,
+            tilt: 1f64.to_radians(),
+            rate: 0.05,
+            timeout: 0.3,
+        }
+    }
+}
+
+impl RollYield {
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`WbcError::InvalidParameter`] naming `roll_yield.admittance`, `roll_yield.tilt`,
+    /// `roll_yield.rate` or `roll_yield.timeout`.
+    pub fn validate(&self) -> Result<(), WbcError> {
+        for (name, v, reason) in [
+            (
+                "roll_yield.admittance",
+                self.admittance,
+                "must be finite and > 0 (m/s)/N",
+            ),
+            ("roll_yield.tilt", self.tilt, "must be finite and > 0 rad"),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(WbcError::InvalidParameter {
+                    name: name.into(),
+                    value: v,
+                    reason,
+                });
+            }
+        }
+        crate::error::check_at_least(
+            "roll_yield.rate",
+            self.rate,
+            0.0,
+            "must be finite and >= 0 rad/s",
+        )?;
+        crate::error::check_at_least(
+            "roll_yield.timeout",
+            self.timeout,
+            0.0,
+            "must be finite and >= 0 s",
+        )
+    }
+
+    /// The swing reference of `foot` while its pad rolls: the measured pad pose `X_WF`, no
+    /// orientation motion, and the pad centre's velocity `admittance R_WF f_F` (world axes,
+    /// m/s), where `f_F` is the force part of the pad's sensed wrench (N, foot frame: the
+    /// force the panel and the magnet exert on the pad, as `climb_sim`'s F/T sensor). A
+    /// non-finite force gives a zero velocity (the pad held where it is).
+    #[must_use]
+    #[allow(non_snake_case)]
+    pub fn reference(&self, foot: usize, X_WF: &Se3, f_F: &Vector3<f64>) -> SwingReference {
+        let v = X_WF.rotation * f_F * self.admittance;
+        SwingReference {
+            foot,
+            pose: *X_WF,
+            linear_velocity: if v.iter().all(|x| x.is_finite()) {
+                v
+            } else {
+                Vector3::zeros()
+            },
+            angular_velocity: Vector3::zeros(),
+            linear_acceleration: Vector3::zeros(),
+            angular_acceleration: Vector3::zeros(),
+        }
+    }
+}
+
 /// When the moving foot's magnet switches off ([`StepTimer::with_magnet_release`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum MagnetRelease {
@@ -275,6 +385,13 @@ pub struct StepTimer {
     touched_down_early: bool,
     magnet_release: MagnetRelease,
     seating: Option<Seating>,
+    roll: Option<RollYield>,
+    /// Holding the post-swing start while the landed pad rolls.
+    rolling: bool,
+    /// The roll's hold is over (or never began) for this step.
+    roll_done: bool,
+    /// Time held for the roll, s.
+    roll_wait: f64,
     /// Waiting for the seating after the post-swing transition's nominal end.
     waiting: bool,
     /// Time waited for the seating, s.
@@ -319,6 +436,10 @@ impl StepTimer {
             touched_down_early: false,
             magnet_release: MagnetRelease::default(),
             seating: None,
+            roll: None,
+            rolling: false,
+            roll_done: false,
+            roll_wait: 0.0,
             waiting: false,
             seating_wait: 0.0,
             ended_unseated: false,
@@ -333,6 +454,35 @@ impl StepTimer {
         seating.validate()?;
         self.seating = Some(seating);
         Ok(self)
+    }
+
+    /// The same timer with a [`RollYield`] hold at the start of the post-swing transition.
+    ///
+    /// # Errors
+    /// As [`RollYield::validate`].
+    pub fn with_roll_yield(mut self, roll: RollYield) -> Result<Self, WbcError> {
+        roll.validate()?;
+        self.roll = Some(roll);
+        Ok(self)
+    }
+
+    /// The roll hold, if any.
+    #[must_use]
+    pub fn roll_yield(&self) -> Option<RollYield> {
+        self.roll
+    }
+
+    /// `true` while the timer holds the post-swing start for the landed pad's roll: the foot
+    /// is out of the contact set and the caller drives it by [`RollYield::reference`].
+    #[must_use]
+    pub fn is_rolling(&self) -> bool {
+        self.rolling
+    }
+
+    /// Time held for the roll so far (or in all, once over), s.
+    #[must_use]
+    pub fn roll_wait(&self) -> f64 {
+        self.roll_wait
     }
 
     /// The seating wait, if any.
@@ -498,6 +648,19 @@ impl StepTimer {
             self.done = true;
             return Ok(PhaseEvent::StepDone);
         }
+        if self.phase == StepPhase::PostSwing
+            && !self.roll_done
+            && let Some(r) = self.roll
+        {
+            // At the transition's first instant while the landed pad rolls.
+            if pad_tilt > r.tilt && tilt_rate > r.rate && self.roll_wait < r.timeout - 0.5 * dt {
+                self.rolling = true;
+                self.roll_wait += dt;
+                return Ok(PhaseEvent::None);
+            }
+            self.rolling = false;
+            self.roll_done = true;
+        }
         self.t += dt;
         if self.phase == StepPhase::Swing
             && let Some(e) = self.early_touchdown
@@ -541,7 +704,8 @@ impl StepTimer {
     }
 
     /// Writes the phase-dependent fields (`stance`, `magnet_on`, `blend`, `load_sharing`) of
-    /// every foot: the moving foot per the phase, every other foot a firm, load-sharing stance
+    /// every foot: the moving foot per the phase (out of the contact set with its magnet on
+    /// while it rolls, [`StepTimer::is_rolling`]), every other foot a firm, load-sharing stance
     /// foot. `mu`, `f_m` and `alpha_s` are left alone.
     ///
     /// # Errors
@@ -555,7 +719,7 @@ impl StepTimer {
         let transition = !self.done && self.phase != StepPhase::FullSupport;
         for (k, c) in contacts.iter_mut().enumerate() {
             if k == self.moving_foot {
-                c.stance = self.done || self.phase != StepPhase::Swing;
+                c.stance = !self.rolling && (self.done || self.phase != StepPhase::Swing);
                 c.magnet_on = self.magnet_on();
                 c.blend = self.blend();
                 c.load_sharing = !transition;

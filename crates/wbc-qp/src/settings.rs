@@ -207,6 +207,21 @@ pub struct WbcSettings {
     /// stance pads' tilt gimbals sit at 0.37-0.47 rad against their 0.419 rad limits
     /// (`docs/wbc.md` section 6).
     pub passive_limit_margin: Option<f64>,
+    /// Swing-task rate feed-forward of the free gimbals (ours; default `false`, off). The swing
+    /// foot's task leaves out the columns of the passive joints no stance pad supports (the
+    /// swing leg's gimbals, which no torque moves), so its velocity reference `v_ref` is met
+    /// by the actuated joints and the base as if those gimbals stood still, and the pad
+    /// centre moves at `v_ref + J_p v_p` while a released gimbal turns (`J_p` those columns
+    /// of the pad's Jacobian, world axes at the pad centre; `v_p` their measured rates,
+    /// rad/s). With the acceleration feedback `kp`, `kd` that leaves a tracking error of
+    /// about `kd / kp |J_p v_p|`: 3-6 mm at touchdown on the hexagonal column, where a pad
+    /// lifted from a 0.4 rad stance tilt turns back on its spring all through the swing.
+    /// With `true` the task's velocity reference is `v_ref - J_p v_p` (position and
+    /// orientation rows), so the leg carries the pad centre along its reference whatever its
+    /// gimbals do; a foot with a known load ([`crate::Wbc::set_external_wrench`], a landed
+    /// pad rolling flat: [`crate::RollYield`]) keeps the plain reference, so that its leg
+    /// follows the roll (`docs/wbc.md` section 3).
+    pub swing_gimbal_feedforward: bool,
 }
 
 impl Default for WbcSettings {
@@ -228,6 +243,7 @@ impl Default for WbcSettings {
             contacts_not_held: ContactsNotHeldPolicy::BestEffort,
             swing_leg_com: SwingLegCom::Compensated,
             passive_limit_margin: None,
+            swing_gimbal_feedforward: false,
         }
     }
 }

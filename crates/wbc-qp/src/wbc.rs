@@ -870,6 +870,9 @@ impl Wbc {
         // 4. Swing foot: position and orientation (world axes at the pad centre).
         if let (Some(s), Some(X_WF)) = (&input.swing, swing_pose) {
             let k = s.foot;
+            // The free gimbals' share of the pad's motion, which their zeroed columns hide from
+            // the task (`WbcSettings::swing_gimbal_feedforward`).
+            let feedforward = st.swing_gimbal_feedforward && self.external[k].is_none();
             let e_p = s.pose.translation - X_WF.translation;
             let e_r = log3(&(s.pose.rotation * X_WF.rotation.transpose()));
             copy_rows(&self.foot_jac[k], &mut self.jt, 0);
@@ -887,6 +890,9 @@ impl Wbc {
                 self.e_vel[r] = vd;
                 self.e_acc[r] = ad - self.foot_bias[k][r];
                 for &c in &self.unsupported {
+                    if feedforward {
+                        self.e_vel[r] -= self.jt[(r, c)] * v[c];
+                    }
                     self.jt[(r, c)] = 0.0;
                 }
             }

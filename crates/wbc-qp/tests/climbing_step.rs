@@ -57,8 +57,8 @@ enum Goal {
     Ik,
     /// The feet-centroid rule (the authors' rig).
     FeetCentroid,
-    /// The body-shift rule with the swing leg's CoM carried and the joint-limit task (the
-    /// column scenarios).
+    /// The body-shift rule with the swing leg's CoM carried, the joint-limit task, the swing
+    /// task's gimbal feed-forward and the roll hold at touchdown (the column scenarios).
     BodyShiftCarried,
 }
 
@@ -84,9 +84,13 @@ fn run(
     if goal == Goal::BodyShiftCarried {
         settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
         settings.passive_limit_margin = Some(COLUMN_LIMIT_MARGIN);
+        settings.swing_gimbal_feedforward = true;
     }
     let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
     driver.seating = common::seating_of(rig);
+    if goal == Goal::BodyShiftCarried {
+        driver.roll = Some(wbc_qp::RollYield::default());
+    }
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -141,6 +145,11 @@ fn run(
                 spec.feet[k].name,
                 p.map(|x| x * 1e3)
             );
+        }
+        // Study switch `NOASSERT`: print every step and check none (with the harness's
+        // switches, `common::climb_step_observed`).
+        if std::env::var("NOASSERT").is_ok() {
+            continue;
         }
         // Every tick of the step: a QP solution (no fallback) that satisfies the passive
         // dynamics and lies in the wrench cones it was given.
@@ -247,20 +256,22 @@ fn column(limits: &Limits) {
     );
 }
 
-/// What holds on the column (measured 2026-12-22 with the body-shift goal, the carried swing
-/// leg and the joint-limit task: landing 2.7 / 4.1 / 6.0 / 6.2 mm, normal 0 deg, filtered
-/// stance speed peaks 109 / 0.47 / 3.8 / 2.9 mm/s (AR / BL / BR / AL) with session 15's rig
-/// (capacity-normalised weights, rim-following set-down, 0.3 deg seating); 2.5 / 4.1 / 6.2 /
-/// 6.1 mm and 107 / 0.43 / 4.5 / 2.9 mm/s with session 14's (the 0.75 N m/rad spring and
-/// the minimum-jerk landing); 3.1 / 3.6 / 6.0 / 7.0 mm and 99.8 / 0.62 / 3.7 / 1.9
-/// mm/s with 1 N m/rad and the smooth step), every plan solved, no
-/// fallback, residual <= 1e-13; without the limit task 93 / 8.7 / 60 / 119 mm/s; with the
-/// feet-centroid goal and the whole-robot CoM task 9.2 / 3.9 / 2.4 / 4.5 mm, up to 4.1 deg, 65 /
-/// 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first step).
+/// What holds on the column: **every stance pad within the 5 mm/s slip threshold** (measured
+/// 2026-12-22, session 16, with the swing task's gimbal feed-forward and the roll hold at
+/// touchdown: filtered stance speed peaks 1.48 / 2.73 / 2.01 / 0.27 mm/s (AR / BL / BR / AL),
+/// landing 3.7 / 5.1 / 7.6 / 1.2 mm, normal 0 / 0 / 3.9 / 0 deg, every plan solved, no
+/// fallback; before them, with session 15's rig, peaks 109 / 0.47 / 3.8 / 2.9 mm/s (AR's
+/// touchdown, its pad 0.4 rad off its face, jolting BR) and landing 2.7 / 4.1 / 6.0 / 6.2 mm;
+/// session 14's 0.75 N m/rad spring and minimum-jerk landing 107 / 0.43 / 4.5 / 2.9 mm/s;
+/// session 13's 1 N m/rad and smooth step 99.8 / 0.62 / 3.7 / 1.9 mm/s; without the limit
+/// task 93 / 8.7 / 60 / 119 mm/s; with the feet-centroid goal and the whole-robot CoM task 65
+/// / 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first
+/// step). BR's pad meets its face 42 deg off and its tilt gimbal stops on its 0.419 rad limit
+/// 4.8 deg short of flat (docs/wbc.md section 6).
 const COLUMN_HOLDS: Limits = Limits {
     landing: 0.01,
-    normal_deg: 2.0,
-    stance_speed: 0.12,
+    normal_deg: 5.0,
+    stance_speed: 0.005,
 };
 
 #[test]
@@ -269,7 +280,7 @@ fn four_steps_on_the_hexagonal_column() {
 }
 
 #[test]
-#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task) BL's, BR's and AL's steps keep every stance pad under 5 mm/s (0.5 / 3.8 / 2.9 mm/s), but at AR's touchdown, its pad 0.4 rad off its face, BR peaks at 109 mm/s, and BR and AL land 6.0 and 6.2 mm off (docs/wbc.md section 6)"]
+#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task, gimbal feed-forward, roll hold) every stance pad stays under 5 mm/s (1.5 / 2.7 / 2.0 / 0.3 mm/s), but BR's pad, 42 deg off its face at touchdown, stops on its tilt gimbal's limit 3.9 deg short of flat and 7.6 mm off, and BL lands 5.1 mm off (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }

@@ -21,7 +21,8 @@ use wbc_qp::{QpWeights, TickStatus, WbcSettings};
 
 use super::adapter::ClimbAdapter;
 use super::scenario::{
-    BodyChoice, ContactSpec, MagnetChoice, Scenario, SeatingSpec, ShortenSpec, TrueFrom,
+    BodyChoice, ContactSpec, MagnetChoice, RollYieldSpec, Scenario, SeatingSpec, ShortenSpec,
+    TrueFrom,
 };
 
 /// Slip threshold of the statistics (the estimator's and the paper's), m/s.
@@ -294,6 +295,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
                 pad_half_size: f.controller.cop_half_size,
                 swing_leg_com: f.controller.swing_leg_com.into(),
                 passive_limit_margin: f.controller.passive_limit_margin,
+                swing_gimbal_feedforward: f.controller.swing_gimbal_feedforward,
                 weights: QpWeights {
                     friction_normalised: f.controller.friction_normalised,
                     capacity_normalised: f.controller.capacity_normalised,
@@ -308,6 +310,7 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             .landing
             .map(|l| l.to_landing(f.controller.cop_half_size)),
         seating: f.controller.seating.map(SeatingSpec::to_seating),
+        roll_yield: f.controller.roll_yield.map(RollYieldSpec::to_roll_yield),
         magnet_release: f.controller.magnet_release.into(),
         planner: PlannerSettings {
             alpha_max: f.controller.alpha_max,

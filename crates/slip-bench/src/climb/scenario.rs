@@ -196,6 +196,62 @@ pub struct ControllerSection {
     /// post-swing transition's duration, as the authors (default).
     #[serde(default)]
     pub seating: Option<SeatingSpec>,
+    /// `[controller.roll_yield]` (`climb_control::ClimbSettings::roll_yield`,
+    /// `wbc_qp::RollYield`, ours): while the landed pad rolls onto its face at the start of the
+    /// post-swing transition, its leg yields along the pad's sensed force. Absent: the pad is a
+    /// rigid contact from touchdown, as the authors (default).
+    #[serde(default)]
+    pub roll_yield: Option<RollYieldSpec>,
+    /// The swing task's feed-forward of the swing leg's free gimbal rates
+    /// (`wbc_qp::WbcSettings::swing_gimbal_feedforward`, ours). Default `false`.
+    #[serde(default)]
+    pub swing_gimbal_feedforward: bool,
+}
+
+/// `[controller.roll_yield]`: while the landed pad is tilted by more than `tilt_deg` and turns
+/// faster than `rate_deg_s`, for at most `timeout` s, its gimbal centre yields at `admittance`
+/// (m/s)/N along its sensed force.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RollYieldSpec {
+    /// (m/s)/N, `> 0`. Default 0.002.
+    #[serde(default = "default_roll_admittance")]
+    pub admittance: f64,
+    /// Degrees, `> 0`. Default 1.
+    #[serde(default = "default_roll_tilt")]
+    pub tilt_deg: f64,
+    /// Degrees per second, `>= 0`. Default about 2.9 (0.05 rad/s).
+    #[serde(default = "default_roll_rate")]
+    pub rate_deg_s: f64,
+    /// Longest hold, s, `>= 0`. Default 0.3.
+    #[serde(default = "default_roll_timeout")]
+    pub timeout: f64,
+}
+
+fn default_roll_admittance() -> f64 {
+    wbc_qp::RollYield::default().admittance
+}
+fn default_roll_tilt() -> f64 {
+    wbc_qp::RollYield::default().tilt.to_degrees()
+}
+fn default_roll_rate() -> f64 {
+    wbc_qp::RollYield::default().rate.to_degrees()
+}
+fn default_roll_timeout() -> f64 {
+    wbc_qp::RollYield::default().timeout
+}
+
+impl RollYieldSpec {
+    /// The controller's roll hold.
+    #[must_use]
+    pub fn to_roll_yield(self) -> wbc_qp::RollYield {
+        wbc_qp::RollYield {
+            admittance: self.admittance,
+            tilt: self.tilt_deg.to_radians(),
+            rate: self.rate_deg_s.to_radians(),
+            timeout: self.timeout,
+        }
+    }
 }
 
 /// `[controller.seating]`: the landed pad counts as seated within `tilt_deg` of its face; the
@@ -442,6 +498,8 @@ impl Default for ControllerSection {
             passive_limit_margin: None,
             seating_alpha_gate: false,
             seating: None,
+            roll_yield: None,
+            swing_gimbal_feedforward: false,
         }
     }
 }
@@ -753,6 +811,19 @@ impl Scenario {
                     w.tilt_deg,
                     w.rate_deg_s,
                     w.timeout
+                )
+            })?;
+        }
+        if let Some(r) = file.controller.roll_yield {
+            r.to_roll_yield().validate().map_err(|e| {
+                anyhow!(
+                    "{}: controller.roll_yield: {e} (admittance = {}, tilt_deg = {}, \
+                     rate_deg_s = {}, timeout = {})",
+                    path.display(),
+                    r.admittance,
+                    r.tilt_deg,
+                    r.rate_deg_s,
+                    r.timeout
                 )
             })?;
         }

@@ -156,6 +156,8 @@ pub struct WbcDriver {
     pub goal: StepGoal,
     /// The step timer's seating wait ([`seating_of`]).
     pub seating: Option<wbc_qp::Seating>,
+    /// The step timer's roll hold at touchdown (`wbc_qp::RollYield`; the column's steps).
+    pub roll: Option<wbc_qp::RollYield>,
 }
 
 /// The CoM and posture goal of a step.
@@ -228,6 +230,7 @@ impl WbcDriver {
             fallbacks: 0,
             goal: StepGoal::FeetCentroid,
             seating: None,
+            roll: None,
         }
     }
 }
@@ -380,7 +383,8 @@ pub struct TickView<'a> {
 /// the foot out of the contact set and its gimbal centre guided from its touchdown point to
 /// its seated point by a smooth step of `T` s; its F/T wrench enters the dynamics as a known
 /// load (`Wbc::set_external_wrench`) unless `ROLLNOEXT` is set, and its magnet stays off in
-/// the hold with `ROLLMAGOFF`.
+/// the hold with `ROLLMAGOFF`; `ROLLPRINT` prints the hold's start and end. What session 16
+/// kept of these studies is the timer's own roll hold (`WbcDriver::roll`, `wbc_qp::RollYield`).
 pub fn climb_step_observed(
     sim: &mut Simulator,
     driver: &mut WbcDriver,
@@ -481,6 +485,9 @@ pub fn climb_step_observed(
     if let Some(seating) = driver.seating {
         timer = timer.with_seating(seating).unwrap();
     }
+    if let Some(roll) = driver.roll {
+        timer = timer.with_roll_yield(roll).unwrap();
+    }
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
@@ -549,17 +556,28 @@ pub fn climb_step_observed(
         } else {
             driver.refs.swing = None;
         }
-        let ext = (holding && std::env::var("ROLLNOEXT").is_err()).then(|| {
+        // The landed pad's roll (`RollYield`, as `climb_control`): its sensed wrench is a known
+        // load, and its leg yields along the sensed force.
+        if timer.is_rolling() {
             let w = &sim.sensors().feet[foot].wrench_F;
-            [
-                w.linear.x,
-                w.linear.y,
-                w.linear.z,
-                w.angular.x,
-                w.angular.y,
-                w.angular.z,
-            ]
-        });
+            driver.refs.swing = Some(driver.roll.unwrap().reference(
+                foot,
+                &sim.foot_pose(foot),
+                &w.linear,
+            ));
+        }
+        let ext =
+            ((holding && std::env::var("ROLLNOEXT").is_err()) || timer.is_rolling()).then(|| {
+                let w = &sim.sensors().feet[foot].wrench_F;
+                [
+                    w.linear.x,
+                    w.linear.y,
+                    w.linear.z,
+                    w.angular.x,
+                    w.angular.y,
+                    w.angular.z,
+                ]
+            });
         driver.wbc.set_external_wrench(foot, ext).unwrap();
         if holding {
             driver.refs.contacts[foot].stance = false;
@@ -747,6 +765,21 @@ pub fn climb_step_observed(
                     + GIMBAL_H * sim.foot_pose(foot).rotation.column(2).into_owned();
             }
             td_wait += dt;
+        }
+        if td_hold != holding && std::env::var("ROLLPRINT").is_ok() {
+            let X = sim.foot_pose(foot);
+            let e = X.translation - target.translation;
+            let n = target.rotation.column(2).into_owned();
+            println!(
+                "   roll hold {} after {:.3} s: tilt {:.2} deg, rate {:.2} rad/s, rim points {}, centre {:.2} mm off the target ({:.2} mm along the normal)",
+                if td_hold { "starts" } else { "ends" },
+                td_wait,
+                tilt.to_degrees(),
+                rate,
+                sim.sensors().feet[foot].active_points,
+                e.norm() * 1e3,
+                e.dot(&n) * 1e3,
+            );
         }
         holding = td_hold;
         if !td_hold
