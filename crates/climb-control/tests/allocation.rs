@@ -16,7 +16,7 @@ fn the_counter_counts() {
 
 #[test]
 fn tick_does_not_allocate() {
-    count_allocations(common::settings());
+    assert_eq!(count_allocations(common::settings()), 0);
 }
 
 /// The column scenarios' step goal and CoM task (`GoalRule::BodyShift`,
@@ -57,6 +57,21 @@ fn tick_does_not_allocate_with_the_capacity_weights_and_the_rim_following_landin
     });
 }
 
+/// The column scenarios' roll hold at touchdown and swing-task gimbal feed-forward (here on
+/// the slope, where the landed pads also meet their panels tilted and roll): the rolling ticks,
+/// with the F/T wrench as the controller's known load, do not allocate.
+#[test]
+fn tick_does_not_allocate_while_the_landed_pad_rolls() {
+    let rolling = count_allocations(ClimbSettings {
+        roll_yield: Some(wbc_qp::RollYield::default()),
+        ..with_wbc(|ws| wbc_qp::WbcSettings {
+            swing_gimbal_feedforward: true,
+            ..ws
+        })
+    });
+    assert!(rolling > 0, "no tick held a rolling pad");
+}
+
 /// The test settings with their whole-body controller's settings edited by `edit`.
 fn with_wbc(edit: impl FnOnce(wbc_qp::WbcSettings) -> wbc_qp::WbcSettings) -> ClimbSettings {
     let base = common::settings();
@@ -69,7 +84,9 @@ fn with_wbc(edit: impl FnOnce(wbc_qp::WbcSettings) -> wbc_qp::WbcSettings) -> Cl
     }
 }
 
-fn count_allocations(base: ClimbSettings) {
+/// Counts the allocations of every tick of a three-step climb with `base`'s options (it must
+/// be none) and returns how many ticks held a rolling pad ([`climb_control::TickReport::rolling`]).
+fn count_allocations(base: ClimbSettings) -> usize {
     // The paper's unknown-slope setting: AR is poor, so it slips and the estimator runs.
     let sim = slope_sim(&[("AR", 0.3, 20.0)]);
     let settings = ClimbSettings {
@@ -89,6 +106,7 @@ fn count_allocations(base: ClimbSettings) {
     let ticks = (l.ctl.scripted_duration() / 0.001) as usize + 50;
     let mut allocations = 0;
     let mut planned = 0;
+    let mut rolling = 0;
     let mut first = None;
     for i in 0..ticks {
         l.sim.step1().unwrap();
@@ -103,6 +121,7 @@ fn count_allocations(base: ClimbSettings) {
             first = Some((i, r.stage, r.phase));
         }
         planned += usize::from(l.ctl.report().planned);
+        rolling += usize::from(l.ctl.report().rolling);
         l.integrate();
     }
     assert_eq!(planned, 3, "the measured ticks include the planning ticks");
@@ -110,4 +129,5 @@ fn count_allocations(base: ClimbSettings) {
         allocations, 0,
         "first allocating tick (index, stage, phase): {first:?}"
     );
+    rolling
 }

@@ -341,6 +341,36 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
             Box::new(|t| t.replace("tilt_deg = 1.0", "tilt = 1.0")),
             vec!["seating_key.toml", "tilt"],
         ),
+        (
+            "roll_yield.toml",
+            Box::new(|t| format!("{t}\n[controller.roll_yield]\nadmittance = -0.002\n")),
+            vec![
+                "roll_yield.toml",
+                "controller.roll_yield",
+                "roll_yield.admittance",
+                "admittance = -0.002",
+            ],
+        ),
+        (
+            "roll_yield_timeout.toml",
+            Box::new(|t| format!("{t}\n[controller.roll_yield]\ntimeout = nan\n")),
+            vec!["roll_yield_timeout.toml", "roll_yield.timeout", "NaN"],
+        ),
+        (
+            "roll_yield_key.toml",
+            Box::new(|t| format!("{t}\n[controller.roll_yield]\nadmitance = 0.002\n")),
+            vec!["roll_yield_key.toml", "admitance"],
+        ),
+        (
+            "feedforward.toml",
+            Box::new(|t| {
+                t.replace(
+                    "[controller]",
+                    "[controller]\nswing_gimbal_feedforward = \"yes\"",
+                )
+            }),
+            vec!["feedforward.toml", "swing_gimbal_feedforward"],
+        ),
     ];
     for (name, edit, needles) in cases {
         let path = scenario_with(dir.path(), name, edit);
@@ -579,8 +609,10 @@ fn known_parameters_complete_eight_steps_within_the_slip_threshold() {
 
 /// The column with known values (the authors' logged mu 0.7 / F_m 80 N), its pads seated at
 /// the start: the robot climbs the non-coplanar faces, all eight steps without a contact loss
-/// (measured 2026-12-22 with the scenario's body-shift goal, carried swing leg and joint-limit
-/// task: 8/8, the four pads sliding 32.7 mm in all; without the limit task 138 mm; with the
+/// (measured 2026-12-22, session 16, with the scenario's roll hold at touchdown and swing-task
+/// gimbal feed-forward: 8/8, the four pads sliding 7.1 mm in all, AL / AR / BL / BR 0.2 / 4.8 /
+/// 0.4 / 1.7 mm; before them, with the body-shift goal, carried swing leg and joint-limit task,
+/// 31.5 mm (BR 20.1 mm); without the limit task 138 mm; with the
 /// feet-centroid goal and the paper's CoM task 169 mm; with the goal IK 3 of 8 steps, then AR
 /// lost at 4.61 s; before the fall-event and seating fixes of session 7 every column run ended
 /// at t = 0 or in the first step).
@@ -596,7 +628,7 @@ fn known_parameters_climb_the_column() {
         .values()
         .map(|f| f["slip_distance_m"].as_f64().unwrap())
         .sum();
-    assert!(slide < 0.06, "the pads slid {slide} m in all");
+    assert!(slide < 0.015, "the pads slid {slide} m in all");
 }
 
 /// The paper's column values (0.5 / 70 N, believed 0.5 / 50 N) make the seated robot's first

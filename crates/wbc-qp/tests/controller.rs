@@ -354,6 +354,130 @@ fn ticks_with_tilt(
     (n, post)
 }
 
+/// Ticks of a step with a roll hold whose landed pad reports `tilt(k)` and `rate(k)` at tick
+/// `k` of the post-swing transition (held ticks included): the step's ticks, its post-swing
+/// ticks and how many of those the roll held. Checks the contact fields of every tick.
+fn ticks_with_roll(
+    t: &mut StepTimer,
+    tilt: impl Fn(usize) -> f64,
+    rate: impl Fn(usize) -> f64,
+) -> (usize, usize, usize) {
+    let (mut n, mut post, mut held) = (0, 0, 0);
+    let mut c = vec![FootContact::stance(0.5, 70.0); 4];
+    while !t.is_done() {
+        t.write_contacts(&mut c).unwrap();
+        if t.is_rolling() {
+            // Out of the contact set with its magnet on, at the transition's first instant.
+            assert!(!c[1].stance && c[1].magnet_on && !c[1].load_sharing);
+            assert_eq!(t.phase(), StepPhase::PostSwing);
+            assert!(t.time_in_phase() < 1e-12);
+            assert!(c[1].blend < 1e-12);
+            held += 1;
+        } else if t.phase() == StepPhase::PostSwing {
+            assert!(c[1].stance && c[1].magnet_on);
+        }
+        for other in [0, 2, 3] {
+            assert!(c[other].stance && c[other].magnet_on && c[other].blend == 1.0);
+        }
+        let (a, r) = if t.phase() == StepPhase::PostSwing {
+            post += 1;
+            (tilt(post), rate(post))
+        } else {
+            (0.0, 0.0)
+        };
+        t.advance_with_tilt(0.001, 0.0, a, r).unwrap();
+        n += 1;
+        assert!(n < 5000);
+    }
+    (n, post, held)
+}
+
+#[test]
+fn the_roll_hold_keeps_the_landed_pad_out_of_the_contact_set_while_it_rolls() {
+    let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
+    let roll = wbc_qp::RollYield::default();
+    let timer = || {
+        StepTimer::new(d, 1, None)
+            .unwrap()
+            .with_roll_yield(roll)
+            .unwrap()
+    };
+    assert_eq!(timer().roll_yield(), Some(roll));
+    // A pad that lands flat: the plain timer's 700 ticks, none held.
+    let mut t = timer();
+    assert_eq!(ticks_with_roll(&mut t, |_| 0.0, |_| 2.0), (700, 150, 0));
+    assert_eq!(t.roll_wait(), 0.0);
+    // Tilted and turning for the first 60 post-swing readings: 60 ticks held at the
+    // transition's first instant, then the whole transition.
+    let mut t = timer();
+    let (n, post, held) = ticks_with_roll(&mut t, |k| if k <= 60 { 0.4 } else { 0.001 }, |_| 2.0);
+    assert_eq!((n, post, held), (760, 210, 60));
+    assert!((t.roll_wait() - 0.060).abs() < 1e-9);
+    // Tilted but at rest (a pad resting on a rim point): not held.
+    let mut t = timer();
+    assert_eq!(ticks_with_roll(&mut t, |_| 0.4, |_| 0.0), (700, 150, 0));
+    // Still rolling at the timeout (0.3 s): released, and the hold never restarts.
+    let mut t = timer();
+    let (n, _, held) = ticks_with_roll(&mut t, |_| 0.4, |_| 2.0);
+    assert_eq!((n, held), (1000, 300));
+    // Once over, a pad that starts turning again is not held a second time.
+    let mut t = timer();
+    let (_, _, held) = ticks_with_roll(
+        &mut t,
+        |k| if (11..40).contains(&k) { 0.001 } else { 0.4 },
+        |_| 2.0,
+    );
+    assert_eq!(held, 10);
+    // Bad settings are typed errors naming the field.
+    for bad in [
+        wbc_qp::RollYield {
+            admittance: 0.0,
+            ..roll
+        },
+        wbc_qp::RollYield {
+            admittance: f64::NAN,
+            ..roll
+        },
+        wbc_qp::RollYield { tilt: 0.0, ..roll },
+        wbc_qp::RollYield { rate: -1.0, ..roll },
+        wbc_qp::RollYield {
+            timeout: f64::INFINITY,
+            ..roll
+        },
+    ] {
+        let e = StepTimer::new(d, 1, None).unwrap().with_roll_yield(bad);
+        assert!(
+            matches!(e, Err(wbc_qp::WbcError::InvalidParameter { ref name, .. }) if name.starts_with("roll_yield.")),
+            "{bad:?}: {e:?}"
+        );
+    }
+}
+
+#[test]
+fn the_roll_reference_yields_along_the_sensed_force_in_world_axes() {
+    use climb_core::spatial::Se3;
+    use nalgebra::{Rotation3, Vector3};
+    let roll = wbc_qp::RollYield {
+        admittance: 0.002,
+        ..wbc_qp::RollYield::default()
+    };
+    let R = *Rotation3::from_euler_angles(0.3, -0.5, 1.1).matrix();
+    let X = Se3::new(R, Vector3::new(0.1, -0.2, 0.3));
+    let f = Vector3::new(-28.0, -13.0, -15.0);
+    let r = roll.reference(2, &X, &f);
+    assert_eq!(r.foot, 2);
+    assert_eq!(r.pose, X);
+    assert!((r.linear_velocity - 0.002 * (R * f)).norm() < 1e-15);
+    // The yield speed is the admittance times the force, whatever the pad's orientation.
+    assert!((r.linear_velocity.norm() - 0.002 * f.norm()).abs() < 1e-15);
+    assert_eq!(r.angular_velocity, Vector3::zeros());
+    assert_eq!(r.linear_acceleration, Vector3::zeros());
+    assert_eq!(r.angular_acceleration, Vector3::zeros());
+    // A non-finite reading holds the pad where it is instead of passing NaN on.
+    let r = roll.reference(2, &X, &Vector3::new(f64::NAN, 0.0, 1.0));
+    assert_eq!(r.linear_velocity, Vector3::zeros());
+}
+
 #[test]
 fn the_seating_wait_holds_the_step_until_the_pad_lies_flat() {
     let d = PhaseDurations::from_array([0.25, 0.05, 0.25, 0.15]);
@@ -930,6 +1054,104 @@ fn passive_rows_residual(
     let mut rows: Vec<usize> = (0..6).collect();
     rows.extend(spec.passive_v_indices(model));
     rows.iter().map(|&i| lhs[i].abs()).fold(0.0, f64::max)
+}
+
+/// With the gimbal feed-forward the swing leg's joint rates change by exactly what cancels the
+/// free gimbals' share of the pad-centre velocity: `J_a (qd_ff - qd) = -J_p v_p` (world axes
+/// at the pad centre); nothing else changes, and a foot with a known load keeps the plain
+/// reference.
+#[test]
+fn the_gimbal_feedforward_cancels_the_free_gimbals_share_of_the_swing_pad_velocity() {
+    use magneto_model::{Data, ReferenceFrame, forward_kinematics, frame_jacobian};
+    // The carried swing leg: no task above the swing foot's uses the swing leg.
+    let settings = WbcSettings {
+        swing_leg_com: wbc_qp::SwingLegCom::Carried,
+        ..WbcSettings::default()
+    };
+    let (mut st, mut plain) = settled(settings);
+    let model = plain.model().clone();
+    let spec = plain.spec().clone();
+    let mut ff = Wbc::new(
+        model.clone(),
+        spec.clone(),
+        WbcSettings {
+            swing_gimbal_feedforward: true,
+            ..settings
+        },
+    )
+    .unwrap();
+    let ar = st.swing.foot();
+    let mut data = Data::new(&model);
+    forward_kinematics(&model, &mut data, &st.q).unwrap();
+    let mut J = nalgebra::Matrix6xX::zeros(model.nv);
+    frame_jacobian(
+        &model,
+        &data,
+        spec.feet[ar].frame,
+        ReferenceFrame::LocalWorldAligned,
+        &mut J,
+    )
+    .unwrap();
+    // AR's gimbals: the passive joints that move its pad; turn them at a few rad/s.
+    let gimbals: Vec<usize> = spec
+        .passive
+        .iter()
+        .map(|&j| model.joints[j].idx_v)
+        .filter(|&iv| J.column(iv).norm() > 0.0)
+        .collect();
+    assert_eq!(gimbals.len(), 3);
+    for (&iv, w) in gimbals.iter().zip([0.8, -1.2, 0.5]) {
+        st.v[iv] = w;
+    }
+    let contacts = swing_contacts(plain.n_feet(), ar);
+    let a = plain
+        .compute(&st.input(&contacts, Some(0.1)))
+        .unwrap()
+        .qdot_des
+        .clone();
+    let b = ff
+        .compute(&st.input(&contacts, Some(0.1)))
+        .unwrap()
+        .qdot_des
+        .clone();
+    let mut lhs = Vector3::zeros();
+    let mut moved_other_legs: f64 = 0.0;
+    for (k, &j) in spec.actuated.iter().enumerate() {
+        let iv = model.joints[j].idx_v;
+        let col = J.fixed_view::<3, 1>(0, iv).into_owned();
+        if col.norm() > 0.0 {
+            lhs += col * (b[k] - a[k]);
+        } else {
+            moved_other_legs = moved_other_legs.max((b[k] - a[k]).abs());
+        }
+    }
+    let mut rhs = Vector3::zeros();
+    for &iv in &gimbals {
+        rhs -= J.fixed_view::<3, 1>(0, iv) * st.v[iv];
+    }
+    assert!(rhs.norm() > 0.01, "the gimbals barely move the pad: {rhs}");
+    assert!(
+        (lhs - rhs).norm() < 1e-9 * rhs.norm(),
+        "J_a dqd = {lhs}, -J_p v_p = {rhs}"
+    );
+    assert!(
+        moved_other_legs < 1e-12,
+        "other legs moved by {moved_other_legs}"
+    );
+    // A foot with a known load (a landed pad rolling flat) keeps the plain reference.
+    ff.set_external_wrench(ar, Some([0.0; 6])).unwrap();
+    plain.set_external_wrench(ar, Some([0.0; 6])).unwrap();
+    let c = ff
+        .compute(&st.input(&contacts, Some(0.1)))
+        .unwrap()
+        .qdot_des
+        .clone();
+    let d = plain
+        .compute(&st.input(&contacts, Some(0.1)))
+        .unwrap()
+        .qdot_des
+        .clone();
+    assert!((c - d).amax() < 1e-12);
 }
 
 #[test]
