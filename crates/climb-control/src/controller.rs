@@ -1339,14 +1339,7 @@ impl ClimbController {
             let w = &readings.feet[st.moving].wrench_F;
             let X_WF = &self.data.oMf[self.frames[st.moving]];
             req.swing = Some(roll.reference(st.moving, X_WF, &w.linear));
-            req.external_wrench[st.moving] = Some([
-                w.linear.x,
-                w.linear.y,
-                w.linear.z,
-                w.angular.x,
-                w.angular.y,
-                w.angular.z,
-            ]);
+            req.external_wrench[st.moving] = Some(w.to_vector().into());
         }
         for (a, (&iq, &iv)) in self.act_q.iter().zip(&self.act_v).enumerate() {
             self.q_act[a] = q[iq];

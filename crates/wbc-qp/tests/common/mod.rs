@@ -566,18 +566,8 @@ pub fn climb_step_observed(
                 &w.linear,
             ));
         }
-        let ext =
-            ((holding && std::env::var("ROLLNOEXT").is_err()) || timer.is_rolling()).then(|| {
-                let w = &sim.sensors().feet[foot].wrench_F;
-                [
-                    w.linear.x,
-                    w.linear.y,
-                    w.linear.z,
-                    w.angular.x,
-                    w.angular.y,
-                    w.angular.z,
-                ]
-            });
+        let ext = ((holding && std::env::var("ROLLNOEXT").is_err()) || timer.is_rolling())
+            .then(|| sim.sensors().feet[foot].wrench_F.to_vector().into());
         driver.wbc.set_external_wrench(foot, ext).unwrap();
         if holding {
             driver.refs.contacts[foot].stance = false;
