@@ -454,6 +454,7 @@ fn the_roll_hold_keeps_the_landed_pad_out_of_the_contact_set_while_it_rolls() {
 }
 
 #[test]
+#[allow(non_snake_case)]
 fn the_roll_reference_yields_along_the_sensed_force_in_world_axes() {
     use climb_core::spatial::Se3;
     use nalgebra::{Rotation3, Vector3};
@@ -1061,6 +1062,7 @@ fn passive_rows_residual(
 /// at the pad centre); nothing else changes, and a foot with a known load keeps the plain
 /// reference.
 #[test]
+#[allow(non_snake_case)]
 fn the_gimbal_feedforward_cancels_the_free_gimbals_share_of_the_swing_pad_velocity() {
     use magneto_model::{Data, ReferenceFrame, forward_kinematics, frame_jacobian};
     // The carried swing leg: no task above the swing foot's uses the swing leg.
