@@ -17,7 +17,9 @@
 //!    can be shorter than the script's; with the seating wait ([`ClimbSettings::seating`]) the
 //!    post-swing transition lasts until the landed pad lies flat or has stopped turning (the
 //!    pad frame's tilt from the swing target and its rate, from the readings' kinematics), so
-//!    a step can be longer; the next step starts on the tick the previous one ends.
+//!    a step can be longer; with the roll hold ([`ClimbSettings::roll_yield`]) the post-swing
+//!    transition starts only once the landed pad has rolled onto its face; the next step
+//!    starts on the tick the previous one ends.
 //! 3. Estimator ([`contact_estimator`]) on every foot: slip detection, `alpha_s`, the
 //!    Kalman-like estimate and its acceptance; the steady-slide rule ([`crate::mode`]).
 //! 4. Planner: at the first tick of a step's full support, the goal configuration
@@ -28,7 +30,8 @@
 //!    post-swing transition (Table 2, PAPER-NOTES 2.9).
 //! 5. Body ([`crate::body`]): the phase's contact set, magnet switches and blends
 //!    ([`wbc_qp::StepTimer::write_contacts`]), the CoM and swing references
-//!    ([`wbc_qp::SwingTrajectory`]); the backend's torques through the low-level PD
+//!    ([`wbc_qp::SwingTrajectory`]; while a landed pad rolls, [`wbc_qp::RollYield::reference`]
+//!    and the pad's F/T wrench as a known load); the backend's torques through the low-level PD
 //!    ([`wbc_qp::WbcOutput::joint_torque`]).
 //!
 //! Nothing in the tick allocates (`tests/allocation.rs`), including the ticks that plan.
