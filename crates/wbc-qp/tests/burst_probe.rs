@@ -114,9 +114,17 @@ fn burst_probe() {
         Err(_) => column,
     };
     if body_shift {
+        // The column step test's controller: the carried swing leg, the joint-limit task and
+        // the swing task's gimbal feed-forward (and, below, the roll hold at touchdown).
         settings.swing_leg_com = wbc_qp::SwingLegCom::Carried;
+        settings.passive_limit_margin = Some(0.01);
+        settings.swing_gimbal_feedforward = true;
     }
     let mut driver = WbcDriver::new(&sim, settings, 0.5, 70.0);
+    driver.seating = common::seating_of(rig);
+    if body_shift {
+        driver.roll = Some(wbc_qp::RollYield::default());
+    }
     for (k, c) in driver.refs.contacts.iter_mut().enumerate() {
         c.mu = params[k].0;
         c.f_m = params[k].1;
