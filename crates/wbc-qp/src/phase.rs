@@ -257,8 +257,8 @@ impl Seating {
 /// and the stance pads carry that load, which the QP does not know (the column's first step:
 /// BR slides at 0.1 m/s). With this option the timer stays at the first instant of the
 /// post-swing transition while the landed pad, as the caller measures it
-/// ([`StepTimer::advance_with_tilt`]), is tilted by more than [`RollYield::tilt`] and turns
-/// faster than [`RollYield::rate`], for at most [`RollYield::timeout`]
+/// ([`StepTimer::advance_with_tilt`]), is not seated by [`RollYield::until`] (tilted by more
+/// than its `tilt` and turning faster than its `rate`), for at most its `timeout`
 /// ([`StepTimer::is_rolling`]). Meanwhile the foot is out of the contact set with its magnet on
 /// ([`StepTimer::write_contacts`]), and the caller gives the controller the pad's sensed wrench
 /// as a known load ([`crate::Wbc::set_external_wrench`]) and the swing reference of
@@ -270,22 +270,17 @@ pub struct RollYield {
     /// sensed force, (m/s)/N (`> 0`). Default 0.002 (the column's best of 0.0005-0.02,
     /// `docs/wbc.md` section 3).
     pub admittance: f64,
-    /// The pad rolls while its normal is more than this off its target normal, rad (`> 0`).
-    /// Default 1 deg.
-    pub tilt: f64,
-    /// ... and while its normal turns faster than this, rad/s (`>= 0`). Default 0.05 rad/s.
-    pub rate: f64,
-    /// Longest hold, s (`>= 0`). Default 0.3 s.
-    pub timeout: f64,
+    /// When the pad counts as rolled flat, and the longest hold: the [`Seating`] test of the
+    /// seating wait (default [`Seating::default`]: within 1 deg or turning at most 0.05 rad/s,
+    /// at most 0.3 s).
+    pub until: Seating,
 }
 
 impl Default for RollYield {
     fn default() -> Self {
         Self {
             admittance: 0.002,
-            tilt: 1f64.to_radians(),
-            rate: 0.05,
-            timeout: 0.3,
+            until: Seating::default(),
         }
     }
 }
@@ -297,34 +292,25 @@ impl RollYield {
     /// [`WbcError::InvalidParameter`] naming `roll_yield.admittance`, `roll_yield.tilt`,
     /// `roll_yield.rate` or `roll_yield.timeout`.
     pub fn validate(&self) -> Result<(), WbcError> {
-        for (name, v, reason) in [
-            (
-                "roll_yield.admittance",
-                self.admittance,
-                "must be finite and > 0 (m/s)/N",
-            ),
-            ("roll_yield.tilt", self.tilt, "must be finite and > 0 rad"),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(WbcError::InvalidParameter {
-                    name: name.into(),
-                    value: v,
-                    reason,
-                });
-            }
+        if !(self.admittance.is_finite() && self.admittance > 0.0) {
+            return Err(WbcError::InvalidParameter {
+                name: "roll_yield.admittance".into(),
+                value: self.admittance,
+                reason: "must be finite and > 0 (m/s)/N",
+            });
         }
-        crate::error::check_at_least(
-            "roll_yield.rate",
-            self.rate,
-            0.0,
-            "must be finite and >= 0 rad/s",
-        )?;
-        crate::error::check_at_least(
-            "roll_yield.timeout",
-            self.timeout,
-            0.0,
-            "must be finite and >= 0 s",
-        )
+        self.until.validate().map_err(|e| match e {
+            WbcError::InvalidParameter {
+                name,
+                value,
+                reason,
+            } => WbcError::InvalidParameter {
+                name: name.replacen("seating.", "roll_yield.", 1),
+                value,
+                reason,
+            },
+            other => other,
+        })
     }
 
     /// The swing reference of `foot` while its pad rolls: the measured pad pose `X_WF`, no
@@ -653,7 +639,7 @@ impl StepTimer {
             && let Some(r) = self.roll
         {
             // At the transition's first instant while the landed pad rolls.
-            if pad_tilt > r.tilt && tilt_rate > r.rate && self.roll_wait < r.timeout - 0.5 * dt {
+            if unseated(&r.until) && self.roll_wait < r.until.timeout - 0.5 * dt {
                 self.rolling = true;
                 self.roll_wait += dt;
                 return Ok(PhaseEvent::None);

@@ -438,10 +438,25 @@ fn the_roll_hold_keeps_the_landed_pad_out_of_the_contact_set_while_it_rolls() {
             admittance: f64::NAN,
             ..roll
         },
-        wbc_qp::RollYield { tilt: 0.0, ..roll },
-        wbc_qp::RollYield { rate: -1.0, ..roll },
         wbc_qp::RollYield {
-            timeout: f64::INFINITY,
+            until: wbc_qp::Seating {
+                tilt: 0.0,
+                ..roll.until
+            },
+            ..roll
+        },
+        wbc_qp::RollYield {
+            until: wbc_qp::Seating {
+                rate: -1.0,
+                ..roll.until
+            },
+            ..roll
+        },
+        wbc_qp::RollYield {
+            until: wbc_qp::Seating {
+                timeout: f64::INFINITY,
+                ..roll.until
+            },
             ..roll
         },
     ] {
@@ -1106,16 +1121,15 @@ fn the_gimbal_feedforward_cancels_the_free_gimbals_share_of_the_swing_pad_veloci
         st.v[iv] = w;
     }
     let contacts = swing_contacts(plain.n_feet(), ar);
-    let a = plain
-        .compute(&st.input(&contacts, Some(0.1)))
-        .unwrap()
-        .qdot_des
-        .clone();
-    let b = ff
-        .compute(&st.input(&contacts, Some(0.1)))
-        .unwrap()
-        .qdot_des
-        .clone();
+    // The actuated joints' desired rates of one swing tick.
+    let rates = |wbc: &mut Wbc| {
+        wbc.compute(&st.input(&contacts, Some(0.1)))
+            .unwrap()
+            .qdot_des
+            .clone()
+    };
+    let a = rates(&mut plain);
+    let b = rates(&mut ff);
     let mut lhs = Vector3::zeros();
     let mut moved_other_legs: f64 = 0.0;
     for (k, &j) in spec.actuated.iter().enumerate() {
@@ -1143,17 +1157,7 @@ fn the_gimbal_feedforward_cancels_the_free_gimbals_share_of_the_swing_pad_veloci
     // A foot with a known load (a landed pad rolling flat) keeps the plain reference.
     ff.set_external_wrench(ar, Some([0.0; 6])).unwrap();
     plain.set_external_wrench(ar, Some([0.0; 6])).unwrap();
-    let c = ff
-        .compute(&st.input(&contacts, Some(0.1)))
-        .unwrap()
-        .qdot_des
-        .clone();
-    let d = plain
-        .compute(&st.input(&contacts, Some(0.1)))
-        .unwrap()
-        .qdot_des
-        .clone();
-    assert!((c - d).amax() < 1e-12);
+    assert!((rates(&mut ff) - rates(&mut plain)).amax() < 1e-12);
 }
 
 #[test]

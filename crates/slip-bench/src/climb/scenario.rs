@@ -210,7 +210,8 @@ pub struct ControllerSection {
 
 /// `[controller.roll_yield]`: while the landed pad is tilted by more than `tilt_deg` and turns
 /// faster than `rate_deg_s`, for at most `timeout` s, its gimbal centre yields at `admittance`
-/// (m/s)/N along its sensed force.
+/// (m/s)/N along its sensed force. The three hold fields and their defaults are those of
+/// `[controller.seating]` (`wbc_qp::RollYield::until` is a `wbc_qp::Seating`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RollYieldSpec {
@@ -218,27 +219,18 @@ pub struct RollYieldSpec {
     #[serde(default = "default_roll_admittance")]
     pub admittance: f64,
     /// Degrees, `> 0`. Default 1.
-    #[serde(default = "default_roll_tilt")]
+    #[serde(default = "default_seating_tilt")]
     pub tilt_deg: f64,
     /// Degrees per second, `>= 0`. Default about 2.9 (0.05 rad/s).
-    #[serde(default = "default_roll_rate")]
+    #[serde(default = "default_seating_rate")]
     pub rate_deg_s: f64,
     /// Longest hold, s, `>= 0`. Default 0.3.
-    #[serde(default = "default_roll_timeout")]
+    #[serde(default = "default_seating_timeout")]
     pub timeout: f64,
 }
 
 fn default_roll_admittance() -> f64 {
     wbc_qp::RollYield::default().admittance
-}
-fn default_roll_tilt() -> f64 {
-    wbc_qp::RollYield::default().tilt.to_degrees()
-}
-fn default_roll_rate() -> f64 {
-    wbc_qp::RollYield::default().rate.to_degrees()
-}
-fn default_roll_timeout() -> f64 {
-    wbc_qp::RollYield::default().timeout
 }
 
 impl RollYieldSpec {
@@ -247,9 +239,12 @@ impl RollYieldSpec {
     pub fn to_roll_yield(self) -> wbc_qp::RollYield {
         wbc_qp::RollYield {
             admittance: self.admittance,
-            tilt: self.tilt_deg.to_radians(),
-            rate: self.rate_deg_s.to_radians(),
-            timeout: self.timeout,
+            until: SeatingSpec {
+                tilt_deg: self.tilt_deg,
+                rate_deg_s: self.rate_deg_s,
+                timeout: self.timeout,
+            }
+            .to_seating(),
         }
     }
 }

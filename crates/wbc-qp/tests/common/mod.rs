@@ -558,13 +558,11 @@ pub fn climb_step_observed(
         }
         // The landed pad's roll (`RollYield`, as `climb_control`): its sensed wrench is a known
         // load, and its leg yields along the sensed force.
-        if timer.is_rolling() {
+        if timer.is_rolling()
+            && let Some(roll) = timer.roll_yield()
+        {
             let w = &sim.sensors().feet[foot].wrench_F;
-            driver.refs.swing = Some(driver.roll.unwrap().reference(
-                foot,
-                &sim.foot_pose(foot),
-                &w.linear,
-            ));
+            driver.refs.swing = Some(roll.reference(foot, &sim.foot_pose(foot), &w.linear));
         }
         let ext = ((holding && std::env::var("ROLLNOEXT").is_err()) || timer.is_rolling())
             .then(|| sim.sensors().feet[foot].wrench_F.to_vector().into());
