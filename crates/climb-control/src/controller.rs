@@ -927,12 +927,15 @@ impl ClimbController {
     }
 
     /// Total scripted duration from the first tick to the end of the last step, s: an upper
-    /// bound, with every seating wait ([`ClimbSettings::seating`]) at its timeout and no
-    /// early touchdown ([`TickReport::stage`] says when the steps are done).
+    /// bound, with every seating wait ([`ClimbSettings::seating`]) and every roll hold
+    /// ([`ClimbSettings::roll_yield`]) at its timeout and no early touchdown
+    /// ([`TickReport::stage`] says when the steps are done).
     #[must_use]
     pub fn scripted_duration(&self) -> f64 {
-        let waits = self.settings.seating.map_or(0.0, |s| s.timeout);
-        self.step_start_time(self.settings.steps) + self.settings.steps as f64 * waits
+        let s = &self.settings;
+        let waits =
+            s.seating.map_or(0.0, |w| w.timeout) + s.roll_yield.map_or(0.0, |r| r.until.timeout);
+        self.step_start_time(s.steps) + s.steps as f64 * waits
     }
 
     /// One control tick: reads `readings`, writes `commands` and returns the report.
@@ -1338,7 +1341,10 @@ impl ClimbController {
         // The landed pad's roll (`RollYield`): its F/T wrench is a known load and its leg
         // yields along the sensed force.
         req.external_wrench.iter_mut().for_each(|w| *w = None);
-        if let (true, Some(roll)) = (stepping && st.timer.is_rolling(), s.roll_yield) {
+        if stepping
+            && st.timer.is_rolling()
+            && let Some(roll) = st.timer.roll_yield()
+        {
             let w = &readings.feet[st.moving].wrench_F;
             let X_WF = &self.data.oMf[self.frames[st.moving]];
             req.swing = Some(roll.reference(st.moving, X_WF, &w.linear));

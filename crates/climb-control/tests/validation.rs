@@ -274,6 +274,47 @@ fn tip_gate_flags_a_pad_on_its_edge_and_validates_its_settings() {
     }
 }
 
+/// A roll hold is validated when the controller is built, and the run's scripted duration
+/// bounds every step's hold at its timeout, on top of the seating wait's.
+#[test]
+fn roll_hold_settings_are_checked_and_bound_the_scripted_duration() {
+    let seating = wbc_qp::Seating {
+        timeout: 0.25,
+        ..wbc_qp::Seating::default()
+    };
+    let base = ClimbSettings {
+        seating: Some(seating),
+        ..ClimbSettings::default()
+    };
+    let steps = base.steps as f64;
+    let plain = build(base.clone()).unwrap().scripted_duration();
+    let roll = wbc_qp::RollYield {
+        until: wbc_qp::Seating {
+            timeout: 0.2,
+            ..wbc_qp::Seating::default()
+        },
+        ..wbc_qp::RollYield::default()
+    };
+    let with = build(ClimbSettings {
+        roll_yield: Some(roll),
+        ..base.clone()
+    })
+    .unwrap()
+    .scripted_duration();
+    assert!(
+        (with - plain - steps * 0.2).abs() < 1e-9,
+        "{with} vs {plain}"
+    );
+    let e = err_text(ClimbSettings {
+        roll_yield: Some(wbc_qp::RollYield {
+            admittance: -0.002,
+            ..roll
+        }),
+        ..base
+    });
+    assert!(e.contains("roll_yield.admittance"), "{e}");
+}
+
 /// A seating wait is validated when the controller is built, and the run's scripted duration
 /// bounds every step's wait at its timeout.
 #[test]
