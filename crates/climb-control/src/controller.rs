@@ -179,7 +179,7 @@ pub enum GoalRule {
     FeetCentroid,
     /// The body-shift goal (ours): the base translates by `dp / n_feet` with its orientation
     /// kept, and the legs reach their feet from there (the goal IK with the base fixed,
-    /// `base_free = false`); the CoM and actuated joints of that configuration are the goals.
+    /// `wbc_qp::BaseMotion::Fixed`); the CoM and actuated joints of that configuration are the goals.
     /// The feet-centroid rule's body motion with a CoM goal that matches it: on the column a
     /// base translation moves the CoM by only about 0.28 of it (the legs' mass stays near the
     /// pads), so the feet-centroid rule's `dp / n_feet` CoM goal asks the body for 3.6 times
@@ -1476,7 +1476,7 @@ impl ClimbController {
                 &self.R_WB0,
                 q,
                 &self.q_start,
-                true,
+                wbc_qp::BaseMotion::Free,
             )?),
             GoalRule::FeetCentroid => None,
             GoalRule::BodyShift => {
@@ -1491,7 +1491,7 @@ impl ClimbController {
                     &R_WB,
                     &self.q_shift,
                     q,
-                    false,
+                    wbc_qp::BaseMotion::Fixed,
                 )?)
             }
         };
@@ -1547,9 +1547,15 @@ impl ClimbController {
         for (target, out) in [(p_mid, 0usize), (p_land, 1usize)] {
             self.targets.copy_from_slice(&self.poses);
             self.targets[moving].translation = target;
-            let r = self
-                .ik
-                .solve(&self.model, &self.frames, &self.targets, &R_WB, q, q, false)?;
+            let r = self.ik.solve(
+                &self.model,
+                &self.frames,
+                &self.targets,
+                &R_WB,
+                q,
+                q,
+                wbc_qp::BaseMotion::Fixed,
+            )?;
             let dst = if out == 0 {
                 &mut st.q_mid
             } else {

@@ -41,10 +41,7 @@ fn tick_does_not_allocate_with_the_capacity_weights_and_the_rim_following_landin
             approach_speed: 0.2,
             approach_height: 0.01,
             minimum_jerk: true,
-            rim: Some(wbc_qp::RimFollow {
-                from: 0.6,
-                half_size: [0.02, 0.02],
-            }),
+            rim: Some(wbc_qp::RimFollow::new(0.6, [0.02, 0.02])),
             ..wbc_qp::Landing::default()
         }),
         ..with_wbc(|ws| wbc_qp::WbcSettings {

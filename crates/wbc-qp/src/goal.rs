@@ -10,7 +10,7 @@
 //! ```text
 //! (sum_k w_f J_k^T J_k + w_o J_o^T J_o + w_p S^T S + lambda I) dv
 //!     = sum_k w_f J_k^T e_k + w_o J_o^T e_o + w_p S^T e_p
-//! q <- q (+) dv                       (magneto_model::integrate; joints clamped to limits)
+//! q <- q (+) dv                       (magneto_model::integrate; joints clamped to bounds)
 //! ```
 //!
 //! - `J_k` (6 x nv): the `LocalWorldAligned` Jacobian of foot `k`'s frame, `e_k` its pose error
@@ -22,8 +22,27 @@
 //! The weights order the tasks (feet `1e6` >> base orientation `1e3` >> posture `1`), so the
 //! feet are met to within about `w_p / w_f` of the posture error (micrometres) and the base
 //! position, which only the posture task constrains, settles where the legs stay closest to
-//! their reference posture. With `base_free = false` the six base columns are removed (only the
-//! legs move): the swing-leg solutions of the joint PD hold.
+//! their reference posture. [`BaseMotion`] removes base columns: all six
+//! ([`BaseMotion::Fixed`], only the legs move: the swing-leg solutions of the joint PD hold and
+//! the body-shift goal) or the three of the position ([`BaseMotion::Turn`]: the base origin
+//! stays and the orientation weight pulls the base towards `R_goal`).
+//!
+//! # Joint bounds
+//!
+//! The joints stay within `[lower + m, upper - m]` of their URDF limits, `m` the
+//! [`GoalSettings::limit_margin`]. Clamping the step alone would stall the solve on a bound (the
+//! step keeps pushing the bound joint and the others never take its share), so each iteration
+//! holds an active set (projected Newton): a joint on a bound whose descent direction `g_j`
+//! points out of its range is removed from the system (its row and column replaced by the
+//! identity, `g_j = 0`), the reduced system is solved, and a free joint on a bound that the step
+//! drives further out is added, or else the held joint whose multiplier `(H dv - g)_j` says the
+//! step would move it inwards is released, one at a time, until neither is left: the step
+//! solves the iteration's bound-constrained least squares. On Magneto's column the stance
+//! pads' tilt gimbals (`foot_joint_2`, +-0.419 rad) sit at 0.37-0.40 rad; with a 0.06 rad
+//! margin AR's first step leaves the fixed-base goal's feet 12 mm off, and the goal whose base
+//! may turn meets them to 0.11 mm with a 2.2 deg turn (`tests/goal.rs`; the residual is the
+//! orientation weight's pull, about `w_o / w_f` of the turn). The column's steps use that goal
+//! (docs/wbc.md section 6).
 //!
 //! The normal matrix is SPD (`lambda > 0`) and factored in place by a Cholesky decomposition
 //! in a workspace sized once: a solve does not allocate, never panics, and reports NaN or a
@@ -67,6 +86,10 @@ pub struct GoalSettings {
     pub position_tolerance: f64,
     /// Orientation tolerance of the feet, rad. Default `1e-3`.
     pub orientation_tolerance: f64,
+    /// Margin kept inside every joint's position limits, rad (or m), `>= 0`: the solution's
+    /// joints stay within `[lower + margin, upper - margin]` (a joint whose range is narrower
+    /// than twice the margin keeps its midpoint). Default 0 (the limits themselves).
+    pub limit_margin: f64,
 }
 
 impl Default for GoalSettings {
@@ -80,6 +103,7 @@ impl Default for GoalSettings {
             max_step: 0.1,
             position_tolerance: 1e-4,
             orientation_tolerance: 1e-3,
+            limit_margin: 0.0,
         }
     }
 }
@@ -97,6 +121,7 @@ impl GoalSettings {
             ("goal.damping", self.damping, false),
             ("goal.foot_weight", self.foot_weight, false),
             ("goal.orientation_weight", self.orientation_weight, true),
+            ("goal.limit_margin", self.limit_margin, true),
             ("goal.posture_weight", self.posture_weight, false),
             ("goal.max_step", self.max_step, false),
             ("goal.position_tolerance", self.position_tolerance, false),
@@ -111,12 +136,26 @@ impl GoalSettings {
                 return Err(invalid(
                     name,
                     v,
-                    "must be finite and > 0 (orientation_weight >= 0)",
+                    "must be finite and > 0 (orientation_weight, limit_margin >= 0)",
                 ));
             }
         }
         Ok(())
     }
+}
+
+/// Which base coordinates [`GoalIk::solve`] may move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BaseMotion {
+    /// The base stays where the start configuration has it: only the joints move (the swing
+    /// leg's solutions of the joint PD hold, the body-shift goal).
+    Fixed,
+    /// The base origin stays, its orientation is free (pulled towards `R_WB_goal` by the
+    /// orientation weight): the base turns where the joints' bounds leave the feet no other
+    /// way to their targets.
+    Turn,
+    /// Position and orientation free (the loop's goal IK on the slope).
+    Free,
 }
 
 /// Outcome of [`GoalIk::solve`].
@@ -150,7 +189,12 @@ pub struct GoalIk {
     data: Data,
     jac: Matrix6xX<f64>,
     h: DMatrix<f64>,
+    /// `h` before the held coordinates are removed (each active-set round starts from it).
+    h_full: DMatrix<f64>,
     g: DVector<f64>,
+    g_free: DVector<f64>,
+    /// The velocity coordinates a round holds still: the fixed base ones, joints on a bound.
+    held: Vec<bool>,
     dv: DVector<f64>,
     q: DVector<f64>,
     q_next: DVector<f64>,
@@ -176,17 +220,34 @@ impl GoalIk {
             ));
         }
         let nv = model.nv;
+        // The bounds the solution keeps: the finite limits less the margin (infinite ones
+        // stay; a range narrower than twice the margin shrinks to its midpoint).
+        let (mut lower, mut upper) = (
+            DVector::from_element(model.nq, f64::NEG_INFINITY),
+            DVector::from_element(model.nq, f64::INFINITY),
+        );
+        for i in 7..model.nq {
+            let (lo, hi) = (model.lower_position_limit[i], model.upper_position_limit[i]);
+            if lo.is_finite() && hi.is_finite() && lo < hi {
+                let m = settings.limit_margin.min(0.5 * (hi - lo));
+                lower[i] = lo + m;
+                upper[i] = hi - m;
+            }
+        }
         Ok(Self {
             settings,
             data: Data::new(model),
             jac: Matrix6xX::zeros(nv),
             h: DMatrix::zeros(nv, nv),
+            h_full: DMatrix::zeros(nv, nv),
             g: DVector::zeros(nv),
+            g_free: DVector::zeros(nv),
+            held: vec![false; nv],
             dv: DVector::zeros(nv),
             q: DVector::zeros(model.nq),
             q_next: DVector::zeros(model.nq),
-            lower: model.lower_position_limit.clone(),
-            upper: model.upper_position_limit.clone(),
+            lower,
+            upper,
             cols: Vec::with_capacity(nv),
         })
     }
@@ -205,7 +266,8 @@ impl GoalIk {
 
     /// Solves from `q0` for the feet `frames[k]` at `targets[k]` (`X_WF`, world), the base
     /// orientation `R_WB_goal` and the joint posture of `q_ref` (`nq`; its base part is
-    /// ignored). With `base_free = false` only the joints move. Allocation-free.
+    /// ignored), moving the base as `base` allows. The joints stay within their limits less
+    /// [`GoalSettings::limit_margin`] (`q0`'s are clamped into them first). Allocation-free.
     ///
     /// # Errors
     /// [`WbcError::DimensionMismatch`] for `q0`, `q_ref` or `targets` of the wrong size;
@@ -219,7 +281,7 @@ impl GoalIk {
         R_WB_goal: &Matrix3<f64>,
         q0: &DVector<f64>,
         q_ref: &DVector<f64>,
-        base_free: bool,
+        base: BaseMotion,
     ) -> Result<GoalStatus, WbcError> {
         for (what, len, expected) in [
             ("q0", q0.len(), model.nq),
@@ -236,6 +298,10 @@ impl GoalIk {
         }
         forward_kinematics(model, &mut self.data, q0)?;
         self.q.copy_from(q0);
+        // The start inside the bounds the solution keeps.
+        for i in 7..model.nq {
+            self.q[i] = self.q[i].clamp(self.lower[i], self.upper[i]);
+        }
         let s = self.settings;
         let nv = model.nv;
         let mut status = GoalStatus {
@@ -300,20 +366,84 @@ impl GoalIk {
                 self.h[(j, j)] += s.posture_weight;
                 self.g[j] += s.posture_weight * (q_ref[j + 1] - self.q[j + 1]);
             }
-            if !base_free {
-                for i in 0..6 {
-                    for j in 0..nv {
-                        self.h[(i, j)] = 0.0;
-                        self.h[(j, i)] = 0.0;
-                    }
-                    self.h[(i, i)] = 1.0;
-                    self.g[i] = 0.0;
-                }
+            // The base coordinates the solve may not move, then the joints held on a bound.
+            let fixed_base = match base {
+                BaseMotion::Fixed => 0..6,
+                BaseMotion::Turn => 0..3,
+                BaseMotion::Free => 0..0,
+            };
+            self.held.fill(false);
+            for i in fixed_base {
+                self.held[i] = true;
+            }
+            for j in 6..nv {
+                let (lo, hi, x) = (self.lower[j + 1], self.upper[j + 1], self.q[j + 1]);
+                // At a bound with the descent direction pointing out of the range.
+                self.held[j] = (x <= lo && self.g[j] < 0.0) || (x >= hi && self.g[j] > 0.0);
             }
             for i in 0..nv {
                 self.h[(i, i)] += s.damping;
             }
-            if !cholesky_solve_in_place(&mut self.h, &self.g, &mut self.dv) {
+            self.h_full.copy_from(&self.h);
+            // The bound-constrained step (a primal active set over the joints on a bound):
+            // solve with the held coordinates out; then hold a free joint on a bound that the
+            // step drives further out, or else release the held joint whose multiplier says
+            // the step would rather move it inwards (`(H dv - g)_j < 0` on a lower bound,
+            // `> 0` on an upper one), one at a time; done when neither is left.
+            let mut solved = false;
+            for _ in 0..2 * nv {
+                self.h.copy_from(&self.h_full);
+                self.g_free.copy_from(&self.g);
+                for i in 0..nv {
+                    if self.held[i] {
+                        for j in 0..nv {
+                            self.h[(i, j)] = 0.0;
+                            self.h[(j, i)] = 0.0;
+                        }
+                        self.h[(i, i)] = 1.0;
+                        self.g_free[i] = 0.0;
+                    }
+                }
+                if !cholesky_solve_in_place(&mut self.h, &self.g_free, &mut self.dv) {
+                    break;
+                }
+                let mut added = false;
+                let mut release: Option<(usize, f64)> = None;
+                for j in 6..nv {
+                    let (lo, hi, x) = (self.lower[j + 1], self.upper[j + 1], self.q[j + 1]);
+                    let (at_lo, at_hi) = (x <= lo, x >= hi);
+                    if !self.held[j] {
+                        if (at_lo && self.dv[j] < 0.0) || (at_hi && self.dv[j] > 0.0) {
+                            self.held[j] = true;
+                            added = true;
+                        }
+                        continue;
+                    }
+                    if !(at_lo || at_hi) {
+                        continue;
+                    }
+                    // The held joint's multiplier, signed so that negative means "release".
+                    let r = dot(
+                        &self.h_full.as_slice()[j * nv..(j + 1) * nv],
+                        self.dv.as_slice(),
+                    ) - self.g[j];
+                    let mu = if at_lo { r } else { -r };
+                    if mu < 0.0 && release.is_none_or(|(_, m)| mu < m) {
+                        release = Some((j, mu));
+                    }
+                }
+                if added {
+                    continue;
+                }
+                match release {
+                    Some((j, _)) => self.held[j] = false,
+                    None => {
+                        solved = true;
+                        break;
+                    }
+                }
+            }
+            if !solved {
                 status.numerical_failure = true;
                 return Ok(status);
             }
@@ -323,10 +453,7 @@ impl GoalIk {
             }
             integrate(model, &self.q, &self.dv, &mut self.q_next)?;
             for i in 7..model.nq {
-                let (lo, hi) = (self.lower[i], self.upper[i]);
-                if lo.is_finite() && hi.is_finite() && lo < hi {
-                    self.q_next[i] = self.q_next[i].clamp(lo, hi);
-                }
+                self.q_next[i] = self.q_next[i].clamp(self.lower[i], self.upper[i]);
             }
             std::mem::swap(&mut self.q, &mut self.q_next);
             if step < 1e-10 {

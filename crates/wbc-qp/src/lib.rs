@@ -82,7 +82,7 @@ pub mod wbc;
 pub use contact::{FootContact, FootWeights, adaptation_factor, capacity_weights, foot_weights};
 pub use dynamics::ROWS_PER_PAD;
 pub use error::WbcError;
-pub use goal::{GoalIk, GoalSettings, GoalStatus};
+pub use goal::{BaseMotion, GoalIk, GoalSettings, GoalStatus};
 pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
     EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, RollYield, Seating, StepPhase,

@@ -106,7 +106,9 @@ impl Default for Landing {
 /// the measured pad's lowest corner of the `half_size` rectangle lies below its centre along
 /// the target's normal, and `w` the smooth step from `from * T_s` to the approach's start
 /// `T_a` (1 from there on). Only the position moves: the reference velocity and acceleration
-/// stay the profile's (the correction is feedback on the measured tilt).
+/// stay the profile's (the correction is feedback on the measured tilt). [`RimFollow::roll_aim`]
+/// also moves it along the panel, against the shift of the roll the pad will make at
+/// touchdown.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RimFollow {
     /// Fraction of the swing from which the correction is blended in, in `[0, 1)`; it must
@@ -115,18 +117,70 @@ pub struct RimFollow {
     /// Half-sizes of the pad's rim rectangle in the foot frame's `x` and `y`, m (`> 0`; the
     /// authors' pad: `[0.02, 0.02]`, the corners the contact wrench cone assumes).
     pub half_size: [f64; 2],
+    /// Aim for the roll at touchdown (ours): a pad that touches tilted on its lowest corner
+    /// is rolled flat about that corner by its magnet, which carries its centre along the
+    /// panel by [`RimFollow::roll_shift`] (on the column 4-6 mm for pads 20-40 deg off). With
+    /// `Some(f)` the reference centre is moved by minus that shift, in the panel's plane,
+    /// blended in by the smooth step from lift-off to `f * T_s`, so that the centre the roll
+    /// seats lands on the target. `f` in `(0, 1]`. Default `None`.
+    pub roll_aim: Option<f64>,
 }
 
 impl RimFollow {
+    /// A rim of `half_size` followed from `from` of the swing, without the roll aim.
+    #[must_use]
+    pub fn new(from: f64, half_size: [f64; 2]) -> Self {
+        Self {
+            from,
+            half_size,
+            roll_aim: None,
+        }
+    }
+
+    /// The lowest corner of a pad of orientation `pad_rotation` (`R_WF`) along the unit normal
+    /// `n`, in the foot frame (m; `z = 0`).
+    fn lowest_corner(&self, pad_rotation: &Matrix3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
+        // The depth of the corner (sx a, sy b, 0) below the centre is -(sx a x + sy b y) . n
+        // with x, y the pad's axes: the deepest corner takes the signs that make both positive.
+        let dx = pad_rotation.column(0).dot(n);
+        let dy = pad_rotation.column(1).dot(n);
+        let sign = |d: f64| if d > 0.0 { -1.0 } else { 1.0 };
+        Vector3::new(
+            sign(dx) * self.half_size[0],
+            sign(dy) * self.half_size[1],
+            0.0,
+        )
+    }
+
     /// How far the lowest corner of a pad of orientation `pad_rotation` (`R_WF`) lies below
     /// its centre along the unit normal `n`, m (`>= 0`; 0 for a pad flat on its panel).
     #[must_use]
     pub fn drop_below_centre(&self, pad_rotation: &Matrix3<f64>, n: &Vector3<f64>) -> f64 {
-        // The depth of the corner (+-a, +-b, 0) is -(a x + b y) . n with x, y the pad's axes:
-        // the deepest corner takes both terms with the sign that makes them positive.
         let dx = pad_rotation.column(0).dot(n);
         let dy = pad_rotation.column(1).dot(n);
         self.half_size[0] * dx.abs() + self.half_size[1] * dy.abs()
+    }
+
+    /// Where the centre of a pad of orientation `pad_rotation` (`R_WF`) moves when it rolls
+    /// flat onto a panel of unit normal `n` about its lowest corner `c` (held, no slip):
+    /// `p* - p = (R_s - I)(p - c)`, `R_s` the smallest rotation taking the pad's normal to `n`
+    /// and `p - c = -R_WF c_F` (world axes, m; 0 for a flat pad, and for a pad facing away from
+    /// the panel, which cannot roll onto it). The seated centres of the column's landed pads
+    /// matched `p + roll_shift` to 0.5 mm (docs/wbc.md section 6).
+    #[must_use]
+    pub fn roll_shift(&self, pad_rotation: &Matrix3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
+        let z = pad_rotation.column(2).into_owned();
+        let (cos, axis) = (z.dot(n), z.cross(n));
+        let sin = axis.norm();
+        if cos <= 0.0 || sin < 1e-12 {
+            return Vector3::zeros();
+        }
+        let r_s = nalgebra::Rotation3::from_axis_angle(
+            &nalgebra::Unit::new_unchecked(axis / sin),
+            sin.atan2(cos),
+        );
+        let centre_from_corner = -(pad_rotation * self.lowest_corner(pad_rotation, n));
+        r_s * centre_from_corner - centre_from_corner
     }
 }
 
@@ -168,6 +222,15 @@ impl Landing {
                     name: "landing.rim.from".into(),
                     value: r.from,
                     reason: "must lie in [0, 1)",
+                });
+            }
+            if let Some(f) = r.roll_aim
+                && !(f.is_finite() && f > 0.0 && f <= 1.0)
+            {
+                return Err(WbcError::InvalidParameter {
+                    name: "landing.rim.roll_aim".into(),
+                    value: f,
+                    reason: "must lie in (0, 1]",
                 });
             }
             for v in r.half_size {
@@ -438,6 +501,12 @@ impl SwingTrajectory {
             let w = x * x * (3.0 - 2.0 * x);
             if w > 0.0 {
                 r.pose.translation += n * (w * rim.drop_below_centre(pad_rotation, n));
+            }
+            if let Some(f) = rim.roll_aim {
+                let x = (t / (f * self.duration)).clamp(0.0, 1.0);
+                let w = x * x * (3.0 - 2.0 * x);
+                let d = rim.roll_shift(pad_rotation, n);
+                r.pose.translation -= w * (d - n * n.dot(&d));
             }
         }
         r

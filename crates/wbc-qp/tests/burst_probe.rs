@@ -143,9 +143,7 @@ fn burst_probe() {
     if ik_goal {
         driver.goal = StepGoal::ik(&sim);
     } else if body_shift {
-        driver.goal = StepGoal::BodyShift(Box::new(
-            wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
-        ));
+        driver.goal = common::column_goal(&sim);
     }
     let half = driver.wbc.settings().pad_half_size;
     for (si, name) in ORDER.iter().enumerate() {
@@ -180,7 +178,11 @@ fn burst_probe() {
             height,
             durations,
             0.1,
-            landing_of(rig),
+            if body_shift {
+                common::column_landing()
+            } else {
+                landing_of(rig)
+            },
             magnet_release,
             &mut |v| {
                 let sens = v.sim.sensors();

@@ -40,7 +40,7 @@ const CLIMBING_HOLDS: Limits = Limits {
 };
 
 /// The issue's targets (5 mm, 2 deg, no stance pad over the 5 mm/s slip threshold): met on
-/// the slope, open on the column.
+/// the slope and on the column.
 const TARGET: Limits = Limits {
     landing: 0.005,
     normal_deg: 2.0,
@@ -57,8 +57,10 @@ enum Goal {
     Ik,
     /// The feet-centroid rule (the authors' rig).
     FeetCentroid,
-    /// The body-shift rule with the swing leg's CoM carried, the joint-limit task, the swing
-    /// task's gimbal feed-forward and the roll hold at touchdown (the column scenarios).
+    /// The body-shift rule with the base free to turn (`common::column_goal`), the swing leg's
+    /// CoM carried, the joint-limit task, the swing task's gimbal feed-forward, the roll hold at
+    /// touchdown and the swing aimed against the roll (`common::column_landing`): the column
+    /// scenarios.
     BodyShiftCarried,
 }
 
@@ -102,12 +104,13 @@ fn run(
     match goal {
         Goal::Ik => driver.goal = StepGoal::ik(&sim),
         Goal::FeetCentroid => {}
-        Goal::BodyShiftCarried => {
-            driver.goal = StepGoal::BodyShift(Box::new(
-                wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
-            ));
-        }
+        Goal::BodyShiftCarried => driver.goal = common::column_goal(&sim),
     }
+    let landing = if goal == Goal::BodyShiftCarried {
+        common::column_landing()
+    } else {
+        landing_of(rig)
+    };
     for name in ORDER {
         let k = sim.foot_index(name).unwrap();
         let s = climb_step(
@@ -119,7 +122,7 @@ fn run(
             height,
             durations,
             0.1,
-            landing_of(rig),
+            landing,
             magnet_release_of(rig),
         );
         println!(
@@ -232,8 +235,9 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
     slope(&TARGET, Rig::Climbing);
 }
 
-/// The column (the body-shift goal, the carried swing leg and the joint-limit task, as the
-/// column scenarios) with its pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
+/// The column (the turned body-shift goal, the carried swing leg, the joint-limit task, the
+/// roll hold and the roll aim, as the column scenarios: [`Goal::BodyShiftCarried`]) with its
+/// pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
 /// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
 /// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
 fn column(limits: &Limits) {
@@ -256,31 +260,20 @@ fn column(limits: &Limits) {
     );
 }
 
-/// What holds on the column: **every stance pad within the 5 mm/s slip threshold** (measured
-/// 2026-12-22, session 16, with the swing task's gimbal feed-forward and the roll hold at
-/// touchdown: filtered stance speed peaks 1.48 / 2.73 / 2.01 / 0.27 mm/s (AR / BL / BR / AL),
-/// landing 3.7 / 5.1 / 7.6 / 1.2 mm, normal 0 / 0 / 3.9 / 0 deg, every plan solved, no
-/// fallback; before them, with session 15's rig, peaks 109 / 0.47 / 3.8 / 2.9 mm/s (AR's
-/// touchdown, its pad 0.4 rad off its face, jolting BR) and landing 2.7 / 4.1 / 6.0 / 6.2 mm;
-/// session 14's 0.75 N m/rad spring and minimum-jerk landing 107 / 0.43 / 4.5 / 2.9 mm/s;
-/// session 13's 1 N m/rad and smooth step 99.8 / 0.62 / 3.7 / 1.9 mm/s; without the limit
-/// task 93 / 8.7 / 60 / 119 mm/s; with the feet-centroid goal and the whole-robot CoM task 65
-/// / 92 / 54 / 38 mm/s; before the pads were seated the robot left the column in the first
-/// step). BR's pad meets its face 42 deg off and its tilt gimbal stops on its 0.419 rad limit
-/// 4.8 deg short of flat (docs/wbc.md section 6).
-const COLUMN_HOLDS: Limits = Limits {
-    landing: 0.01,
-    normal_deg: 5.0,
-    stance_speed: 0.005,
-};
-
+/// **The issue's targets on the column** (measured 2026-12-22, session 17, AMD EPYC: landing
+/// 4.04 / 4.17 / 4.10 / 1.71 mm (AR / BL / BR / AL), normal 0 / 0 / 1.10 / 0 deg, filtered
+/// stance speed peaks 2.94 / 0.89 / 0.90 / 1.78 mm/s, every plan solved, no fallback). What
+/// made them: the body-shift goal with its base free to turn and its joints 0.06 rad inside
+/// their limits (`wbc_qp::BaseMotion::Turn`, `GoalSettings::limit_margin`; the fixed-base goals
+/// of BL's, BR's and AL's steps did not converge, a tilt gimbal clamped on its limit and the pad
+/// 2.5-2.7 deg off, so BR's pad stopped 3.9 deg short of flat), that goal's orientation as the
+/// base orientation task's reference, and the swing aimed against the roll at touchdown
+/// (`RimFollow::roll_aim`: BR's pad, 39 deg off when it touches, rolls its centre 4-6 mm down
+/// the column). Session 16, with the fixed-base goal and no aim: landing 3.7 / 5.1 / 7.6 / 1.2
+/// mm, BR 3.9 deg off, peaks 1.48 / 2.73 / 2.01 / 0.27 mm/s. Before the roll hold and the
+/// feed-forward (session 15) AR's touchdown jolted BR to 109 mm/s; before the pads were seated
+/// the robot left the column in its first step (docs/wbc.md section 6).
 #[test]
-fn four_steps_on_the_hexagonal_column() {
-    column(&COLUMN_HOLDS);
-}
-
-#[test]
-#[ignore = "open (issue 11): on the column (body-shift goal, carried swing leg, joint-limit task, gimbal feed-forward, roll hold) every stance pad stays under 5 mm/s (1.5 / 2.7 / 2.0 / 0.3 mm/s), but BR's pad, 42 deg off its face at touchdown, stops on its tilt gimbal's limit 3.9 deg short of flat and 7.6 mm off, and BL lands 5.1 mm off (docs/wbc.md section 6)"]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
 }
@@ -309,9 +302,12 @@ fn column_swing_base_travel(carried: bool) -> f64 {
         sim.step_with(&mut driver).unwrap();
     }
     if carried {
-        driver.goal = StepGoal::BodyShift(Box::new(
-            wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
-        ));
+        driver.goal = StepGoal::BodyShift {
+            ik: Box::new(
+                wbc_qp::GoalIk::new(sim.model(), wbc_qp::GoalSettings::default()).unwrap(),
+            ),
+            base: wbc_qp::BaseMotion::Fixed,
+        };
     }
     let ar = sim.foot_index("AR").unwrap();
     let mut start: Option<nalgebra::Vector3<f64>> = None;

@@ -896,10 +896,7 @@ fn approach_height_descends_the_last_millimetres_at_the_approach_speed() {
 fn the_rim_following_set_down_lifts_the_reference_by_the_rims_drop() {
     let (st, _) = settled(WbcSettings::default());
     let (start, target) = (*st.swing.start(), *st.swing.target());
-    let rim = RimFollow {
-        from: 0.6,
-        half_size: [0.02, 0.03],
-    };
+    let rim = RimFollow::new(0.6, [0.02, 0.03]);
     let landing = Landing {
         approach_speed: 0.2,
         approach_height: 0.01,
@@ -988,6 +985,90 @@ fn the_rim_following_set_down_lifts_the_reference_by_the_rims_drop() {
         };
         let e = SwingTrajectory::with_landing(1, start, target, 0.05, ts, l).unwrap_err();
         assert!(e.to_string().contains(field), "{e}");
+    }
+}
+
+/// The roll aim (`RimFollow::roll_aim`): `roll_shift` is where a tilted pad's centre goes when
+/// it rolls flat about its lowest corner, checked as a rigid motion (the corner stays, the
+/// centre ends on the panel's plane through the corner at the corner's distance, the pad's
+/// normal on the panel's) against the deepest of the four corners, and is zero for a flat pad;
+/// with `Some(f)` the reference centre moves by minus the in-plane part of the shift, blended in
+/// by the smooth step over `[0, f T_s]`, on top of the rim's lift, nothing else changed. An
+/// `f` outside `(0, 1]` is a typed error naming the field.
+#[test]
+fn the_roll_aim_moves_the_reference_against_the_rolls_shift() {
+    let (st, _) = settled(WbcSettings::default());
+    let (start, target) = (*st.swing.start(), *st.swing.target());
+    let rim = RimFollow::new(0.6, [0.02, 0.03]);
+    let aimed = RimFollow {
+        roll_aim: Some(0.5),
+        ..rim
+    };
+    let landing = |rim| Landing {
+        approach_speed: 0.2,
+        approach_height: 0.01,
+        minimum_jerk: true,
+        rim: Some(rim),
+        ..Landing::default()
+    };
+    let ts = 0.25;
+    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(aimed)).unwrap();
+    let plain = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(rim)).unwrap();
+    let n = target.rotation.column(2).into_owned();
+    let r_g = target.rotation;
+    let tilt = |ax: f64, ay: f64| {
+        r_g * nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), ax).into_inner()
+            * nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), ay).into_inner()
+    };
+    assert_eq!(aimed.roll_shift(&r_g, &n), Vector3::zeros());
+    for (ax, ay) in [(0.3, 0.0), (-0.2, 0.4), (0.5, -0.1), (0.0, -0.7)] {
+        let r = tilt(ax, ay);
+        // The deepest corner, in the foot frame, and the centre relative to it (world).
+        let corner = [(1.0, 1.0), (1.0, -1.0), (-1.0, 1.0), (-1.0, -1.0)]
+            .iter()
+            .map(|&(sx, sy)| Vector3::new(sx * 0.02, sy * 0.03, 0.0))
+            .max_by(|a, b| (-(r * a).dot(&n)).total_cmp(&-(r * b).dot(&n)))
+            .unwrap();
+        let from_corner = -(r * corner);
+        let moved = from_corner + aimed.roll_shift(&r, &n);
+        // On the plane through the corner, as far from it as before: rolled about it.
+        assert!(moved.dot(&n).abs() < 1e-15, "({ax}, {ay})");
+        close(moved.norm(), from_corner.norm());
+        // By the smallest rotation that takes the pad's normal onto the panel's (nalgebra's).
+        let r_s = nalgebra::Rotation3::rotation_between(&r.column(2).into_owned(), &n).unwrap();
+        assert!((r_s * from_corner - moved).norm() < 1e-15, "({ax}, {ay})");
+        assert!(aimed.roll_shift(&r, &n).norm() > 1e-4, "({ax}, {ay})");
+    }
+    // A pad facing away from its panel cannot roll onto it.
+    let away = tilt(std::f64::consts::PI, 0.0);
+    assert_eq!(aimed.roll_shift(&away, &n), Vector3::zeros());
+    let r = tilt(-0.2, 0.4);
+    let d = aimed.roll_shift(&r, &n);
+    let d_plane = d - n * n.dot(&d);
+    for i in 0..=300 {
+        let t = f64::from(i) * 1e-3;
+        let a = tr.sample_following_rim(t, &r);
+        let b = plain.sample_following_rim(t, &r);
+        let x = (t / (0.5 * ts)).clamp(0.0, 1.0);
+        let w = x * x * (3.0 - 2.0 * x);
+        assert!(
+            (a.pose.translation - b.pose.translation + w * d_plane).norm() < 1e-15,
+            "t = {t}"
+        );
+        assert_eq!(a.linear_velocity, b.linear_velocity);
+        assert_eq!(a.linear_acceleration, b.linear_acceleration);
+        assert_eq!(a.pose.rotation, b.pose.rotation);
+        // A flat pad has nothing to roll.
+        assert_eq!(tr.sample_following_rim(t, &r_g), tr.sample(t));
+    }
+    for f in [0.0, -0.1, 1.5, f64::NAN] {
+        let bad = RimFollow {
+            roll_aim: Some(f),
+            ..rim
+        };
+        let e =
+            SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(bad)).unwrap_err();
+        assert!(e.to_string().contains("landing.rim.roll_aim"), "{e}");
     }
 }
 

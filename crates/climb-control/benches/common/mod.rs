@@ -72,10 +72,7 @@ impl Loop {
                 approach_speed: 0.2,
                 approach_height: 0.01,
                 minimum_jerk: true,
-                rim: Some(RimFollow {
-                    from: 0.6,
-                    half_size: [0.02, 0.02],
-                }),
+                rim: Some(RimFollow::new(0.6, [0.02, 0.02])),
                 ..Landing::default()
             }),
             magnet_release: MagnetRelease::SwingStart,

@@ -456,7 +456,7 @@ impl LandingSpec {
             minimum_jerk: self.minimum_jerk,
             rim: self
                 .rim_from
-                .map(|from| wbc_qp::RimFollow { from, half_size }),
+                .map(|from| wbc_qp::RimFollow::new(from, half_size)),
         }
     }
 }

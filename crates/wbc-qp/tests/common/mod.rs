@@ -104,12 +104,45 @@ pub fn landing_of(rig: Rig) -> Option<wbc_qp::Landing> {
         approach_speed: 0.2,
         approach_height: 0.01,
         minimum_jerk: true,
-        rim: Some(wbc_qp::RimFollow {
-            from: 0.6,
-            half_size: [0.02, 0.02],
-        }),
+        rim: Some(wbc_qp::RimFollow::new(0.6, [0.02, 0.02])),
         ..wbc_qp::Landing::default()
     })
+}
+
+/// The column steps' set-down: the climbing rig's, aimed against the roll at touchdown
+/// (`wbc_qp::RimFollow::roll_aim`, blended in over the first half of the swing).
+pub fn column_landing() -> Option<wbc_qp::Landing> {
+    landing_of(Rig::Climbing).map(|mut l| {
+        l.rim = l.rim.map(|r| wbc_qp::RimFollow {
+            roll_aim: Some(COLUMN_ROLL_AIM),
+            ..r
+        });
+        l
+    })
+}
+
+/// `wbc_qp::RimFollow::roll_aim` of the column steps: the aim is fully in by half the swing.
+pub const COLUMN_ROLL_AIM: f64 = 0.5;
+
+/// The goal IK's joint-limit margin on the column, rad (`wbc_qp::GoalSettings::limit_margin`).
+pub const COLUMN_GOAL_MARGIN: f64 = 0.06;
+
+/// The column steps' goal: the body shift with the base free to turn, every joint
+/// [`COLUMN_GOAL_MARGIN`] inside its limits.
+pub fn column_goal(sim: &Simulator) -> StepGoal {
+    StepGoal::BodyShift {
+        ik: Box::new(
+            wbc_qp::GoalIk::new(
+                sim.model(),
+                wbc_qp::GoalSettings {
+                    limit_margin: COLUMN_GOAL_MARGIN,
+                    ..wbc_qp::GoalSettings::default()
+                },
+            )
+            .unwrap(),
+        ),
+        base: wbc_qp::BaseMotion::Turn,
+    }
 }
 
 /// The step timer's seating wait with `rig`: the climbing rig waits for the landed pad to lie
@@ -175,10 +208,15 @@ pub enum StepGoal {
         R_WB0: nalgebra::Matrix3<f64>,
     },
     /// The column scenarios' body-shift rule (`climb_control::GoalRule::BodyShift`): the base
-    /// moves `dp / n_feet` with its orientation kept, the legs reach their feet from there (the
-    /// goal IK with the base fixed); that configuration's CoM (carried:
-    /// `wbc_qp::goal::carried_com`) and actuated joints are the goals.
-    BodyShift(Box<wbc_qp::GoalIk>),
+    /// origin moves `dp / n_feet`, the legs reach their feet from there (the goal IK with the
+    /// base fixed, or free to turn with `BaseMotion::Turn`); that configuration's CoM
+    /// (carried: `wbc_qp::goal::carried_com`) and actuated joints are the goals, and a turned
+    /// goal's base orientation is the base orientation task's reference, blended in over the
+    /// full support.
+    BodyShift {
+        ik: Box<wbc_qp::GoalIk>,
+        base: wbc_qp::BaseMotion,
+    },
 }
 
 impl StepGoal {
@@ -385,6 +423,8 @@ pub struct TickView<'a> {
 /// load (`Wbc::set_external_wrench`) unless `ROLLNOEXT` is set, and its magnet stays off in
 /// the hold with `ROLLMAGOFF`; `ROLLPRINT` prints the hold's start and end. What session 16
 /// kept of these studies is the timer's own roll hold (`WbcDriver::roll`, `wbc_qp::RollYield`).
+/// `TDPRINT` prints the moving pad's offset from its target and its tilt at every change of
+/// phase, roll hold or completion (session 17); `GOALPRINT` the body-shift goal's status.
 pub fn climb_step_observed(
     sim: &mut Simulator,
     driver: &mut WbcDriver,
@@ -432,20 +472,31 @@ pub fn climb_step_observed(
     // The goal IK of the step's rule and whether its configuration is used.
     let solved = match &mut driver.goal {
         StepGoal::FeetCentroid => None,
-        StepGoal::BodyShift(ik) => {
+        StepGoal::BodyShift { ik, base } => {
             let mut q_shift = q.clone();
             for i in 0..3 {
                 q_shift[i] += dp[i] / nf as f64;
             }
             let R = *R_WB.to_rotation_matrix().matrix();
             let status = ik
-                .solve(&model, &frames, &targets, &R, &q_shift, &q, false)
+                .solve(&model, &frames, &targets, &R, &q_shift, &q, *base)
                 .unwrap();
+            if std::env::var("GOALPRINT").is_ok() {
+                println!("goal {status:?}");
+            }
             Some((ik.q().clone(), !status.numerical_failure))
         }
         StepGoal::Ik { ik, q_start, R_WB0 } => {
             let status = ik
-                .solve(&model, &frames, &targets, R_WB0, &q, q_start, true)
+                .solve(
+                    &model,
+                    &frames,
+                    &targets,
+                    R_WB0,
+                    &q,
+                    q_start,
+                    wbc_qp::BaseMotion::Free,
+                )
                 .unwrap();
             if !status.usable() {
                 println!("goal IK did not converge: {status:?}");
@@ -453,11 +504,11 @@ pub fn climb_step_observed(
             Some((ik.q().clone(), status.usable()))
         }
     };
-    if let Some((q_goal, true)) = solved {
+    if let Some((q_goal, true)) = &solved {
         p_b = if carried {
-            wbc_qp::goal::carried_com(&model, &spec, foot, &q, &q_goal, &mut data).unwrap()
+            wbc_qp::goal::carried_com(&model, &spec, foot, &q, q_goal, &mut data).unwrap()
         } else {
-            center_of_mass(&model, &mut data, &q_goal).unwrap()
+            center_of_mass(&model, &mut data, q_goal).unwrap()
         };
         for (a, &iq) in driver.act_q.iter().enumerate() {
             driver.refs.posture[a] = q_goal[iq];
@@ -493,6 +544,17 @@ pub fn climb_step_observed(
         c.f_m = params[k].1;
     }
     driver.refs.base = R_WB;
+    // A turned goal's base orientation, blended in over the full support.
+    let R_goal = match (&solved, &driver.goal) {
+        (
+            Some((q_goal, true)),
+            StepGoal::BodyShift {
+                base: wbc_qp::BaseMotion::Turn,
+                ..
+            },
+        ) => base_rotation(q_goal),
+        _ => R_WB,
+    };
     driver.keep_report = true;
     let mut swing: Option<SwingTrajectory> = None;
     let mut filters: Vec<SecondOrderLowPass<nalgebra::SVector<f64, 2>>> = (0..nf)
@@ -515,7 +577,12 @@ pub fn climb_step_observed(
     let mut td_wait = 0.0;
     let mut holding = false;
     let mut g0 = Vector3::zeros();
+    let mut td_prev = (StepPhase::FullSupport, false, false);
     for _ in 0..total {
+        {
+            let x = (timer.time_in_step() / durations[0]).clamp(0.0, 1.0);
+            driver.refs.base = R_WB.slerp(&R_goal, x * x * (3.0 - 2.0 * x));
+        }
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
         driver.refs.com = CoMReference {
@@ -716,6 +783,26 @@ pub fn climb_step_observed(
             if stance_now && f.norm() > stats.max_stance_speed {
                 stats.max_stance_speed = f.norm();
                 stats.worst = (k, timer.phase().index(), timer.time_in_phase());
+            }
+        }
+        if std::env::var("TDPRINT").is_ok() {
+            let ev = (timer.phase(), timer.is_rolling(), timer.is_done());
+            if ev != td_prev {
+                let X = sim.foot_pose(foot);
+                let e = X.translation - target.translation;
+                let n = target.rotation.column(2).into_owned();
+                println!(
+                    "   {:?} rolling {} done {} at tick {}: pad {:.2} mm off ({:.2} along the normal, in-plane {:.2?}), tilt {:.2} deg",
+                    ev.0,
+                    ev.1,
+                    ev.2,
+                    stats.solved,
+                    e.norm() * 1e3,
+                    e.dot(&n) * 1e3,
+                    ((e - n * e.dot(&n)) * 1e3).as_slice(),
+                    X.rotation.column(2).angle(&n).to_degrees()
+                );
+                td_prev = ev;
             }
         }
         observer(&TickView {
