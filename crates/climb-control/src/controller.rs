@@ -188,6 +188,16 @@ pub enum GoalRule {
     /// falls back to the feet-centroid rule; one that ends with a joint clamped at its limit
     /// (its feet up to millimetres off) is used as it is.
     BodyShift,
+    /// The body-shift goal with the base free to turn (ours; [`wbc_qp::BaseMotion::Turn`]):
+    /// the base origin moves by `dp / n_feet`, its orientation is what the legs need to reach
+    /// their feet with every joint [`GoalSettings::limit_margin`] inside its limits (pulled
+    /// towards the measured orientation by the orientation weight), and that orientation is
+    /// the whole-body controller's base orientation reference, blended in from the last
+    /// step's by a smooth step over the full support and held from there. On the column the
+    /// fixed-base goals put the stance pads' tilt gimbals on their limits, the goals of three
+    /// of the four steps did not converge, and BR's landed pad stopped on a gimbal limit 3.9
+    /// deg short of flat (docs/wbc.md section 6). Carried and used as [`GoalRule::BodyShift`].
+    TurnedBodyShift,
 }
 
 /// What [`ClimbController`] does when the planner reports the first plan of a step
@@ -479,6 +489,9 @@ pub struct TickReport {
     pub com_goal: Vector3<f64>,
     /// The current step's goal base position (from the goal configuration), m, `W`.
     pub base_goal: Vector3<f64>,
+    /// The base orientation reference sent to the body this tick, `R_WB`: the run's start
+    /// orientation, or under [`GoalRule::TurnedBodyShift`] the blend towards the step's goal.
+    pub base_orientation_reference: UnitQuaternion<f64>,
     /// The swing foot's reference (swing phase only).
     pub swing: Option<SwingReference>,
     /// The step that ended this tick (its post-swing transition is over).
@@ -531,6 +544,10 @@ struct StepState {
     q_land: DVector<f64>,
     /// Actuated joints of the goal configuration.
     q_goal: DVector<f64>,
+    /// The base orientation reference at the step's start and at its goal
+    /// ([`GoalRule::TurnedBodyShift`]; the same otherwise), `R_WB`.
+    base_from: UnitQuaternion<f64>,
+    base_to: UnitQuaternion<f64>,
     /// The CoM trajectory the body follows (the step's plan, or its last feasible re-plan).
     track: CoMTrajectory,
 }
@@ -571,6 +588,9 @@ pub struct ClimbController {
     steps_done: usize,
     q_start: DVector<f64>,
     R_WB0: Matrix3<f64>,
+    /// The base orientation reference (`R_WB`): the run's start orientation, except under
+    /// [`GoalRule::TurnedBodyShift`], whose steps turn it.
+    base_ref: UnitQuaternion<f64>,
     com_hold: Vector3<f64>,
     R_WC: Vec<Matrix3<f64>>,
     believed: Vec<ContactParameters>,
@@ -797,6 +817,7 @@ impl ClimbController {
             com_velocity: Vector3::zeros(),
             com_goal: Vector3::zeros(),
             base_goal: Vector3::zeros(),
+            base_orientation_reference: UnitQuaternion::identity(),
             swing: None,
             completed_step: None,
             touched_down_early: false,
@@ -836,6 +857,8 @@ impl ClimbController {
                 q_mid: DVector::zeros(na),
                 q_land: DVector::zeros(na),
                 q_goal: DVector::zeros(na),
+                base_from: UnitQuaternion::identity(),
+                base_to: UnitQuaternion::identity(),
                 track: CoMTrajectory::default(),
             },
             targets: vec![Se3::identity(); nf],
@@ -866,6 +889,7 @@ impl ClimbController {
             stage: Stage::Settling,
             steps_done: 0,
             R_WB0: Matrix3::identity(),
+            base_ref: UnitQuaternion::identity(),
             com_hold: Vector3::zeros(),
             report,
         })
@@ -973,6 +997,8 @@ impl ClimbController {
             self.t0 = readings.time;
             self.q_start.copy_from(q);
             self.R_WB0 = R_WB;
+            self.base_ref =
+                UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(R_WB));
             self.com_hold = com;
             self.t_prev = readings.time;
             for k in 0..nf {
@@ -1267,8 +1293,12 @@ impl ClimbController {
         let s = &self.settings;
         let req = &mut self.request;
         req.com = com_ref;
-        req.base_orientation =
-            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(self.R_WB0));
+        if stepping && s.goal_rule == GoalRule::TurnedBodyShift {
+            let x = (t_step / s.script.durations[0]).clamp(0.0, 1.0);
+            let st = &self.step;
+            self.base_ref = st.base_from.slerp(&st.base_to, x * x * (3.0 - 2.0 * x));
+        }
+        req.base_orientation = self.base_ref;
         req.swing = None;
         let st = &self.step;
         if stepping {
@@ -1392,6 +1422,7 @@ impl ClimbController {
         rep.goal_used = rep.step.is_some() && self.step.goal_used;
         rep.com_goal = self.step.com_goal;
         rep.base_goal = self.step.base_goal;
+        rep.base_orientation_reference = self.base_ref;
         for k in 0..nf {
             rep.feet[k].weights = self.body.weights[k];
             rep.feet[k].planned_reaction = self.body.reactions[k];
@@ -1422,6 +1453,7 @@ impl ClimbController {
         st.index = index;
         st.moving = moving;
         st.timer = step_timer(s, moving)?;
+        st.base_from = self.base_ref;
         for (a, &iq) in self.act_q.iter().enumerate() {
             st.q_hold[a] = q[iq];
         }
@@ -1479,7 +1511,7 @@ impl ClimbController {
                 wbc_qp::BaseMotion::Free,
             )?),
             GoalRule::FeetCentroid => None,
-            GoalRule::BodyShift => {
+            GoalRule::BodyShift | GoalRule::TurnedBodyShift => {
                 self.q_shift.copy_from(q);
                 for i in 0..3 {
                     self.q_shift[i] += dp[i] / nf as f64;
@@ -1491,14 +1523,18 @@ impl ClimbController {
                     &R_WB,
                     &self.q_shift,
                     q,
-                    wbc_qp::BaseMotion::Fixed,
+                    if s.goal_rule == GoalRule::TurnedBodyShift {
+                        wbc_qp::BaseMotion::Turn
+                    } else {
+                        wbc_qp::BaseMotion::Fixed
+                    },
                 )?)
             }
         };
         let st = &mut self.step;
         st.goal = goal;
         let usable = goal.is_some_and(|g| match s.goal_rule {
-            GoalRule::BodyShift => !g.numerical_failure,
+            GoalRule::BodyShift | GoalRule::TurnedBodyShift => !g.numerical_failure,
             _ => g.usable(),
         });
         st.goal_used = usable;
@@ -1524,10 +1560,16 @@ impl ClimbController {
             for (a, &iq) in self.act_q.iter().enumerate() {
                 st.q_goal[a] = q_goal[iq];
             }
+            st.base_to = if s.goal_rule == GoalRule::TurnedBodyShift {
+                base_orientation_of(q_goal)
+            } else {
+                st.base_from
+            };
         } else {
             // The feet-centroid rule ([`GoalRule::FeetCentroid`]), also the IK's fallback.
             st.com_goal = com + dp / nf as f64;
             st.base_goal = Vector3::new(q[0], q[1], q[2]) + dp / nf as f64;
+            st.base_to = st.base_from;
             for (a, &iq) in self.act_q.iter().enumerate() {
                 st.q_goal[a] = q[iq];
             }
@@ -1603,9 +1645,11 @@ fn com_reference(track: &CoMTrajectory, t: f64) -> CoMReference {
 }
 
 /// `R_WB` from the (normalised) quaternion of `q`.
+fn base_orientation_of(q: &DVector<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]))
+}
+
+/// `R_WB` of a configuration.
 fn base_rotation(q: &DVector<f64>) -> Matrix3<f64> {
-    let quat = nalgebra::Quaternion::new(q[6], q[3], q[4], q[5]);
-    *UnitQuaternion::from_quaternion(quat)
-        .to_rotation_matrix()
-        .matrix()
+    *base_orientation_of(q).to_rotation_matrix().matrix()
 }

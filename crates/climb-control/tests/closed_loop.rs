@@ -292,6 +292,84 @@ fn the_body_shift_goal_is_the_com_of_the_shifted_body() {
     );
 }
 
+/// `GoalRule::TurnedBodyShift` on the column: the goal's base turns where the joints' 0.06 rad
+/// margin needs it (the stance tilt gimbals start at 0.37-0.40 rad against 0.419), and the
+/// base orientation reference sent to the body goes from the run's start orientation to the
+/// goal's over the full support, smoothly (no tick turns it by more than the smooth step's
+/// steepest slope allows), and stays there; under `GoalRule::BodyShift` it stays the start
+/// orientation.
+#[test]
+fn the_turned_body_shift_turns_the_base_reference_over_the_full_support() {
+    let run = |rule: GoalRule| {
+        let base = common::settings();
+        let BodySettings::Wbc(ws) = base.body else {
+            unreachable!()
+        };
+        let settings = ClimbSettings {
+            initial_hold: 0.2,
+            steps: 1,
+            mode: ControllerMode::None,
+            goal_rule: rule,
+            goal: climb_control::GoalSettings {
+                limit_margin: 0.06,
+                ..climb_control::GoalSettings::default()
+            },
+            body: BodySettings::Wbc(wbc_qp::WbcSettings {
+                passive_stiffness: 0.75,
+                swing_leg_com: wbc_qp::SwingLegCom::Carried,
+                passive_limit_margin: Some(0.01),
+                ..ws
+            }),
+            ..base
+        };
+        let t_full = settings.script.durations[0];
+        let mut l = Loop::new(common::column_sim(0.75), settings);
+        let mut refs = Vec::new();
+        let mut start = None;
+        loop {
+            l.step();
+            let r = l.ctl.report();
+            if r.planned {
+                assert!(r.goal.is_some_and(|g| !g.numerical_failure), "{:?}", r.goal);
+                assert!(r.goal_used);
+                start = Some(r.time);
+            }
+            if let Some(t0) = start {
+                refs.push((r.time - t0, r.base_orientation_reference));
+                if r.time - t0 > t_full + 0.05 {
+                    return (refs, t_full);
+                }
+            } else {
+                refs.push((-1.0, r.base_orientation_reference));
+            }
+        }
+    };
+    let (refs, t_full) = run(GoalRule::TurnedBodyShift);
+    let first = refs[0].1;
+    assert!(refs.iter().take_while(|r| r.0 < 0.0).all(|r| r.1 == first));
+    let end = refs.last().unwrap().1;
+    let turn = first.angle_to(&end);
+    assert!(
+        turn > 0.5f64.to_radians() && turn < 0.2,
+        "turned {turn} rad"
+    );
+    // Held once the full support is over.
+    for r in refs.iter().filter(|r| r.0 >= t_full + 1e-9) {
+        assert!(r.1.angle_to(&end) < 1e-12, "{} s", r.0);
+    }
+    // The smooth step's slope is at most 1.5 / t_full: per 1 ms tick at most 1.5e-3 / t_full
+    // of the turn (and a little for the tick's time quantisation).
+    for w in refs.windows(2) {
+        assert!(
+            w[0].1.angle_to(&w[1].1) <= 1.5e-3 / t_full * turn * 1.01 + 1e-12,
+            "jump at {} s",
+            w[1].0
+        );
+    }
+    let (fixed, _) = run(GoalRule::BodyShift);
+    assert!(fixed.iter().all(|r| r.1 == fixed[0].1));
+}
+
 /// The first plan of a run on the slope under `settings`: the measured CoM, the CoM goal, the
 /// goal IK's status and whether the goals came from its configuration.
 fn first_plan(

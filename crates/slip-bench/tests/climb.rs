@@ -299,7 +299,33 @@ fn malformed_scenarios_name_the_file_the_key_and_the_problem() {
         (
             "goal_rule.toml",
             Box::new(|t| t.replace("[controller]", "[controller]\ngoal = \"magic\"")),
-            vec!["goal_rule.toml", "magic", "feet-centroid", "body-shift"],
+            vec![
+                "goal_rule.toml",
+                "magic",
+                "feet-centroid",
+                "body-shift",
+                "turned-body-shift",
+            ],
+        ),
+        (
+            "goal_margin.toml",
+            Box::new(|t| t.replace("[controller]", "[controller]\ngoal_limit_margin = -0.01")),
+            vec!["goal_margin.toml", "controller.goal_limit_margin", "-0.01"],
+        ),
+        (
+            "roll_aim_rim.toml",
+            // The roll aim is the rim's: without `rim_from` it is an error.
+            Box::new(|t| t.replace("rim_from = 0.6", "roll_aim = 0.5")),
+            vec![
+                "roll_aim_rim.toml",
+                "controller.landing.roll_aim",
+                "rim_from",
+            ],
+        ),
+        (
+            "roll_aim_range.toml",
+            Box::new(|t| t.replace("rim_from = 0.6", "rim_from = 0.6\nroll_aim = 1.5")),
+            vec!["roll_aim_range.toml", "landing.rim.roll_aim", "1.5"],
         ),
         (
             "limit_margin.toml",

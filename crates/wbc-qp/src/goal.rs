@@ -30,19 +30,29 @@
 //! # Joint bounds
 //!
 //! The joints stay within `[lower + m, upper - m]` of their URDF limits, `m` the
-//! [`GoalSettings::limit_margin`]. Clamping the step alone would stall the solve on a bound (the
-//! step keeps pushing the bound joint and the others never take its share), so each iteration
-//! holds an active set (projected Newton): a joint on a bound whose descent direction `g_j`
-//! points out of its range is removed from the system (its row and column replaced by the
-//! identity, `g_j = 0`), the reduced system is solved, and a free joint on a bound that the step
-//! drives further out is added, or else the held joint whose multiplier `(H dv - g)_j` says the
-//! step would move it inwards is released, one at a time, until neither is left: the step
-//! solves the iteration's bound-constrained least squares. On Magneto's column the stance
-//! pads' tilt gimbals (`foot_joint_2`, +-0.419 rad) sit at 0.37-0.40 rad; with a 0.06 rad
-//! margin AR's first step leaves the fixed-base goal's feet 12 mm off, and the goal whose base
-//! may turn meets them to 0.11 mm with a 2.2 deg turn (`tests/goal.rs`; the residual is the
-//! orientation weight's pull, about `w_o / w_f` of the turn). The column's steps use that goal
-//! (docs/wbc.md section 6).
+//! [`GoalSettings::limit_margin`] (the start configuration is clamped into them first).
+//!
+//! With [`BaseMotion::Fixed`] and [`BaseMotion::Free`] each iteration's unconstrained step is
+//! clamped to the bounds. That stalls on a bound (the step keeps pushing the bound joint, and
+//! the others never take its share), which is what [`BaseMotion::Turn`] is for: there each
+//! iteration solves its bound-constrained least squares by a primal active set. A joint on a
+//! bound whose descent direction `g_j` points out of its range is removed from the system (its
+//! row and column replaced by the identity, `g_j = 0`) and the reduced system solved; then a
+//! free joint on a bound that the step drives further out is added, or else the held joint
+//! whose multiplier `(H dv - g)_j` says the step would move it inwards is released, one at a
+//! time, until neither is left.
+//!
+//! On Magneto's column the stance pads' tilt gimbals (`foot_joint_2`, +-0.419 rad) sit at
+//! 0.37-0.40 rad. With a 0.06 rad margin, AR's first step leaves the fixed-base goal's feet
+//! up to 1.9 mm and 3.4 deg off; the turned goal meets them to 0.11 mm with a 2.2 deg turn (`tests/goal.rs`; the
+//! residual is the orientation weight's pull, about `w_o / w_f` of the turn). The column's
+//! step test uses that goal (docs/wbc.md section 6); without the active set it left BR's pad
+//! 4.0 deg off.
+//!
+//! Fixed and Free keep the clamped step because the shipped loops were measured with it. With
+//! the active set, the `hexagonal-known` run (body-shift goal, base fixed) slid 19.5 mm in all
+//! against 7.1, and `slope-unknown`'s `weights` run AR 56.5 mm against 57.1 (docs/climbing.md
+//! section 11).
 //!
 //! The normal matrix is SPD (`lambda > 0`) and factored in place by a Cholesky decomposition
 //! in a workspace sized once: a solve does not allocate, never panics, and reports NaN or a
@@ -152,7 +162,8 @@ pub enum BaseMotion {
     Fixed,
     /// The base origin stays, its orientation is free (pulled towards `R_WB_goal` by the
     /// orientation weight): the base turns where the joints' bounds leave the feet no other
-    /// way to their targets.
+    /// way to their targets. Each iteration is solved under the bounds by an active set (see
+    /// the [module docs](self)).
     Turn,
     /// Position and orientation free (the loop's goal IK on the slope).
     Free,
@@ -376,10 +387,13 @@ impl GoalIk {
             for i in fixed_base {
                 self.held[i] = true;
             }
+            // The active set (`BaseMotion::Turn` only): a joint at a bound with the descent
+            // direction pointing out of the range starts held.
+            let active_set = base == BaseMotion::Turn;
             for j in 6..nv {
                 let (lo, hi, x) = (self.lower[j + 1], self.upper[j + 1], self.q[j + 1]);
-                // At a bound with the descent direction pointing out of the range.
-                self.held[j] = (x <= lo && self.g[j] < 0.0) || (x >= hi && self.g[j] > 0.0);
+                self.held[j] =
+                    active_set && ((x <= lo && self.g[j] < 0.0) || (x >= hi && self.g[j] > 0.0));
             }
             for i in 0..nv {
                 self.h[(i, i)] += s.damping;
@@ -405,6 +419,11 @@ impl GoalIk {
                     }
                 }
                 if !cholesky_solve_in_place(&mut self.h, &self.g_free, &mut self.dv) {
+                    break;
+                }
+                if !active_set {
+                    // Fixed and Free: the unconstrained step, clamped below.
+                    solved = true;
                     break;
                 }
                 let mut added = false;

@@ -105,7 +105,8 @@ fn unreachable_target_is_reported_not_a_panic() {
 /// On the column (pads seated, the authors' start pose) the tilt gimbals sit at 0.37-0.40 rad
 /// against their 0.419 rad limits. A goal whose joints must stay 0.06 rad inside them cannot
 /// meet the feet with the base fixed, and does with the base free to turn
-/// (`BaseMotion::Turn`): every foot at its target (to 0.2 mm; 12 mm off with the base fixed),
+/// (`BaseMotion::Turn`): every foot at its target (to 0.2 mm; with the base fixed up to 1.9
+/// mm and 3.4 deg off),
 /// every joint inside its bounds, the base origin where it was put and its orientation turned
 /// (2.2 deg). A negative margin is a typed error.
 #[test]
@@ -156,7 +157,7 @@ fn a_turning_base_meets_the_feet_with_every_joint_inside_its_margin() {
         )
         .unwrap();
     assert!(!fixed.converged, "{fixed:?}");
-    assert!(fixed.position_error > 5e-3, "{fixed:?}");
+    assert!(fixed.orientation_error > 0.03, "{fixed:?}");
     assert!(inside(ik.q()));
     let turned = ik
         .solve(

@@ -51,6 +51,25 @@ pub fn slope_sim_with_spring(overrides: &[(&str, f64, f64)], spring: f64) -> Sim
     sim
 }
 
+/// The simulator on the hexagonal column with its pads seated (the column scenarios' start),
+/// mu 0.7 / 80 N on every foot and the gimbal spring `spring` (N m/rad).
+pub fn column_sim(spring: f64) -> Simulator {
+    let (model, spec) = model();
+    let mut spec_scene = Scene::hexagonal_column();
+    spec_scene.initial.as_mut().unwrap().seat_pads = true;
+    let scene = Scene::try_from_spec(spec_scene).expect("column scene");
+    let settings = SimSettings {
+        passive_stiffness: spring,
+        ..SimSettings::default()
+    };
+    let mut sim = Simulator::new(model, spec, scene, settings).expect("simulator");
+    for name in ["AL", "AR", "BL", "BR"] {
+        sim.set_foot_params_by_name(name, 0.7, 80.0)
+            .expect("foot params");
+    }
+    sim
+}
+
 /// Copies the sensors the controller may read (never the ground truth).
 pub fn fill(sim: &Simulator, readings: &mut SensorReadings) {
     let s = sim.sensors();

@@ -326,6 +326,10 @@ pub fn run(scenario: &Scenario, cfg: &RunConfig, bar: &ProgressBar) -> anyhow::R
             ..TipGate::default()
         }),
         goal_rule: f.controller.goal.into(),
+        goal: climb_control::GoalSettings {
+            limit_margin: f.controller.goal_limit_margin,
+            ..climb_control::GoalSettings::default()
+        },
         seating_alpha_gate: f.controller.seating_alpha_gate,
         ..ClimbSettings::default()
     };

@@ -174,9 +174,14 @@ pub struct ControllerSection {
     #[serde(default)]
     pub shorten_infeasible: Option<ShortenSpec>,
     /// How a step's CoM goal and posture goal are chosen (`climb_control::GoalRule`):
-    /// `"ik"` (the goal IK, default), `"feet-centroid"` or `"body-shift"` (ours).
+    /// `"ik"` (the goal IK, default), `"feet-centroid"`, `"body-shift"` or
+    /// `"turned-body-shift"` (ours).
     #[serde(default)]
     pub goal: GoalRuleSpec,
+    /// How far inside its limits the goal IK keeps every joint, rad, `>= 0`
+    /// (`wbc_qp::GoalSettings::limit_margin`). Default 0.
+    #[serde(default)]
+    pub goal_limit_margin: f64,
     /// What the whole-body controller's CoM task holds while a foot swings
     /// (`wbc_qp::SwingLegCom`): `"compensated"` (the paper's whole-robot CoM, default) or
     /// `"carried"` (ours: the swing leg carries its own CoM shift).
@@ -332,6 +337,9 @@ pub enum GoalRuleSpec {
     /// The base moves by the feet's mean displacement, the legs reach their feet from there;
     /// that configuration's CoM and joints are the goals (ours).
     BodyShift,
+    /// The body shift with the base free to turn where the joints' limits need it; the turn is
+    /// the base orientation reference (ours).
+    TurnedBodyShift,
 }
 
 /// `[controller] swing_leg_com`: `wbc_qp::SwingLegCom` in the scenario format.
@@ -360,6 +368,7 @@ impl From<GoalRuleSpec> for climb_control::GoalRule {
             GoalRuleSpec::Ik => Self::Ik,
             GoalRuleSpec::FeetCentroid => Self::FeetCentroid,
             GoalRuleSpec::BodyShift => Self::BodyShift,
+            GoalRuleSpec::TurnedBodyShift => Self::TurnedBodyShift,
         }
     }
 }
@@ -431,6 +440,11 @@ pub struct LandingSpec {
     /// `[0, 1)` and before the approach starts. Absent (default): the pad centre's profile.
     #[serde(default)]
     pub rim_from: Option<f64>,
+    /// The swing aimed against the roll at touchdown, blended in by this fraction of the
+    /// swing, in `(0, 1]` (`wbc_qp::RimFollow::roll_aim`, ours; needs `rim_from`). Absent
+    /// (default): no aim.
+    #[serde(default)]
+    pub roll_aim: Option<f64>,
 }
 
 fn default_landing_fraction() -> f64 {
@@ -454,9 +468,10 @@ impl LandingSpec {
             press_depth: self.press_depth,
             approach_height: self.approach_height,
             minimum_jerk: self.minimum_jerk,
-            rim: self
-                .rim_from
-                .map(|from| wbc_qp::RimFollow::new(from, half_size)),
+            rim: self.rim_from.map(|from| wbc_qp::RimFollow {
+                roll_aim: self.roll_aim,
+                ..wbc_qp::RimFollow::new(from, half_size)
+            }),
         }
     }
 }
@@ -489,6 +504,7 @@ impl Default for ControllerSection {
             pre_swing_check: PreSwingCheckSpec::default(),
             shorten_infeasible: None,
             goal: GoalRuleSpec::default(),
+            goal_limit_margin: 0.0,
             swing_leg_com: SwingLegComSpec::default(),
             passive_limit_margin: None,
             seating_alpha_gate: false,
@@ -899,9 +915,22 @@ impl Scenario {
         }
         // After the CoP square: the rim-following set-down takes its corners.
         if let Some(l) = file.controller.landing {
+            if let (Some(f), None) = (l.roll_aim, l.rim_from) {
+                bail!(
+                    "{}: controller.landing.roll_aim = {f}: needs controller.landing.rim_from (the aim is the rim's roll)",
+                    path.display()
+                );
+            }
             l.to_landing(file.controller.cop_half_size)
                 .validate_for(file.motion.durations[2])
                 .map_err(|e| anyhow!("{}: controller.landing: {e}", path.display()))?;
+        }
+        let m = file.controller.goal_limit_margin;
+        if !(m.is_finite() && m >= 0.0) {
+            bail!(
+                "{}: controller.goal_limit_margin = {m}: must be a finite angle >= 0 rad",
+                path.display()
+            );
         }
         let h = file.controller.initial_hold;
         if !(h.is_finite() && h >= 0.0) {
