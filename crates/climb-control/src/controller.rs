@@ -179,7 +179,8 @@ pub enum GoalRule {
     FeetCentroid,
     /// The body-shift goal (ours): the base translates by `dp / n_feet` with its orientation
     /// kept, and the legs reach their feet from there (the goal IK with the base fixed,
-    /// `wbc_qp::BaseMotion::Fixed`); the CoM and actuated joints of that configuration are the goals.
+    /// `wbc_qp::BaseMotion::Fixed`); the CoM and actuated joints of that configuration are the
+    /// goals.
     /// The feet-centroid rule's body motion with a CoM goal that matches it: on the column a
     /// base translation moves the CoM by only about 0.28 of it (the legs' mass stays near the
     /// pads), so the feet-centroid rule's `dp / n_feet` CoM goal asks the body for 3.6 times

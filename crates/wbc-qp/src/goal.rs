@@ -43,11 +43,11 @@
 //! time, until neither is left.
 //!
 //! On Magneto's column the stance pads' tilt gimbals (`foot_joint_2`, +-0.419 rad) sit at
-//! 0.37-0.40 rad. With a 0.06 rad margin, AR's first step leaves the fixed-base goal's feet
-//! up to 1.9 mm and 3.4 deg off; the turned goal meets them to 0.11 mm with a 2.2 deg turn (`tests/goal.rs`; the
-//! residual is the orientation weight's pull, about `w_o / w_f` of the turn). The column's
-//! step test uses that goal (docs/wbc.md section 6); without the active set it left BR's pad
-//! 4.0 deg off.
+//! 0.37-0.40 rad. With a 0.06 rad margin, AR's first step leaves the fixed-base goal's feet up
+//! to 1.9 mm and 3.4 deg off; the turned goal meets them to 0.11 mm with a 2.2 deg turn
+//! (`tests/goal.rs`; the residual is the orientation weight's pull, about `w_o / w_f` of the
+//! turn). The column's step test uses that goal (docs/wbc.md section 6); without the active
+//! set it left BR's pad 4.0 deg off.
 //!
 //! Fixed and Free keep the clamped step because the shipped loops were measured with it. With
 //! the active set, the `hexagonal-known` run (body-shift goal, base fixed) slid 19.5 mm in all
