@@ -272,7 +272,12 @@ fn column(limits: &Limits) {
 /// the column). Session 16, with the fixed-base goal and no aim: landing 3.7 / 5.1 / 7.6 / 1.2
 /// mm, BR 3.9 deg off, peaks 1.48 / 2.73 / 2.01 / 0.27 mm/s. Before the roll hold and the
 /// feed-forward (session 15) AR's touchdown jolted BR to 109 mm/s; before the pads were seated
-/// the robot left the column in its first step (docs/wbc.md section 6).
+/// the robot left the column in its first step (docs/wbc.md section 6). The timing is the
+/// paper's column horizon, 0.8 s (Table 3's hexagonal scenario), as `[0.30, 0.05, 0.30, 0.15]`;
+/// with the authors' logged `climbset_normal` timing `[0.30, 0.05, 0.25, 0.10]` (0.70 s,
+/// PAPER-NOTES 6.1, the column scenarios') BL and BR land 5.6 and 6.2 mm off and AL's step
+/// peaks at 9.7 mm/s; the 0.25 s swing is what matters (with a 0.30 s swing and the 0.10 s
+/// post-swing every target holds).
 #[test]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
     column(&TARGET);
