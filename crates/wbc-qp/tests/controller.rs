@@ -897,13 +897,7 @@ fn the_rim_following_set_down_lifts_the_reference_by_the_rims_drop() {
     let (st, _) = settled(WbcSettings::default());
     let (start, target) = (*st.swing.start(), *st.swing.target());
     let rim = RimFollow::new(0.6, [0.02, 0.03]);
-    let landing = Landing {
-        approach_speed: 0.2,
-        approach_height: 0.01,
-        minimum_jerk: true,
-        rim: Some(rim),
-        ..Landing::default()
-    };
+    let landing = rim_landing(rim);
     let ts = 0.25;
     let t_a = ts - 0.01 / 0.2;
     let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing).unwrap();
@@ -988,6 +982,17 @@ fn the_rim_following_set_down_lifts_the_reference_by_the_rims_drop() {
     }
 }
 
+/// The climbing rig's set-down (0.2 m/s from 10 mm, minimum jerk) following `rim`.
+fn rim_landing(rim: RimFollow) -> Landing {
+    Landing {
+        approach_speed: 0.2,
+        approach_height: 0.01,
+        minimum_jerk: true,
+        rim: Some(rim),
+        ..Landing::default()
+    }
+}
+
 /// The roll aim (`RimFollow::roll_aim`): `roll_shift` is where a tilted pad's centre goes when
 /// it rolls flat about its lowest corner, checked as a rigid motion (the corner stays, the
 /// centre ends on the panel's plane through the corner at the corner's distance, the pad's
@@ -1004,16 +1009,10 @@ fn the_roll_aim_moves_the_reference_against_the_rolls_shift() {
         roll_aim: Some(0.5),
         ..rim
     };
-    let landing = |rim| Landing {
-        approach_speed: 0.2,
-        approach_height: 0.01,
-        minimum_jerk: true,
-        rim: Some(rim),
-        ..Landing::default()
-    };
     let ts = 0.25;
-    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(aimed)).unwrap();
-    let plain = SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(rim)).unwrap();
+    let tr = SwingTrajectory::with_landing(1, start, target, 0.05, ts, rim_landing(aimed)).unwrap();
+    let plain =
+        SwingTrajectory::with_landing(1, start, target, 0.05, ts, rim_landing(rim)).unwrap();
     let n = target.rotation.column(2).into_owned();
     let r_g = target.rotation;
     let tilt = |ax: f64, ay: f64| {
@@ -1066,8 +1065,8 @@ fn the_roll_aim_moves_the_reference_against_the_rolls_shift() {
             roll_aim: Some(f),
             ..rim
         };
-        let e =
-            SwingTrajectory::with_landing(1, start, target, 0.05, ts, landing(bad)).unwrap_err();
+        let e = SwingTrajectory::with_landing(1, start, target, 0.05, ts, rim_landing(bad))
+            .unwrap_err();
         assert!(e.to_string().contains("landing.rim.roll_aim"), "{e}");
     }
 }

@@ -33,15 +33,7 @@ fn moved_foot_reaches_its_target_and_the_stance_feet_stay() {
     targets[1].translation += 0.1 * up; // AR
     let r_wb = *common::base_rotation(&q).to_rotation_matrix().matrix();
     let status = ik
-        .solve(
-            &model,
-            &frames,
-            &targets,
-            &r_wb,
-            &q,
-            &q,
-            wbc_qp::BaseMotion::Free,
-        )
+        .solve(&model, &frames, &targets, &r_wb, &q, &q, BaseMotion::Free)
         .unwrap();
     assert!(status.converged, "{status:?}");
     let mut data = Data::new(&model);
@@ -69,15 +61,7 @@ fn unreachable_target_is_reported_not_a_panic() {
     targets[0].translation += Vector3::new(0.0, 0.0, 2.0);
     let r_wb = *common::base_rotation(&q).to_rotation_matrix().matrix();
     let status = ik
-        .solve(
-            &model,
-            &frames,
-            &targets,
-            &r_wb,
-            &q,
-            &q,
-            wbc_qp::BaseMotion::Fixed,
-        )
+        .solve(&model, &frames, &targets, &r_wb, &q, &q, BaseMotion::Fixed)
         .unwrap();
     assert!(!status.converged);
     assert!(status.position_error.is_finite() && status.position_error > 0.5);
@@ -91,7 +75,7 @@ fn unreachable_target_is_reported_not_a_panic() {
             &r_wb,
             &q,
             &q,
-            wbc_qp::BaseMotion::Free
+            BaseMotion::Free
         )
         .is_err()
     );
@@ -145,31 +129,15 @@ fn a_turning_base_meets_the_feet_with_every_joint_inside_its_margin() {
         })
     };
     let mut ik = GoalIk::new(&model, settings).unwrap();
-    let fixed = ik
-        .solve(
-            &model,
-            &frames,
-            &targets,
-            &r_wb,
-            &q_shift,
-            &q,
-            BaseMotion::Fixed,
-        )
-        .unwrap();
+    let solve = |ik: &mut GoalIk, base| {
+        ik.solve(&model, &frames, &targets, &r_wb, &q_shift, &q, base)
+            .unwrap()
+    };
+    let fixed = solve(&mut ik, BaseMotion::Fixed);
     assert!(!fixed.converged, "{fixed:?}");
     assert!(fixed.orientation_error > 0.03, "{fixed:?}");
     assert!(inside(ik.q()));
-    let turned = ik
-        .solve(
-            &model,
-            &frames,
-            &targets,
-            &r_wb,
-            &q_shift,
-            &q,
-            BaseMotion::Turn,
-        )
-        .unwrap();
+    let turned = solve(&mut ik, BaseMotion::Turn);
     // The feet within 0.2 mm: the orientation weight's pull back towards the start
     // orientation leaves `w_o / w_f` of the turn in them (0.11 mm for this 2.2 deg turn).
     assert!(!turned.numerical_failure, "{turned:?}");
