@@ -240,7 +240,7 @@ fn four_steps_on_the_slope_meet_the_issue_targets() {
 /// pads seated (`seat_pads`: the authors' start pose leaves them 3-18 mm
 /// off and in their faces) and the authors' logged column values 0.7 / 80 N (PAPER-NOTES 6.1;
 /// at the paper's 0.5 / 70 N the planner finds AR's and AL's steps infeasible).
-fn column(limits: &Limits) {
+fn column(limits: &Limits, durations: [f64; 4]) {
     let mut scene = Scene::hexagonal_column();
     scene.initial.as_mut().unwrap().seat_pads = true;
     run(
@@ -253,7 +253,7 @@ fn column(limits: &Limits) {
         ],
         0.07,
         0.03,
-        [0.30, 0.05, 0.30, 0.15],
+        durations,
         limits,
         Rig::Climbing,
         Goal::BodyShiftCarried,
@@ -280,7 +280,20 @@ fn column(limits: &Limits) {
 /// post-swing every target holds).
 #[test]
 fn four_steps_on_the_hexagonal_column_meet_the_issue_targets() {
-    column(&TARGET);
+    column(&TARGET, COLUMN_HORIZON);
+}
+
+/// The paper's column horizon (0.8 s, Table 3's hexagonal scenario) as the step test's phases.
+const COLUMN_HORIZON: [f64; 4] = [0.30, 0.05, 0.30, 0.15];
+
+/// The authors' logged column script (`climbset_normal`, 0.70 s, PAPER-NOTES 6.1; the column
+/// scenarios' timing).
+const COLUMN_LOGGED: [f64; 4] = [0.30, 0.05, 0.25, 0.10];
+
+#[test]
+#[ignore = "open (issue 11): with the authors' logged 0.70 s column timing (a 0.25 s swing) BL and BR land 5.6 and 6.2 mm off and AL's touchdown jolts BR to 9.7 mm/s (docs/wbc.md section 6, session 17)"]
+fn four_steps_on_the_hexagonal_column_in_the_logged_timing_meet_the_issue_targets() {
+    column(&TARGET, COLUMN_LOGGED);
 }
 
 /// The base's largest distance from where it stood when the swing started, over AR's first
