@@ -55,7 +55,7 @@ use nalgebra::{DVector, Matrix3, Rotation3, UnitQuaternion, Vector3};
 use wbc_qp::{
     CoMReference, EarlyTouchdown, FootContact as WbcFootContact, Landing, MagnetRelease,
     PhaseDurations as WbcDurations, PhaseEvent, RollYield, Seating, StepTimer, SwingReference,
-    SwingTrajectory, TickStatus, cosine_blend,
+    SwingTrajectory, TickStatus, cosine_blend, smooth_step,
 };
 
 use crate::body::{BodyBackend, BodyOutput, BodyRequest, BodySettings, FootWeights};
@@ -1295,9 +1295,10 @@ impl ClimbController {
         let req = &mut self.request;
         req.com = com_ref;
         if stepping && s.goal_rule == GoalRule::TurnedBodyShift {
-            let x = (t_step / s.script.durations[0]).clamp(0.0, 1.0);
             let st = &self.step;
-            self.base_ref = st.base_from.slerp(&st.base_to, x * x * (3.0 - 2.0 * x));
+            self.base_ref = st
+                .base_from
+                .slerp(&st.base_to, smooth_step(t_step / s.script.durations[0]));
         }
         req.base_orientation = self.base_ref;
         req.swing = None;

@@ -398,70 +398,12 @@ impl GoalIk {
             for i in 0..nv {
                 self.h[(i, i)] += s.damping;
             }
-            self.h_full.copy_from(&self.h);
-            // The bound-constrained step (a primal active set over the joints on a bound):
-            // solve with the held coordinates out; then hold a free joint on a bound that the
-            // step drives further out, or else release the held joint whose multiplier says
-            // the step would rather move it inwards (`(H dv - g)_j < 0` on a lower bound,
-            // `> 0` on an upper one), one at a time; done when neither is left.
-            let mut solved = false;
-            for _ in 0..2 * nv {
-                self.h.copy_from(&self.h_full);
-                self.g_free.copy_from(&self.g);
-                for i in 0..nv {
-                    if self.held[i] {
-                        for j in 0..nv {
-                            self.h[(i, j)] = 0.0;
-                            self.h[(j, i)] = 0.0;
-                        }
-                        self.h[(i, i)] = 1.0;
-                        self.g_free[i] = 0.0;
-                    }
-                }
-                if !cholesky_solve_in_place(&mut self.h, &self.g_free, &mut self.dv) {
-                    break;
-                }
-                if !active_set {
-                    // Fixed and Free: the unconstrained step, clamped below.
-                    solved = true;
-                    break;
-                }
-                let mut added = false;
-                let mut release: Option<(usize, f64)> = None;
-                for j in 6..nv {
-                    let (lo, hi, x) = (self.lower[j + 1], self.upper[j + 1], self.q[j + 1]);
-                    let (at_lo, at_hi) = (x <= lo, x >= hi);
-                    if !self.held[j] {
-                        if (at_lo && self.dv[j] < 0.0) || (at_hi && self.dv[j] > 0.0) {
-                            self.held[j] = true;
-                            added = true;
-                        }
-                        continue;
-                    }
-                    if !(at_lo || at_hi) {
-                        continue;
-                    }
-                    // The held joint's multiplier, signed so that negative means "release".
-                    let r = dot(
-                        &self.h_full.as_slice()[j * nv..(j + 1) * nv],
-                        self.dv.as_slice(),
-                    ) - self.g[j];
-                    let mu = if at_lo { r } else { -r };
-                    if mu < 0.0 && release.is_none_or(|(_, m)| mu < m) {
-                        release = Some((j, mu));
-                    }
-                }
-                if added {
-                    continue;
-                }
-                match release {
-                    Some((j, _)) => self.held[j] = false,
-                    None => {
-                        solved = true;
-                        break;
-                    }
-                }
-            }
+            let solved = if active_set {
+                self.active_set_step()
+            } else {
+                // Fixed and Free: the unconstrained step, clamped below.
+                self.solve_without_held()
+            };
             if !solved {
                 status.numerical_failure = true;
                 return Ok(status);
@@ -492,6 +434,77 @@ impl GoalIk {
         status.orientation_error = rot_err;
         status.converged = pos_err <= s.position_tolerance && rot_err <= s.orientation_tolerance;
         Ok(status)
+    }
+}
+
+impl GoalIk {
+    /// Solves `h dv = g` with the held coordinates removed (their rows and columns replaced by
+    /// the identity, their right-hand side zero: `dv = 0` there). `h` is overwritten by its
+    /// factor; `false` if the factorisation fails.
+    fn solve_without_held(&mut self) -> bool {
+        let nv = self.dv.len();
+        self.g_free.copy_from(&self.g);
+        for i in 0..nv {
+            if self.held[i] {
+                for j in 0..nv {
+                    self.h[(i, j)] = 0.0;
+                    self.h[(j, i)] = 0.0;
+                }
+                self.h[(i, i)] = 1.0;
+                self.g_free[i] = 0.0;
+            }
+        }
+        cholesky_solve_in_place(&mut self.h, &self.g_free, &mut self.dv)
+    }
+
+    /// The iteration's bound-constrained step ([`BaseMotion::Turn`]), by a primal active set
+    /// over the joints on a bound: solve with the held coordinates out; then hold a free joint
+    /// on a bound that the step drives further out, or else release the held joint whose
+    /// multiplier says the step would rather move it inwards (`(H dv - g)_j < 0` on a lower
+    /// bound, `> 0` on an upper one), one at a time; done when neither is left. `false` if a
+    /// factorisation fails or the rounds run out.
+    fn active_set_step(&mut self) -> bool {
+        let nv = self.dv.len();
+        self.h_full.copy_from(&self.h);
+        for _ in 0..2 * nv {
+            self.h.copy_from(&self.h_full);
+            if !self.solve_without_held() {
+                return false;
+            }
+            let mut added = false;
+            let mut release: Option<(usize, f64)> = None;
+            for j in 6..nv {
+                let (lo, hi, x) = (self.lower[j + 1], self.upper[j + 1], self.q[j + 1]);
+                let (at_lo, at_hi) = (x <= lo, x >= hi);
+                if !self.held[j] {
+                    if (at_lo && self.dv[j] < 0.0) || (at_hi && self.dv[j] > 0.0) {
+                        self.held[j] = true;
+                        added = true;
+                    }
+                    continue;
+                }
+                if !(at_lo || at_hi) {
+                    continue;
+                }
+                // The held joint's multiplier, signed so that negative means "release".
+                let r = dot(
+                    &self.h_full.as_slice()[j * nv..(j + 1) * nv],
+                    self.dv.as_slice(),
+                ) - self.g[j];
+                let mu = if at_lo { r } else { -r };
+                if mu < 0.0 && release.is_none_or(|(_, m)| mu < m) {
+                    release = Some((j, mu));
+                }
+            }
+            if added {
+                continue;
+            }
+            match release {
+                Some((j, _)) => self.held[j] = false,
+                None => return true,
+            }
+        }
+        false
     }
 }
 

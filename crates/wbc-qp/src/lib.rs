@@ -86,7 +86,7 @@ pub use goal::{BaseMotion, GoalIk, GoalSettings, GoalStatus};
 pub use hierarchy::{BlockColumns, TaskHierarchy, TaskOutcome};
 pub use phase::{
     EarlyTouchdown, MagnetRelease, PhaseDurations, PhaseEvent, RollYield, Seating, StepPhase,
-    StepTimer, cosine_blend,
+    StepTimer, cosine_blend, smooth_step,
 };
 pub use settings::{
     AdaptationRule, ContactsNotHeldPolicy, FrictionModel, QpWeights, SwingLegCom, WbcSettings,

@@ -147,6 +147,15 @@ pub fn cosine_blend(s: f64) -> f64 {
     0.5 * (1.0 - (std::f64::consts::PI * s).cos())
 }
 
+/// The smooth step `3 s^2 - 2 s^3` of a fraction `s` (clamped to `[0, 1]`): zero slope at both
+/// ends, slope at most 1.5 (the blend of the swing's rim follow and roll aim, and of the
+/// turned goal's base orientation reference).
+#[must_use]
+pub fn smooth_step(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
 /// What [`StepTimer::advance`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PhaseEvent {

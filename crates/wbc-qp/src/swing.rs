@@ -170,15 +170,12 @@ impl RimFollow {
     #[must_use]
     pub fn roll_shift(&self, pad_rotation: &Matrix3<f64>, n: &Vector3<f64>) -> Vector3<f64> {
         let z = pad_rotation.column(2).into_owned();
-        let (cos, axis) = (z.dot(n), z.cross(n));
-        let sin = axis.norm();
-        if cos <= 0.0 || sin < 1e-12 {
+        if z.dot(n) <= 0.0 {
             return Vector3::zeros();
         }
-        let r_s = nalgebra::Rotation3::from_axis_angle(
-            &nalgebra::Unit::new_unchecked(axis / sin),
-            sin.atan2(cos),
-        );
+        let Some(r_s) = nalgebra::Rotation3::rotation_between(&z, n) else {
+            return Vector3::zeros();
+        };
         let centre_from_corner = -(pad_rotation * self.lowest_corner(pad_rotation, n));
         r_s * centre_from_corner - centre_from_corner
     }
@@ -497,14 +494,12 @@ impl SwingTrajectory {
         } = &self.profile
         {
             let t0 = rim.from * self.duration;
-            let x = ((t - t0) / (t_approach - t0)).clamp(0.0, 1.0);
-            let w = x * x * (3.0 - 2.0 * x);
+            let w = crate::phase::smooth_step((t - t0) / (t_approach - t0));
             if w > 0.0 {
                 r.pose.translation += n * (w * rim.drop_below_centre(pad_rotation, n));
             }
             if let Some(f) = rim.roll_aim {
-                let x = (t / (f * self.duration)).clamp(0.0, 1.0);
-                let w = x * x * (3.0 - 2.0 * x);
+                let w = crate::phase::smooth_step(t / (f * self.duration));
                 let d = rim.roll_shift(pad_rotation, n);
                 r.pose.translation -= w * (d - n * n.dot(&d));
             }

@@ -216,7 +216,9 @@ pub struct ControllerSection {
 /// `[controller.roll_yield]`: while the landed pad is tilted by more than `tilt_deg` and turns
 /// faster than `rate_deg_s`, for at most `timeout` s, its gimbal centre yields at `admittance`
 /// (m/s)/N along its sensed force. The three hold fields and their defaults are those of
-/// `[controller.seating]` (`wbc_qp::RollYield::until` is a `wbc_qp::Seating`).
+/// `[controller.seating]` (`wbc_qp::RollYield::until` is a `wbc_qp::Seating`); they are
+/// spelled out rather than a flattened [`SeatingSpec`] because serde's `flatten` cannot be
+/// combined with `deny_unknown_fields`, which names a misspelt key.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RollYieldSpec {
