@@ -155,9 +155,6 @@ pub fn seating_of(rig: Rig) -> Option<wbc_qp::Seating> {
     })
 }
 
-/// Gimbal centre to pad centre along the pad normal, m (URDF `*_foot_joint`).
-pub const GIMBAL_H: f64 = 0.031;
-
 /// Base orientation of a configuration.
 pub fn base_rotation(q: &DVector<f64>) -> UnitQuaternion<f64> {
     UnitQuaternion::from_quaternion(Quaternion::new(q[6], q[3], q[4], q[5]))
@@ -321,7 +318,7 @@ use centroidal_planner::{PhaseDurations as PlanDurations, Planner, PlannerSettin
 use climb_core::filter::{SecondOrderLowPass, SecondOrderSettings};
 use climb_core::spatial::Se3;
 use nalgebra::{Matrix3, Rotation3, Vector2};
-use wbc_qp::{PhaseDurations, PhaseEvent, StepPhase, StepTimer, SwingTrajectory};
+use wbc_qp::{PhaseDurations, StepPhase, StepTimer, SwingTrajectory};
 
 /// The smallest rotation taking unit `a` onto unit `b`.
 pub fn smallest_turn(a: &Vector3<f64>, b: &Vector3<f64>) -> Matrix3<f64> {
@@ -416,14 +413,8 @@ pub struct TickView<'a> {
 
 /// [`climb_step`] with a per-tick observer (diagnostics).
 ///
-/// Study switches (environment, off by default; docs/wbc.md section 6, session 13): `ROLL=T`
-/// holds the post-swing start while the landed pad is tilted and turning (up to 0.3 s), with
-/// the foot out of the contact set and its gimbal centre guided from its touchdown point to
-/// its seated point by a smooth step of `T` s; its F/T wrench enters the dynamics as a known
-/// load (`Wbc::set_external_wrench`) unless `ROLLNOEXT` is set, and its magnet stays off in
-/// the hold with `ROLLMAGOFF`; `ROLLPRINT` prints the hold's start and end. What session 16
-/// kept of these studies is the timer's own roll hold (`WbcDriver::roll`, `wbc_qp::RollYield`).
-/// `TDPRINT` prints the moving pad's offset from its target and its tilt at every change of
+/// Study switches (environment, off by default): `XE=0` turns early touchdown off; `TDPRINT`
+/// prints the moving pad's offset from its target and its tilt at every change of
 /// phase, roll hold or completion (session 17); `GOALPRINT` the body-shift goal's status.
 pub fn climb_step_observed(
     sim: &mut Simulator,
@@ -573,16 +564,12 @@ pub fn climb_step_observed(
     let mut peak_t = (0usize, 0.0f64, 0usize);
     let mut filtered = vec![Vector2::zeros(); nf];
     let mut data_v = Data::new(&model);
-    let roll_t: f64 = std::env::var("ROLL").map_or(0.0, |v| v.parse().unwrap());
-    let mut td_wait = 0.0;
-    let mut holding = false;
-    let mut g0 = Vector3::zeros();
     let mut td_prev = (StepPhase::FullSupport, false, false);
     for _ in 0..total {
-        {
-            let x = (timer.time_in_step() / durations[0]).clamp(0.0, 1.0);
-            driver.refs.base = R_WB.slerp(&R_goal, x * x * (3.0 - 2.0 * x));
-        }
+        driver.refs.base = R_WB.slerp(
+            &R_goal,
+            wbc_qp::smooth_step(timer.time_in_step() / durations[0]),
+        );
         timer.write_contacts(&mut driver.refs.contacts).unwrap();
         let (p, v, a) = plan.com(timer.time_in_step());
         driver.refs.com = CoMReference {
@@ -631,32 +618,10 @@ pub fn climb_step_observed(
             let w = &sim.sensors().feet[foot].wrench_F;
             driver.refs.swing = Some(roll.reference(foot, &sim.foot_pose(foot), &w.linear));
         }
-        let ext = ((holding && std::env::var("ROLLNOEXT").is_err()) || timer.is_rolling())
+        let ext = timer
+            .is_rolling()
             .then(|| sim.sensors().feet[foot].wrench_F.to_vector().into());
         driver.wbc.set_external_wrench(foot, ext).unwrap();
-        if holding {
-            driver.refs.contacts[foot].stance = false;
-            driver.refs.contacts[foot].magnet_on = std::env::var("ROLLMAGOFF").is_err();
-            let g_star = target.translation + GIMBAL_H * target.rotation.column(2).into_owned();
-            let x = (td_wait / roll_t).min(1.0);
-            let sm = x * x * (3.0 - 2.0 * x);
-            let dsm = 6.0 * x * (1.0 - x) / roll_t;
-            let dd = 6.0 * (1.0 - 2.0 * x) / (roll_t * roll_t);
-            let (dsm, dd) = if x >= 1.0 { (0.0, 0.0) } else { (dsm, dd) };
-            let g_ref = g0 + sm * (g_star - g0);
-            let X = sim.foot_pose(foot);
-            driver.refs.swing = Some(wbc_qp::SwingReference {
-                foot,
-                pose: Se3::new(
-                    X.rotation,
-                    g_ref - GIMBAL_H * X.rotation.column(2).into_owned(),
-                ),
-                linear_velocity: dsm * (g_star - g0),
-                angular_velocity: Vector3::zeros(),
-                linear_acceleration: dd * (g_star - g0),
-                angular_acceleration: Vector3::zeros(),
-            });
-        }
         if !timer.is_done() {
             stats.ticks[timer.phase().index()] += 1;
         }
@@ -826,45 +791,9 @@ pub fn climb_step_observed(
         )
         .angular;
         let rate = w.x.hypot(w.y);
-        // EXPERIMENT ROLL: hold the post-swing start while the landed pad rolls flat.
-        let td_hold = roll_t > 0.0
-            && timer.phase() == StepPhase::PostSwing
-            && !timer.is_done()
-            && timer.time_in_phase() == 0.0
-            && tilt > 1f64.to_radians()
-            && rate > 0.05
-            && td_wait < 0.3;
-        if td_hold {
-            if td_wait == 0.0 {
-                g0 = sim.foot_pose(foot).translation
-                    + GIMBAL_H * sim.foot_pose(foot).rotation.column(2).into_owned();
-            }
-            td_wait += dt;
-        }
-        if td_hold != holding && std::env::var("ROLLPRINT").is_ok() {
-            let X = sim.foot_pose(foot);
-            let e = X.translation - target.translation;
-            let n = target.rotation.column(2).into_owned();
-            println!(
-                "   roll hold {} after {:.3} s: tilt {:.2} deg, rate {:.2} rad/s, rim points {}, centre {:.2} mm off the target ({:.2} mm along the normal)",
-                if td_hold { "starts" } else { "ends" },
-                td_wait,
-                tilt.to_degrees(),
-                rate,
-                sim.sensors().feet[foot].active_points,
-                e.norm() * 1e3,
-                e.dot(&n) * 1e3,
-            );
-        }
-        holding = td_hold;
-        if !td_hold
-            && timer
-                .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
-                .unwrap()
-                == PhaseEvent::StepDone
-        {
-            // Keep holding at the goal.
-        }
+        timer
+            .advance_with_tilt(dt, sim.sensors().feet[foot].wrench_F.linear.z, tilt, rate)
+            .unwrap();
     }
     sim.step1().unwrap();
     let drift: Vec<f64> = (0..nf)
